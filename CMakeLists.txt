@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.25)
+project(adp_deadzone VERSION 0.1.0 LANGUAGES C CXX ASM)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+# ADP_TARGET is "host" for the host build (sim, tools, tests) or the
+# Cortex-M part name set by the toolchain file (cortex-m4, cortex-m7, ...).
+if(NOT DEFINED ADP_TARGET)
+  set(ADP_TARGET host)
+endif()
+
+option(ADP_SANITIZE "Build the host with ASan and UBSan" OFF)
+if(ADP_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+include(CTest)
+
+# The firmware and HAL interfaces build for every target.
+add_subdirectory(firmware)
+add_subdirectory(hal)
+
+if(ADP_TARGET STREQUAL "host")
+  find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+  add_subdirectory(sim)
+  add_subdirectory(tools)
+  if(BUILD_TESTING)
+    add_subdirectory(tests)
+  endif()
+else()
+  # Target images (PIL loop, timing, footprint) and their QEMU tests.
+  add_subdirectory(tests/target)
+endif()

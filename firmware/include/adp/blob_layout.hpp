@@ -1,0 +1,156 @@
+// The parameter blob's binary layout, shared by the firmware reader and the
+// host writer (tools/export) so there is one definition of the format.
+//
+//   offset 0   header (24 bytes, little-endian):
+//              u32 magic "ADPZ", u16 version, u16 header_bytes,
+//              u32 total_bytes (header + payload + CRC),
+//              u16 n_states, u16 m_inputs, u16 action_hidden,
+//              u16 critic_hidden, u16 model_hidden, u16 lut_points
+//   offset 24  payload: float32 sections in the order of enum Section,
+//              each section_size() floats long
+//   last 4     u32 CRC-32 (IEEE 802.3, reflected, poly 0xEDB88320) of every
+//              byte before it
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+namespace adp::blob {
+
+constexpr std::uint32_t kMagic = 0x5A504441u;  // "ADPZ" read little-endian
+constexpr std::uint16_t kVersion = 1;
+constexpr std::uint16_t kHeaderBytes = 24;
+constexpr std::size_t kCrcBytes = 4;
+
+struct Dims {
+  std::uint16_t n_states;
+  std::uint16_t m_inputs;
+  std::uint16_t action_hidden;
+  std::uint16_t critic_hidden;
+  std::uint16_t model_hidden;
+  std::uint16_t lut_points;  // table nodes per side of the dead band, per input
+};
+
+// Payload sections, in blob order.
+enum class Section : std::uint16_t {
+  StateOffset,      // [n]  network input normalisation: (x - offset) * scale
+  StateScale,       // [n]
+  EnvelopeMin,      // [n]  state envelope: outside it the controller faults
+  EnvelopeMax,      // [n]
+  OutputMin,        // [m]  actuator-output range u covered by the inverse table
+  OutputMax,        // [m]
+  ActionOutOffset,  // [m]  u = offset + scale * action(x)
+  ActionOutScale,   // [m]
+  CommandMin,       // [m]  command limits v
+  CommandMax,       // [m]
+  CommandNeutral,   // [m]  safe command, inside the dead band
+  Gamma,            // [1]  discount factor of the running cost
+  Q,                // [n*n] state weight, row-major
+  R,                // [m*m] input weight, row-major (W tables use its diagonal)
+  ActionW1,         // [ha*n]
+  ActionB1,         // [ha]
+  ActionW2,         // [m*ha]
+  ActionB2,         // [m]
+  CriticW1,         // [hc*n]
+  CriticB1,         // [hc]
+  CriticW2,         // [hc]
+  CriticB2,         // [1]
+  CriticOutScale,   // [1]  V = scale * logistic(z)
+  ModelInOffset,    // [n+m] model input normalisation of (x, u)
+  ModelInScale,     // [n+m]
+  ModelW1,          // [hm*(n+m)]
+  ModelB1,          // [hm]
+  ModelW2,          // [n*hm]
+  ModelB2,          // [n]
+  ModelOutOffset,   // [n]  x_next = x + offset + scale * model(x, u)
+  ModelOutScale,    // [n]
+  LutVPos,          // [m*L] command v at u = +i * OutputMax/(L-1); node 0 is b_r
+  LutVNeg,          // [m*L] command v at u = -i * -OutputMin/(L-1); node 0 is b_l
+  LutWPos,          // [m*L] W(u) = 2 R_jj int_0^u Phi^-1(s) ds at the same nodes
+  LutWNeg,          // [m*L]
+  ResidualLimit,    // [n]  model-residual fault threshold per state
+  SpikeLimit,       // [n]  largest believable one-tick change per state
+  MonitorTicks,     // [4]  residual persistence, fault clear, stuck window, tick budget
+  Count
+};
+
+constexpr std::size_t kSectionCount = static_cast<std::size_t>(Section::Count);
+
+constexpr std::size_t section_size(Section s, const Dims& d) noexcept {
+  const std::size_t n = d.n_states, m = d.m_inputs, ha = d.action_hidden,
+                    hc = d.critic_hidden, hm = d.model_hidden, L = d.lut_points;
+  switch (s) {
+    case Section::StateOffset:
+    case Section::StateScale:
+    case Section::EnvelopeMin:
+    case Section::EnvelopeMax:
+    case Section::ModelB2:
+    case Section::ModelOutOffset:
+    case Section::ModelOutScale:
+    case Section::ResidualLimit:
+    case Section::SpikeLimit: return n;
+    case Section::OutputMin:
+    case Section::OutputMax:
+    case Section::ActionOutOffset:
+    case Section::ActionOutScale:
+    case Section::CommandMin:
+    case Section::CommandMax:
+    case Section::CommandNeutral:
+    case Section::ActionB2: return m;
+    case Section::Gamma:
+    case Section::CriticB2:
+    case Section::CriticOutScale: return 1;
+    case Section::Q: return n * n;
+    case Section::R: return m * m;
+    case Section::ActionW1: return ha * n;
+    case Section::ActionB1: return ha;
+    case Section::ActionW2: return m * ha;
+    case Section::CriticW1: return hc * n;
+    case Section::CriticB1:
+    case Section::CriticW2: return hc;
+    case Section::ModelInOffset:
+    case Section::ModelInScale: return n + m;
+    case Section::ModelW1: return hm * (n + m);
+    case Section::ModelB1: return hm;
+    case Section::ModelW2: return n * hm;
+    case Section::LutVPos:
+    case Section::LutVNeg:
+    case Section::LutWPos:
+    case Section::LutWNeg: return m * L;
+    case Section::MonitorTicks: return 4;
+    case Section::Count: return 0;
+  }
+  return 0;
+}
+
+constexpr std::size_t payload_floats(const Dims& d) noexcept {
+  std::size_t total = 0;
+  for (std::size_t i = 0; i < kSectionCount; ++i) total += section_size(static_cast<Section>(i), d);
+  return total;
+}
+
+constexpr std::size_t total_bytes(const Dims& d) noexcept {
+  return kHeaderBytes + 4 * payload_floats(d) + kCrcBytes;
+}
+
+// Why a blob was refused. Stable numeric values: they appear in telemetry.
+enum class Status : std::uint8_t {
+  Ok = 0,
+  TooShort = 1,
+  BadMagic = 2,
+  BadVersion = 3,
+  BadHeaderSize = 4,
+  BadLength = 5,
+  ShapeMismatch = 6,
+  BadCrc = 7,
+  NonFinite = 8,
+  BadRange = 9,       // limits, envelope or scales inconsistent
+  NotMonotone = 10,   // inverse table is not monotone / dead band malformed
+  NotLoaded = 11,     // no blob given yet
+};
+
+const char* status_name(Status s) noexcept;
+
+std::uint32_t crc32(const std::uint8_t* data, std::size_t size) noexcept;
+
+}  // namespace adp::blob

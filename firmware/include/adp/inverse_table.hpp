@@ -1,0 +1,59 @@
+// Dead-zone inverse as a lookup table over the actuator output u.
+//
+// Each side of the dead band has its own uniform grid of L nodes starting at
+// u = 0: node 0 of the positive side holds b_r (the command where the output
+// starts to rise), node 0 of the negative side holds b_l. u = 0 itself maps to
+// the command 0. Lookup is O(1): one multiply for the cell index, one linear
+// interpolation; both sides are handled by selecting a table pointer, so the
+// work does not depend on u.
+//
+// The same grid carries W(u) = 2 R_jj int_0^u Phi^-1(s) ds. Between nodes the
+// inverse is linear, so W is integrated exactly as a quadratic in the cell.
+#pragma once
+
+namespace adp {
+
+template <int L>
+struct InverseTable {
+  static_assert(L >= 2, "an inverse table needs at least two nodes per side");
+  static constexpr int points = L;
+
+  float u_min;   // < 0: most negative output covered
+  float u_max;   // > 0
+  float r_diag;  // R_jj of this input, for the in-cell W integral
+  float v_pos[L], v_neg[L];
+  float w_pos[L], w_neg[L];
+
+  struct Lookup {
+    float v;  // command that makes the dead-zone output u
+    float w;  // W(u)
+  };
+
+  // u is clamped to [u_min, u_max] (a NaN becomes u_min; callers flag it).
+  Lookup lookup(float u) const noexcept {
+    u = u >= u_min ? u : u_min;
+    u = u <= u_max ? u : u_max;
+    const bool pos = u > 0.0f;
+    const float step = pos ? u_max * (1.0f / static_cast<float>(L - 1))
+                           : -u_min * (1.0f / static_cast<float>(L - 1));
+    const float mag = pos ? u : -u;
+    float a = step > 0.0f ? mag / step : 0.0f;
+    constexpr float kLast = static_cast<float>(L - 1);
+    a = a < kLast ? a : kLast;
+    int i = static_cast<int>(a);
+    i = i < L - 2 ? i : L - 2;
+    const float t = a - static_cast<float>(i);
+    const float* vt = pos ? v_pos : v_neg;
+    const float* wt = pos ? w_pos : w_neg;
+    const float v0 = vt[i], dv = vt[i + 1] - vt[i];
+    const float v = v0 + t * dv;
+    // dW/du = 2 R v on the positive side; on the negative side u decreases
+    // as the grid index grows, so the cell integral changes sign.
+    const float sign = pos ? 1.0f : -1.0f;
+    const float w = wt[i] + sign * 2.0f * r_diag * step * (t * v0 + 0.5f * t * t * dv);
+    const bool zero = !(u != 0.0f);
+    return Lookup{zero ? 0.0f : v, zero ? 0.0f : w};
+  }
+};
+
+}  // namespace adp

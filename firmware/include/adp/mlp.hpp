@@ -1,0 +1,65 @@
+// Fixed-size float32 multilayer perceptron: a compile-time chain of dense
+// layers, each with its own activation policy. Weights live in plain arrays
+// inside the struct; forward() is noexcept, allocation-free and does the same
+// work for every input.
+#pragma once
+
+#include <cstddef>
+
+namespace adp {
+
+template <int In, int Out, class Act>
+struct Dense {
+  static_assert(In > 0 && Out > 0, "layer sizes must be positive");
+  static constexpr int in = In;
+  static constexpr int out = Out;
+  using activation = Act;
+
+  float w[Out][In];  // row-major: w[o][i] multiplies input i into output o
+  float b[Out];
+
+  void forward(const float* x, float* y) const noexcept {
+    for (int o = 0; o < Out; ++o) {
+      float s = b[o];
+      for (int i = 0; i < In; ++i) s += w[o][i] * x[i];
+      y[o] = Act::apply(s);
+    }
+  }
+
+  // Pre-activation only (used where the caller needs z, e.g. for Jacobians).
+  static constexpr std::size_t weight_count = static_cast<std::size_t>(Out) * (In + 1);
+};
+
+template <class... Layers>
+struct Network;
+
+template <class L>
+struct Network<L> {
+  static constexpr int in = L::in;
+  static constexpr int out = L::out;
+  static constexpr std::size_t weight_count = L::weight_count;
+  L layer;
+  void forward(const float* x, float* y) const noexcept { layer.forward(x, y); }
+};
+
+template <class L, class Next, class... Rest>
+struct Network<L, Next, Rest...> {
+  using Tail = Network<Next, Rest...>;
+  static_assert(L::out == Tail::in, "consecutive layer sizes must agree");
+  static constexpr int in = L::in;
+  static constexpr int out = Tail::out;
+  static constexpr std::size_t weight_count = L::weight_count + Tail::weight_count;
+  L layer;
+  Tail rest;
+  void forward(const float* x, float* y) const noexcept {
+    float h[L::out];
+    layer.forward(x, h);
+    rest.forward(h, y);
+  }
+};
+
+// The three-layer (one hidden layer) networks of the method.
+template <int In, int Hidden, int Out, class HiddenAct, class OutAct>
+using Mlp = Network<Dense<In, Hidden, HiddenAct>, Dense<Hidden, Out, OutAct>>;
+
+}  // namespace adp

@@ -1,0 +1,106 @@
+// Compile-time shapes of the controller and the parameters a blob carries.
+#pragma once
+
+#include <cstdint>
+
+#include "adp/activation.hpp"
+#include "adp/blob_layout.hpp"
+#include "adp/inverse_table.hpp"
+#include "adp/mlp.hpp"
+
+namespace adp {
+
+template <int N, int M, int ActionHidden, int CriticHidden, int ModelHidden, int LutPoints = 65>
+struct Shape {
+  static constexpr int n = N;
+  static constexpr int m = M;
+  static constexpr int action_hidden = ActionHidden;
+  static constexpr int critic_hidden = CriticHidden;
+  static constexpr int model_hidden = ModelHidden;
+  static constexpr int lut_points = LutPoints;
+  static constexpr blob::Dims dims() noexcept {
+    return blob::Dims{static_cast<std::uint16_t>(N),           static_cast<std::uint16_t>(M),
+                      static_cast<std::uint16_t>(ActionHidden), static_cast<std::uint16_t>(CriticHidden),
+                      static_cast<std::uint16_t>(ModelHidden),  static_cast<std::uint16_t>(LutPoints)};
+  }
+};
+
+// The paper's structures: action 2-8-1, critic 2-8-1, model 3-12-2.
+using PaperShape = Shape<2, 1, 8, 8, 12>;
+
+enum MonitorTick : int { kResidualPersist = 0, kFaultClear = 1, kStuckWindow = 2, kTickBudget = 3 };
+
+template <class S>
+struct Params {
+  static constexpr int n = S::n, m = S::m;
+  using Action = Mlp<n, S::action_hidden, m, act::Tanh, act::Tanh>;
+  using Critic = Mlp<n, S::critic_hidden, 1, act::Tanh, act::Logistic>;
+  using Model = Mlp<n + m, S::model_hidden, n, act::Tanh, act::Identity>;
+
+  float state_offset[n], state_scale[n];
+  float envelope_min[n], envelope_max[n];
+  float action_out_offset[m], action_out_scale[m];
+  float command_min[m], command_max[m], command_neutral[m];
+  float gamma;
+  float q[n][n];
+  float r[m][m];
+  Action action;
+  Critic critic;
+  float critic_out_scale;
+  float model_in_offset[n + m], model_in_scale[n + m];
+  Model model;
+  float model_out_offset[n], model_out_scale[n];
+  InverseTable<S::lut_points> table[m];
+  float residual_limit[n], spike_limit[n];
+  float monitor_ticks[4];
+
+  // Visits every section's floats in blob order. f(section, index, float&)
+  // for section-major, element-minor order; used by the reader and by tests.
+  template <class F>
+  void for_each_float(F&& f) noexcept {
+    using blob::Section;
+    auto arr = [&](Section s, float* p, int count) {
+      for (int i = 0; i < count; ++i) f(s, i, p[i]);
+    };
+    arr(Section::StateOffset, state_offset, n);
+    arr(Section::StateScale, state_scale, n);
+    arr(Section::EnvelopeMin, envelope_min, n);
+    arr(Section::EnvelopeMax, envelope_max, n);
+    for (int j = 0; j < m; ++j) f(Section::OutputMin, j, table[j].u_min);
+    for (int j = 0; j < m; ++j) f(Section::OutputMax, j, table[j].u_max);
+    arr(Section::ActionOutOffset, action_out_offset, m);
+    arr(Section::ActionOutScale, action_out_scale, m);
+    arr(Section::CommandMin, command_min, m);
+    arr(Section::CommandMax, command_max, m);
+    arr(Section::CommandNeutral, command_neutral, m);
+    f(Section::Gamma, 0, gamma);
+    arr(Section::Q, &q[0][0], n * n);
+    arr(Section::R, &r[0][0], m * m);
+    arr(Section::ActionW1, &action.layer.w[0][0], S::action_hidden * n);
+    arr(Section::ActionB1, action.layer.b, S::action_hidden);
+    arr(Section::ActionW2, &action.rest.layer.w[0][0], m * S::action_hidden);
+    arr(Section::ActionB2, action.rest.layer.b, m);
+    arr(Section::CriticW1, &critic.layer.w[0][0], S::critic_hidden * n);
+    arr(Section::CriticB1, critic.layer.b, S::critic_hidden);
+    arr(Section::CriticW2, &critic.rest.layer.w[0][0], S::critic_hidden);
+    arr(Section::CriticB2, critic.rest.layer.b, 1);
+    f(Section::CriticOutScale, 0, critic_out_scale);
+    arr(Section::ModelInOffset, model_in_offset, n + m);
+    arr(Section::ModelInScale, model_in_scale, n + m);
+    arr(Section::ModelW1, &model.layer.w[0][0], S::model_hidden * (n + m));
+    arr(Section::ModelB1, model.layer.b, S::model_hidden);
+    arr(Section::ModelW2, &model.rest.layer.w[0][0], n * S::model_hidden);
+    arr(Section::ModelB2, model.rest.layer.b, n);
+    arr(Section::ModelOutOffset, model_out_offset, n);
+    arr(Section::ModelOutScale, model_out_scale, n);
+    for (int j = 0; j < m; ++j) arr(Section::LutVPos, table[j].v_pos, S::lut_points);
+    for (int j = 0; j < m; ++j) arr(Section::LutVNeg, table[j].v_neg, S::lut_points);
+    for (int j = 0; j < m; ++j) arr(Section::LutWPos, table[j].w_pos, S::lut_points);
+    for (int j = 0; j < m; ++j) arr(Section::LutWNeg, table[j].w_neg, S::lut_points);
+    arr(Section::ResidualLimit, residual_limit, n);
+    arr(Section::SpikeLimit, spike_limit, n);
+    arr(Section::MonitorTicks, monitor_ticks, 4);
+  }
+};
+
+}  // namespace adp

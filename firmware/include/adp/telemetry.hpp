@@ -1,0 +1,23 @@
+// One telemetry record per control tick.
+#pragma once
+
+#include <cstdint>
+
+namespace adp {
+
+template <int N, int M>
+struct Telemetry {
+  std::uint32_t tick;           // tick index since init
+  float x[N];                   // state as read from the sensor
+  float v[M];                   // command written to the actuator
+  float u_pred[M];              // actuator output the command is meant to produce
+  float utility;                // x'Qx + W(u_pred) of this tick
+  float running_cost;           // sum_k gamma^k utility_k since init
+  float residual[N];            // measured state minus the model's prediction
+  std::uint32_t tick_duration;  // clock counts spent in the previous tick
+  std::uint32_t fault;          // active fault code (0: none)
+  std::uint32_t fault_since;    // tick at which the active fault was raised
+  std::uint8_t armed;           // parameters valid and controller running
+};
+
+}  // namespace adp

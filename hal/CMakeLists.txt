@@ -1,0 +1,10 @@
+# The HAL: interfaces every backend implements (header-only), and the
+# Cortex-M board backends when cross-compiling.
+add_library(adp_hal_interface INTERFACE)
+target_include_directories(adp_hal_interface INTERFACE include)
+
+if(NOT ADP_TARGET STREQUAL "host")
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cortex-m/CMakeLists.txt)
+    add_subdirectory(cortex-m)
+  endif()
+endif()

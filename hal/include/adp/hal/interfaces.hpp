@@ -1,0 +1,55 @@
+// The HAL boundary. The firmware is written against these shapes only;
+// backends (hal/cortex-m/..., sim/ for the host) provide them. Dispatch is
+// static: the Controller takes the backend as a template parameter, so no
+// virtual call sits on the tick path.
+//
+// A backend `B` for n states and m inputs provides, all noexcept:
+//
+//   Clock            std::uint32_t B::now();
+//                    monotonic counts, wrapping modulo 2^32; differences
+//                    of two readings are tick durations.
+//   State sensor     void B::read_state(float* x);          writes n floats
+//   Actuator         void B::write_command(const float* v); reads m floats
+//   Telemetry sink   void B::record(const adp::Telemetry<n, m>& t);
+//
+// and, for boot, a parameter store:
+//
+//   ParamStore       adp::hal::ParamView B::params();  the blob's bytes
+//
+// The concept checks below turn a missing member into one readable error.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <type_traits>
+#include <utility>
+
+namespace adp::hal {
+
+struct ParamView {
+  const std::uint8_t* data;
+  std::size_t size;
+};
+
+template <class B, class = void>
+struct has_clock : std::false_type {};
+template <class B>
+struct has_clock<B, std::void_t<decltype(std::declval<B&>().now())>>
+    : std::is_same<decltype(std::declval<B&>().now()), std::uint32_t> {};
+
+template <class B, class = void>
+struct has_sensor : std::false_type {};
+template <class B>
+struct has_sensor<B, std::void_t<decltype(std::declval<B&>().read_state(std::declval<float*>()))>>
+    : std::true_type {};
+
+template <class B, class = void>
+struct has_actuator : std::false_type {};
+template <class B>
+struct has_actuator<B, std::void_t<decltype(std::declval<B&>().write_command(std::declval<const float*>()))>>
+    : std::true_type {};
+
+template <class B>
+constexpr bool is_control_backend = has_clock<B>::value && has_sensor<B>::value && has_actuator<B>::value;
+
+}  // namespace adp::hal
