@@ -64,7 +64,7 @@ Status check_values(const Params<S>& p) noexcept {
     if (!(p.state_scale[i] > 0.0f)) return Status::BadRange;
     if (!(p.model_out_scale[i] > 0.0f)) return Status::BadRange;
     if (!(p.residual_limit[i] > 0.0f) || !(p.spike_limit[i] > 0.0f)) return Status::BadRange;
-    if (!(p.q[i][i] >= 0.0f)) return Status::BadRange;
+    if (!(p.q[i * n + i] >= 0.0f)) return Status::BadRange;
   }
   for (int i = 0; i < n + m; ++i)
     if (!(p.model_in_scale[i] > 0.0f)) return Status::BadRange;
@@ -77,7 +77,7 @@ Status check_values(const Params<S>& p) noexcept {
   }
   for (int j = 0; j < m; ++j) {
     const auto& t = p.table[j];
-    if (!(p.r[j][j] > 0.0f) || t.r_diag != p.r[j][j]) return Status::BadRange;
+    if (!(p.r[j * m + j] > 0.0f) || t.r_diag != p.r[j * m + j]) return Status::BadRange;
     if (!(t.u_min < 0.0f && t.u_max > 0.0f)) return Status::BadRange;
     if (!(p.command_min[j] < p.command_max[j])) return Status::BadRange;
     if (!(p.action_out_scale[j] > 0.0f)) return Status::BadRange;
@@ -113,7 +113,7 @@ Status load(const std::uint8_t* data, std::size_t size, Params<S>& out) noexcept
     finite = finite && is_finite(dst);
   });
   if (!finite) return Status::NonFinite;
-  for (int j = 0; j < S::m; ++j) out.table[j].r_diag = out.r[j][j];
+  for (int j = 0; j < S::m; ++j) out.table[j].r_diag = out.r[j * S::m + j];
   return check_values(out);
 }
 

@@ -107,7 +107,7 @@ class Controller {
     // Running cost: x'Qx + W(u) of this tick, discounted from init.
     float xqx = 0.0f;
     for (int i = 0; i < n; ++i)
-      for (int k = 0; k < n; ++k) xqx += xs[i] * params_.q[i][k] * xs[k];
+      for (int k = 0; k < n; ++k) xqx += xs[i] * params_.q[i * n + k] * xs[k];
     rec.utility = xqx + w_sum;
     running_cost_ += discount_ * rec.utility;
     discount_ *= params_.gamma;

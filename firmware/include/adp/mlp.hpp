@@ -15,18 +15,17 @@ struct Dense {
   static constexpr int out = Out;
   using activation = Act;
 
-  float w[Out][In];  // row-major: w[o][i] multiplies input i into output o
+  float w[Out * In];  // row-major: w[o * In + i] multiplies input i into output o
   float b[Out];
 
   void forward(const float* x, float* y) const noexcept {
     for (int o = 0; o < Out; ++o) {
       float s = b[o];
-      for (int i = 0; i < In; ++i) s += w[o][i] * x[i];
+      for (int i = 0; i < In; ++i) s += w[o * In + i] * x[i];
       y[o] = Act::apply(s);
     }
   }
 
-  // Pre-activation only (used where the caller needs z, e.g. for Jacobians).
   static constexpr std::size_t weight_count = static_cast<std::size_t>(Out) * (In + 1);
 };
 

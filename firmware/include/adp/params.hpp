@@ -42,8 +42,8 @@ struct Params {
   float action_out_offset[m], action_out_scale[m];
   float command_min[m], command_max[m], command_neutral[m];
   float gamma;
-  float q[n][n];
-  float r[m][m];
+  float q[n * n];  // row-major
+  float r[m * m];  // row-major
   Action action;
   Critic critic;
   float critic_out_scale;
@@ -74,22 +74,22 @@ struct Params {
     arr(Section::CommandMax, command_max, m);
     arr(Section::CommandNeutral, command_neutral, m);
     f(Section::Gamma, 0, gamma);
-    arr(Section::Q, &q[0][0], n * n);
-    arr(Section::R, &r[0][0], m * m);
-    arr(Section::ActionW1, &action.layer.w[0][0], S::action_hidden * n);
+    arr(Section::Q, q, n * n);
+    arr(Section::R, r, m * m);
+    arr(Section::ActionW1, action.layer.w, S::action_hidden * n);
     arr(Section::ActionB1, action.layer.b, S::action_hidden);
-    arr(Section::ActionW2, &action.rest.layer.w[0][0], m * S::action_hidden);
+    arr(Section::ActionW2, action.rest.layer.w, m * S::action_hidden);
     arr(Section::ActionB2, action.rest.layer.b, m);
-    arr(Section::CriticW1, &critic.layer.w[0][0], S::critic_hidden * n);
+    arr(Section::CriticW1, critic.layer.w, S::critic_hidden * n);
     arr(Section::CriticB1, critic.layer.b, S::critic_hidden);
-    arr(Section::CriticW2, &critic.rest.layer.w[0][0], S::critic_hidden);
+    arr(Section::CriticW2, critic.rest.layer.w, S::critic_hidden);
     arr(Section::CriticB2, critic.rest.layer.b, 1);
     f(Section::CriticOutScale, 0, critic_out_scale);
     arr(Section::ModelInOffset, model_in_offset, n + m);
     arr(Section::ModelInScale, model_in_scale, n + m);
-    arr(Section::ModelW1, &model.layer.w[0][0], S::model_hidden * (n + m));
+    arr(Section::ModelW1, model.layer.w, S::model_hidden * (n + m));
     arr(Section::ModelB1, model.layer.b, S::model_hidden);
-    arr(Section::ModelW2, &model.rest.layer.w[0][0], n * S::model_hidden);
+    arr(Section::ModelW2, model.rest.layer.w, n * S::model_hidden);
     arr(Section::ModelB2, model.rest.layer.b, n);
     arr(Section::ModelOutOffset, model_out_offset, n);
     arr(Section::ModelOutScale, model_out_scale, n);
