@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "adp/sim/models.hpp"
+
 namespace adp::sim {
 
 using Vec = Eigen::VectorXd;
@@ -31,17 +33,11 @@ class Plant {
   Mat jacobian_x(const Vec& x, const Vec& u) const;
 };
 
-// One actuator channel's true dead-zone, u = Phi(v), from the parametric family
-//   Phi(v) = (s_r + a_r sin v + c_r cos v) (v - b_r)   for v >= b_r
-//          = 0                                         for b_l < v < b_r
-//          = (s_l + a_l sin v + c_l cos v) (v - b_l)   for v <= b_l
-// The paper's linear one is s = 1, a = c = 0, b = +-0.1; its nonlinear one is
+// One actuator channel's true dead-zone, u = Phi(v), from the parametric
+// family of models::DeadZoneParams (see there for the formula). The paper's
+// linear one is s = 1, a = c = 0, b = +-0.1; its nonlinear one is
 // s_r = 1, a_r = -0.3, b_r = 0.2, s_l = 0.8, c_l = -0.2, b_l = -0.2.
-struct DeadZone {
-  double b_l = -0.1, b_r = 0.1;
-  double s_l = 1.0, a_l = 0.0, c_l = 0.0;
-  double s_r = 1.0, a_r = 0.0, c_r = 0.0;
-
+struct DeadZone : models::DeadZoneParams<double> {
   double output(double v) const;      // Phi(v)
   double derivative(double v) const;  // dPhi/dv (0 inside the band)
   // Phi^{-1}(u) on [Phi(v_min), Phi(v_max)] by safeguarded Newton; u = 0 gives 0.

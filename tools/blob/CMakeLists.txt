@@ -1,0 +1,5 @@
+add_library(adp_blobio STATIC blob_io.cpp)
+target_include_directories(adp_blobio PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(adp_blobio PUBLIC adp_firmware)
+target_compile_options(adp_blobio PRIVATE -Wall -Wextra -Werror)
+target_link_libraries(adp_test_deps INTERFACE adp_blobio)

@@ -1,0 +1,52 @@
+// Host-side reading and writing of the firmware parameter blob, at runtime
+// shapes. The byte layout is the firmware's own (adp/blob_layout.hpp): the
+// writer emits sections in enum order, and tests read the result back with
+// the firmware reader.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "adp/blob_layout.hpp"
+#include "adp/params.hpp"
+
+namespace adp::blobio {
+
+using Sections = std::array<std::vector<float>, blob::kSectionCount>;
+
+inline std::vector<float>& at(Sections& s, blob::Section id) { return s[static_cast<std::size_t>(id)]; }
+inline const std::vector<float>& at(const Sections& s, blob::Section id) {
+  return s[static_cast<std::size_t>(id)];
+}
+
+// Throws std::invalid_argument naming the first section whose length is wrong.
+std::vector<std::uint8_t> write(const blob::Dims& dims, const Sections& sections);
+
+struct Decoded {
+  blob::Dims dims;
+  Sections sections;
+};
+
+// Parses header, length and CRC (not the semantic checks, which need the
+// compiled shape: use blob::load for those). Throws std::runtime_error with
+// the firmware's reason text.
+Decoded read(const std::vector<std::uint8_t>& bytes);
+
+std::vector<std::uint8_t> read_file(const std::string& path);
+// Writes to path + ".tmp" and renames, so a failure leaves no partial file.
+void write_file_atomic(const std::string& path, const std::vector<std::uint8_t>& bytes);
+
+// The sections of a compiled-shape parameter set (tests, header generation).
+template <class S>
+Sections sections_of(const Params<S>& p) {
+  Sections out;
+  Params<S> copy = p;
+  copy.for_each_float([&](blob::Section s, int, float& v) { at(out, s).push_back(v); });
+  return out;
+}
+
+const char* section_name(blob::Section s);
+
+}  // namespace adp::blobio
