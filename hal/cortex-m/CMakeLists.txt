@@ -1,0 +1,99 @@
+# Cortex-M backends: startup and vector table, fault reports, the SysTick
+# clock, semihosting I/O, and the two C runtimes (minimal, rdimon). The board
+# (memory map, linker script, interrupt count) comes from hal/${ADP_BOARD}/.
+#
+#   adp_hal_cortexm      static library: clock, semihosting, console, fault
+#                        report, runtime support. No libc calls, no heap.
+#   adp_image_minimal    what an image links to run without libc I/O
+#   adp_image_rdimon     what an image links to use newlib stdio and host files
+#   adp_add_target_image(<name> RUNTIME minimal|rdimon SOURCES ...
+#                        [HEAP_BYTES n] [STACK_BYTES n])
+#                        an <name>.elf executable with a map file and a
+#                        post-build size line.
+
+set(ADP_BOARD_DIR ${PROJECT_SOURCE_DIR}/hal/${ADP_BOARD})
+if(NOT EXISTS ${ADP_BOARD_DIR}/board.cmake)
+  message(FATAL_ERROR "ADP_BOARD=${ADP_BOARD}: no hal/${ADP_BOARD}/board.cmake")
+endif()
+include(${ADP_BOARD_DIR}/board.cmake)
+if(NOT ADP_BOARD_CPU STREQUAL ADP_TARGET)
+  message(FATAL_ERROR "board ${ADP_BOARD} has a ${ADP_BOARD_CPU}, the toolchain builds for ${ADP_TARGET}")
+endif()
+# The part's flags arrive through CMAKE_<LANG>_FLAGS_INIT; a -DCMAKE_CXX_FLAGS
+# on the command line replaces them and would silently build for the wrong
+# core or float ABI.
+foreach(lang C CXX ASM)
+  separate_arguments(cpu_flags UNIX_COMMAND "${ADP_CPU_FLAGS}")
+  foreach(flag IN LISTS cpu_flags)
+    string(FIND " ${CMAKE_${lang}_FLAGS} " " ${flag} " at)
+    if(at EQUAL -1)
+      message(FATAL_ERROR "CMAKE_${lang}_FLAGS lacks ${flag} of the ${ADP_TARGET} toolchain: "
+        "extra flags must keep the toolchain's (\"${ADP_CPU_FLAGS} ...\")")
+    endif()
+  endforeach()
+endforeach()
+message(STATUS "Target ${ADP_TARGET} on board ${ADP_BOARD} (QEMU machine ${ADP_QEMU_MACHINE})")
+
+add_library(adp_hal_cortexm STATIC
+  src/console.cpp
+  src/fault.cpp
+  src/runtime.cpp
+  src/semihosting.cpp
+  src/systick_clock.cpp
+)
+target_include_directories(adp_hal_cortexm PUBLIC include)
+target_link_libraries(adp_hal_cortexm PUBLIC adp_hal_interface PRIVATE adp_firmware_strict)
+target_compile_features(adp_hal_cortexm PUBLIC cxx_std_17)
+
+add_library(adp_cortexm_startup OBJECT src/startup.S)
+target_compile_definitions(adp_cortexm_startup PRIVATE ADP_IRQ_COUNT=${ADP_BOARD_IRQ_COUNT})
+
+add_library(adp_cortexm_entry_minimal OBJECT src/entry_minimal.cpp)
+add_library(adp_cortexm_entry_rdimon OBJECT src/entry_rdimon.cpp)
+foreach(entry adp_cortexm_entry_minimal adp_cortexm_entry_rdimon)
+  target_link_libraries(${entry} PRIVATE adp_hal_cortexm adp_firmware_strict)
+endforeach()
+
+set(ADP_CORTEXM_LINK_OPTIONS
+  -nostartfiles
+  -L${CMAKE_CURRENT_SOURCE_DIR}/ld
+  -T${ADP_BOARD_LINKER_SCRIPT}
+)
+set(ADP_CORTEXM_LINK_DEPENDS ${ADP_BOARD_LINKER_SCRIPT} ${CMAKE_CURRENT_SOURCE_DIR}/ld/adp_cortex_m_sections.ld)
+
+add_library(adp_image_minimal INTERFACE)
+target_sources(adp_image_minimal INTERFACE
+  $<TARGET_OBJECTS:adp_cortexm_startup> $<TARGET_OBJECTS:adp_cortexm_entry_minimal>)
+target_link_libraries(adp_image_minimal INTERFACE adp_hal_cortexm)
+# newlib-nano for memcpy/memset and libgcc; no syscalls library, so a stray
+# malloc or printf fails to link.
+target_link_options(adp_image_minimal INTERFACE ${ADP_CORTEXM_LINK_OPTIONS} --specs=nano.specs)
+
+add_library(adp_image_rdimon INTERFACE)
+target_sources(adp_image_rdimon INTERFACE
+  $<TARGET_OBJECTS:adp_cortexm_startup> $<TARGET_OBJECTS:adp_cortexm_entry_rdimon>)
+target_link_libraries(adp_image_rdimon INTERFACE adp_hal_cortexm)
+target_link_options(adp_image_rdimon INTERFACE ${ADP_CORTEXM_LINK_OPTIONS} --specs=rdimon.specs)
+
+function(adp_add_target_image name)
+  cmake_parse_arguments(PARSE_ARGV 1 IMG "" "RUNTIME;HEAP_BYTES;STACK_BYTES" "SOURCES")
+  if(NOT IMG_RUNTIME MATCHES "^(minimal|rdimon)$")
+    message(FATAL_ERROR "adp_add_target_image(${name}): RUNTIME must be minimal or rdimon")
+  endif()
+  if(IMG_RUNTIME STREQUAL "minimal" AND IMG_HEAP_BYTES)
+    message(FATAL_ERROR "adp_add_target_image(${name}): a minimal image has no heap")
+  endif()
+  add_executable(${name} ${IMG_SOURCES})
+  set_target_properties(${name} PROPERTIES SUFFIX ".elf" LINK_DEPENDS "${ADP_CORTEXM_LINK_DEPENDS}")
+  target_link_libraries(${name} PRIVATE adp_image_${IMG_RUNTIME})
+  target_link_options(${name} PRIVATE "-Wl,-Map=$<TARGET_FILE_DIR:${name}>/${name}.map" -Wl,--print-memory-usage)
+  if(IMG_HEAP_BYTES)
+    target_link_options(${name} PRIVATE "-Wl,--defsym=__adp_heap_size=${IMG_HEAP_BYTES}")
+  endif()
+  if(IMG_STACK_BYTES)
+    target_link_options(${name} PRIVATE "-Wl,--defsym=__adp_stack_size=${IMG_STACK_BYTES}")
+  endif()
+  if(ADP_SIZE_TOOL)
+    add_custom_command(TARGET ${name} POST_BUILD COMMAND ${ADP_SIZE_TOOL} $<TARGET_FILE:${name}> VERBATIM)
+  endif()
+endfunction()

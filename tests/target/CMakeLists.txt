@@ -1,0 +1,118 @@
+# Target images and their QEMU tests (cross builds only).
+#
+#   target_selftest   minimal runtime (no libc I/O, no heap): the firmware's
+#                     checks on the target FPU; one CTest per group, `unit`
+#   target_faults     minimal runtime: the default handlers report a fault
+#                     and exit non-zero; `unit`
+#   pil_loop          rdimon runtime: the controller in closed loop with the
+#                     simulated plant, blob read from a host file; `pil`
+#
+# Every image runs as
+#   qemu-system-arm -M <machine> -nographic -monitor none
+#     -icount shift=0,sleep=off
+#     -semihosting-config enable=on,target=native,arg=<image>,arg=<a1>,...
+#     -kernel <image>.elf
+# -icount makes SysTick count executed instructions (one count per 40 at the
+# MPS2's 25 MHz), so every run is deterministic; sleep=off lets WFI skip idle
+# time. The semihosting `arg=` values become argv (QEMU joins them with
+# spaces, so an argument cannot contain one; a comma is written ",,").
+
+set(ADP_HOST_BUILD_DIR "${PROJECT_SOURCE_DIR}/build/host" CACHE PATH "Host build folder whose tools/adp the PIL test runs")
+find_program(ADP_QEMU qemu-system-arm)
+find_program(ADP_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT ADP_PYTHON3)
+  find_program(ADP_PYTHON3 python3)
+endif()
+
+set(ADP_QEMU_ARGS -M ${ADP_QEMU_MACHINE} -nographic -monitor none -icount shift=0,sleep=off)
+
+# adp_qemu_test(<test> <image target> LABELS ... [ARGS ...]
+#               [EXIT_CODE n [OUTPUT regex]] [TIMEOUT s])
+# Without EXIT_CODE the test passes on exit code 0.
+function(adp_qemu_test test image)
+  cmake_parse_arguments(PARSE_ARGV 2 T "" "EXIT_CODE;OUTPUT;TIMEOUT" "LABELS;ARGS")
+  set(semihosting "enable=on,target=native,arg=${image}")
+  foreach(a IN LISTS T_ARGS)
+    string(REPLACE "," ",," a "${a}")
+    string(APPEND semihosting ",arg=${a}")
+  endforeach()
+  set(qemu ${ADP_QEMU} ${ADP_QEMU_ARGS} -semihosting-config ${semihosting} -kernel $<TARGET_FILE:${image}>)
+  if(NOT ADP_QEMU)
+    add_test(NAME ${test} COMMAND ${CMAKE_COMMAND} -E false)
+    message(WARNING "qemu-system-arm not found (apt-get install qemu-system-arm): ${test} will fail")
+  elseif(DEFINED T_EXIT_CODE)
+    set(expect -DEXPECT_CODE=${T_EXIT_CODE})
+    if(DEFINED T_OUTPUT)
+      list(APPEND expect "-DEXPECT_OUTPUT=${T_OUTPUT}")
+    endif()
+    add_test(NAME ${test} COMMAND ${CMAKE_COMMAND} ${expect} -P ${CMAKE_CURRENT_SOURCE_DIR}/run_expect.cmake -- ${qemu})
+  else()
+    add_test(NAME ${test} COMMAND ${qemu})
+  endif()
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 60)
+  endif()
+  set_tests_properties(${test} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT})
+endfunction()
+
+# Target images are built with the firmware's strict warnings.
+adp_add_target_image(target_selftest RUNTIME minimal SOURCES selftest.cpp)
+target_link_libraries(target_selftest PRIVATE adp_firmware adp_firmware_strict)
+
+adp_add_target_image(target_faults RUNTIME minimal SOURCES faults.cpp)
+target_link_libraries(target_faults PRIVATE adp_firmware_strict)
+
+adp_add_target_image(pil_loop RUNTIME rdimon HEAP_BYTES 0x10000 SOURCES pil_loop.cpp)
+target_include_directories(pil_loop PRIVATE ${PROJECT_SOURCE_DIR}/sim/include)
+target_link_libraries(pil_loop PRIVATE adp_firmware)
+target_compile_options(pil_loop PRIVATE -Wall -Wextra -Werror)
+
+foreach(group blob limits fast_tanh clock)
+  adp_qemu_test(target_selftest_${group} target_selftest LABELS unit ARGS ${group})
+endforeach()
+
+# Exit code 128 + exception number, after a one-line report.
+adp_qemu_test(target_fault_hardfault target_faults LABELS unit ARGS hardfault
+  EXIT_CODE 131 OUTPUT "fault: HardFault \\(exception 3\\)")
+adp_qemu_test(target_fault_divide target_faults LABELS unit ARGS divide
+  EXIT_CODE 134 OUTPUT "fault: UsageFault \\(exception 6\\)")
+adp_qemu_test(target_fault_busfault target_faults LABELS unit ARGS busfault
+  EXIT_CODE 133 OUTPUT "fault: BusFault \\(exception 5\\).*bfar=0x30000000")
+adp_qemu_test(target_fault_stack_overflow target_faults LABELS unit ARGS overflow
+  EXIT_CODE 132 OUTPUT "fault: MemManage \\(exception 4\\): thread stack overflow")
+adp_qemu_test(target_exit_code target_faults LABELS unit ARGS exit7 EXIT_CODE 7)
+
+# The firmware and HAL libraries reference no heap, exceptions, double or
+# libm; and the script does catch each kind of reference in a library that
+# has them.
+add_test(NAME target_symbol_checks COMMAND ${PROJECT_SOURCE_DIR}/tools/target-checks ${PROJECT_BINARY_DIR})
+add_library(target_checks_probe STATIC checks_probe.cpp)
+# Double arithmetic is a library call (__aeabi_ddiv) on a single-precision
+# FPU and an instruction (vdiv.f64) on a double-precision one.
+if(ADP_CPU_FLAGS MATCHES "fpv5-d16|fp-armv8")
+  set(caught "FORBIDDEN: _Znwj.*FORBIDDEN: expf.*FORBIDDEN: malloc.*FORBIDDEN: tanhf.*"
+             "FORBIDDEN: double-precision instruction vdiv.f64")
+else()
+  set(caught "FORBIDDEN: _Znwj.*FORBIDDEN: __aeabi_ddiv.*FORBIDDEN: expf.*FORBIDDEN: malloc.*"
+             "FORBIDDEN: tanhf")
+endif()
+string(CONCAT caught ${caught})
+add_test(NAME target_symbol_checks_catch
+  COMMAND ${CMAKE_COMMAND} -DEXPECT_CODE=1
+    "-DEXPECT_OUTPUT=${caught}"
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/run_expect.cmake --
+    ${PROJECT_SOURCE_DIR}/tools/target-checks --lib $<TARGET_FILE:target_checks_probe>)
+set_tests_properties(target_symbol_checks target_symbol_checks_catch PROPERTIES LABELS unit)
+
+# PIL against SIL: needs the host CLI (build/host/tools/adp).
+if(ADP_PYTHON3)
+  add_test(NAME target_pil_vs_sil
+    COMMAND ${ADP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/pil_vs_sil.py
+      --source-dir ${PROJECT_SOURCE_DIR}
+      --host-build-dir ${ADP_HOST_BUILD_DIR}
+      --scratch ${CMAKE_CURRENT_BINARY_DIR}/pil_vs_sil
+      --qemu ${ADP_QEMU}
+      --machine ${ADP_QEMU_MACHINE}
+      --image $<TARGET_FILE:pil_loop>)
+  set_tests_properties(target_pil_vs_sil PROPERTIES LABELS pil TIMEOUT 600)
+endif()

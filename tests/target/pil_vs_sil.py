@@ -1,0 +1,185 @@
+#!/usr/bin/python3
+"""PIL against SIL: the same blob, plant, dead-zone and initial state, run
+once on the host (adp sil) and once on the target under QEMU (pil_loop);
+every x, v and u of the two trajectories must agree to a tolerance.
+
+Steps, all inside a scratch folder of the build tree:
+  1. adp run --config <config> --out <scratch>/<name>       -> params.bin
+  2. adp sil --config <config> --params .../params.bin --x0 .. --steps ..
+             --csv <scratch>/sil.csv --json <scratch>/sil.json
+  3. plant and dead-zone from sil.json, then pil_loop under QEMU
+  4. compare the two CSV files row by row.
+
+Standard library only. Exit code 0 on agreement, 1 otherwise.
+"""
+
+import argparse
+import csv
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+
+DEAD_ZONE_KEYS = ("b_l", "b_r", "s_l", "a_l", "c_l", "s_r", "a_r", "c_r")
+
+
+class Failure(Exception):
+    pass
+
+
+def run(cmd, cwd, timeout, what):
+    print("$ " + " ".join(cmd), flush=True)
+    try:
+        proc = subprocess.run(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              timeout=timeout, check=False)
+    except subprocess.TimeoutExpired:
+        raise Failure(f"{what} did not finish within {timeout} s")
+    err = proc.stderr.decode(errors="replace")
+    if err:
+        sys.stdout.write(err if err.endswith("\n") else err + "\n")
+    if proc.returncode != 0:
+        raise Failure(f"{what} exited with code {proc.returncode}")
+    return proc.stdout.decode(errors="replace")
+
+
+def read_trajectory(path_or_text, n, m, what, is_text=False):
+    """Rows of (k, [x...], [v...], [u...]) from a k,x..,v..,u.. CSV."""
+    lines = path_or_text.splitlines() if is_text else open(path_or_text, newline="").read().splitlines()
+    reader = csv.reader(lines)
+    try:
+        header = next(reader)
+    except StopIteration:
+        raise Failure(f"{what}: empty trajectory")
+    header = [h.strip() for h in header]
+    width = 1 + n + 2 * m
+    if len(header) != width or header[0] != "k" or header[1:1 + n] != [f"x{i + 1}" for i in range(n)]:
+        raise Failure(f"{what}: header {','.join(header)} is not k,x1..x{n}, {m} v and {m} u columns")
+    rows = []
+    for lineno, fields in enumerate(reader, start=2):
+        if not fields:
+            continue
+        if len(fields) != width:
+            raise Failure(f"{what}: line {lineno} has {len(fields)} fields, want {width}")
+        try:
+            values = [float(f) for f in fields]
+        except ValueError:
+            raise Failure(f"{what}: line {lineno} is not numeric: {','.join(fields)}")
+        rows.append((int(values[0]), values[1:1 + n], values[1 + n:1 + n + m], values[1 + n + m:]))
+    return header, rows
+
+
+def qemu_arg(text):
+    # -semihosting-config is a QEMU option list: a comma inside a value is ",,".
+    if any(c.isspace() for c in text):
+        raise Failure(f"argument '{text}' contains white space, which semihosting argv cannot carry")
+    return text.replace(",", ",,")
+
+
+def number(x):
+    return repr(float(x))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--source-dir", required=True)
+    ap.add_argument("--host-build-dir", required=True)
+    ap.add_argument("--scratch", required=True)
+    ap.add_argument("--qemu", required=True)
+    ap.add_argument("--machine", required=True)
+    ap.add_argument("--image", required=True)
+    ap.add_argument("--config", default="configs/example1.toml", help="relative to the source dir")
+    ap.add_argument("--x0", default="1,-1")
+    ap.add_argument("--steps", type=int, default=200)
+    ap.add_argument("--tolerance", type=float, default=1e-4)
+    ap.add_argument("--timeout", type=int, default=300, help="seconds per command")
+    a = ap.parse_args()
+
+    adp = os.path.join(a.host_build_dir, "tools", "adp")
+    if not (os.path.isfile(adp) and os.access(adp, os.X_OK)):
+        raise Failure(f"host CLI not found at {adp}; build it first with "
+                      "`cmake --preset host && cmake --build --preset host`")
+    if not a.qemu or not shutil.which(a.qemu):
+        raise Failure("qemu-system-arm not found (apt-get install qemu-system-arm)")
+    config = os.path.join(a.source_dir, a.config)
+    name = os.path.splitext(os.path.basename(config))[0]
+    n, m = 2, 1  # the shape pil_loop is built for (adp::PaperShape)
+
+    scratch = os.path.abspath(a.scratch)
+    shutil.rmtree(scratch, ignore_errors=True)
+    os.makedirs(scratch)
+    out_dir = os.path.join(scratch, name)
+    params = os.path.join(out_dir, "params.bin")
+    sil_csv = os.path.join(scratch, "sil.csv")
+    sil_json = os.path.join(scratch, "sil.json")
+
+    run([adp, "run", "--config", config, "--out", out_dir], scratch, a.timeout, "adp run")
+    if not os.path.isfile(params):
+        raise Failure(f"adp run left no {params}")
+    run([adp, "sil", "--config", config, "--params", params, "--x0", a.x0, "--steps", str(a.steps),
+         "--csv", sil_csv, "--json", sil_json], scratch, a.timeout, "adp sil")
+
+    with open(sil_json) as f:
+        summary = json.load(f)
+    for key in ("plant", "dead_zone"):
+        if key not in summary:
+            raise Failure(f"{sil_json} has no '{key}'")
+    plant = summary["plant"]
+    zones = summary["dead_zone"]
+    if not isinstance(zones, list) or len(zones) != m:
+        raise Failure(f"{sil_json}: dead_zone must list {m} channel(s), got {zones!r}")
+    missing = [k for k in DEAD_ZONE_KEYS if k not in zones[0]]
+    if missing:
+        raise Failure(f"{sil_json}: dead_zone[0] lacks {', '.join(missing)}")
+    dead_zone = ",".join(number(zones[0][k]) for k in DEAD_ZONE_KEYS)
+    x0 = ",".join(number(v) for v in a.x0.split(","))
+
+    # QEMU runs in the scratch folder: the blob path is relative to it.
+    image_name = os.path.splitext(os.path.basename(a.image))[0]
+    pil_args = [image_name, os.path.relpath(params, scratch), plant, dead_zone, x0, str(a.steps)]
+    semihosting = "enable=on,target=native," + ",".join("arg=" + qemu_arg(s) for s in pil_args)
+    qemu = [a.qemu, "-M", a.machine, "-nographic", "-monitor", "none", "-icount", "shift=0,sleep=off",
+            "-semihosting-config", semihosting, "-kernel", os.path.abspath(a.image)]
+    pil_text = run(qemu, scratch, a.timeout, "pil_loop under QEMU")
+    with open(os.path.join(scratch, "pil.csv"), "w") as f:
+        f.write(pil_text)
+
+    sil_header, sil = read_trajectory(sil_csv, n, m, "sil.csv")
+    _, pil = read_trajectory(pil_text, n, m, "pil_loop output", is_text=True)
+    if len(sil) != a.steps:
+        raise Failure(f"sil.csv has {len(sil)} rows, want {a.steps} (k = 0 .. {a.steps - 1})")
+    if len(pil) != len(sil):
+        raise Failure(f"pil_loop printed {len(pil)} rows, sil.csv has {len(sil)}")
+
+    labels = sil_header[1:]
+    worst = [0.0] * len(labels)
+    worst_k = [0] * len(labels)
+    first_bad = None
+    for (ks, xs, vs, us), (kp, xp, vp, up) in zip(sil, pil):
+        if ks != kp:
+            raise Failure(f"row order differs: sil k={ks}, pil k={kp}")
+        for c, (s, p) in enumerate(zip(xs + vs + us, xp + vp + up)):
+            d = abs(s - p) if math.isfinite(s) and math.isfinite(p) else (0.0 if s == p else math.inf)
+            if d > worst[c]:
+                worst[c], worst_k[c] = d, ks
+            if d > a.tolerance and first_bad is None:
+                first_bad = (ks, labels[c], s, p)
+
+    print(f"compared {len(sil)} rows of {','.join(sil_header)} (plant {plant}, dead-zone {dead_zone})")
+    for label, d, k in zip(labels, worst, worst_k):
+        print(f"  max |sil - pil| {label:>3}: {d:.3e} (k = {k})")
+    print(f"  max over all: {max(worst):.3e}, tolerance {a.tolerance:g}")
+    if first_bad is not None:
+        k, label, s, p = first_bad
+        raise Failure(f"trajectories differ first at k = {k}, {label}: sil {s!r}, pil {p!r}")
+    print("PIL and SIL agree")
+    return 0
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main())
+    except Failure as e:
+        print(f"pil_vs_sil: FAILED: {e}", file=sys.stderr)
+        sys.exit(1)
