@@ -1,0 +1,174 @@
+// labels: unit
+// The activation policies against double-precision std::tanh / std::exp:
+// max abs error on dense grids, exact and extreme points, oddness,
+// monotonicity and range of fast_tanh, and the logistic derived from it.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+
+#include "adp/activation.hpp"
+
+namespace {
+
+constexpr double kBudget = 5e-7;  // max abs error allowed for fast_tanh and Logistic
+constexpr int kGridPoints = 2'000'001;
+
+// i-th point of a uniform grid over [lo, hi], rounded once to float.
+float grid_point(double lo, double hi, int i) {
+  return static_cast<float>(lo + (hi - lo) * i / (kGridPoints - 1));
+}
+
+std::uint32_t bits(float f) {
+  std::uint32_t u;
+  std::memcpy(&u, &f, sizeof u);
+  return u;
+}
+
+double logistic_ref(double x) { return 1.0 / (1.0 + std::exp(-x)); }
+
+// Hides a constant from the optimiser, so every call below is evaluated at run
+// time: a call folded at compile time skips the a * b + c contraction a build
+// with FMA applies at run time, and the two may differ in the last bit.
+float at_run_time(float x) {
+  volatile float v = x;
+  return v;
+}
+
+float tanh_rt(float x) { return adp::fast_tanh(at_run_time(x)); }
+
+}  // namespace
+
+TEST_CASE("fast_tanh: max abs error, oddness, monotonicity and range on [-10, 10]") {
+  double max_err = 0.0;
+  float worst_x = 0.0f;
+  long descents = 0, odd_failures = 0, out_of_range = 0;
+  float prev = -1.0f;
+  for (int i = 0; i < kGridPoints; ++i) {
+    const float x = grid_point(-10.0, 10.0, i);
+    const float y = adp::fast_tanh(x);
+    const double err = std::fabs(static_cast<double>(y) - std::tanh(static_cast<double>(x)));
+    if (err > max_err) {
+      max_err = err;
+      worst_x = x;
+    }
+    descents += y < prev;
+    odd_failures += bits(adp::fast_tanh(-x)) != bits(-y);
+    out_of_range += !(std::fabs(y) <= 1.0f);
+    prev = y;
+  }
+  std::printf("fast_tanh: max abs error %.3e at x = %.7g over %d points on [-10, 10] (budget %.1e)\n",
+              max_err, static_cast<double>(worst_x), kGridPoints, kBudget);
+  INFO("max abs error " << max_err << " at x = " << worst_x);
+  CHECK(max_err <= kBudget);
+  CHECK(descents == 0);
+  CHECK(odd_failures == 0);
+  CHECK(out_of_range == 0);
+}
+
+TEST_CASE("fast_tanh: exact points") {
+  const float c = adp::tanh_fit::clamp;
+
+  SECTION("signed zeros keep their sign") {
+    CHECK(bits(tanh_rt(0.0f)) == bits(0.0f));
+    CHECK(bits(tanh_rt(-0.0f)) == bits(-0.0f));
+  }
+
+  SECTION("at the clamp and beyond it the result is the clamp's, within the budget of +-1") {
+    const float yc = tanh_rt(c);
+    CHECK(std::fabs(static_cast<double>(yc) - std::tanh(static_cast<double>(c))) <= kBudget);
+    CHECK(1.0 - static_cast<double>(yc) <= kBudget);
+    CHECK(yc <= 1.0f);
+    const float beyond[] = {std::nextafter(c, 20.0f), 10.0f, 87.5f, 1e30f,
+                            std::numeric_limits<float>::max(), std::numeric_limits<float>::infinity()};
+    for (float x : beyond) {
+      INFO("x = " << x);
+      CHECK(bits(tanh_rt(x)) == bits(yc));
+      CHECK(bits(tanh_rt(-x)) == bits(-yc));
+    }
+    CHECK(tanh_rt(std::nextafter(c, 0.0f)) <= yc);
+  }
+
+  SECTION("tiny arguments keep relative accuracy") {
+    const float tiny[] = {std::numeric_limits<float>::min(), 1e-30f, 1e-20f, 1e-10f, 1e-6f,
+                          1.0f / 4096.0f, 0.01f};
+    for (float x : tiny) {
+      for (float s : {x, -x}) {
+        const double ref = std::tanh(static_cast<double>(s));
+        INFO("x = " << s);
+        CHECK(std::fabs(static_cast<double>(tanh_rt(s)) - ref) <=
+              4.0 * static_cast<double>(std::numeric_limits<float>::epsilon()) * std::fabs(ref));
+      }
+    }
+    const float sub = std::numeric_limits<float>::denorm_min() * 1000.0f;  // subnormal
+    CHECK(std::fabs(static_cast<double>(tanh_rt(sub)) - sub) <=
+          static_cast<double>(std::numeric_limits<float>::denorm_min()));
+    CHECK(bits(tanh_rt(-sub)) == bits(-tanh_rt(sub)));
+  }
+
+  SECTION("a NaN argument gives a NaN") {
+    CHECK(std::isnan(tanh_rt(std::numeric_limits<float>::quiet_NaN())));
+    CHECK(std::isnan(tanh_rt(-std::numeric_limits<float>::quiet_NaN())));
+  }
+}
+
+TEST_CASE("fast_tanh: both sides of the split between quotient and complement") {
+  // The two evaluations meet at tanh_fit::split; on a 1e-6 grid around it
+  // (tanh rises by 4.7e-7 per step there) the result stays within the budget
+  // and nondecreasing, so the two forms agree at the seam.
+  const double s = adp::tanh_fit::split;
+  double max_err = 0.0;
+  long descents = 0;
+  float prev = -1.0f;
+  for (int i = 0; i <= 20'000; ++i) {
+    const float x = static_cast<float>(s - 0.01 + 1e-6 * i);
+    const float y = adp::fast_tanh(x);
+    max_err = std::fmax(max_err, std::fabs(static_cast<double>(y) - std::tanh(static_cast<double>(x))));
+    descents += y < prev;
+    prev = y;
+  }
+  INFO("max abs error near the split " << max_err);
+  CHECK(max_err <= kBudget);
+  CHECK(descents == 0);
+}
+
+TEST_CASE("act::Logistic: max abs error and monotonicity on [-20, 20]") {
+  double max_err = 0.0;
+  float worst_x = 0.0f;
+  long descents = 0, out_of_range = 0;
+  float prev = 0.0f;
+  for (int i = 0; i < kGridPoints; ++i) {
+    const float x = grid_point(-20.0, 20.0, i);
+    const float y = adp::act::Logistic::apply(x);
+    const double err = std::fabs(static_cast<double>(y) - logistic_ref(static_cast<double>(x)));
+    if (err > max_err) {
+      max_err = err;
+      worst_x = x;
+    }
+    descents += y < prev;
+    out_of_range += !(y >= 0.0f && y <= 1.0f);
+    prev = y;
+  }
+  std::printf("logistic: max abs error %.3e at x = %.7g over %d points on [-20, 20] (budget %.1e)\n",
+              max_err, static_cast<double>(worst_x), kGridPoints, kBudget);
+  INFO("max abs error " << max_err << " at x = " << worst_x);
+  CHECK(max_err <= kBudget);
+  CHECK(descents == 0);
+  CHECK(out_of_range == 0);
+  CHECK(adp::act::Logistic::apply(at_run_time(0.0f)) == 0.5f);
+}
+
+TEST_CASE("act::Identity and act::Tanh apply what they name") {
+  const float xs[] = {-0.0f, 0.0f, -3.25f, 1e-20f, 0.5f, 7.0f, 42.0f, std::numeric_limits<float>::infinity()};
+  for (float x : xs) {
+    INFO("x = " << x);
+    CHECK(bits(adp::act::Identity::apply(at_run_time(x))) == bits(x));
+    CHECK(bits(adp::act::Tanh::apply(at_run_time(x))) == bits(tanh_rt(x)));
+  }
+  static_assert(noexcept(adp::act::Identity::apply(0.0f)), "policies are noexcept");
+  static_assert(noexcept(adp::act::Tanh::apply(0.0f)), "policies are noexcept");
+  static_assert(noexcept(adp::act::Logistic::apply(0.0f)), "policies are noexcept");
+}
