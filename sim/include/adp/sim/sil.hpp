@@ -1,0 +1,244 @@
+// Software in the loop: the firmware Controller, unchanged, ticking against a
+// host HAL backend that holds the true plant (double precision) and the true
+// actuator dead-zones.
+//
+// Lockstep, per tick k:
+//   1. Controller::tick(): the backend's sensor hands over x_k cast to float,
+//      the controller writes the float command v_k, the backend applies the
+//      true dead-zone in double, u_k = Phi(v_k), and keeps the telemetry.
+//   2. the plant steps: x_{k+1} = f(x_k) + g(x_k) u_k.
+// The clock is a counter advanced by a fixed amount per reading, never the
+// wall clock, so a rerun is bit-identical.
+//
+// Fault injection: the backend calls an injector at the sensor, the
+// actuator and the clock. The default NoFaults does nothing and compiles
+// away; a campaign passes its own type with the same three members.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "adp/blob_layout.hpp"
+#include "adp/controller.hpp"
+#include "adp/hal/interfaces.hpp"
+#include "adp/sim/plant.hpp"
+#include "adp/telemetry.hpp"
+
+namespace adp::sim {
+
+// An injector has these members; k is the tick index (0 for the first tick).
+// They run inside noexcept HAL calls, so they must not throw.
+struct NoFaults {
+  // The n floats the controller is about to read (the true state, cast).
+  void sensor(std::uint32_t /*k*/, float* /*x*/) noexcept {}
+  // The m outputs u the plant is about to receive, given the m commands v.
+  void actuator(std::uint32_t /*k*/, const float* /*v*/, double* /*u*/) noexcept {}
+  // One clock reading, in counts, about to be returned by now().
+  void clock(std::uint32_t /*k*/, std::uint32_t& /*counts*/) noexcept {}
+};
+
+// What the world did at tick k: the true state, the command, the output.
+struct TrajectoryRow {
+  std::uint32_t k;
+  Vec x;  // true state x_k (double)
+  Vec v;  // command v_k written by the controller
+  Vec u;  // actuator output u_k the plant received
+};
+
+struct Trajectory {
+  int n = 0, m = 0;
+  std::vector<TrajectoryRow> rows;
+};
+
+struct SilSetup {
+  const Plant* plant = nullptr;      // the true plant
+  std::vector<DeadZone> dead_zones;  // the true actuator, one per input
+  // Per input: the command range on which the true dead-zone is monotone;
+  // W_true is the integral of its inverse there, and the blob's command
+  // limits must lie inside it.
+  std::vector<double> v_min, v_max;
+  const std::uint8_t* blob = nullptr;  // the parameter blob the controller boots from
+  std::size_t blob_size = 0;
+  Vec x0;
+  int steps = 0;
+  // The true cost sum_k gamma^k (x_k' Q x_k + W_true(u_k)); R must be
+  // diagonal (W is the sum of one integral per input).
+  double gamma = 1.0;
+  Mat Q, R;
+  std::uint32_t clock_counts_per_reading = 1;
+};
+
+template <int N, int M>
+struct SilResult {
+  Trajectory trajectory;  // one row per tick, k = 0 .. steps - 1
+  double discounted_cost = 0.0;
+  Vec final_state;  // x_steps
+  std::vector<Telemetry<N, M>> telemetry;
+};
+
+// Throws std::invalid_argument naming the first inconsistency of the setup
+// against a controller with n states and m inputs.
+void validate(const SilSetup& setup, int n, int m);
+
+// Throws std::invalid_argument if the blob's command limits [lo, hi] of
+// input j (0-based) leave the setup's monotone range of that input.
+void check_command_limits(const SilSetup& setup, int j, double lo, double hi);
+
+// x' Q x + sum_j W_true,j(u_j) with the setup's Q, R and dead-zones.
+double stage_cost(const SilSetup& setup, const Vec& x, const Vec& u);
+
+// "k,x1,...,xn,v,u" for one input, "k,x1,...,xn,v1,...,vm,u1,...,um" otherwise.
+std::string trajectory_csv_header(int n, int m);
+
+// Every number at full precision (%.17g). Written to path + ".tmp" and
+// renamed, so a failure leaves no partial file; throws std::runtime_error.
+void write_trajectory_csv(const std::string& path, const Trajectory& trajectory);
+
+template <int N, int M>
+void write_trajectory_csv(const std::string& path, const SilResult<N, M>& result) {
+  write_trajectory_csv(path, result.trajectory);
+}
+
+// The host HAL backend: clock, state sensor, actuator, telemetry sink and
+// parameter store of hal/include/adp/hal/interfaces.hpp.
+template <int N, int M, class Faults = NoFaults>
+class HostBackend {
+ public:
+  HostBackend(const Plant& plant, std::vector<DeadZone> dead_zones, const Vec& x0, hal::ParamView blob,
+              Faults& faults, std::uint32_t counts_per_reading = 1)
+      : plant_(plant), dead_zones_(std::move(dead_zones)), x_(x0), blob_(blob), faults_(faults),
+        counts_per_reading_(counts_per_reading) {
+    if (plant_.n() != N || plant_.m() != M)
+      throw std::invalid_argument("plant '" + plant_.name() + "' has " + std::to_string(plant_.n()) +
+                                  " states and " + std::to_string(plant_.m()) + " inputs, the backend " +
+                                  std::to_string(N) + " and " + std::to_string(M));
+    if (dead_zones_.size() != static_cast<std::size_t>(M))
+      throw std::invalid_argument("expected " + std::to_string(M) + " dead-zones, got " +
+                                  std::to_string(dead_zones_.size()));
+    if (x_.size() != N) throw std::invalid_argument("initial state has the wrong size");
+  }
+
+  // HAL members.
+  std::uint32_t now() noexcept {
+    std::uint32_t t = clock_;
+    clock_ += counts_per_reading_;
+    faults_.clock(tick_, t);
+    return t;
+  }
+
+  void read_state(float* x) noexcept {
+    for (int i = 0; i < N; ++i) x[i] = static_cast<float>(x_(i));
+    faults_.sensor(tick_, x);
+  }
+
+  void write_command(const float* v) noexcept {
+    for (int j = 0; j < M; ++j) {
+      v_[j] = v[j];
+      u_[j] = dead_zones_[static_cast<std::size_t>(j)].output(static_cast<double>(v[j]));
+    }
+    faults_.actuator(tick_, v, u_);
+  }
+
+  // Within the reserved capacity a record is always kept; beyond it records
+  // are counted as dropped (the sink never allocates inside a tick).
+  void record(const Telemetry<N, M>& t) noexcept {
+    if (records_.size() < records_.capacity()) records_.push_back(t);
+    else ++dropped_;
+  }
+
+  hal::ParamView params() noexcept { return blob_; }
+
+  // Simulation side.
+  void reserve_records(std::size_t count) { records_.reserve(count); }
+
+  // x_{k+1} = f(x_k) + g(x_k) u_k with the output of the last command.
+  void advance() {
+    Vec u(M);
+    for (int j = 0; j < M; ++j) u(j) = u_[j];
+    x_ = plant_.step(x_, u);
+    ++tick_;
+  }
+
+  const Vec& state() const noexcept { return x_; }
+  const float* command() const noexcept { return v_; }
+  const double* output() const noexcept { return u_; }
+  std::uint32_t tick() const noexcept { return tick_; }
+  std::uint32_t clock_counts() const noexcept { return clock_; }
+  std::size_t dropped_records() const noexcept { return dropped_; }
+  std::vector<Telemetry<N, M>>& records() noexcept { return records_; }
+
+ private:
+  const Plant& plant_;
+  std::vector<DeadZone> dead_zones_;
+  Vec x_;
+  hal::ParamView blob_;
+  Faults& faults_;
+  std::uint32_t counts_per_reading_;
+  std::uint32_t clock_ = 0;
+  std::uint32_t tick_ = 0;
+  float v_[M] = {};
+  double u_[M] = {};
+  std::vector<Telemetry<N, M>> records_;
+  std::size_t dropped_ = 0;
+};
+
+// Boots Controller<S, HostBackend> from setup.blob and runs setup.steps
+// lockstep ticks. Throws std::invalid_argument for an inconsistent setup,
+// std::runtime_error if the controller refuses the blob (with the firmware's
+// reason) or W_true cannot be evaluated for an output (e.g. one an injector
+// pushed outside the monotone range).
+template <class S, class Faults>
+SilResult<S::n, S::m> run_sil(const SilSetup& setup, Faults& faults) {
+  constexpr int n = S::n, m = S::m;
+  validate(setup, n, m);
+  using Backend = HostBackend<n, m, Faults>;
+  Backend world(*setup.plant, setup.dead_zones, setup.x0, hal::ParamView{setup.blob, setup.blob_size}, faults,
+                setup.clock_counts_per_reading);
+  world.reserve_records(static_cast<std::size_t>(setup.steps));
+  Controller<S, Backend> controller(world);
+  const hal::ParamView store = world.params();
+  const blob::Status status = controller.init(store.data, store.size);
+  if (status != blob::Status::Ok)
+    throw std::runtime_error(std::string("controller refused the parameter blob: ") + blob::status_name(status));
+  for (int j = 0; j < m; ++j)
+    check_command_limits(setup, j, controller.params().command_min[j], controller.params().command_max[j]);
+
+  SilResult<n, m> result;
+  result.trajectory.n = n;
+  result.trajectory.m = m;
+  result.trajectory.rows.reserve(static_cast<std::size_t>(setup.steps));
+  double discount = 1.0;
+  for (int k = 0; k < setup.steps; ++k) {
+    controller.tick();
+    TrajectoryRow row{static_cast<std::uint32_t>(k), world.state(), Vec(m), Vec(m)};
+    for (int j = 0; j < m; ++j) {
+      row.v(j) = static_cast<double>(world.command()[j]);
+      row.u(j) = world.output()[j];
+    }
+    double cost = 0.0;
+    try {
+      cost = stage_cost(setup, row.x, row.u);
+    } catch (const std::domain_error& e) {
+      throw std::runtime_error("tick " + std::to_string(k) + ": " + e.what());
+    }
+    result.discounted_cost += discount * cost;
+    discount *= setup.gamma;
+    result.trajectory.rows.push_back(std::move(row));
+    world.advance();
+  }
+  result.final_state = world.state();
+  result.telemetry = std::move(world.records());
+  return result;
+}
+
+template <class S>
+SilResult<S::n, S::m> run_sil(const SilSetup& setup) {
+  NoFaults none;
+  return run_sil<S>(setup, none);
+}
+
+}  // namespace adp::sim

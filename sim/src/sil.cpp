@@ -1,0 +1,126 @@
+// The non-template parts of the SIL loop: setup validation, the true stage
+// cost and the trajectory CSV.
+#include "adp/sim/sil.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+namespace adp::sim {
+
+namespace {
+
+std::string num(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", x);
+  return buf;
+}
+
+std::string input_name(std::size_t j) { return "input " + std::to_string(j + 1); }
+
+}  // namespace
+
+void validate(const SilSetup& s, int n, int m) {
+  const auto mm = static_cast<std::size_t>(m);
+  if (s.plant == nullptr) throw std::invalid_argument("SIL setup has no plant");
+  if (s.plant->n() != n || s.plant->m() != m)
+    throw std::invalid_argument("plant '" + s.plant->name() + "' has " + std::to_string(s.plant->n()) +
+                                " states and " + std::to_string(s.plant->m()) + " inputs, the controller " +
+                                std::to_string(n) + " and " + std::to_string(m));
+  if (s.dead_zones.size() != mm || s.v_min.size() != mm || s.v_max.size() != mm)
+    throw std::invalid_argument("SIL setup needs one dead-zone and one command range per input (" +
+                                std::to_string(m) + ")");
+  if (s.blob == nullptr || s.blob_size == 0) throw std::invalid_argument("SIL setup has no parameter blob");
+  if (s.x0.size() != n) throw std::invalid_argument("initial state has " + std::to_string(s.x0.size()) +
+                                                    " entries, expected " + std::to_string(n));
+  if (!s.x0.allFinite()) throw std::invalid_argument("initial state is not finite");
+  if (s.steps < 0) throw std::invalid_argument("SIL steps must not be negative");
+  if (!(s.gamma > 0.0 && s.gamma <= 1.0)) throw std::invalid_argument("gamma must lie in (0, 1]");
+  if (s.Q.rows() != n || s.Q.cols() != n || !s.Q.allFinite())
+    throw std::invalid_argument("Q must be a finite " + std::to_string(n) + " x " + std::to_string(n) + " matrix");
+  if (s.R.rows() != m || s.R.cols() != m || !s.R.allFinite())
+    throw std::invalid_argument("R must be a finite " + std::to_string(m) + " x " + std::to_string(m) + " matrix");
+  for (int a = 0; a < m; ++a)
+    for (int b = 0; b < m; ++b)
+      if (a != b && s.R(a, b) != 0.0)
+        throw std::invalid_argument("R must be diagonal: W_true is one integral per input");
+  for (std::size_t j = 0; j < mm; ++j) {
+    if (!(s.R(static_cast<int>(j), static_cast<int>(j)) > 0.0))
+      throw std::invalid_argument("R must be positive on the diagonal");
+    const DeadZone& d = s.dead_zones[j];
+    if (!(s.v_min[j] <= d.b_l && d.b_r <= s.v_max[j]))
+      throw std::invalid_argument(input_name(j) + ": command range [" + num(s.v_min[j]) + ", " + num(s.v_max[j]) +
+                                  "] does not contain the dead band [" + num(d.b_l) + ", " + num(d.b_r) + "]");
+    if (!d.monotone_on(s.v_min[j], s.v_max[j]))
+      throw std::invalid_argument(input_name(j) + ": the true dead-zone is not monotone on [" + num(s.v_min[j]) +
+                                  ", " + num(s.v_max[j]) + "]");
+  }
+}
+
+void check_command_limits(const SilSetup& s, int j, double lo, double hi) {
+  const auto jj = static_cast<std::size_t>(j);
+  if (lo < s.v_min[jj] || hi > s.v_max[jj])
+    throw std::invalid_argument(input_name(jj) + ": the blob's command limits [" + num(lo) + ", " + num(hi) +
+                                "] leave the true dead-zone's monotone range [" + num(s.v_min[jj]) + ", " +
+                                num(s.v_max[jj]) + "]");
+}
+
+double stage_cost(const SilSetup& s, const Vec& x, const Vec& u) {
+  double w = 0.0;
+  for (int j = 0; j < u.size(); ++j) {
+    const auto jj = static_cast<std::size_t>(j);
+    w += s.dead_zones[jj].utility(u(j), s.R(j, j), s.v_min[jj], s.v_max[jj]);
+  }
+  return x.dot(s.Q * x) + w;
+}
+
+std::string trajectory_csv_header(int n, int m) {
+  std::string h = "k";
+  for (int i = 1; i <= n; ++i) h += ",x" + std::to_string(i);
+  if (m == 1) return h + ",v,u";
+  for (int j = 1; j <= m; ++j) h += ",v" + std::to_string(j);
+  for (int j = 1; j <= m; ++j) h += ",u" + std::to_string(j);
+  return h;
+}
+
+void write_trajectory_csv(const std::string& path, const Trajectory& t) {
+  const std::string tmp = path + ".tmp";
+  struct Closer {
+    void operator()(std::FILE* f) const { std::fclose(f); }
+  };
+  std::unique_ptr<std::FILE, Closer> f(std::fopen(tmp.c_str(), "w"));
+  if (!f) throw std::runtime_error("cannot write '" + tmp + "': " + std::strerror(errno));
+  bool ok = std::fprintf(f.get(), "%s\n", trajectory_csv_header(t.n, t.m).c_str()) > 0;
+  for (const TrajectoryRow& r : t.rows) {
+    if (r.x.size() != t.n || r.v.size() != t.m || r.u.size() != t.m) {
+      f.reset();
+      std::remove(tmp.c_str());
+      throw std::invalid_argument("trajectory row " + std::to_string(r.k) + " does not match n = " +
+                                  std::to_string(t.n) + ", m = " + std::to_string(t.m));
+    }
+    ok = ok && std::fprintf(f.get(), "%u", static_cast<unsigned>(r.k)) > 0;
+    for (int i = 0; i < t.n; ++i) ok = ok && std::fprintf(f.get(), ",%.17g", r.x(i)) > 0;
+    for (int j = 0; j < t.m; ++j) ok = ok && std::fprintf(f.get(), ",%.17g", r.v(j)) > 0;
+    for (int j = 0; j < t.m; ++j) ok = ok && std::fprintf(f.get(), ",%.17g", r.u(j)) > 0;
+    ok = ok && std::fputc('\n', f.get()) != EOF;
+  }
+  ok = ok && std::fflush(f.get()) == 0;
+  const int err = errno;
+  std::FILE* raw = f.release();
+  ok = (std::fclose(raw) == 0) && ok;
+  if (!ok) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error("cannot write '" + tmp + "': " + std::strerror(err ? err : EIO));
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int e = errno;
+    std::remove(tmp.c_str());
+    throw std::runtime_error("cannot rename '" + tmp + "' to '" + path + "': " + std::strerror(e));
+  }
+}
+
+}  // namespace adp::sim
