@@ -1,0 +1,137 @@
+// The identified dead-zone of one input channel, its inverse table and the
+// nonquadratic utility W(u) = 2 R_jj int_0^u Phi^-1(s) ds of the paper.
+//
+// Structure of the identified dead-zone. Any dead-zone that is continuous
+// and differentiable on each side of its band can be written as
+//
+//   Phi(v) = g_r(v) (v - b_r)   for v >= b_r
+//          = 0                  for b_l < v < b_r
+//          = g_l(v) (v - b_l)   for v <= b_l
+//
+// with smooth side gains g_r, g_l (Hadamard's lemma). Identification
+// estimates b_l and b_r from the samples that bracket each band edge, then
+// fits one 1-12-1 network (tanh hidden, identity output) to the gain g(v) =
+// u / (v - b) of the samples outside the band, each weighted by (v - b)^2
+// so the fit minimises the squared error in u itself. The network never
+// has to reproduce the corners at the breakpoints: Phi_hat is exactly zero
+// in the band and exactly continuous at b_l and b_r. Inside the band (no
+// data) the network interpolates freely between the two gains.
+#pragma once
+
+#include <Eigen/Dense>
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "adp/trainer/mlp.hpp"
+#include "adp/trainer/optimise.hpp"
+
+namespace adp::trainer {
+
+// W(u) = 2 r int_0^u inverse(s) ds by the Riemann sum of the paper's eq (16)
+// with n_star equal sub-intervals of [0, u] (of [u, 0] for u < 0, the sum
+// then signed by du = u / n_star), inverse evaluated at each sub-interval's
+// midpoint, so it is never called at s = 0. For inverse twice
+// differentiable on the interval the error is at most
+// 2 |r| |u| (u / n_star)^2 / 24 * max |inverse''|.
+// Throws std::invalid_argument if n_star < 1 or u or r is not finite.
+double riemann_utility(const std::function<double(double)>& inverse, double u, double r, int n_star = 1000);
+
+class DeadZoneModel {
+ public:
+  // gain: a 1-h-1 network; its input is (v - v_offset) * v_scale and
+  // g(v) = g_offset + g_scale * gain(...). Throws std::invalid_argument
+  // unless command_min < b_l <= b_r < command_max and the scales are finite
+  // and non-zero.
+  DeadZoneModel(Mlp gain, double v_offset, double v_scale, double g_offset, double g_scale, double b_l, double b_r,
+                double command_min, double command_max);
+
+  double b_l() const noexcept { return b_l_; }
+  double b_r() const noexcept { return b_r_; }
+  double command_min() const noexcept { return v_min_; }
+  double command_max() const noexcept { return v_max_; }
+  // u_min = Phi_hat(command_min) < 0, u_max = Phi_hat(command_max) > 0.
+  double output_min() const noexcept { return u_min_; }
+  double output_max() const noexcept { return u_max_; }
+
+  const Mlp& gain_network() const noexcept { return gain_; }
+  double v_offset() const noexcept { return v_offset_; }
+  double v_scale() const noexcept { return v_scale_; }
+  double g_offset() const noexcept { return g_offset_; }
+  double g_scale() const noexcept { return g_scale_; }
+
+  double gain(double v) const;        // g_hat(v)
+  double output(double v) const;      // Phi_hat(v)
+  double derivative(double v) const;  // d Phi_hat / d v (0 inside the band)
+
+  // Phi_hat^{-1}(u): u is clamped to [output_min, output_max]; u = 0 gives
+  // the command 0 (inside the band, as the firmware table does); otherwise
+  // the root on the matching side, found by bisection safeguarding Newton
+  // steps, to a bracket of 1e-13 (relative). Throws on a NaN.
+  double inverse(double u) const;
+
+  // Throws std::runtime_error "dead-zone data is not monotone ..." unless
+  // d Phi_hat / d v > 0 at `grid` evenly spaced points of each side
+  // ([b_r, command_max] and [command_min, b_l]).
+  void check_monotone(int grid, int channel) const;
+
+ private:
+  double net(double z, double* slope) const;
+
+  Mlp gain_;
+  std::vector<double> w1_, b1_, w2_;
+  double b2_;
+  double v_offset_, v_scale_, g_offset_, g_scale_;
+  double b_l_, b_r_, v_min_, v_max_;
+  double u_min_ = 0, u_max_ = 0;
+};
+
+// The host form of one channel's firmware InverseTable<L>: node i of the
+// positive side is u = i * u_max / (L-1) (node 0: the command b_r), of the
+// negative side u = -i * (-u_min) / (L-1) (node 0: b_l); w_* hold W at the
+// same nodes, from riemann_utility.
+struct InverseTableData {
+  double u_min = 0, u_max = 0, r_diag = 0;
+  Eigen::VectorXd v_pos, v_neg, w_pos, w_neg;
+
+  int points() const noexcept { return static_cast<int>(v_pos.size()); }
+  // The firmware's lookup in double: clamp, pick the side's cell, linear
+  // interpolation of v; W by the exact in-cell integral of that line.
+  double command(double u) const;
+  double utility(double u) const;
+};
+
+// Throws std::invalid_argument if points < 2, n_star < 1 or r_diag <= 0.
+InverseTableData build_inverse_table(const DeadZoneModel& dz, double r_diag, int points = 65, int n_star = 1000);
+
+struct DeadZoneIdentifyOptions {
+  int hidden = 12;
+  double zero_tolerance = 0;  // |u| <= zero_tolerance counts as inside the band
+  int edge_samples = 24;      // samples nearest each band edge for the breakpoint fit
+  int min_side_samples = 50;  // fewer samples with u > 0 (or u < 0) is an error
+  int table_points = 65;
+  int n_star = 1000;
+  int monotone_grid = 2001;
+  std::uint64_t init_seed = 11;
+  LevenbergMarquardtOptions lm{};
+};
+
+struct DeadZoneIdentification {
+  DeadZoneModel model;
+  InverseTableData table;
+  FitReport fit;
+  // Each breakpoint lies in [lo, hi]: lo and hi are the nearest samples of
+  // the two kinds on either side of the band edge.
+  double b_l_bracket[2], b_r_bracket[2];
+  Eigen::Index band_samples, positive_samples, negative_samples;
+  double output_rms;  // RMS of Phi_hat(v) - u over every sample
+};
+
+// One channel from its command samples v and output samples u. Throws
+// std::invalid_argument on bad data or limits, std::runtime_error if the data
+// or the fitted network is not monotone.
+DeadZoneIdentification identify_dead_zone(const Eigen::VectorXd& v, const Eigen::VectorXd& u, double command_min,
+                                          double command_max, double r_diag,
+                                          const DeadZoneIdentifyOptions& opt = {}, int channel = 0);
+
+}  // namespace adp::trainer

@@ -1,0 +1,94 @@
+// Identification from an input/output log: per input channel the dead-zone
+// (breakpoints, gain network, inverse table with W nodes) and the plant's
+// model network, from data alone.
+//
+// Log layout: column k is one transition, x_k (X, n x N) under command v_k
+// (V, m x N) whose actuator output was u_k (U, m x N), giving x_{k+1}
+// (Xnext, n x N).
+#pragma once
+
+#include <Eigen/Dense>
+#include <cstdint>
+#include <vector>
+
+#include "adp/trainer/dead_zone.hpp"
+#include "adp/trainer/mlp.hpp"
+#include "adp/trainer/optimise.hpp"
+
+namespace adp::trainer {
+
+// The model network with its normalisation, in the blob's convention
+// (ModelInOffset/Scale, ModelOutOffset/Scale):
+//   z = ([x; u] - in_offset) .* in_scale,  x_next = x + out_offset + out_scale .* net(z)
+class ModelNet {
+ public:
+  // net: (n+m)-h-n. Throws std::invalid_argument on inconsistent sizes,
+  // non-finite entries or zero scales.
+  ModelNet(Mlp net, int m, Eigen::VectorXd in_offset, Eigen::VectorXd in_scale, Eigen::VectorXd out_offset,
+           Eigen::VectorXd out_scale);
+
+  int n() const noexcept { return n_; }
+  int m() const noexcept { return m_; }
+  const Mlp& network() const noexcept { return net_; }
+  const Eigen::VectorXd& in_offset() const noexcept { return in_offset_; }
+  const Eigen::VectorXd& in_scale() const noexcept { return in_scale_; }
+  const Eigen::VectorXd& out_offset() const noexcept { return out_offset_; }
+  const Eigen::VectorXd& out_scale() const noexcept { return out_scale_; }
+
+  Eigen::VectorXd predict(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const;       // x_next
+  Eigen::MatrixXd predict_batch(const Eigen::MatrixXd& X, const Eigen::MatrixXd& U) const;  // n x N
+  Eigen::MatrixXd jacobian_u(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const;     // d x_next / d u, n x m
+  Eigen::MatrixXd jacobian_x(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const;     // d x_next / d x, n x n
+
+ private:
+  Eigen::MatrixXd jacobian(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const;  // n x (n+m)
+
+  Mlp net_;
+  int n_, m_;
+  Eigen::VectorXd in_offset_, in_scale_, out_offset_, out_scale_;
+};
+
+struct ModelIdentifyOptions {
+  int hidden = 12;
+  double holdout_fraction = 0.2;  // share of the samples held out (shuffled split)
+  std::uint64_t split_seed = 7;
+  std::uint64_t init_seed = 13;
+  LevenbergMarquardtOptions lm{};
+};
+
+struct ModelIdentification {
+  ModelNet model;
+  FitReport fit;  // in normalised units
+  Eigen::Index train_samples, holdout_samples;
+  // Over the held-out samples, per state and over all states:
+  Eigen::VectorXd holdout_rms;    // RMS of x_next_hat - x_next
+  Eigen::VectorXd increment_rms;  // RMS of x_next - x
+  double holdout_rms_total, increment_rms_total;
+};
+
+// Throws std::invalid_argument on bad data (see identify) or options.
+ModelIdentification identify_model(const Eigen::MatrixXd& X, const Eigen::MatrixXd& U, const Eigen::MatrixXd& Xnext,
+                                   const ModelIdentifyOptions& opt = {});
+
+struct IdentifyOptions {
+  // Command limits per channel (m entries each); empty: the data's range.
+  // A limit may lie at most 2% of the data's range outside it.
+  Eigen::VectorXd command_min, command_max;
+  Eigen::VectorXd r_diag;  // R_jj per channel, for the W nodes; required, > 0
+  int min_samples = 100;
+  DeadZoneIdentifyOptions dead_zone{};
+  ModelIdentifyOptions model{};
+};
+
+struct Identification {
+  std::vector<DeadZoneIdentification> dead_zone;  // one per input channel
+  ModelIdentification model;
+};
+
+// Checks the log (consistent dimensions, at least min_samples columns, no
+// NaN or Inf: std::invalid_argument naming the matrix), then identifies every
+// dead-zone channel from (V, U) and the model from (X, U, Xnext).
+Identification identify(const Eigen::MatrixXd& X, const Eigen::MatrixXd& V, const Eigen::MatrixXd& U,
+                        const Eigen::MatrixXd& Xnext, const IdentifyOptions& opt);
+
+}  // namespace adp::trainer

@@ -1,0 +1,357 @@
+#include "adp/trainer/dead_zone.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+namespace adp::trainer {
+
+namespace {
+
+std::string num(double x) {
+  std::ostringstream s;
+  s.precision(6);
+  s << x;
+  return s.str();
+}
+
+std::string channel_name(int channel) { return "dead-zone channel " + std::to_string(channel); }
+
+// Root of the least-squares quadratic through the (v, u) points nearest a
+// band edge, taken near the edge sample v_edge; falls back to the line's
+// root when the quadratic has no real root close by. Returns NaN when even
+// the line has no usable slope.
+double extrapolate_to_zero(const std::vector<std::pair<double, double>>& pts, double v_edge) {
+  const Eigen::Index K = static_cast<Eigen::Index>(pts.size());
+  double span = 0;
+  for (const auto& p : pts) span = std::max(span, std::abs(p.first - v_edge));
+  if (!(span > 0)) return std::numeric_limits<double>::quiet_NaN();
+  auto solve = [&](int degree) {
+    Eigen::MatrixXd A(K, degree + 1);
+    Eigen::VectorXd y(K);
+    for (Eigen::Index k = 0; k < K; ++k) {
+      const double d = (pts[static_cast<std::size_t>(k)].first - v_edge) / span;
+      double pw = 1;
+      for (int c = 0; c <= degree; ++c, pw *= d) A(k, c) = pw;
+      y(k) = pts[static_cast<std::size_t>(k)].second;
+    }
+    return Eigen::VectorXd(A.colPivHouseholderQr().solve(y));
+  };
+  const Eigen::VectorXd line = solve(1);
+  if (!(std::abs(line(1)) > 0)) return std::numeric_limits<double>::quiet_NaN();
+  const double d_line = -line(0) / line(1);
+  double d = d_line;
+  if (K >= 6) {
+    // Newton on the quadratic from the line's root.
+    const Eigen::VectorXd q = solve(2);
+    double t = d_line;
+    bool ok = true;
+    for (int it = 0; it < 50; ++it) {
+      const double f = q(0) + t * (q(1) + t * q(2));
+      const double df = q(1) + 2 * t * q(2);
+      if (!(std::abs(df) > 0)) {
+        ok = false;
+        break;
+      }
+      const double dt = f / df;
+      t -= dt;
+      if (std::abs(dt) < 1e-15) break;
+    }
+    if (ok && std::isfinite(t) && std::abs(t - d_line) < 1.0) d = t;
+  }
+  return v_edge + d * span;
+}
+
+}  // namespace
+
+double riemann_utility(const std::function<double(double)>& inverse, double u, double r, int n_star) {
+  if (n_star < 1) throw std::invalid_argument("riemann_utility: n_star must be at least 1");
+  if (!std::isfinite(u) || !std::isfinite(r)) throw std::invalid_argument("riemann_utility: u and r must be finite");
+  if (u == 0) return 0;
+  const double du = u / n_star;
+  double sum = 0;
+  for (int l = 0; l < n_star; ++l) sum += inverse((l + 0.5) * du);
+  return 2.0 * r * sum * du;
+}
+
+DeadZoneModel::DeadZoneModel(Mlp gain, double v_offset, double v_scale, double g_offset, double g_scale, double b_l,
+                             double b_r, double command_min, double command_max)
+    : gain_(std::move(gain)),
+      v_offset_(v_offset),
+      v_scale_(v_scale),
+      g_offset_(g_offset),
+      g_scale_(g_scale),
+      b_l_(b_l),
+      b_r_(b_r),
+      v_min_(command_min),
+      v_max_(command_max) {
+  if (gain_.in() != 1 || gain_.out() != 1 || gain_.output_activation() != Activation::Identity)
+    throw std::invalid_argument("dead-zone gain network must be 1-h-1 with an identity output");
+  for (double x : {v_offset, v_scale, g_offset, g_scale, b_l, b_r, command_min, command_max})
+    if (!std::isfinite(x)) throw std::invalid_argument("dead-zone model: non-finite parameter");
+  if (v_scale == 0 || g_scale == 0) throw std::invalid_argument("dead-zone model: zero normalisation scale");
+  if (!(command_min < b_l && b_l <= b_r && b_r < command_max))
+    throw std::invalid_argument("dead-zone model: need command_min < b_l <= b_r < command_max, got " +
+                                num(command_min) + ", " + num(b_l) + ", " + num(b_r) + ", " + num(command_max));
+  const Eigen::VectorXd& p = gain_.params();
+  const int H = gain_.hidden();
+  w1_.assign(p.data() + gain_.w1_offset(), p.data() + gain_.w1_offset() + H);
+  b1_.assign(p.data() + gain_.b1_offset(), p.data() + gain_.b1_offset() + H);
+  w2_.assign(p.data() + gain_.w2_offset(), p.data() + gain_.w2_offset() + H);
+  b2_ = p(gain_.b2_offset());
+  u_min_ = output(v_min_);
+  u_max_ = output(v_max_);
+}
+
+double DeadZoneModel::net(double z, double* slope) const {
+  double s = b2_, ds = 0;
+  for (std::size_t h = 0; h < w1_.size(); ++h) {
+    const double t = std::tanh(w1_[h] * z + b1_[h]);
+    s += w2_[h] * t;
+    ds += w2_[h] * (1 - t * t) * w1_[h];
+  }
+  if (slope) *slope = ds;
+  return s;
+}
+
+double DeadZoneModel::gain(double v) const { return g_offset_ + g_scale_ * net((v - v_offset_) * v_scale_, nullptr); }
+
+double DeadZoneModel::output(double v) const {
+  if (v >= b_r_) return gain(v) * (v - b_r_);
+  if (v <= b_l_) return gain(v) * (v - b_l_);
+  return 0;
+}
+
+double DeadZoneModel::derivative(double v) const {
+  double b;
+  if (v >= b_r_)
+    b = b_r_;
+  else if (v <= b_l_)
+    b = b_l_;
+  else
+    return 0;
+  double slope;
+  const double g = g_offset_ + g_scale_ * net((v - v_offset_) * v_scale_, &slope);
+  return g + g_scale_ * v_scale_ * slope * (v - b);
+}
+
+double DeadZoneModel::inverse(double u) const {
+  if (std::isnan(u)) throw std::invalid_argument("dead-zone inverse of NaN");
+  u = std::clamp(u, u_min_, u_max_);
+  if (u == 0) return 0;
+  // Bracket [lo, hi] with Phi(lo) <= u <= Phi(hi) on the matching side:
+  // Phi(b_r) = Phi(b_l) = 0 exactly, Phi(command_max) = u_max, Phi(command_min) = u_min.
+  const bool pos = u > 0;
+  double lo = pos ? b_r_ : v_min_, hi = pos ? v_max_ : b_l_;
+  const double f_lo = (pos ? 0.0 : u_min_) - u, f_hi = (pos ? u_max_ : 0.0) - u;
+  if (f_lo >= 0) return lo;
+  if (f_hi <= 0) return hi;
+  const double b = pos ? b_r_ : b_l_;
+  double v = lo + (hi - lo) * (-f_lo) / (f_hi - f_lo);
+  for (int it = 0; it < 200; ++it) {
+    double slope;
+    const double g = g_offset_ + g_scale_ * net((v - v_offset_) * v_scale_, &slope);
+    const double f = g * (v - b) - u;
+    if (f == 0) return v;
+    if (f < 0)
+      lo = v;
+    else
+      hi = v;
+    const double d = g + g_scale_ * v_scale_ * slope * (v - b);
+    double next = d > 0 ? v - f / d : lo - 1;
+    // Bisect when Newton leaves the bracket.
+    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+    const double tol = 1e-13 * (1.0 + std::abs(v));
+    if (std::abs(next - v) <= tol || hi - lo <= tol) return next;
+    v = next;
+  }
+  return v;
+}
+
+void DeadZoneModel::check_monotone(int grid, int channel) const {
+  if (grid < 2) throw std::invalid_argument("dead-zone monotonicity grid needs at least 2 points");
+  auto side = [&](double a, double b, const char* name) {
+    for (int i = 0; i < grid; ++i) {
+      const double v = a + (b - a) * i / (grid - 1);
+      const double d = derivative(v);
+      if (!(d > 0))
+        throw std::runtime_error("dead-zone data is not monotone: the identified " + channel_name(channel) +
+                                 " has slope " + num(d) + " at v = " + num(v) + " on its " + name +
+                                 " side; keep the command limits inside the monotone range");
+    }
+  };
+  side(b_r_, v_max_, "positive");
+  side(v_min_, b_l_, "negative");
+}
+
+double InverseTableData::command(double u) const {
+  const int L = points();
+  if (L < 2) throw std::logic_error("inverse table is empty");
+  u = std::isnan(u) ? u_min : std::clamp(u, u_min, u_max);
+  if (u == 0) return 0;
+  const bool pos = u > 0;
+  const double step = pos ? u_max / (L - 1) : -u_min / (L - 1);
+  double a = std::min((pos ? u : -u) / step, static_cast<double>(L - 1));
+  const int i = std::min(static_cast<int>(a), L - 2);
+  const double t = a - i;
+  const Eigen::VectorXd& vt = pos ? v_pos : v_neg;
+  return vt(i) + t * (vt(i + 1) - vt(i));
+}
+
+double InverseTableData::utility(double u) const {
+  const int L = points();
+  if (L < 2) throw std::logic_error("inverse table is empty");
+  u = std::isnan(u) ? u_min : std::clamp(u, u_min, u_max);
+  if (u == 0) return 0;
+  const bool pos = u > 0;
+  const double step = pos ? u_max / (L - 1) : -u_min / (L - 1);
+  double a = std::min((pos ? u : -u) / step, static_cast<double>(L - 1));
+  const int i = std::min(static_cast<int>(a), L - 2);
+  const double t = a - i;
+  const Eigen::VectorXd& vt = pos ? v_pos : v_neg;
+  const Eigen::VectorXd& wt = pos ? w_pos : w_neg;
+  const double v0 = vt(i), dv = vt(i + 1) - vt(i);
+  const double sign = pos ? 1.0 : -1.0;
+  return wt(i) + sign * 2.0 * r_diag * step * (t * v0 + 0.5 * t * t * dv);
+}
+
+InverseTableData build_inverse_table(const DeadZoneModel& dz, double r_diag, int points, int n_star) {
+  if (points < 2) throw std::invalid_argument("inverse table needs at least 2 nodes per side");
+  if (n_star < 1) throw std::invalid_argument("inverse table: n_star must be at least 1");
+  if (!(r_diag > 0) || !std::isfinite(r_diag)) throw std::invalid_argument("inverse table: R_jj must be positive");
+  const double u_max = dz.output_max(), u_min = dz.output_min();
+  if (!(u_max > 0) || !(u_min < 0))
+    throw std::runtime_error("dead-zone data is not monotone: identified output range [" + num(u_min) + ", " +
+                             num(u_max) + "] does not contain 0 in its interior");
+  InverseTableData t;
+  t.u_min = u_min;
+  t.u_max = u_max;
+  t.r_diag = r_diag;
+  t.v_pos.resize(points);
+  t.v_neg.resize(points);
+  t.w_pos.resize(points);
+  t.w_neg.resize(points);
+  const auto inv = [&dz](double s) { return dz.inverse(s); };
+  t.v_pos(0) = dz.b_r();
+  t.v_neg(0) = dz.b_l();
+  t.w_pos(0) = t.w_neg(0) = 0;
+  for (int i = 1; i < points; ++i) {
+    const double up = i * (u_max / (points - 1));
+    const double un = -i * (-u_min / (points - 1));
+    t.v_pos(i) = dz.inverse(up);
+    t.v_neg(i) = dz.inverse(un);
+    t.w_pos(i) = riemann_utility(inv, up, r_diag, n_star);
+    t.w_neg(i) = riemann_utility(inv, un, r_diag, n_star);
+  }
+  return t;
+}
+
+DeadZoneIdentification identify_dead_zone(const Eigen::VectorXd& v, const Eigen::VectorXd& u, double command_min,
+                                          double command_max, double r_diag, const DeadZoneIdentifyOptions& opt,
+                                          int channel) {
+  const std::string who = channel_name(channel);
+  if (v.size() != u.size()) throw std::invalid_argument(who + ": command and output sample counts differ");
+  if (!v.allFinite() || !u.allFinite()) throw std::invalid_argument(who + ": samples contain NaN or Inf");
+  if (!std::isfinite(command_min) || !std::isfinite(command_max) || !(command_min < command_max))
+    throw std::invalid_argument(who + ": command limits must be finite with min < max");
+  if (opt.edge_samples < 2 || opt.min_side_samples < opt.edge_samples || !(opt.zero_tolerance >= 0))
+    throw std::invalid_argument(who + ": need edge_samples >= 2, min_side_samples >= edge_samples, "
+                                      "zero_tolerance >= 0");
+
+  std::vector<std::pair<double, double>> pos, neg, band;
+  for (Eigen::Index k = 0; k < v.size(); ++k) {
+    if (u(k) > opt.zero_tolerance)
+      pos.emplace_back(v(k), u(k));
+    else if (u(k) < -opt.zero_tolerance)
+      neg.emplace_back(v(k), u(k));
+    else
+      band.emplace_back(v(k), u(k));
+  }
+  const auto too_few = [&](const char* side, std::size_t have) {
+    if (have < static_cast<std::size_t>(opt.min_side_samples))
+      throw std::invalid_argument(who + ": only " + std::to_string(have) + " samples with u " + side + " 0, need " +
+                                  std::to_string(opt.min_side_samples));
+  };
+  too_few(">", pos.size());
+  too_few("<", neg.size());
+  std::sort(pos.begin(), pos.end());
+  std::sort(neg.begin(), neg.end());
+  std::sort(band.begin(), band.end());
+
+  // Band edges: every u < 0 sample must lie left of every u = 0 sample, which
+  // must lie left of every u > 0 sample.
+  const double neg_hi = neg.back().first, pos_lo = pos.front().first;
+  const double band_lo = band.empty() ? pos_lo : band.front().first;
+  const double band_hi = band.empty() ? neg_hi : band.back().first;
+  if (!(neg_hi < pos_lo) || (!band.empty() && !(neg_hi < band_lo && band_hi < pos_lo)))
+    throw std::runtime_error("dead-zone data is not monotone: " + who + " has u < 0 up to v = " + num(neg_hi) +
+                             ", u = 0 on [" + num(band_lo) + ", " + num(band_hi) + "], u > 0 from v = " +
+                             num(pos_lo));
+  const double rb_lo = band.empty() ? neg_hi : band_hi, rb_hi = pos_lo;
+  const double lb_lo = neg_hi, lb_hi = band.empty() ? pos_lo : band_lo;
+
+  const std::size_t K = static_cast<std::size_t>(opt.edge_samples);
+  std::vector<std::pair<double, double>> edge_r(pos.begin(), pos.begin() + static_cast<std::ptrdiff_t>(K));
+  std::vector<std::pair<double, double>> edge_l(neg.end() - static_cast<std::ptrdiff_t>(K), neg.end());
+  double b_r = extrapolate_to_zero(edge_r, rb_hi);
+  double b_l = extrapolate_to_zero(edge_l, lb_lo);
+  b_r = std::isfinite(b_r) ? std::clamp(b_r, rb_lo, rb_hi) : 0.5 * (rb_lo + rb_hi);
+  b_l = std::isfinite(b_l) ? std::clamp(b_l, lb_lo, lb_hi) : 0.5 * (lb_lo + lb_hi);
+  if (b_l > b_r) b_l = b_r = 0.5 * (b_l + b_r);  // no band in the data
+  if (!(command_min < b_l) || !(b_r < command_max))
+    throw std::invalid_argument(who + ": command limits [" + num(command_min) + ", " + num(command_max) +
+                                "] do not enclose the estimated band [" + num(b_l) + ", " + num(b_r) + "]");
+
+  // Gain samples g = u / (v - b), weighted by (v - b)^2.
+  std::vector<double> gv, gg, gw;
+  const auto add = [&](const std::vector<std::pair<double, double>>& side, double b) {
+    for (const auto& [vk, uk] : side) {
+      const double d = vk - b;
+      if (std::abs(d) < 1e-12) continue;
+      gv.push_back(vk);
+      gg.push_back(uk / d);
+      gw.push_back(d * d);
+    }
+  };
+  add(pos, b_r);
+  add(neg, b_l);
+  const Eigen::Index G = static_cast<Eigen::Index>(gv.size());
+  const Eigen::Map<const Eigen::VectorXd> V(gv.data(), G), Gn(gg.data(), G), Wt(gw.data(), G);
+  const double v_mean = V.mean();
+  const double v_std = std::sqrt((V.array() - v_mean).square().mean());
+  const double wsum = Wt.sum();
+  const double g_mean = Gn.dot(Wt) / wsum;
+  const double g_std = std::sqrt(((Gn.array() - g_mean).square() * Wt.array()).sum() / wsum);
+  const double v_scale = v_std > 1e-12 ? 1.0 / v_std : 1.0;
+  const double g_scale = g_std > 1e-9 * std::max(1.0, std::abs(g_mean)) ? g_std : 1.0;
+
+  Samples train;
+  train.inputs = ((V.array() - v_mean) * v_scale).matrix().transpose();
+  train.targets = ((Gn.array() - g_mean) / g_scale).matrix().transpose();
+  train.weights = Wt / (wsum / static_cast<double>(G));  // mean weight 1
+  Mlp net(1, opt.hidden, 1, Activation::Identity);
+  net.init_uniform(opt.init_seed);
+  const FitReport fit = fit_levenberg_marquardt(net, train, opt.lm);
+
+  DeadZoneModel model(std::move(net), v_mean, v_scale, g_mean, g_scale, b_l, b_r, command_min, command_max);
+  model.check_monotone(opt.monotone_grid, channel);
+  InverseTableData table = build_inverse_table(model, r_diag, opt.table_points, opt.n_star);
+
+  double se = 0;
+  for (Eigen::Index k = 0; k < v.size(); ++k) se += std::pow(model.output(v(k)) - u(k), 2);
+  const double output_rms = std::sqrt(se / static_cast<double>(v.size()));
+  return DeadZoneIdentification{std::move(model),
+                                std::move(table),
+                                fit,
+                                {lb_lo, lb_hi},
+                                {rb_lo, rb_hi},
+                                static_cast<Eigen::Index>(band.size()),
+                                static_cast<Eigen::Index>(pos.size()),
+                                static_cast<Eigen::Index>(neg.size()),
+                                output_rms};
+}
+
+}  // namespace adp::trainer

@@ -1,0 +1,188 @@
+#include "adp/trainer/identify.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+namespace adp::trainer {
+
+namespace {
+
+std::string shape(const Eigen::MatrixXd& M) { return std::to_string(M.rows()) + " x " + std::to_string(M.cols()); }
+
+void require_finite(const Eigen::MatrixXd& M, const char* name) {
+  if (M.allFinite()) return;
+  for (Eigen::Index k = 0; k < M.cols(); ++k)
+    for (Eigen::Index i = 0; i < M.rows(); ++i)
+      if (!std::isfinite(M(i, k)))
+        throw std::invalid_argument(std::string("identification data: ") + name + " has a NaN or Inf at row " +
+                                    std::to_string(i) + ", sample " + std::to_string(k));
+}
+
+void check_log(const Eigen::MatrixXd& X, const Eigen::MatrixXd* V, const Eigen::MatrixXd& U,
+               const Eigen::MatrixXd& Xnext, Eigen::Index min_samples) {
+  const Eigen::Index N = X.cols();
+  if (X.rows() < 1) throw std::invalid_argument("identification data: the state X has no rows");
+  if (U.rows() < 1) throw std::invalid_argument("identification data: the output U has no rows");
+  if (Xnext.rows() != X.rows() || Xnext.cols() != N)
+    throw std::invalid_argument("identification data: Xnext is " + shape(Xnext) + ", X is " + shape(X));
+  if (U.cols() != N) throw std::invalid_argument("identification data: U is " + shape(U) + ", X is " + shape(X));
+  if (V && (V->rows() != U.rows() || V->cols() != N))
+    throw std::invalid_argument("identification data: V is " + shape(*V) + ", U is " + shape(U));
+  if (N < min_samples)
+    throw std::invalid_argument("identification data: " + std::to_string(N) + " samples, need at least " +
+                                std::to_string(min_samples));
+  require_finite(X, "X");
+  if (V) require_finite(*V, "V");
+  require_finite(U, "U");
+  require_finite(Xnext, "Xnext");
+}
+
+Eigen::VectorXd row_rms(const Eigen::MatrixXd& M) {
+  return (M.array().square().rowwise().sum() / static_cast<double>(M.cols())).sqrt().matrix();
+}
+
+}  // namespace
+
+ModelNet::ModelNet(Mlp net, int m, Eigen::VectorXd in_offset, Eigen::VectorXd in_scale, Eigen::VectorXd out_offset,
+                   Eigen::VectorXd out_scale)
+    : net_(std::move(net)),
+      n_(net_.out()),
+      m_(m),
+      in_offset_(std::move(in_offset)),
+      in_scale_(std::move(in_scale)),
+      out_offset_(std::move(out_offset)),
+      out_scale_(std::move(out_scale)) {
+  if (m < 1 || net_.in() != n_ + m)
+    throw std::invalid_argument("model network must be (n+m)-h-n; got " + std::to_string(net_.in()) + "-" +
+                                std::to_string(net_.hidden()) + "-" + std::to_string(net_.out()) +
+                                " with m = " + std::to_string(m));
+  if (in_offset_.size() != n_ + m_ || in_scale_.size() != n_ + m_ || out_offset_.size() != n_ ||
+      out_scale_.size() != n_)
+    throw std::invalid_argument("model normalisation vectors have the wrong sizes");
+  if (!in_offset_.allFinite() || !in_scale_.allFinite() || !out_offset_.allFinite() || !out_scale_.allFinite() ||
+      (in_scale_.array() == 0).any() || (out_scale_.array() == 0).any())
+    throw std::invalid_argument("model normalisation must be finite with non-zero scales");
+}
+
+Eigen::MatrixXd ModelNet::predict_batch(const Eigen::MatrixXd& X, const Eigen::MatrixXd& U) const {
+  if (X.rows() != n_ || U.rows() != m_ || U.cols() != X.cols())
+    throw std::invalid_argument("model input must be " + std::to_string(n_) + " x N states and " + std::to_string(m_) +
+                                " x N outputs; got " + shape(X) + " and " + shape(U));
+  Eigen::MatrixXd Z(n_ + m_, X.cols());
+  Z << X, U;
+  Z = ((Z.colwise() - in_offset_).array().colwise() * in_scale_.array()).matrix();
+  const Eigen::MatrixXd D = net_.forward_batch(Z);
+  return X + ((D.array().colwise() * out_scale_.array()).colwise() + out_offset_.array()).matrix();
+}
+
+Eigen::VectorXd ModelNet::predict(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const {
+  return predict_batch(Eigen::MatrixXd(x), Eigen::MatrixXd(u)).col(0);
+}
+
+Eigen::MatrixXd ModelNet::jacobian(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const {
+  if (x.size() != n_ || u.size() != m_) throw std::invalid_argument("model Jacobian: wrong x or u size");
+  Eigen::VectorXd z(n_ + m_);
+  z << x, u;
+  z = ((z - in_offset_).array() * in_scale_.array()).matrix();
+  Eigen::MatrixXd J = out_scale_.asDiagonal() * net_.input_jacobian(z) * in_scale_.asDiagonal();
+  J.leftCols(n_) += Eigen::MatrixXd::Identity(n_, n_);
+  return J;
+}
+
+Eigen::MatrixXd ModelNet::jacobian_u(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const {
+  return jacobian(x, u).rightCols(m_);
+}
+
+Eigen::MatrixXd ModelNet::jacobian_x(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const {
+  return jacobian(x, u).leftCols(n_);
+}
+
+ModelIdentification identify_model(const Eigen::MatrixXd& X, const Eigen::MatrixXd& U, const Eigen::MatrixXd& Xnext,
+                                   const ModelIdentifyOptions& opt) {
+  check_log(X, nullptr, U, Xnext, 2);
+  if (!(opt.holdout_fraction > 0 && opt.holdout_fraction < 1))
+    throw std::invalid_argument("model identification: holdout_fraction must be in (0, 1)");
+  const Eigen::Index N = X.cols();
+  const int n = static_cast<int>(X.rows()), m = static_cast<int>(U.rows());
+  const Eigen::Index n_hold =
+      std::clamp<Eigen::Index>(static_cast<Eigen::Index>(std::llround(opt.holdout_fraction * N)), 1, N - 1);
+  const Eigen::Index n_train = N - n_hold;
+
+  // Shuffled split; the same seed gives the same split.
+  std::vector<Eigen::Index> order(static_cast<std::size_t>(N));
+  for (Eigen::Index k = 0; k < N; ++k) order[static_cast<std::size_t>(k)] = k;
+  std::mt19937_64 rng(opt.split_seed);
+  for (std::size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[static_cast<std::size_t>(rng() % i)]);
+
+  Eigen::MatrixXd Z(n + m, N), D(n, N);
+  Z << X, U;
+  D = Xnext - X;
+  auto take = [&](const Eigen::MatrixXd& M, Eigen::Index from, Eigen::Index count) {
+    Eigen::MatrixXd out(M.rows(), count);
+    for (Eigen::Index c = 0; c < count; ++c) out.col(c) = M.col(order[static_cast<std::size_t>(from + c)]);
+    return out;
+  };
+  const Eigen::MatrixXd Z_hold = take(Z, 0, n_hold), D_hold = take(D, 0, n_hold);
+  const Eigen::MatrixXd Z_train = take(Z, n_hold, n_train), D_train = take(D, n_hold, n_train);
+
+  // Normalisation from the training part only.
+  const Eigen::VectorXd in_offset = Z_train.rowwise().mean();
+  Eigen::VectorXd in_scale = row_rms(Z_train.colwise() - in_offset);
+  for (Eigen::Index i = 0; i < in_scale.size(); ++i) in_scale(i) = in_scale(i) > 1e-12 ? 1.0 / in_scale(i) : 1.0;
+  const Eigen::VectorXd out_offset = D_train.rowwise().mean();
+  Eigen::VectorXd out_scale = row_rms(D_train.colwise() - out_offset);
+  for (Eigen::Index i = 0; i < out_scale.size(); ++i) out_scale(i) = out_scale(i) > 1e-12 ? out_scale(i) : 1.0;
+
+  auto normalise = [&](const Eigen::MatrixXd& Zs, const Eigen::MatrixXd& Ds) {
+    Samples s;
+    s.inputs = ((Zs.colwise() - in_offset).array().colwise() * in_scale.array()).matrix();
+    s.targets = ((Ds.colwise() - out_offset).array().colwise() / out_scale.array()).matrix();
+    return s;
+  };
+  const Samples train = normalise(Z_train, D_train), hold = normalise(Z_hold, D_hold);
+
+  Mlp net(n + m, opt.hidden, n, Activation::Identity);
+  net.init_uniform(opt.init_seed);
+  const FitReport fit = fit_levenberg_marquardt(net, train, opt.lm, &hold);
+
+  ModelNet model(std::move(net), m, in_offset, in_scale, out_offset, out_scale);
+  const Eigen::MatrixXd X_hold = Z_hold.topRows(n), U_hold = Z_hold.bottomRows(m);
+  const Eigen::MatrixXd E = model.predict_batch(X_hold, U_hold) - (X_hold + D_hold);
+  const Eigen::VectorXd err = row_rms(E), inc = row_rms(D_hold);
+  const double err_total = std::sqrt(err.squaredNorm() / n), inc_total = std::sqrt(inc.squaredNorm() / n);
+  return ModelIdentification{std::move(model), fit, n_train, n_hold, err, inc, err_total, inc_total};
+}
+
+Identification identify(const Eigen::MatrixXd& X, const Eigen::MatrixXd& V, const Eigen::MatrixXd& U,
+                        const Eigen::MatrixXd& Xnext, const IdentifyOptions& opt) {
+  check_log(X, &V, U, Xnext, std::max(opt.min_samples, 2));
+  const Eigen::Index m = U.rows();
+  if (opt.r_diag.size() != m)
+    throw std::invalid_argument("identification: r_diag needs " + std::to_string(m) + " entries (R_jj per input)");
+  if (!opt.r_diag.allFinite() || (opt.r_diag.array() <= 0).any())
+    throw std::invalid_argument("identification: every R_jj must be positive");
+  for (const Eigen::VectorXd* lim : {&opt.command_min, &opt.command_max})
+    if (lim->size() != 0 && lim->size() != m)
+      throw std::invalid_argument("identification: command limits need " + std::to_string(m) + " entries");
+
+  std::vector<DeadZoneIdentification> dead_zone;
+  for (Eigen::Index j = 0; j < m; ++j) {
+    const Eigen::VectorXd v = V.row(j).transpose(), u = U.row(j).transpose();
+    const double lo = v.minCoeff(), hi = v.maxCoeff(), slack = 0.02 * (hi - lo);
+    const double vmin = opt.command_min.size() ? opt.command_min(j) : lo;
+    const double vmax = opt.command_max.size() ? opt.command_max(j) : hi;
+    if (vmin < lo - slack || vmax > hi + slack)
+      throw std::invalid_argument("identification: command limits [" + std::to_string(vmin) + ", " +
+                                  std::to_string(vmax) + "] of channel " + std::to_string(j) +
+                                  " reach beyond the logged commands [" + std::to_string(lo) + ", " +
+                                  std::to_string(hi) + "]");
+    dead_zone.push_back(
+        identify_dead_zone(v, u, vmin, vmax, opt.r_diag(j), opt.dead_zone, static_cast<int>(j)));
+  }
+  return Identification{std::move(dead_zone), identify_model(X, U, Xnext, opt.model)};
+}
+
+}  // namespace adp::trainer
