@@ -9,7 +9,7 @@ pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 add_library(adp_test_deps INTERFACE)
 target_link_libraries(adp_test_deps INTERFACE adp_firmware adp_sim Eigen3::Eigen)
 
-foreach(lib blob trainer verify adp)
+foreach(lib blob trainer verify hdp cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/CMakeLists.txt)
     add_subdirectory(${lib})
   endif()

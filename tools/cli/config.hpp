@@ -1,0 +1,63 @@
+// A scenario's configuration (configs/<name>.toml): one source of truth for
+// every number of a run. Parsing is strict: malformed TOML (with the line),
+// a missing or unknown key, or a value out of range is an error.
+#pragma once
+
+#include <Eigen/Dense>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "adp/sim/plant.hpp"
+
+namespace adp::cli {
+
+struct Config {
+  std::string name;  // scenario name: the `name` key, else the file's stem
+  std::string path;
+  std::uint64_t seed = 1;
+
+  // The simulated world (collect, sil, verify only; never identify/train).
+  std::string plant;
+  std::vector<sim::DeadZone> dead_zone;  // one per input channel
+
+  int n = 0, m = 0;
+  double gamma = 0.35;
+  Eigen::MatrixXd Q, R;
+  int n_star = 1000;
+
+  Eigen::VectorXd command_min, command_max;
+  Eigen::VectorXd train_min, train_max;  // training envelope
+  Eigen::VectorXd fault_min, fault_max;  // firmware envelope (fault outside)
+
+  int collect_samples = 4000;
+  double collect_holdout = 0.2;
+
+  int model_hidden = 12, dead_zone_hidden = 12, critic_hidden = 8, action_hidden = 8;
+  int lut_points = 65;
+
+  std::string identify_optimizer = "lm";
+  double identify_learning_rate = 0.05;
+
+  std::string train_optimizer = "lm";
+  double critic_learning_rate = 0.05, action_learning_rate = 0.05;
+  int iterations = 50;           // HDP iterations (minimum when until_converged)
+  bool until_converged = false;  // go on until the Bellman residual stops falling
+  int max_iterations = 50;
+  int train_samples = 1000;
+
+  Eigen::VectorXd x0;
+  int steps = 200;
+  int grid = 7;
+
+  // Monitor settings carried into the blob.
+  int residual_persist = 3, fault_clear = 20, stuck_window = 10, tick_budget = 100000;
+  double residual_sigmas = 8.0;  // residual limit = sigmas * held-out residual RMS (+ floor)
+  double residual_floor = 1e-3;
+};
+
+Config load_config(const std::string& path);
+
+Eigen::VectorXd parse_vector(const std::string& text, int expected, const std::string& what);
+
+}  // namespace adp::cli

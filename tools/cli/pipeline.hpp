@@ -1,0 +1,71 @@
+// The stages of the data flow as functions; the verbs wrap them with files,
+// and `adp run` chains them in memory.
+//
+//   collect -> identify -> train -> export -> sil -> verify
+#pragma once
+
+#include <Eigen/Dense>
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "adp/hdp/hdp.hpp"
+#include "adp/trainer/identify.hpp"
+#include "config.hpp"
+#include "datalog.hpp"
+
+namespace adp::cli {
+
+using nlohmann::json;
+
+// Identification plus what the monitors need from the data: the largest
+// one-tick state change seen in the log.
+struct Identified {
+  trainer::Identification id;
+  Eigen::VectorXd max_increment;
+};
+
+Identified identify_stage(const Config& c, const DataLog& log);
+json identify_report(const Identified& id);
+json identified_to_json(const Identified& id);
+Identified identified_from_json(const json& j, const Config& c);
+
+// HDP options from the config; the network input normalisation maps the
+// training envelope onto [-1, 1].
+hdp::Options hdp_options(const Config& c);
+// Training and held-out states are the log's own states.
+hdp::Result train_stage(const Config& c, const Identified& id, const DataLog& log);
+
+// The firmware parameter blob, and the C++ header that bakes it into flash.
+std::vector<std::uint8_t> export_blob(const Config& c, const Identified& id, const hdp::Result& r);
+std::string export_header(const Config& c, const std::vector<std::uint8_t>& blob);
+std::string header_file_name(const Config& c);
+
+struct SilRun {
+  int n = 0, m = 0;
+  Eigen::MatrixXd states;    // n x (steps + 1): x_0 .. x_steps
+  Eigen::MatrixXd commands;  // m x steps: v_k
+  Eigen::MatrixXd outputs;   // m x steps: u_k after the true dead-zone
+  Eigen::VectorXd utility;   // per tick, x'Qx + W_true(u)
+  double discounted_cost = 0;
+  std::vector<double> critic_value;  // the blob's critic V(x_k), float
+  std::vector<unsigned> fault;       // active fault per tick
+};
+
+// Runs the firmware controller on the blob in lockstep with the true plant.
+SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& blob, const Eigen::VectorXd& x0, int steps);
+void write_sil_csv(const std::string& path, const SilRun& run);
+json sil_summary(const Config& c, const SilRun& run);
+
+// Ground truth at the given initial states, plus eta over them when grid.
+json verify_stage(const Config& c, const std::vector<std::uint8_t>& blob, const std::vector<Eigen::VectorXd>& x0s,
+                  bool grid);
+std::vector<Eigen::VectorXd> grid_states(const Config& c, int g);
+// A cost for printing: "diverges" where it is null (not finite).
+std::string cost_text(const json& cost);
+
+// `adp run`: every stage, files under out_dir; prints a summary table.
+void run_all(const Config& c, const std::string& out_dir);
+
+}  // namespace adp::cli

@@ -1,0 +1,893 @@
+#!/usr/bin/python3
+"""Figures of one `adp run` result folder.
+
+Usage: /usr/bin/python3 tools/plot.py DIR
+
+DIR is the folder `adp run` writes: report.json (required), verify.json,
+sil.json, trajectory.csv, identified.json, trained.json, params.bin. Each
+figure is one PNG in DIR with a fixed name (FIGURES below). A figure whose
+input is missing or unusable is skipped and the reason printed; a missing DIR
+or a missing or malformed report.json is an error (one line on stderr, exit
+status 1). Output is deterministic: the same inputs give the same files.
+
+The figures follow the seed paper: value iteration V^i(x0) (Figs 2, 5), the
+state trajectory (Figs 3, 7), the cost-to-go and control along it (Figs 4, 6),
+the dead-zone command and output (Figs 8, 9), plus the identified dead-zone
+against the true one, the learned policy against the optimal first control on
+the verification grid, and the grid's optimality gap.
+"""
+
+import csv
+import json
+import math
+import pathlib
+import struct
+import sys
+import zlib
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.colors as mcolors  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker as mticker  # noqa: E402
+import numpy as np  # noqa: E402
+
+DPI = 110
+# Fixed metadata: no software version or date in the PNG, so reruns are byte-identical.
+PNG_METADATA = {"Software": None}
+STYLE = {
+    "font.size": 10,
+    "axes.titlesize": 11,
+    "axes.labelsize": 10,
+    "legend.fontsize": 9,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+}
+
+FIGURES = (
+    "value_iterations.png",
+    "states.png",
+    "value_control.png",
+    "dead_zone_io.png",
+    "dead_zone_identified.png",
+    "policy_slice.png",
+    "gap_grid.png",
+)
+
+# Discounted tails shorter than this fraction of the first term are not drawn
+# (the cost-to-go of the last steps of a finite trajectory is truncated).
+TAIL_WEIGHT = 1e-3
+GAUSS_NODES = 24  # Gauss-Legendre nodes for int Phi(s) ds beyond a breakpoint
+
+# params.bin, as firmware/include/adp/blob_layout.hpp defines it.
+BLOB_MAGIC = 0x5A504441
+BLOB_VERSION = 1
+BLOB_HEADER = struct.Struct("<IHHIHHHHHH")
+# (section name, size as a function of n, m, ha, hc, hm, L), in blob order.
+BLOB_SECTIONS = (
+    ("state_offset", lambda n, m, ha, hc, hm, L: n),
+    ("state_scale", lambda n, m, ha, hc, hm, L: n),
+    ("envelope_min", lambda n, m, ha, hc, hm, L: n),
+    ("envelope_max", lambda n, m, ha, hc, hm, L: n),
+    ("output_min", lambda n, m, ha, hc, hm, L: m),
+    ("output_max", lambda n, m, ha, hc, hm, L: m),
+    ("action_out_offset", lambda n, m, ha, hc, hm, L: m),
+    ("action_out_scale", lambda n, m, ha, hc, hm, L: m),
+    ("command_min", lambda n, m, ha, hc, hm, L: m),
+    ("command_max", lambda n, m, ha, hc, hm, L: m),
+    ("command_neutral", lambda n, m, ha, hc, hm, L: m),
+    ("gamma", lambda n, m, ha, hc, hm, L: 1),
+    ("Q", lambda n, m, ha, hc, hm, L: n * n),
+    ("R", lambda n, m, ha, hc, hm, L: m * m),
+    ("action_w1", lambda n, m, ha, hc, hm, L: ha * n),
+    ("action_b1", lambda n, m, ha, hc, hm, L: ha),
+    ("action_w2", lambda n, m, ha, hc, hm, L: m * ha),
+    ("action_b2", lambda n, m, ha, hc, hm, L: m),
+    ("critic_w1", lambda n, m, ha, hc, hm, L: hc * n),
+    ("critic_b1", lambda n, m, ha, hc, hm, L: hc),
+    ("critic_w2", lambda n, m, ha, hc, hm, L: hc),
+    ("critic_b2", lambda n, m, ha, hc, hm, L: 1),
+    ("critic_out_scale", lambda n, m, ha, hc, hm, L: 1),
+    ("model_in_offset", lambda n, m, ha, hc, hm, L: n + m),
+    ("model_in_scale", lambda n, m, ha, hc, hm, L: n + m),
+    ("model_w1", lambda n, m, ha, hc, hm, L: hm * (n + m)),
+    ("model_b1", lambda n, m, ha, hc, hm, L: hm),
+    ("model_w2", lambda n, m, ha, hc, hm, L: n * hm),
+    ("model_b2", lambda n, m, ha, hc, hm, L: n),
+    ("model_out_offset", lambda n, m, ha, hc, hm, L: n),
+    ("model_out_scale", lambda n, m, ha, hc, hm, L: n),
+    ("lut_v_pos", lambda n, m, ha, hc, hm, L: m * L),
+    ("lut_v_neg", lambda n, m, ha, hc, hm, L: m * L),
+    ("lut_w_pos", lambda n, m, ha, hc, hm, L: m * L),
+    ("lut_w_neg", lambda n, m, ha, hc, hm, L: m * L),
+    ("residual_limit", lambda n, m, ha, hc, hm, L: n),
+    ("spike_limit", lambda n, m, ha, hc, hm, L: n),
+    ("monitor_ticks", lambda n, m, ha, hc, hm, L: 4),
+)
+
+DEAD_ZONE_KEYS = ("b_l", "b_r", "s_l", "a_l", "c_l", "s_r", "a_r", "c_r")
+
+
+class FatalError(Exception):
+    """The run folder cannot be plotted at all."""
+
+
+class InputError(Exception):
+    """An optional input is missing or unusable; the figures needing it are skipped."""
+
+
+class Skip(Exception):
+    """A figure cannot be drawn from the inputs at hand."""
+
+
+# ----------------------------------------------------------------- inputs
+
+
+def load_json(path):
+    """The parsed JSON object in path; InputError if absent, unreadable or not an object."""
+    if not path.is_file():
+        raise InputError(f"{path.name} is missing")
+    try:
+        with open(path, encoding="utf-8") as f:
+            data = json.load(f)
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise InputError(f"{path.name} is unreadable: {e}") from e
+    if not isinstance(data, dict):
+        raise InputError(f"{path.name} is not a JSON object")
+    return data
+
+
+def number(value, what):
+    """value as a finite float; InputError naming what otherwise."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise InputError(f"{what} is not a finite number ({value!r})")
+    return float(value)
+
+
+def optional_number(value):
+    """value as a float, or NaN where it is null or not a finite number."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        return math.nan
+    return float(value)
+
+
+def vector(value, what, size=None):
+    """value as a 1-D float array, optionally of a given size."""
+    if not isinstance(value, list) or not value:
+        raise InputError(f"{what} is not a non-empty list")
+    out = np.array([number(v, f"{what}[{i}]") for i, v in enumerate(value)])
+    if size is not None and out.size != size:
+        raise InputError(f"{what} has {out.size} entries, expected {size}")
+    return out
+
+
+def field(obj, key, what):
+    if not isinstance(obj, dict) or key not in obj:
+        raise InputError(f"{what} has no '{key}'")
+    return obj[key]
+
+
+def load_trajectory(path):
+    """trajectory.csv as {'k', 'x' (N x n), 'v' (N x m), 'u' (N x m), 'extra'}."""
+    if not path.is_file():
+        raise InputError(f"{path.name} is missing")
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            rows = list(csv.reader(f))
+    except (OSError, UnicodeDecodeError, csv.Error) as e:
+        raise InputError(f"{path.name} is unreadable: {e}") from e
+    if len(rows) < 2:
+        raise InputError(f"{path.name} has no data rows")
+    header = [h.strip() for h in rows[0]]
+    col = {h: i for i, h in enumerate(header)}
+    n = 0
+    while f"x{n + 1}" in col:
+        n += 1
+    if "k" not in col or n == 0:
+        raise InputError(f"{path.name}: header {','.join(header)} lacks k,x1,...")
+    if "v" in col and "u" in col:
+        v_names, u_names = ["v"], ["u"]
+    else:
+        m = 0
+        while f"v{m + 1}" in col and f"u{m + 1}" in col:
+            m += 1
+        if m == 0:
+            raise InputError(f"{path.name}: header {','.join(header)} lacks v,u or v1..vm,u1..um")
+        v_names = [f"v{j + 1}" for j in range(m)]
+        u_names = [f"u{j + 1}" for j in range(m)]
+    body = [r for r in rows[1:] if r]
+    for line, r in enumerate(body, start=2):
+        if len(r) != len(header):
+            raise InputError(f"{path.name}:{line}: {len(r)} fields, the header has {len(header)}")
+    try:
+        data = np.array([[float(c) for c in r] for r in body], dtype=float)
+    except ValueError as e:
+        raise InputError(f"{path.name}: {e}") from e
+    if not np.all(np.isfinite(data)):
+        raise InputError(f"{path.name} holds non-finite values")
+    known = {"k", *v_names, *u_names, *(f"x{i + 1}" for i in range(n))}
+    return {
+        "k": data[:, col["k"]],
+        "x": data[:, [col[f"x{i + 1}"] for i in range(n)]],
+        "v": data[:, [col[c] for c in v_names]],
+        "u": data[:, [col[c] for c in u_names]],
+        "extra": {h: data[:, i] for h, i in col.items() if h not in known},
+    }
+
+
+def load_blob(path):
+    """params.bin as a dict of float arrays by section name (plus 'dims')."""
+    if not path.is_file():
+        raise InputError(f"{path.name} is missing")
+    data = path.read_bytes()
+    if len(data) < BLOB_HEADER.size + 4:
+        raise InputError(f"{path.name} is too short")
+    magic, version, header_bytes, total, *dims = BLOB_HEADER.unpack_from(data, 0)
+    if magic != BLOB_MAGIC or version != BLOB_VERSION or header_bytes != BLOB_HEADER.size:
+        raise InputError(f"{path.name}: not a version-{BLOB_VERSION} parameter blob")
+    sizes = [size(*dims) for _, size in BLOB_SECTIONS]
+    if total != len(data) or total != header_bytes + 4 * sum(sizes) + 4:
+        raise InputError(f"{path.name}: length {len(data)} does not match its header")
+    (crc,) = struct.unpack_from("<I", data, total - 4)
+    if zlib.crc32(data[: total - 4]) != crc:
+        raise InputError(f"{path.name}: CRC mismatch")
+    floats = np.frombuffer(data, dtype="<f4", count=sum(sizes), offset=header_bytes).astype(float)
+    out = {"dims": dict(zip(("n", "m", "action_hidden", "critic_hidden", "model_hidden", "lut_points"), dims))}
+    at = 0
+    for (name, _), s in zip(BLOB_SECTIONS, sizes):
+        out[name] = floats[at : at + s]
+        at += s
+    return out
+
+
+def load_config(report, run_dir):
+    """The scenario's TOML config named by report.json, found from the cwd or the repository."""
+    name = report.get("config")
+    if not isinstance(name, str) or not name:
+        raise InputError("report.json names no config")
+    try:
+        import tomllib
+    except ImportError as e:
+        raise InputError("no TOML reader (Python < 3.11)") from e
+    repo = pathlib.Path(__file__).resolve().parent.parent
+    for candidate in (pathlib.Path(name), repo / name, run_dir / name):
+        if candidate.is_file():
+            try:
+                with open(candidate, "rb") as f:
+                    return tomllib.load(f)
+            except (OSError, tomllib.TOMLDecodeError) as e:
+                raise InputError(f"{name}: {e}") from e
+    raise InputError(f"config {name} not found")
+
+
+class Inputs:
+    """Every input of the run folder; optional ones are None, with the reason in missing."""
+
+    def __init__(self, run_dir):
+        self.dir = run_dir
+        self.missing = {}
+        try:
+            self.report = load_json(run_dir / "report.json")
+        except InputError as e:
+            raise FatalError(str(e)) from e
+        scenario = self.report.get("scenario")
+        train = self.report.get("train")
+        if not isinstance(scenario, str) or not scenario:
+            raise FatalError("report.json is malformed: no scenario name")
+        if not isinstance(train, dict) or not isinstance(train.get("history"), list):
+            raise FatalError("report.json is malformed: no train.history list")
+        self.scenario = scenario
+        self.verify = self._optional("verify.json", load_json)
+        self.sil = self._optional("sil.json", load_json)
+        self.identified = self._optional("identified.json", load_json)
+        self.trajectory = self._optional("trajectory.csv", load_trajectory)
+        self.blob = self._optional("params.bin", load_blob)
+        self._config = None
+
+    def _optional(self, name, loader):
+        try:
+            return loader(self.dir / name)
+        except InputError as e:
+            self.missing[name] = str(e)
+            return None
+
+    def need(self, name):
+        value = {
+            "verify.json": self.verify,
+            "sil.json": self.sil,
+            "identified.json": self.identified,
+            "trajectory.csv": self.trajectory,
+            "params.bin": self.blob,
+        }[name]
+        if value is None:
+            raise Skip(self.missing[name])
+        return value
+
+    def config(self):
+        if self._config is None:
+            self._config = load_config(self.report, self.dir)
+        return self._config
+
+
+# ----------------------------------------------------------------- the plant's cost and the critic
+
+
+def true_dead_zones(sil, m):
+    """The m true dead-zone parameter dicts from sil.json."""
+    zones = field(sil, "dead_zone", "sil.json")
+    if not isinstance(zones, list) or len(zones) != m:
+        raise InputError(f"sil.json has {len(zones) if isinstance(zones, list) else 'no'} dead-zones, expected {m}")
+    return [{k: number(field(z, k, f"sil.json dead_zone[{j}]"), f"dead_zone[{j}].{k}") for k in DEAD_ZONE_KEYS}
+            for j, z in enumerate(zones)]
+
+
+def phi(z, v):
+    """The true dead-zone output Phi(v) of one channel, elementwise."""
+    v = np.asarray(v, dtype=float)
+    right = (z["s_r"] + z["a_r"] * np.sin(v) + z["c_r"] * np.cos(v)) * (v - z["b_r"])
+    left = (z["s_l"] + z["a_l"] * np.sin(v) + z["c_l"] * np.cos(v)) * (v - z["b_l"])
+    return np.where(v >= z["b_r"], right, np.where(v <= z["b_l"], left, 0.0))
+
+
+def true_utility(z, r, v, u):
+    """W(u) = 2 r int_0^u Phi^-1(s) ds for each step, given the applied command v (u = Phi(v)).
+
+    By parts, int_0^u Phi^-1 = u v - int_b^v Phi(s) ds with b the breakpoint on
+    v's side; the last integral is Gauss-Legendre on a smooth interval.
+    """
+    nodes, weights = np.polynomial.legendre.leggauss(GAUSS_NODES)
+    w = np.zeros_like(v)
+    for i, (vi, ui) in enumerate(zip(v, u)):
+        if z["b_l"] < vi < z["b_r"]:
+            continue
+        b = z["b_r"] if vi >= z["b_r"] else z["b_l"]
+        half = 0.5 * (vi - b)
+        s = b + half * (nodes + 1.0)
+        w[i] = 2.0 * r * (ui * vi - half * np.dot(weights, phi(z, s)))
+    return w
+
+
+def cost_weights(inputs, n, m):
+    """(Q, R diagonal, source) from params.bin, else from the config."""
+    if inputs.blob is not None and inputs.blob["dims"]["n"] == n and inputs.blob["dims"]["m"] == m:
+        return inputs.blob["Q"].reshape(n, n), np.diag(inputs.blob["R"].reshape(m, m)), "params.bin"
+    try:
+        cost = field(inputs.config(), "cost", "config")
+        q = np.array([vector(row, "cost.Q row", n) for row in field(cost, "Q", "[cost]")])
+        r = np.array([vector(row, "cost.R row", m) for row in field(cost, "R", "[cost]")])
+    except InputError as e:
+        raise Skip(f"no Q and R ({inputs.missing.get('params.bin', 'params.bin shape differs')}; {e})") from e
+    if q.shape != (n, n) or r.shape != (m, m):
+        raise Skip("config Q/R shapes do not match the trajectory")
+    return q, np.diag(r), str(inputs.report.get("config"))
+
+
+def critic_values(blob, x):
+    """The exported critic V(x) = scale * logistic(w2 . tanh(W1 xn + b1) + b2) at each row of x."""
+    n, hc = blob["dims"]["n"], blob["dims"]["critic_hidden"]
+    if x.shape[1] != n:
+        raise InputError(f"params.bin has {n} states, the trajectory {x.shape[1]}")
+    xn = (x - blob["state_offset"]) * blob["state_scale"]
+    h = np.tanh(xn @ blob["critic_w1"].reshape(hc, n).T + blob["critic_b1"])
+    z = h @ blob["critic_w2"] + blob["critic_b2"][0]
+    return blob["critic_out_scale"][0] / (1.0 + np.exp(-z))
+
+
+def discounted_to_go(c, gamma):
+    """J_k = sum_{t >= k} gamma^(t-k) c_t over the recorded steps."""
+    out = np.zeros_like(c)
+    acc = 0.0
+    for k in range(c.size - 1, -1, -1):
+        acc = c[k] + gamma * acc
+        out[k] = acc
+    return out
+
+
+def scenario_gamma(inputs):
+    for source in (inputs.sil, inputs.verify):
+        if source is not None:
+            g = optional_number(source.get("gamma"))
+            if math.isfinite(g):
+                return g
+    if inputs.blob is not None:
+        return float(inputs.blob["gamma"][0])
+    raise Skip("no gamma in sil.json, verify.json or params.bin")
+
+
+def fmt_vec(v):
+    return "[" + ", ".join(f"{x:g}" for x in v) + "]"
+
+
+def channel_label(symbol, j, m):
+    return symbol if m == 1 else f"{symbol}{j + 1}"
+
+
+# ----------------------------------------------------------------- figures
+
+
+def fig_value_iterations(inputs):
+    history = inputs.report["train"]["history"]
+    if not history:
+        raise Skip("report.json train.history is empty")
+    try:
+        value = np.array([number(field(h, "value_x0", "history entry"), "value_x0") for h in history])
+        residual = np.array([optional_number(field(h, "bellman_residual", "history entry")) for h in history])
+        change = np.array([optional_number(field(h, "policy_change", "history entry")) for h in history])
+        decreasing = np.array([h.get("nondecreasing") is False for h in history])
+    except InputError as e:
+        raise Skip(f"report.json train.history: {e}") from e
+    # History entry i holds V^{i+1}(x0), fitted after iteration i; V^0 = 0.
+    i_value = np.arange(len(history) + 1)
+    v_curve = np.concatenate([[0.0], value])
+    i_iter = np.arange(1, len(history) + 1)
+
+    v_star, x0 = None, None
+    if inputs.verify is not None:
+        points = inputs.verify.get("points")
+        if isinstance(points, list) and points and isinstance(points[0], dict):
+            v_star = optional_number(points[0].get("optimal_cost"))
+            if isinstance(points[0].get("x0"), list):
+                x0 = points[0]["x0"]
+    if x0 is None and inputs.trajectory is not None:
+        x0 = inputs.trajectory["x"][0]
+
+    fig, (ax, bx) = plt.subplots(2, 1, figsize=(8, 7), sharex=True, gridspec_kw={"height_ratios": [3, 2]})
+    where = f" at $x_0$ = {fmt_vec(x0)}" if x0 is not None else ""
+    ax.set_title(f"{inputs.scenario}: iterative value function $V^i(x_0)${where}")
+    ax.plot(i_value, v_curve, "o-", ms=3, color="tab:blue", label="$V^i(x_0)$, critic after iteration $i$")
+    if decreasing.any():
+        ax.plot(i_iter[decreasing], value[decreasing], "x", color="tab:red", ms=7,
+                label=f"$V^i(x_0) < V^{{i-1}}(x_0)$ ({int(decreasing.sum())} iterations)")
+    if v_star is not None and math.isfinite(v_star):
+        ax.axhline(v_star, color="k", ls="--", lw=1.2, label=f"$V^*(x_0)$ = {v_star:.5g} (trajectory optimisation)")
+    else:
+        ax.text(0.98, 0.04, "$V^*(x_0)$ unavailable (no verify.json)", transform=ax.transAxes, ha="right", fontsize=9)
+    ax.set_ylabel("$V^i(x_0)$")
+    ax.legend(loc="lower right")
+
+    bx.set_title("per-iteration diagnostics on held-out states")
+    ok = np.isfinite(residual) & (residual > 0)
+    l1 = bx.semilogy(i_iter[ok], residual[ok], "o-", ms=3, color="tab:purple", label="Bellman residual (RMS)")
+    bx.set_ylabel("Bellman residual (RMS)", color="tab:purple")
+    bx.set_xlabel("iteration $i$")
+    cx = bx.twinx()
+    ok = np.isfinite(change) & (change > 0)
+    l2 = cx.semilogy(i_iter[ok], change[ok], "s-", ms=3, color="tab:orange", label="policy change (RMS of u)")
+    cx.set_ylabel("policy change (RMS of u)", color="tab:orange")
+    for axis in (bx, cx):
+        axis.yaxis.set_minor_formatter(mticker.LogFormatterSciNotation(labelOnlyBase=False, minor_thresholds=(2, 0.5)))
+    cx.grid(False)
+    bx.legend(l1 + l2, [h.get_label() for h in l1 + l2], loc="upper right")
+    fig.tight_layout()
+    return fig
+
+
+def fig_states(inputs):
+    t = inputs.need("trajectory.csv")
+    k, x = t["k"], t["x"]
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    ax.set_title(f"{inputs.scenario}: state trajectory from x0 = {fmt_vec(x[0])} ({k.size} SIL steps)")
+    for i in range(x.shape[1]):
+        ax.plot(k, x[:, i], lw=1.5, label=f"x{i + 1}")
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_xlabel("time step k")
+    ax.set_ylabel("state")
+    ax.legend(loc="best")
+    fig.tight_layout()
+    return fig
+
+
+def trajectory_utility(inputs, t):
+    """(U_k per step, what it is): from trajectory.csv if it has it, else recomputed."""
+    if "utility" in t["extra"]:
+        return t["extra"]["utility"], "utility column of trajectory.csv"
+    x, v, u = t["x"], t["v"], t["u"]
+    n, m = x.shape[1], u.shape[1]
+    q, r, source = cost_weights(inputs, n, m)
+    try:
+        zones = true_dead_zones(inputs.need("sil.json"), m)
+    except InputError as e:
+        raise Skip(str(e)) from e
+    w = sum(true_utility(zones[j], r[j], v[:, j], u[:, j]) for j in range(m))
+    what = (f"$U_k = x_k^T Q x_k + W(u_k)$, Q and R from {source}, $W(u) = 2R\\int_0^u \\Phi^{{-1}}(s)ds$ "
+            "with the true dead-zone of sil.json (Gauss-Legendre)")
+    return np.einsum("ki,ij,kj->k", x, q, x) + w, what
+
+
+def trajectory_critic(inputs, t):
+    """(critic value per step, where it comes from)."""
+    if "critic_value" in t["extra"]:
+        return t["extra"]["critic_value"], "trajectory.csv"
+    try:
+        return critic_values(inputs.need("params.bin"), t["x"]), "params.bin"
+    except InputError as e:
+        raise Skip(str(e)) from e
+
+
+def fig_value_control(inputs):
+    t = inputs.need("trajectory.csv")
+    k, u = t["k"], t["u"]
+    m = u.shape[1]
+    notes = []
+    fig, (ax, bx) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+
+    try:
+        gamma = scenario_gamma(inputs)
+        utility, utility_what = trajectory_utility(inputs, t)
+    except Skip as e:
+        gamma = None
+        notes.append(f"cost-to-go not drawn: {e}")
+    if gamma is not None:
+        cost_to_go = discounted_to_go(utility, gamma)
+        # The last steps' cost-to-go lacks the part after the recorded trajectory.
+        cut = math.ceil(math.log(TAIL_WEIGHT) / math.log(gamma)) if 0 < gamma < 1 else k.size
+        shown = k.size - cut if cut < k.size // 2 else k.size
+        notes.append(utility_what)
+        if shown < k.size:
+            notes.append(f"cost-to-go drawn to k = {int(k[shown - 1])}: later sums lack the unrecorded tail")
+        else:
+            notes.append("cost-to-go is truncated at the end of the recorded trajectory")
+        label = f"cost-to-go $J_k = \\sum_{{t \\geq k}} \\gamma^{{t-k}} U_t$, $J_0$ = {cost_to_go[0]:.6g}"
+        sil_cost = optional_number(inputs.sil.get("discounted_cost")) if inputs.sil is not None else math.nan
+        if math.isfinite(sil_cost):
+            label += f" (sil.json: {sil_cost:.6g})"
+            print(f"value_control: J_0 from the trajectory {cost_to_go[0]:.10g}, "
+                  f"sil.json discounted_cost {sil_cost:.10g}")
+        ax.plot(k[:shown], cost_to_go[:shown], lw=1.8, color="tab:blue", label=label)
+        ax.set_title(f"{inputs.scenario}: value along the trajectory ($\\gamma$ = {gamma:g})")
+    else:
+        ax.set_title(f"{inputs.scenario}: value along the trajectory")
+
+    try:
+        critic, source = trajectory_critic(inputs, t)
+        ax.plot(k, critic, lw=1.2, ls="--", color="tab:red",
+                label=f"critic $\\hat V(x_k)$ ({source}), $\\hat V(x_0)$ = {critic[0]:.6g}")
+    except Skip as e:
+        notes.append(f"critic not drawn: {e}")
+    ax.set_ylabel("value")
+    if ax.lines:
+        ax.legend(loc="upper right")
+    else:
+        ax.text(0.5, 0.5, "no value to draw (see the notes below)", transform=ax.transAxes, ha="center")
+
+    bx.set_title("control applied to the plant (dead-zone output)")
+    for j in range(m):
+        bx.plot(k, u[:, j], lw=1.5, label=channel_label("u", j, m))
+    bx.axhline(0.0, color="k", lw=0.6)
+    bx.set_xlabel("time step k")
+    bx.set_ylabel("u")
+    bx.legend(loc="best")
+    caption = "\n".join(notes)
+    fig.text(0.01, 0.005, caption, fontsize=8, va="bottom", ha="left", color="0.25")
+    fig.tight_layout(rect=(0, 0.02 + 0.018 * caption.count("\n"), 1, 1))
+    return fig
+
+
+def fig_dead_zone_io(inputs):
+    t = inputs.need("trajectory.csv")
+    k, v, u = t["k"], t["v"], t["u"]
+    m = v.shape[1]
+    zones = None
+    if inputs.sil is not None:
+        try:
+            zones = true_dead_zones(inputs.sil, m)
+        except InputError:
+            zones = None
+    fig, (ax, bx) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    ax.set_title(f"{inputs.scenario}: dead-zone input (command v)")
+    for j in range(m):
+        line, = ax.plot(k, v[:, j], lw=1.5, label=channel_label("v", j, m))
+        if zones is not None:
+            z = zones[j]
+            for b in (z["b_l"], z["b_r"]):
+                ax.axhline(b, color=line.get_color(), ls=":", lw=1)
+            ax.plot([], [], color=line.get_color(), ls=":", lw=1,
+                    label=f"true dead band of {channel_label('v', j, m)} [{z['b_l']:g}, {z['b_r']:g}]")
+    ax.set_ylabel("v")
+    ax.legend(loc="best")
+    bx.set_title(f"{inputs.scenario}: dead-zone output (u = Phi(v), applied to the plant)")
+    for j in range(m):
+        bx.plot(k, u[:, j], lw=1.5, label=channel_label("u", j, m))
+    bx.axhline(0.0, color="k", lw=0.6)
+    bx.set_xlabel("time step k")
+    bx.set_ylabel("u")
+    bx.legend(loc="best")
+    fig.tight_layout()
+    return fig
+
+
+def identified_channel(entry, j):
+    """One identified channel: table nodes (v, u) per side, breakpoints and command range."""
+    what = f"identified.json dead_zone[{j}]"
+    table = field(entry, "table", what)
+    u_min = number(field(table, "u_min", what + ".table"), "u_min")
+    u_max = number(field(table, "u_max", what + ".table"), "u_max")
+    v_pos = vector(field(table, "v_pos", what + ".table"), "v_pos")
+    v_neg = vector(field(table, "v_neg", what + ".table"), "v_neg")
+    if v_pos.size < 2 or v_neg.size != v_pos.size:
+        raise InputError(f"{what}: table sides have {v_pos.size} and {v_neg.size} nodes")
+    nodes = np.arange(v_pos.size) / (v_pos.size - 1)
+    out = {
+        "v_pos": v_pos, "u_pos": nodes * u_max,
+        "v_neg": v_neg, "u_neg": nodes * u_min,
+        "b_l": number(field(entry, "b_l", what), "b_l"),
+        "b_r": number(field(entry, "b_r", what), "b_r"),
+    }
+    out["brackets"] = []
+    for key in ("b_l_bracket", "b_r_bracket"):
+        pair = entry.get(key)
+        if isinstance(pair, list) and len(pair) == 2 and all(math.isfinite(optional_number(p)) for p in pair):
+            out["brackets"].append((float(pair[0]), float(pair[1])))
+    lo, hi = optional_number(entry.get("command_min")), optional_number(entry.get("command_max"))
+    out["command"] = (lo if math.isfinite(lo) else v_neg[-1], hi if math.isfinite(hi) else v_pos[-1])
+    return out
+
+
+def fig_dead_zone_identified(inputs):
+    ident = inputs.need("identified.json")
+    entries = ident.get("dead_zone")
+    if not isinstance(entries, list) or not entries:
+        raise Skip("identified.json has no dead_zone list")
+    try:
+        channels = [identified_channel(e, j) for j, e in enumerate(entries)]
+    except InputError as e:
+        raise Skip(str(e)) from e
+    m = len(channels)
+    zones, note = None, None
+    try:
+        zones = true_dead_zones(inputs.need("sil.json"), m)
+    except (InputError, Skip) as e:
+        note = f"true dead-zone not drawn: {e}"
+
+    fig, axes = plt.subplots(2, m, figsize=(7 * m, 7.5), squeeze=False, gridspec_kw={"height_ratios": [3, 1.4]})
+    for j, ch in enumerate(channels):
+        ax, bx = axes[0, j], axes[1, j]
+        lo, hi = ch["command"]
+        name = "" if m == 1 else f" (input {j + 1})"
+        ax.set_title(f"{inputs.scenario}: identified vs true dead-zone{name}")
+        if zones is not None:
+            vv = np.linspace(lo, hi, 801)
+            ax.plot(vv, phi(zones[j], vv), color="k", lw=2.2, alpha=0.45, label="true Phi(v) (sil.json)")
+        v_id = np.concatenate([ch["v_neg"][::-1], ch["v_pos"]])
+        u_id = np.concatenate([ch["u_neg"][::-1], ch["u_pos"]])
+        ax.plot(v_id, u_id, color="tab:blue", lw=1.2, label="identified (inverse table, u nodes vs v nodes)")
+        ax.plot(ch["v_pos"], ch["u_pos"], ".", color="tab:blue", ms=4)
+        ax.plot(ch["v_neg"], ch["u_neg"], ".", color="tab:blue", ms=4)
+        for b in (ch["b_l"], ch["b_r"]):
+            ax.axvline(b, color="tab:blue", ls="--", lw=1)
+        ax.plot([], [], color="tab:blue", ls="--", lw=1,
+                label=f"identified b_l = {ch['b_l']:.4g}, b_r = {ch['b_r']:.4g}")
+        if ch["brackets"]:
+            for a, b in ch["brackets"]:
+                ax.axvspan(a, b, color="tab:blue", alpha=0.15, lw=0)
+            ax.fill_between([], [], color="tab:blue", alpha=0.15, lw=0, label="breakpoint brackets from the data")
+        if zones is not None:
+            z = zones[j]
+            for b in (z["b_l"], z["b_r"]):
+                ax.axvline(b, color="tab:red", ls=":", lw=1.4)
+            ax.plot([], [], color="tab:red", ls=":", lw=1.4, label=f"true b_l = {z['b_l']:.4g}, b_r = {z['b_r']:.4g}")
+        ax.set_xlim(lo, hi)
+        ax.set_xlabel(f"command {channel_label('v', j, m)}")
+        ax.set_ylabel(f"output {channel_label('u', j, m)} = Phi(v)")
+        ax.legend(loc="upper left")
+        if note:
+            ax.text(0.98, 0.02, note, transform=ax.transAxes, ha="right", va="bottom", fontsize=8)
+
+        bx.set_title("identified minus true output at the table nodes")
+        if zones is not None:
+            err_pos = ch["u_pos"] - phi(zones[j], ch["v_pos"])
+            err_neg = ch["u_neg"] - phi(zones[j], ch["v_neg"])
+            bx.plot(ch["v_pos"], err_pos, ".-", color="tab:green", ms=3, label="positive side")
+            bx.plot(ch["v_neg"], err_neg, ".-", color="tab:olive", ms=3, label="negative side")
+            bx.axhline(0.0, color="k", lw=0.6)
+            worst = max(np.max(np.abs(err_pos)), np.max(np.abs(err_neg)))
+            bx.legend(loc="upper left", title=f"max |error| = {worst:.3g}", title_fontsize=9)
+        else:
+            bx.text(0.5, 0.5, "no true dead-zone to compare with", transform=bx.transAxes, ha="center")
+        bx.set_xlim(lo, hi)
+        bx.set_xlabel(f"command {channel_label('v', j, m)}")
+        bx.set_ylabel("u_id - Phi(v)")
+    fig.tight_layout()
+    return fig
+
+
+def verify_points(verify):
+    """The grid's points if verify.json has a grid, else its x0 points; and whether it is a grid."""
+    grid = verify.get("grid")
+    if isinstance(grid, dict) and isinstance(grid.get("points"), list) and grid["points"]:
+        return grid["points"], True
+    points = verify.get("points")
+    if isinstance(points, list) and points:
+        return points, False
+    raise Skip("verify.json has no points")
+
+
+def fig_policy_slice(inputs):
+    points, is_grid = verify_points(inputs.need("verify.json"))
+    try:
+        x0 = np.array([vector(field(p, "x0", "verify point"), "x0") for p in points])
+        opt = np.array([vector(field(p, "optimal_first_control", "verify point"), "optimal_first_control")
+                        for p in points])
+        pol = np.array([vector(field(p, "policy_first_control", "verify point"), "policy_first_control")
+                        for p in points])
+    except (InputError, ValueError) as e:
+        raise Skip(f"verify.json points: {e}") from e
+    m = opt.shape[1]
+    idx = np.arange(len(points))
+    fig, axes = plt.subplots(m, 2, figsize=(12, 4.2 * m), squeeze=False, gridspec_kw={"width_ratios": [2.2, 1]})
+    where = f"{len(points)}-point verification grid" if is_grid else "verification initial state(s)"
+    for j in range(m):
+        ax, bx = axes[j, 0], axes[j, 1]
+        uj = channel_label("u", j, m)
+        ax.set_title(f"{inputs.scenario}: first control {uj}(x0) over the {where}")
+        # Grid points run over x2 for each x1: one line segment per block of constant x1.
+        starts = [i for i in idx if i == 0 or x0[i, 0] != x0[i - 1, 0]] if is_grid else [0]
+        for b, (s, e) in enumerate(zip(starts, starts[1:] + [idx.size])):
+            ax.plot(idx[s:e], opt[s:e, j], "o-", ms=4, lw=1, color="k",
+                    label="optimal (trajectory optimisation)" if b == 0 else None)
+            ax.plot(idx[s:e], pol[s:e, j], "s--", ms=4, lw=1, color="tab:red",
+                    label="learned policy (SIL, after dead-zone)" if b == 0 else None)
+            if s > 0:
+                ax.axvline(s - 0.5, color="0.6", lw=0.8)
+        if is_grid and x0.shape[1] >= 2:
+            ends = starts[1:] + [idx.size]
+            ax.set_xticks([0.5 * (s + e - 1) for s, e in zip(starts, ends)])
+            ax.set_xticklabels([f"x1 = {x0[s, 0]:g}" for s in starts], fontsize=8)
+            ax.set_xlabel("grid point (blocks of constant x1; x2 increases within a block)")
+        else:
+            ax.set_xticks(idx)
+            ax.set_xticklabels([fmt_vec(p) for p in x0], fontsize=8)
+            ax.set_xlabel("initial state x0")
+        ax.set_ylabel(f"first control {uj}")
+        ax.margins(x=0.05, y=0.1)
+        lo, hi = ax.get_ylim()
+        ax.set_ylim(lo, hi + 0.25 * (hi - lo))
+        ax.legend(loc="upper center", ncol=2)
+
+        bx.set_title("policy against optimal")
+        lo = min(opt[:, j].min(), pol[:, j].min())
+        hi = max(opt[:, j].max(), pol[:, j].max())
+        pad = 0.05 * (hi - lo) if hi > lo else 0.1
+        bx.plot([lo - pad, hi + pad], [lo - pad, hi + pad], color="0.5", lw=1, label="equal")
+        bx.plot(opt[:, j], pol[:, j], "o", ms=4, color="tab:red")
+        rms = float(np.sqrt(np.mean((pol[:, j] - opt[:, j]) ** 2)))
+        bx.set_xlabel(f"optimal {uj}")
+        bx.set_ylabel(f"policy {uj}")
+        bx.legend(loc="best", title=f"RMS difference {rms:.3g}", title_fontsize=9)
+        bx.set_aspect("equal", adjustable="datalim")
+    fig.tight_layout()
+    return fig
+
+
+def fig_gap_grid(inputs):
+    verify = inputs.need("verify.json")
+    grid = verify.get("grid")
+    fig, ax = plt.subplots(figsize=(7.5, 6.2))
+    points = grid.get("points") if isinstance(grid, dict) else None
+    if not isinstance(points, list) or not points:
+        ax.set_title(f"{inputs.scenario}: optimality gap over the grid")
+        ax.text(0.5, 0.5, "verify.json has no grid (run.grid <= 1):\nno gap map to draw",
+                transform=ax.transAxes, ha="center", va="center", fontsize=12)
+        ax.set_axis_off()
+        return fig
+    try:
+        x0 = np.array([vector(field(p, "x0", "grid point"), "x0") for p in points])
+    except (InputError, ValueError) as e:
+        raise Skip(f"verify.json grid points: {e}") from e
+    if x0.shape[1] < 2:
+        raise Skip("grid states have fewer than two components")
+    gap = np.array([optional_number(p.get("gap")) for p in points])
+    x1s, x2s = np.unique(x0[:, 0]), np.unique(x0[:, 1])
+    values = np.full((x2s.size, x1s.size), np.nan)
+    for (a, b), g in zip(x0[:, :2], gap):
+        values[np.searchsorted(x2s, b), np.searchsorted(x1s, a)] = g
+    known = np.isfinite(values)
+    eta = optional_number(grid.get("eta", verify.get("eta")))
+    mean_gap = optional_number(grid.get("mean_gap", verify.get("mean_gap")))
+    mean_note = ""
+    if not math.isfinite(mean_gap) and known.any():
+        mean_gap = float(np.mean(values[known]))
+        mean_note = f" over the {int(known.sum())} of {values.size} points with a gap"
+    eta_text = f"eta = {eta:.5f}" if math.isfinite(eta) else "eta n/a"
+    gap_text = f"mean gap = {mean_gap:.3g}{mean_note}" if math.isfinite(mean_gap) else "mean gap n/a"
+    ax.set_title(f"{inputs.scenario}: optimality gap $J_\\pi(x_0)/V^*(x_0) - 1$ over the grid\n{eta_text}, {gap_text}")
+
+    finite = values[known]
+    # Gaps are >= 0 up to the optimiser's accuracy and span decades: a log scale
+    # unless some are negative. Exact zeros (the origin, by definition) are grey.
+    log_scale = finite.size > 0 and np.all(finite >= 0) and np.any(finite > 0)
+    if log_scale:
+        positive = finite[finite > 0]
+        norm = mcolors.LogNorm(vmin=positive.min(), vmax=max(positive.max(), positive.min() * 1.0001))
+        cmap, scale = plt.get_cmap("viridis").copy(), "log colour scale"
+        shown = np.where(values > 0, values, np.nan)
+    else:
+        bound = float(np.max(np.abs(finite))) if finite.size and np.max(np.abs(finite)) > 0 else 1.0
+        norm = mcolors.Normalize(vmin=-bound, vmax=bound)
+        cmap, scale = plt.get_cmap("RdBu_r").copy(), "linear colour scale"
+        shown = values
+    cmap.set_bad("0.85")
+
+    def edges(c):
+        if c.size == 1:
+            return np.array([c[0] - 0.5, c[0] + 0.5])
+        mid = 0.5 * (c[1:] + c[:-1])
+        return np.concatenate([[2 * c[0] - mid[0]], mid, [2 * c[-1] - mid[-1]]])
+
+    ax.grid(False)
+    mesh = ax.pcolormesh(edges(x1s), edges(x2s), np.ma.masked_invalid(shown), cmap=cmap, norm=norm,
+                         shading="flat")
+    for (r, c), g in np.ndenumerate(values):
+        if np.isfinite(shown[r, c]):
+            red, green, blue, _ = cmap(norm(g))
+            dark = 0.299 * red + 0.587 * green + 0.114 * blue < 0.5
+            ax.text(x1s[c], x2s[r], f"{g:.1e}", ha="center", va="center", fontsize=7, color="w" if dark else "k")
+        else:
+            ax.text(x1s[c], x2s[r], "n/a" if not np.isfinite(g) else "0", ha="center", va="center", fontsize=7)
+    bar = fig.colorbar(mesh, ax=ax)
+    bar.set_label(f"gap $J_\\pi/V^* - 1$ ({scale})")
+    ax.set_xlabel("$x_1(0)$")
+    ax.set_ylabel("$x_2(0)$")
+    if x0.shape[1] > 2:
+        ax.text(0.0, -0.13, "other states start at their grid value (0)", transform=ax.transAxes, fontsize=8)
+    if not known.all():
+        ax.text(1.0, -0.13, f"n/a: gap undefined at {int((~known).sum())} point(s)", transform=ax.transAxes,
+                ha="right", fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+DRAWERS = {
+    "value_iterations.png": fig_value_iterations,
+    "states.png": fig_states,
+    "value_control.png": fig_value_control,
+    "dead_zone_io.png": fig_dead_zone_io,
+    "dead_zone_identified.png": fig_dead_zone_identified,
+    "policy_slice.png": fig_policy_slice,
+    "gap_grid.png": fig_gap_grid,
+}
+
+
+# ----------------------------------------------------------------- main
+
+
+def run(argv):
+    if len(argv) != 2:
+        raise FatalError("usage: plot.py DIR")
+    run_dir = pathlib.Path(argv[1])
+    if not run_dir.is_dir():
+        raise FatalError(f"{run_dir}: no such directory")
+    inputs = Inputs(run_dir)
+    for name, reason in sorted(inputs.missing.items()):
+        print(f"input {name}: {reason}")
+    plt.rcParams.update(STYLE)
+    made, skipped = [], []
+    for name in FIGURES:
+        try:
+            fig = DRAWERS[name](inputs)
+        except Skip as e:
+            skipped.append(name)
+            print(f"skipped {name}: {e}")
+            continue
+        fig.savefig(run_dir / name, dpi=DPI, metadata=PNG_METADATA)
+        plt.close(fig)
+        made.append(name)
+        print(f"wrote {name}")
+    print(f"{len(made)} figures written, {len(skipped)} skipped")
+
+
+def main():
+    try:
+        run(sys.argv)
+    except FatalError as e:
+        print(f"plot.py: error: {e}", file=sys.stderr)
+        return 1
+    except Exception as e:  # noqa: BLE001 - every failure is one line, as the tools' convention
+        print(f"plot.py: error: {type(e).__name__}: {e}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
