@@ -64,13 +64,19 @@ class Controller {
 
     // Monitors.
     bool finite = true, inside = true;
-    float xs[n];  // sanitised state: non-finite readings replaced by 0
+    // Sanitised state for the network and the cost: non-finite readings
+    // replaced by 0, finite ones clamped to the envelope (a reading outside
+    // it faults anyway), so no absurd reading overflows x'Qx and leaves the
+    // running cost infinite for good.
+    float xs[n];
     for (int i = 0; i < n; ++i) {
       const float xi = rec.x[i];
       const bool fi = blob::is_finite(xi);
+      const bool lo = xi >= params_.envelope_min[i], hi = xi <= params_.envelope_max[i];
       finite = finite && fi;
-      inside = inside && (xi >= params_.envelope_min[i]) && (xi <= params_.envelope_max[i]);
-      xs[i] = fi ? xi : 0.0f;
+      inside = inside && lo && hi;
+      const float xc = lo ? (hi ? xi : params_.envelope_max[i]) : params_.envelope_min[i];
+      xs[i] = fi ? xc : 0.0f;
     }
     const bool late = last_duration_ > static_cast<std::uint32_t>(params_.monitor_ticks[kTickBudget]);
     std::uint32_t raised = 0;

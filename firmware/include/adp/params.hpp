@@ -59,8 +59,9 @@ struct Params {
   template <class F>
   void for_each_float(F&& f) noexcept {
     using blob::Section;
-    auto arr = [&](Section s, float* p, int count) {
-      for (int i = 0; i < count; ++i) f(s, i, p[i]);
+    // first: index of p[0] within its section (per-input tables share one).
+    auto arr = [&](Section s, float* p, int count, int first = 0) {
+      for (int i = 0; i < count; ++i) f(s, first + i, p[i]);
     };
     arr(Section::StateOffset, state_offset, n);
     arr(Section::StateScale, state_scale, n);
@@ -93,10 +94,10 @@ struct Params {
     arr(Section::ModelB2, model.rest.layer.b, n);
     arr(Section::ModelOutOffset, model_out_offset, n);
     arr(Section::ModelOutScale, model_out_scale, n);
-    for (int j = 0; j < m; ++j) arr(Section::LutVPos, table[j].v_pos, S::lut_points);
-    for (int j = 0; j < m; ++j) arr(Section::LutVNeg, table[j].v_neg, S::lut_points);
-    for (int j = 0; j < m; ++j) arr(Section::LutWPos, table[j].w_pos, S::lut_points);
-    for (int j = 0; j < m; ++j) arr(Section::LutWNeg, table[j].w_neg, S::lut_points);
+    for (int j = 0; j < m; ++j) arr(Section::LutVPos, table[j].v_pos, S::lut_points, j * S::lut_points);
+    for (int j = 0; j < m; ++j) arr(Section::LutVNeg, table[j].v_neg, S::lut_points, j * S::lut_points);
+    for (int j = 0; j < m; ++j) arr(Section::LutWPos, table[j].w_pos, S::lut_points, j * S::lut_points);
+    for (int j = 0; j < m; ++j) arr(Section::LutWNeg, table[j].w_neg, S::lut_points, j * S::lut_points);
     arr(Section::ResidualLimit, residual_limit, n);
     arr(Section::SpikeLimit, spike_limit, n);
     arr(Section::MonitorTicks, monitor_ticks, 4);
