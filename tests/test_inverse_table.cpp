@@ -15,7 +15,7 @@
 
 namespace {
 
-constexpr int kL = 65;
+constexpr int kL = 97;  // the firmware's default (adp::Shape)
 using Table = adp::InverseTable<kL>;
 constexpr double kR = 0.05;  // the paper's R
 
@@ -127,10 +127,9 @@ TEST_CASE("Inverse table round trip Phi(lookup(u).v) = u", "[inverse_table]") {
   // g = Phi^-1 is off by at most h^2/8 max|g''| in v, i.e. that times
   // max Phi' in u. Check every cell against its own bound (g'' estimated by
   // central differences of the true inverse, 10% margin, plus 2e-6 of float
-  // rounding). With 65 nodes per side the curvature near v = 1.5 (Phi' =
-  // 0.67, g'' = -1.1) makes the largest cell error 1.1e-4: a node-valued
-  // table of this size cannot do better than its interpolation bound, so the
-  // whole range is held to 1.2e-4, not 1e-4.
+  // rounding). The curvature near v = 1.5 (Phi' = 0.67, g'' = -1.1) sets
+  // the largest cell error: 1.1e-4 with 65 nodes per side, which is why the
+  // firmware's default is 97 nodes (about 5e-5), inside the 1e-4 required.
   {
     const Case c = nonlinear_case();
     const Table t = build(c);
@@ -160,7 +159,7 @@ TEST_CASE("Inverse table round trip Phi(lookup(u).v) = u", "[inverse_table]") {
       }
     }
     INFO("nonlinear: max |Phi(lookup(u).v) - u| = " << worst << " (largest cell bound " << worst_bound << ")");
-    CHECK(worst <= 1.2e-4);
+    CHECK(worst <= 1e-4);
   }
 }
 

@@ -34,7 +34,7 @@ struct Config {
   double collect_holdout = 0.2;
 
   int model_hidden = 12, dead_zone_hidden = 12, critic_hidden = 8, action_hidden = 8;
-  int lut_points = 65;
+  int lut_points = 97;  // the firmware's default (adp::Shape)
 
   std::string identify_optimizer = "lm";
   double identify_learning_rate = 0.05;

@@ -10,7 +10,10 @@
 
 namespace adp {
 
-template <int N, int M, int ActionHidden, int CriticHidden, int ModelHidden, int LutPoints = 65>
+// LutPoints: inverse-table nodes per side of the dead band. 97 keeps the
+// linear interpolation's round-trip error Phi(Phi^-1(u)) - u under 1e-4 for
+// the paper's nonlinear dead-zone over |u| <= 2 (65 nodes: 1.1e-4).
+template <int N, int M, int ActionHidden, int CriticHidden, int ModelHidden, int LutPoints = 97>
 struct Shape {
   static constexpr int n = N;
   static constexpr int m = M;
