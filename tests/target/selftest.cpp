@@ -76,8 +76,8 @@ Params make_params() {
     p.envelope_max[i] = 4.0f;
     p.model_out_offset[i] = 0.0f;
     p.model_out_scale[i] = 1.0f;
-    p.residual_limit[i] = 1.0f;
-    p.spike_limit[i] = 1.0f;
+    p.residual_limit[i] = 1.0e3f;  // monitors off: the sweeps below jump between random states
+    p.spike_limit[i] = 1.0e3f;
     for (int k = 0; k < n; ++k) p.q[i * n + k] = i == k ? 1.0f : 0.0f;
   }
   constexpr float kBand = 0.1f, kOutput = 2.0f, kR = 0.05f;

@@ -53,7 +53,7 @@ struct Config {
   // Monitor settings carried into the blob.
   int residual_persist = 3, fault_clear = 20, stuck_window = 10, tick_budget = 100000;
   double residual_sigmas = 8.0;  // residual limit = sigmas * held-out residual RMS (+ floor)
-  double residual_floor = 1e-3;
+  double residual_floor = 3e-3;  // zero false positives under sensor noise up to sigma 6e-4 (adp faults)
 };
 
 Config load_config(const std::string& path);

@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
+#include <functional>
 #include <string>
 
 #include "verbs.hpp"
@@ -13,6 +14,20 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_help_all_flag("--help-all", "Help for every verb");
   adp::cli::register_verbs(app);
+  // CLI11 reports an unknown verb only as "A subcommand is required": name it.
+  if (argc > 1 && argv[1][0] != '-') {
+    const std::function<bool(const CLI::App*)> every;
+    bool known = false;
+    std::string verbs;
+    for (const CLI::App* s : static_cast<const CLI::App&>(app).get_subcommands(every)) {
+      known = known || s->check_name(argv[1]);
+      verbs += (verbs.empty() ? "" : ", ") + s->get_name();
+    }
+    if (!known) {
+      std::fprintf(stderr, "adp: error: unknown verb '%s' (one of: %s)\n", argv[1], verbs.c_str());
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -11,6 +11,7 @@
 #include "collect.hpp"
 #include "config.hpp"
 #include "datalog.hpp"
+#include "faults.hpp"
 #include "pipeline.hpp"
 
 namespace adp::cli {
@@ -178,6 +179,10 @@ void register_verbs(CLI::App& app) {
     config_option(s, *a);
     s->add_option("--out", a->out, "Output folder (default: out/<config name>)");
     s->callback([a = a] { verb_run(*a); });
+  }
+  {
+    // faults: the fault-injection campaign (tools/cli/faults.cpp).
+    register_faults_verb(app);
   }
 }
 

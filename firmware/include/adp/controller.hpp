@@ -7,6 +7,26 @@
 // whatever the state: a fault only changes which value the final selects
 // pick, and the selected command is then the neutral one.
 //
+// Monitors, each raising one FaultCode bit per tick (fault.hpp ranks them):
+//   NonFiniteState  a NaN or Inf in the reading
+//   OutOfEnvelope   a reading outside [envelope_min, envelope_max]
+//   SensorSpike     |x_k - x_{k-1}| > spike_limit in any state
+//   StuckSensor     one state's reading bit-identical to the previous one
+//                   for stuck-window repeats counted while the previous command
+//                   was not neutral (a neutral command pauses the count)
+//   ModelResidual   |x_k - x^_k| > residual_limit in some state on consecutive
+//                   ticks whose ratios max_i |x_k - x^_k|_i / limit_i add up to
+//                   residual-persistence P (P ticks just over the limit, or
+//                   one tick P times over it), where x^_k is the
+//                   model network's prediction from (x_{k-1}, u^_{k-1}):
+//                   z = ([x; u] - in_offset) .* in_scale,
+//                   x^ = x + out_offset + out_scale .* model(z), and u^ the
+//                   previous tick's predicted actuator output (0 when neutral)
+//   DeadlineMiss    the previous tick took longer than tick_budget counts
+// Spike and residual compare two valid (finite, inside) readings in a row;
+// the previous state kept is the sanitised one, so a bad reading never
+// poisons the next tick's checks. The model runs every tick.
+//
 // Hal is any type with these noexcept members (static polymorphism, see
 // hal/include/adp/hal/interfaces.hpp):
 //   std::uint32_t now();                      clock counts, wrapping
@@ -17,6 +37,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 
 #include "adp/blob_reader.hpp"
 #include "adp/fault.hpp"
@@ -50,10 +71,7 @@ class Controller {
     armed_ = true;
     for (int j = 0; j < m; ++j) neutral_[j] = params_.command_neutral[j];
     faults_ = FaultManager{};
-    tick_ = 0;
-    discount_ = 1.0f;
-    running_cost_ = 0.0f;
-    last_duration_ = 0;
+    reset_monitors();
     return s;
   }
 
@@ -62,13 +80,16 @@ class Controller {
     Record rec{};
     hal_.read_state(rec.x);
 
-    // Monitors.
+    // Monitors on the reading itself.
     bool finite = true, inside = true;
-    // Sanitised state for the network and the cost: non-finite readings
-    // replaced by 0, finite ones clamped to the envelope (a reading outside
-    // it faults anyway), so no absurd reading overflows x'Qx and leaves the
-    // running cost infinite for good.
+    // Sanitised state for the networks, the cost and the stored previous
+    // state: non-finite readings replaced by 0, finite ones clamped to the
+    // envelope (a reading outside it faults anyway), so no absurd reading
+    // overflows x'Qx, leaves the running cost infinite for good, or poisons
+    // the next tick's spike and residual checks.
     float xs[n];
+    // Stuck: per state, the reading bit-identical to the previous one.
+    bool same[n];
     for (int i = 0; i < n; ++i) {
       const float xi = rec.x[i];
       const bool fi = blob::is_finite(xi);
@@ -77,12 +98,70 @@ class Controller {
       inside = inside && lo && hi;
       const float xc = lo ? (hi ? xi : params_.envelope_max[i]) : params_.envelope_min[i];
       xs[i] = fi ? xc : 0.0f;
+      std::uint32_t bits;
+      std::memcpy(&bits, &rec.x[i], sizeof bits);
+      same[i] = bits == prev_bits_[i];
+      prev_bits_[i] = bits;
     }
+    const bool valid = finite && inside;
+    // Checks against the previous tick need two valid readings in a row.
+    const bool compare = have_prev_ && prev_valid_ && valid;
+
+    // Spike: a one-tick change larger than any the plant can make.
+    bool spike = false;
+    for (int i = 0; i < n; ++i) {
+      const float d = xs[i] - prev_x_[i];
+      const float ad = d >= 0.0f ? d : -d;
+      spike = spike || ad > params_.spike_limit[i];
+    }
+    spike = spike && compare;
+
+    // Stuck: repeats are counted only while the previous command was not the
+    // neutral one (the plant should then move); a neutral command pauses the
+    // count, any change of reading resets it.
+    bool commanding = false;
+    for (int j = 0; j < m; ++j) commanding = commanding || prev_v_[j] != neutral_[j];
+    const auto window = static_cast<std::uint32_t>(params_.monitor_ticks[kStuckWindow]);
+    bool stuck = false;
+    for (int i = 0; i < n; ++i) {
+      const bool repeat = same[i] && have_prev_;
+      stuck_count_[i] = repeat ? (commanding ? stuck_count_[i] + 1u : stuck_count_[i]) : 0u;
+      stuck = stuck || stuck_count_[i] >= window;
+    }
+
+    // Residual: measured state minus the model's one-step prediction from
+    // the previous (sanitised) state and the previous predicted output. The
+    // model runs every tick; only the selects depend on the outcome.
+    float z[n + m];
+    for (int i = 0; i < n; ++i) z[i] = (prev_x_[i] - params_.model_in_offset[i]) * params_.model_in_scale[i];
+    for (int j = 0; j < m; ++j)
+      z[n + j] = (prev_u_[j] - params_.model_in_offset[n + j]) * params_.model_in_scale[n + j];
+    float dx[n];
+    params_.model.forward(z, dx);
+    float ratio = 0.0f;  // largest |r_i| / limit_i
+    for (int i = 0; i < n; ++i) {
+      const float pred = prev_x_[i] + params_.model_out_offset[i] + params_.model_out_scale[i] * dx[i];
+      float r = xs[i] - pred;
+      r = compare ? r : 0.0f;
+      r = blob::is_finite(r) ? r : 0.0f;
+      rec.residual[i] = r;
+      const float ar = (r >= 0.0f ? r : -r) / params_.residual_limit[i];
+      ratio = ar > ratio ? ar : ratio;
+    }
+    // Over the limit, the excess ratios add up until the run ends: P ticks
+    // just over the limit raise it, as does one tick P times over.
+    const bool over = ratio > 1.0f;
+    residual_score_ = over ? residual_score_ + ratio : 0.0f;
+    const bool residual = residual_score_ >= params_.monitor_ticks[kResidualPersist];
+
     const bool late = last_duration_ > static_cast<std::uint32_t>(params_.monitor_ticks[kTickBudget]);
     std::uint32_t raised = 0;
     raised |= armed_ ? 0u : fault_bit(FaultCode::BadParams);
     raised |= finite ? 0u : fault_bit(FaultCode::NonFiniteState);
     raised |= inside ? 0u : fault_bit(FaultCode::OutOfEnvelope);
+    raised |= spike ? fault_bit(FaultCode::SensorSpike) : 0u;
+    raised |= stuck ? fault_bit(FaultCode::StuckSensor) : 0u;
+    raised |= residual ? fault_bit(FaultCode::ModelResidual) : 0u;
     raised |= late ? fault_bit(FaultCode::DeadlineMiss) : 0u;
 
     // Policy: action network on the normalised state.
@@ -104,11 +183,21 @@ class Controller {
       // The table clamps u to its range: report the output actually aimed for.
       float uc = u >= params_.table[j].u_min ? u : params_.table[j].u_min;
       uc = uc <= params_.table[j].u_max ? uc : params_.table[j].u_max;
+      // Last line of defence: whatever the networks produced, the command
+      // written is finite and inside the limits.
+      v = blob::is_finite(v) ? v : neutral_[j];
+      uc = blob::is_finite(uc) ? uc : 0.0f;
       rec.v[j] = ok ? v : neutral_[j];
       rec.u_pred[j] = ok ? uc : 0.0f;
       w_sum += ok ? lk.w : 0.0f;
+      prev_v_[j] = rec.v[j];
+      prev_u_[j] = rec.u_pred[j];
     }
     hal_.write_command(rec.v);
+
+    for (int i = 0; i < n; ++i) prev_x_[i] = xs[i];
+    prev_valid_ = valid;
+    have_prev_ = true;
 
     // Running cost: x'Qx + W(u) of this tick, discounted from init.
     float xqx = 0.0f;
@@ -121,6 +210,7 @@ class Controller {
     rec.tick = tick_;
     rec.running_cost = running_cost_;
     rec.tick_duration = last_duration_;
+    rec.raised = raised;
     rec.fault = faults_.active;
     rec.fault_since = faults_.since;
     rec.armed = armed_ ? 1u : 0u;
@@ -141,10 +231,27 @@ class Controller {
     for (int j = 0; j < m; ++j) neutral_[j] = 0.0f;
     faults_ = FaultManager{};
     faults_.active = static_cast<std::uint32_t>(FaultCode::BadParams);
+    reset_monitors();
+  }
+
+  // Fresh monitor history and running cost, as after a reset.
+  void reset_monitors() noexcept {
     tick_ = 0;
     discount_ = 1.0f;
     running_cost_ = 0.0f;
     last_duration_ = 0;
+    for (int i = 0; i < n; ++i) {
+      prev_x_[i] = 0.0f;
+      prev_bits_[i] = 0u;
+      stuck_count_[i] = 0u;
+    }
+    for (int j = 0; j < m; ++j) {
+      prev_v_[j] = neutral_[j];
+      prev_u_[j] = 0.0f;
+    }
+    have_prev_ = false;
+    prev_valid_ = false;
+    residual_score_ = 0.0f;
   }
 
   Hal& hal_;
@@ -157,6 +264,16 @@ class Controller {
   float discount_ = 1.0f;
   float running_cost_ = 0.0f;
   std::uint32_t last_duration_ = 0;
+  // Monitor history: the previous tick's sanitised state, raw reading bits,
+  // command and predicted actuator output.
+  float prev_x_[n] = {};
+  std::uint32_t prev_bits_[n] = {};
+  float prev_v_[m] = {};
+  float prev_u_[m] = {};
+  bool have_prev_ = false;
+  bool prev_valid_ = false;
+  std::uint32_t stuck_count_[n] = {};  // per state: repeats of the reading while commanding
+  float residual_score_ = 0.0f;  // sum of |r|/limit over the current run of ticks over the limit
 };
 
 }  // namespace adp

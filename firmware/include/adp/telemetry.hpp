@@ -15,7 +15,8 @@ struct Telemetry {
   float running_cost;           // sum_k gamma^k utility_k since init
   float residual[N];            // measured state minus the model's prediction
   std::uint32_t tick_duration;  // clock counts spent in the previous tick
-  std::uint32_t fault;          // active fault code (0: none)
+  std::uint32_t raised;         // fault_bit() mask of the monitors that fired this tick
+  std::uint32_t fault;          // active (latched) fault code (0: none)
   std::uint32_t fault_since;    // tick at which the active fault was raised
   std::uint8_t armed;           // parameters valid and controller running
 };

@@ -78,7 +78,7 @@ Vec greedy_control(const Identified& id, const Options& o, const std::function<V
     u = clamp(u + damping * (target - u), id.output_min, id.output_max);
     if (change < o.fixed_point_tolerance) break;
   }
-  if (steps != nullptr) *steps = t + 1;
+  if (steps != nullptr) *steps = std::min(t + 1, o.fixed_point_iterations);  // t + 1 only after a break
   return u;
 }
 

@@ -1,0 +1,254 @@
+// labels: sil
+// The fault-injection campaign (tools/cli/faults.cpp) on a small schedule:
+// the firmware controller against example 1's true plant under every fault
+// type, with realistic sensor noise. The blob's model network is fitted to
+// the plant here (fixed hidden layer, least-squares output layer) and its
+// monitor limits follow the exporter's rules, so the residual monitor sees
+// what it would see with an identified model.
+#include <catch2/catch.hpp>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "adp/params.hpp"
+#include "adp/sim/plant.hpp"
+#include "config.hpp"
+#include "faults.hpp"
+#include "support/reference_params.hpp"
+
+namespace {
+
+using adp::PaperShape;
+using adp::cli::Campaign;
+using adp::cli::Config;
+using S = PaperShape;
+
+std::string source_dir() {
+  const char* d = std::getenv("ADP_SOURCE_DIR");
+  REQUIRE(d != nullptr);
+  return d;
+}
+
+const Config& example1() {
+  static const Config c = adp::cli::load_config(source_dir() + "/configs/example1.toml");
+  return c;
+}
+
+// Reference parameters whose model network predicts example 1's plant.
+std::vector<std::uint8_t> fitted_blob(const Config& c) {
+  auto p = adp::test::reference_params<S>(adp::sim::DeadZone::paper_linear(), c.command_min(0), c.command_max(0), 7u);
+  constexpr int h = S::model_hidden;
+  adp::test::SplitMix64 rng(31);
+  for (int i = 0; i < 3; ++i) {
+    p.model_in_offset[i] = 0.0f;
+    p.model_in_scale[i] = 0.5f;
+  }
+  static_assert(h == 12, "the hand-made hidden layer below has 12 units");
+  // The plant's increment is a sum of odd functions of x1, x2 and u: give
+  // each input a few hidden units of different slopes (no bias), so the
+  // output layer can combine them into x1, x1^3, x2 and u.
+  const struct {
+    int input;
+    float slope;
+  } units[h] = {{0, 0.25f}, {0, 0.5f}, {0, 0.75f}, {0, 1.0f}, {0, 1.25f}, {0, 1.5f},
+                {1, 0.2f},  {1, 0.4f}, {1, 0.6f},  {2, 0.2f}, {2, 0.4f},  {2, 0.6f}};
+  for (int j = 0; j < h; ++j) {
+    for (int i = 0; i < 3; ++i) p.model.layer.w[j * 3 + i] = i == units[j].input ? units[j].slope : 0.0f;
+    p.model.layer.b[j] = 0.0f;
+  }
+  const auto plant = adp::sim::make_plant(c.plant);
+  auto sample = [&](int count, Eigen::MatrixXd& H, Eigen::MatrixXd& D, Eigen::VectorXd& max_inc) {
+    H.resize(count, h + 1);
+    D.resize(count, 2);
+    max_inc = Eigen::VectorXd::Zero(2);
+    for (int s = 0; s < count; ++s) {
+      Eigen::VectorXd x(2), u(1);
+      x << 2.0 * rng.symmetric(), 2.0 * rng.symmetric();
+      u << 2.0 * rng.symmetric();
+      const Eigen::VectorXd d = plant->step(x, u) - x;
+      max_inc = max_inc.cwiseMax(d.cwiseAbs());
+      const float z[3] = {0.5f * static_cast<float>(x(0)), 0.5f * static_cast<float>(x(1)), 0.5f * static_cast<float>(u(0))};
+      for (int j = 0; j < h; ++j) {
+        double a = p.model.layer.b[j];
+        for (int i = 0; i < 3; ++i) a += static_cast<double>(p.model.layer.w[j * 3 + i]) * z[i];
+        H(s, j) = std::tanh(a);
+      }
+      H(s, h) = 1.0;
+      D.row(s) = d.transpose();
+    }
+  };
+  Eigen::MatrixXd H, D, Ht, Dt;
+  Eigen::VectorXd max_inc, unused;
+  sample(3000, H, D, max_inc);
+  const Eigen::MatrixXd W = H.colPivHouseholderQr().solve(D);  // (h+1) x 2
+  for (int o = 0; o < 2; ++o) {
+    for (int j = 0; j < h; ++j) p.model.rest.layer.w[o * h + j] = static_cast<float>(W(j, o));
+    p.model.rest.layer.b[o] = static_cast<float>(W(h, o));
+    p.model_out_offset[o] = 0.0f;
+    p.model_out_scale[o] = 1.0f;
+  }
+  sample(1000, Ht, Dt, unused);
+  const Eigen::VectorXd rms = ((Ht * W - Dt).array().square().colwise().mean()).sqrt().transpose();
+  for (int i = 0; i < 2; ++i) {
+    p.residual_limit[i] = static_cast<float>(c.residual_sigmas * rms(i) + c.residual_floor);
+    p.spike_limit[i] = static_cast<float>(2.0 * max_inc(i) + c.residual_floor);
+  }
+  p.monitor_ticks[adp::kResidualPersist] = static_cast<float>(c.residual_persist);
+  p.monitor_ticks[adp::kFaultClear] = static_cast<float>(c.fault_clear);
+  p.monitor_ticks[adp::kStuckWindow] = static_cast<float>(c.stuck_window);
+  p.monitor_ticks[adp::kTickBudget] = static_cast<float>(c.tick_budget);
+  return adp::test::reference_blob(p);
+}
+
+const char* kSchedule = R"(
+[campaign]
+steps = 1500
+seed = 3
+noise_sigma = [4e-4, 4e-4]
+initial_states = [[1.0, -1.0], [-1.2, 0.8], [0.6, 1.1]]
+onsets = [5, 40]
+fault_free_runs = 4
+window = 50
+loop_tolerance = 0.01
+
+[[fault]]
+type = "sensor_nan"
+channel = 0
+duration = 1
+[[fault]]
+type = "sensor_inf"
+channel = 1
+magnitude = 1
+duration = 2
+[[fault]]
+type = "sensor_bias"
+channel = 0
+magnitude = 0.5
+[[fault]]
+type = "sensor_noise"
+channel = 1
+magnitude = 0.3
+duration = 10
+[[fault]]
+type = "sensor_stuck"
+channel = 1
+[[fault]]
+type = "sensor_dropout"
+channel = 0
+magnitude = 0.0
+[[fault]]
+type = "actuator_stuck"
+channel = 0
+magnitude = 1.0
+[[fault]]
+type = "actuator_gain"
+channel = 0
+magnitude = 0.0
+[[fault]]
+type = "plant_drift"
+magnitude = 0.5
+[[fault]]
+type = "clock_overrun"
+magnitude = 500000
+duration = 1
+[[fault]]
+type = "blob_corrupt"
+magnitude = 100
+[[fault]]
+type = "blob_truncate"
+magnitude = 1
+)";
+
+}  // namespace
+
+TEST_CASE("Fault campaign: every injected fault detected in time, no false positives", "[faults]") {
+  const Config& c = example1();
+  const auto blob = fitted_blob(c);
+  const Campaign k = adp::cli::parse_campaign(kSchedule, "schedule", c);
+  const auto out = adp::cli::run_campaign(c, blob, k);
+  INFO(out.dump(1));
+  CHECK(out["runs"].get<int>() == 3 * 4 + 3 * (10 * 2 + 2));
+  CHECK(out["faults_injected"].get<int>() == 3 * (10 * 2 + 2));
+  CHECK(out["false_positive_ticks"].get<long long>() == 0);
+  CHECK(out["command_out_of_bounds"].get<long long>() == 0);
+  CHECK(out["nonfinite_commands"].get<long long>() == 0);
+  CHECK(out["crashes"].get<long long>() == 0);
+  CHECK(out["target_violations"].get<long long>() == 0);
+  const auto& per = out["per_fault"];
+  for (const char* t : {"sensor_nan", "sensor_inf", "sensor_bias", "sensor_noise", "sensor_dropout", "actuator_stuck",
+                        "actuator_gain", "plant_drift", "clock_overrun", "blob_corrupt", "blob_truncate"}) {
+    INFO(t);
+    CHECK(per[t]["detected"] == per[t]["injected"]);
+    CHECK(per[t]["max_detection_latency_ticks"].get<int>() <= per[t]["target_latency_ticks"].get<int>());
+  }
+  for (const char* t : {"sensor_nan", "sensor_inf", "sensor_bias", "sensor_noise", "sensor_dropout"})
+    CHECK(per[t]["max_detection_latency_ticks"].get<int>() <= 1);
+  // Frozen at the true value, a stuck reading is caught by the stuck window
+  // or by the residual once the plant moves away from it.
+  CHECK(per["sensor_stuck"]["detected"].get<int>() == per["sensor_stuck"]["injected"].get<int>());
+  CHECK(per["sensor_stuck"]["max_detection_latency_ticks"].get<int>() <= c.stuck_window);
+}
+
+TEST_CASE("Fault campaign: fault-free runs under noise raise nothing", "[faults]") {
+  const Config& c = example1();
+  const auto blob = fitted_blob(c);
+  const Campaign k = adp::cli::parse_campaign(R"(
+[campaign]
+steps = 20000
+noise_sigma = [4e-4, 4e-4]
+initial_states = [[1.0, -1.0], [-1.5, 1.5], [1.9, 0.3]]
+fault_free_runs = 5
+)",
+                                              "schedule", c);
+  const auto out = adp::cli::run_campaign(c, blob, k);
+  CHECK(out["runs"].get<int>() == 15);
+  CHECK(out["ticks"].get<long long>() == 300000);
+  CHECK(out["false_positive_ticks"].get<long long>() == 0);
+  CHECK(out["command_out_of_bounds"].get<long long>() == 0);
+  CHECK(out["nonfinite_commands"].get<long long>() == 0);
+}
+
+TEST_CASE("Fault schedules: malformed, unknown or out-of-run entries are one-line errors", "[faults]") {
+  const Config& c = example1();
+  struct Bad {
+    const char* text;
+    const char* says;
+  };
+  const Bad bad[] = {
+      {"[campaign\nsteps = 10\n", "schedule:"},
+      {"[campaign]\nsteps = 100\nonsets = [100]\n[[fault]]\ntype = \"sensor_nan\"\n", "outside the run"},
+      {"[campaign]\nsteps = 100\nonsets = [-1]\n[[fault]]\ntype = \"sensor_nan\"\n", "outside the run"},
+      {"[[fault]]\ntype = \"sensor_wobble\"\n", "unknown fault type 'sensor_wobble'"},
+      {"[[fault]]\nkind = \"sensor_nan\"\n", "unknown key 'fault.kind'"},
+      {"[[fault]]\nmagnitude = 1.0\n", "needs a 'type'"},
+      {"[[fault]]\ntype = \"sensor_bias\"\nchannel = 2\n", "'fault.channel' = 2 is outside [0, 1]"},
+      {"[[fault]]\ntype = \"actuator_gain\"\nchannel = 1\n", "'fault.channel' = 1 is outside [0, 0]"},
+      {"[[fault]]\ntype = \"clock_overrun\"\n", "clock_overrun needs a magnitude"},
+      {"[campaign]\nnoise_sigma = [1e-3]\n", "has 1 entries, expected 2"},
+      {"[campaign]\ninitial_states = [[9.0, 0.0]]\n[[fault]]\ntype = \"sensor_nan\"\n", "outside the firmware envelope"},
+      {"[campaign]\nfault_free_runs = 0\n", "no runs"},
+      {"[trials]\n", "unknown key 'trials'"},
+  };
+  for (const auto& b : bad) {
+    INFO(b.text);
+    try {
+      adp::cli::parse_campaign(b.text, "schedule", c);
+      FAIL("accepted a bad schedule");
+    } catch (const std::runtime_error& e) {
+      const std::string what = e.what();
+      CHECK(what.find(b.says) != std::string::npos);
+      CHECK(what.find('\n') == std::string::npos);
+    }
+  }
+  // The built-in schedule is valid and covers every known type.
+  const Campaign d = adp::cli::default_campaign(c);
+  CHECK(d.faults.size() >= adp::cli::fault_types().size());
+  for (const auto& [name, meaning] : adp::cli::fault_types()) {
+    bool found = false;
+    for (const auto& f : d.faults) found = found || f.type == name;
+    CHECK(found);
+  }
+}
