@@ -9,7 +9,7 @@ target_compile_options(adp_firmware_strict INTERFACE
   $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wdouble-promotion -Wshadow -Werror -fno-exceptions -fno-rtti>)
 
 add_library(adp_firmware STATIC
-  src/crc32.cpp
+  src/blob.cpp
   src/names.cpp
   src/instantiate.cpp
 )

@@ -22,3 +22,4 @@ foreach(src IN LISTS ADP_TEST_SOURCES)
   set_tests_properties(${stem} PROPERTIES LABELS "${labels}"
     ENVIRONMENT "ADP_SOURCE_DIR=${PROJECT_SOURCE_DIR};ADP_BUILD_DIR=${PROJECT_BINARY_DIR}")
 endforeach()
+add_subdirectory(bench)

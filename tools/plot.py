@@ -2,6 +2,7 @@
 """Figures of one `adp run` result folder.
 
 Usage: /usr/bin/python3 tools/plot.py DIR
+       /usr/bin/python3 tools/plot.py --scale SCALE_JSON OUT.png
 
 DIR is the folder `adp run` writes: report.json (required), verify.json,
 sil.json, trajectory.csv, identified.json, trained.json, params.bin. Each
@@ -852,7 +853,51 @@ DRAWERS = {
 # ----------------------------------------------------------------- main
 
 
+def fig_scale_study(scale_path):
+    """Exact Cortex-M instruction counts of the action network and of the full
+    tick against the multiply-adds they evaluate, for n = 2, 4, 8 states and
+    hidden sizes 8, 16, 32 (reports/scale.json of a target build, written by
+    the CTest target_timing_scale), with the linear fits."""
+    report = load_json(scale_path)
+    cases = field(report, "cases", str(scale_path))
+    if not isinstance(cases, list) or not cases:
+        raise FatalError(f"{scale_path}: no cases")
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6))
+    for ax, kind, title in ((axes[0], "network", "action network"), (axes[1], "tick", "full tick")):
+        fitted = field(report, f"{kind}_fit", str(scale_path))
+        coef = field(fitted, "coefficients", f"{kind}_fit")
+        for n in sorted({int(number(c["n"], "n")) for c in cases}):
+            rows = sorted((c for c in cases if int(c["n"]) == n), key=lambda c: c["hidden"])
+            macs = [number(c["action_multiply_adds" if kind == "network" else "tick_multiply_adds"], "macs")
+                    for c in rows]
+            acts = [number(c["action_activations" if kind == "network" else "tick_activations"], "acts")
+                    for c in rows]
+            lo = [number(c[f"{kind}_min"], "min") for c in rows]
+            hi = [number(c[f"{kind}_max"], "max") for c in rows]
+            line = ax.plot(macs, hi, "o", label=f"n = {n} (max)")[0]
+            ax.vlines(macs, lo, hi, color=line.get_color())
+            pred = [coef["constant"] + coef["multiply_adds"] * m + coef["activations"] * a for m, a in zip(macs, acts)]
+            ax.plot(macs, pred, "--", color=line.get_color(), linewidth=1)
+            for m, h, c in zip(macs, hi, rows):
+                ax.annotate(f"h={int(c['hidden'])}", (m, h), textcoords="offset points", xytext=(4, -10), fontsize=8)
+        ax.set_xlabel("multiply-adds per evaluation")
+        ax.set_ylabel("instructions")
+        ax.set_title(f"{title}: {fitted['model']}\n(max relative residual {fitted['max_relative_residual']})",
+                     fontsize=9)
+        ax.legend(fontsize=8)
+    fig.suptitle(f"{report.get('target', 'target')}: instruction counts against network size")
+    fig.tight_layout()
+    return fig
+
+
 def run(argv):
+    if len(argv) == 4 and argv[1] == "--scale":
+        plt.rcParams.update(STYLE)
+        fig = fig_scale_study(pathlib.Path(argv[2]))
+        fig.savefig(argv[3], dpi=DPI, metadata=PNG_METADATA)
+        plt.close(fig)
+        print(f"wrote {argv[3]}")
+        return
     if len(argv) != 2:
         raise FatalError("usage: plot.py DIR")
     run_dir = pathlib.Path(argv[1])

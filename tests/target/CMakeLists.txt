@@ -116,3 +116,6 @@ if(ADP_PYTHON3)
       --image $<TARGET_FILE:pil_loop>)
   set_tests_properties(target_pil_vs_sil PROPERTIES LABELS pil TIMEOUT 600)
 endif()
+
+# Performance and footprint (timing, footprint, image symbol checks).
+include(${CMAKE_CURRENT_SOURCE_DIR}/perf.cmake)

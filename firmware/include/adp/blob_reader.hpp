@@ -22,6 +22,11 @@ inline std::uint32_t read_u32(const std::uint8_t* p) noexcept {
 
 inline bool is_finite(float x) noexcept { return (x - x) == 0.0f; }
 
+// Copies `count` little-endian floats from p to dst; false if any is not
+// finite. Out of line: the reader calls it once per section, which keeps the
+// boot code small (inlined into every section it was 5.6 KB at -O3).
+bool read_floats(const std::uint8_t* p, float* dst, int count) noexcept;
+
 // Header fields only; the caller checks them against what it was built for.
 struct Header {
   std::uint32_t magic;
@@ -106,11 +111,9 @@ Status load(const std::uint8_t* data, std::size_t size, Params<S>& out) noexcept
   if (!same_dims(h.dims, S::dims())) return Status::ShapeMismatch;
   const std::uint8_t* p = data + kHeaderBytes;
   bool finite = true;
-  out.for_each_float([&](Section, int, float& dst) {
-    std::uint32_t bits = read_u32(p);
-    p += 4;
-    std::memcpy(&dst, &bits, sizeof dst);
-    finite = finite && is_finite(dst);
+  out.for_each_section([&](Section, int, float* dst, int count) {
+    finite = read_floats(p, dst, count) && finite;
+    p += 4 * count;
   });
   if (!finite) return Status::NonFinite;
   for (int j = 0; j < S::m; ++j) out.table[j].r_diag = out.r[j * S::m + j];

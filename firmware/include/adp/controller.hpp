@@ -75,6 +75,9 @@ class Controller {
     return s;
   }
 
+  // Boolean logic below uses & and | rather than && and ||: short-circuit
+  // operators compile to branches, and the tick must run the same
+  // instructions whatever the readings are (tests/target/timing.cpp).
   void tick() noexcept {
     const std::uint32_t t0 = hal_.now();
     Record rec{};
@@ -94,39 +97,39 @@ class Controller {
       const float xi = rec.x[i];
       const bool fi = blob::is_finite(xi);
       const bool lo = xi >= params_.envelope_min[i], hi = xi <= params_.envelope_max[i];
-      finite = finite && fi;
-      inside = inside && lo && hi;
-      const float xc = lo ? (hi ? xi : params_.envelope_max[i]) : params_.envelope_min[i];
-      xs[i] = fi ? xc : 0.0f;
+      finite = finite & fi;
+      inside = inside & lo & hi;
+      const float xc = detail::clamp_nan_low(xi, params_.envelope_min[i], params_.envelope_max[i]);
+      xs[i] = detail::select(fi, xc, 0.0f);
       std::uint32_t bits;
       std::memcpy(&bits, &rec.x[i], sizeof bits);
       same[i] = bits == prev_bits_[i];
       prev_bits_[i] = bits;
     }
-    const bool valid = finite && inside;
+    const bool valid = finite & inside;
     // Checks against the previous tick need two valid readings in a row.
-    const bool compare = have_prev_ && prev_valid_ && valid;
+    const bool compare = have_prev_ & prev_valid_ & valid;
 
     // Spike: a one-tick change larger than any the plant can make.
     bool spike = false;
     for (int i = 0; i < n; ++i) {
       const float d = xs[i] - prev_x_[i];
-      const float ad = d >= 0.0f ? d : -d;
-      spike = spike || ad > params_.spike_limit[i];
+      const float ad = __builtin_fabsf(d);
+      spike = spike | (ad > params_.spike_limit[i]);
     }
-    spike = spike && compare;
+    spike = spike & compare;
 
     // Stuck: repeats are counted only while the previous command was not the
     // neutral one (the plant should then move); a neutral command pauses the
     // count, any change of reading resets it.
     bool commanding = false;
-    for (int j = 0; j < m; ++j) commanding = commanding || prev_v_[j] != neutral_[j];
+    for (int j = 0; j < m; ++j) commanding = commanding | (prev_v_[j] != neutral_[j]);
     const auto window = static_cast<std::uint32_t>(params_.monitor_ticks[kStuckWindow]);
     bool stuck = false;
     for (int i = 0; i < n; ++i) {
-      const bool repeat = same[i] && have_prev_;
-      stuck_count_[i] = repeat ? (commanding ? stuck_count_[i] + 1u : stuck_count_[i]) : 0u;
-      stuck = stuck || stuck_count_[i] >= window;
+      const bool repeat = same[i] & have_prev_;
+      stuck_count_[i] = (stuck_count_[i] + static_cast<std::uint32_t>(commanding)) * static_cast<std::uint32_t>(repeat);
+      stuck = stuck | (stuck_count_[i] >= window);
     }
 
     // Residual: measured state minus the model's one-step prediction from
@@ -142,27 +145,27 @@ class Controller {
     for (int i = 0; i < n; ++i) {
       const float pred = prev_x_[i] + params_.model_out_offset[i] + params_.model_out_scale[i] * dx[i];
       float r = xs[i] - pred;
-      r = compare ? r : 0.0f;
-      r = blob::is_finite(r) ? r : 0.0f;
+      r = detail::select(compare, r, 0.0f);
+      r = detail::select(blob::is_finite(r), r, 0.0f);
       rec.residual[i] = r;
-      const float ar = (r >= 0.0f ? r : -r) / params_.residual_limit[i];
-      ratio = ar > ratio ? ar : ratio;
+      const float ar = __builtin_fabsf(r) / params_.residual_limit[i];
+      ratio = detail::select(ar > ratio, ar, ratio);
     }
     // Over the limit, the excess ratios add up until the run ends: P ticks
     // just over the limit raise it, as does one tick P times over.
     const bool over = ratio > 1.0f;
-    residual_score_ = over ? residual_score_ + ratio : 0.0f;
+    residual_score_ = detail::select(over, residual_score_ + ratio, 0.0f);
     const bool residual = residual_score_ >= params_.monitor_ticks[kResidualPersist];
 
     const bool late = last_duration_ > static_cast<std::uint32_t>(params_.monitor_ticks[kTickBudget]);
     std::uint32_t raised = 0;
-    raised |= armed_ ? 0u : fault_bit(FaultCode::BadParams);
-    raised |= finite ? 0u : fault_bit(FaultCode::NonFiniteState);
-    raised |= inside ? 0u : fault_bit(FaultCode::OutOfEnvelope);
-    raised |= spike ? fault_bit(FaultCode::SensorSpike) : 0u;
-    raised |= stuck ? fault_bit(FaultCode::StuckSensor) : 0u;
-    raised |= residual ? fault_bit(FaultCode::ModelResidual) : 0u;
-    raised |= late ? fault_bit(FaultCode::DeadlineMiss) : 0u;
+    raised |= static_cast<std::uint32_t>(!armed_) * fault_bit(FaultCode::BadParams);
+    raised |= static_cast<std::uint32_t>(!finite) * fault_bit(FaultCode::NonFiniteState);
+    raised |= static_cast<std::uint32_t>(!inside) * fault_bit(FaultCode::OutOfEnvelope);
+    raised |= static_cast<std::uint32_t>(spike) * fault_bit(FaultCode::SensorSpike);
+    raised |= static_cast<std::uint32_t>(stuck) * fault_bit(FaultCode::StuckSensor);
+    raised |= static_cast<std::uint32_t>(residual) * fault_bit(FaultCode::ModelResidual);
+    raised |= static_cast<std::uint32_t>(late) * fault_bit(FaultCode::DeadlineMiss);
 
     // Policy: action network on the normalised state.
     float xn[n];
@@ -171,25 +174,23 @@ class Controller {
     params_.action.forward(xn, y);
 
     faults_.update(raised, tick_, static_cast<std::uint32_t>(params_.monitor_ticks[kFaultClear]));
-    const bool ok = armed_ && !faults_.holding();
+    const bool ok = armed_ & !faults_.holding();
 
     float w_sum = 0.0f;
     for (int j = 0; j < m; ++j) {
       const float u = params_.action_out_offset[j] + params_.action_out_scale[j] * y[j];
       const auto lk = params_.table[j].lookup(u);
       float v = lk.v;
-      v = v >= params_.command_min[j] ? v : params_.command_min[j];
-      v = v <= params_.command_max[j] ? v : params_.command_max[j];
+      v = detail::clamp_nan_low(v, params_.command_min[j], params_.command_max[j]);
       // The table clamps u to its range: report the output actually aimed for.
-      float uc = u >= params_.table[j].u_min ? u : params_.table[j].u_min;
-      uc = uc <= params_.table[j].u_max ? uc : params_.table[j].u_max;
+      float uc = detail::clamp_nan_low(u, params_.table[j].u_min, params_.table[j].u_max);
       // Last line of defence: whatever the networks produced, the command
       // written is finite and inside the limits.
-      v = blob::is_finite(v) ? v : neutral_[j];
-      uc = blob::is_finite(uc) ? uc : 0.0f;
-      rec.v[j] = ok ? v : neutral_[j];
-      rec.u_pred[j] = ok ? uc : 0.0f;
-      w_sum += ok ? lk.w : 0.0f;
+      v = detail::select(blob::is_finite(v), v, neutral_[j]);
+      uc = detail::select(blob::is_finite(uc), uc, 0.0f);
+      rec.v[j] = detail::select(ok, v, neutral_[j]);
+      rec.u_pred[j] = detail::select(ok, uc, 0.0f);
+      w_sum += detail::select(ok, lk.w, 0.0f);
       prev_v_[j] = rec.v[j];
       prev_u_[j] = rec.u_pred[j];
     }
@@ -213,7 +214,7 @@ class Controller {
     rec.raised = raised;
     rec.fault = faults_.active;
     rec.fault_since = faults_.since;
-    rec.armed = armed_ ? 1u : 0u;
+    rec.armed = static_cast<std::uint8_t>(armed_);
     hal_.record(rec);
     ++tick_;
     last_duration_ = hal_.now() - t0;

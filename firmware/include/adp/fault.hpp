@@ -35,18 +35,23 @@ struct FaultManager {
 
   // Lowest set bit's code (1-based), 0 for an empty mask.
   static std::uint32_t highest_priority(std::uint32_t mask) noexcept {
-    return mask == 0u ? 0u : static_cast<std::uint32_t>(__builtin_ctz(mask)) + 1u;
+    return static_cast<std::uint32_t>(__builtin_ffs(static_cast<int>(mask)));
+  }
+
+  // c ? a : b on integers, as masks (no branch whatever the compiler does).
+  static std::uint32_t pick(bool c, std::uint32_t a, std::uint32_t b) noexcept {
+    return b ^ ((a ^ b) & (0u - static_cast<std::uint32_t>(c)));
   }
 
   void update(std::uint32_t raised, std::uint32_t tick, std::uint32_t clear_ticks) noexcept {
     const std::uint32_t top = highest_priority(raised);
     const bool fatal = active == static_cast<std::uint32_t>(FaultCode::BadParams);
     // A newly raised fault replaces the latched one if it ranks higher.
-    const bool replace = top != 0u && (active == 0u || top < active);
-    quiet_ticks = raised != 0u ? 0u : quiet_ticks + 1u;
-    const bool cleared = !fatal && active != 0u && quiet_ticks >= clear_ticks;
-    since = replace ? tick : since;
-    active = replace ? top : (cleared ? 0u : active);
+    const bool replace = (top != 0u) & ((active == 0u) | (top < active));
+    quiet_ticks = pick(raised != 0u, 0u, quiet_ticks + 1u);
+    const bool cleared = !fatal & (active != 0u) & (quiet_ticks >= clear_ticks);
+    since = pick(replace, tick, since);
+    active = pick(replace, top, pick(cleared, 0u, active));
   }
 
   bool holding() const noexcept { return active != 0u; }

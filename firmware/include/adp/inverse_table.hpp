@@ -5,11 +5,17 @@
 // starts to rise), node 0 of the negative side holds b_l. u = 0 itself maps to
 // the command 0. Lookup is O(1): one multiply for the cell index, one linear
 // interpolation; both sides are handled by selecting a table pointer, so the
-// work does not depend on u.
+// work does not depend on u. Every select and clamp is branch-free
+// (detail::select and detail::clamp_nan_low, activation.hpp): the same
+// instructions run for every u, NaN included.
 //
 // The same grid carries W(u) = 2 R_jj int_0^u Phi^-1(s) ds. Between nodes the
 // inverse is linear, so W is integrated exactly as a quadratic in the cell.
 #pragma once
+
+#include <cstdint>
+
+#include "adp/activation.hpp"
 
 namespace adp {
 
@@ -31,28 +37,37 @@ struct InverseTable {
 
   // u is clamped to [u_min, u_max] (a NaN becomes u_min; callers flag it).
   Lookup lookup(float u) const noexcept {
-    u = u >= u_min ? u : u_min;
-    u = u <= u_max ? u : u_max;
-    const bool pos = u > 0.0f;
-    const float step = pos ? u_max * (1.0f / static_cast<float>(L - 1))
-                           : -u_min * (1.0f / static_cast<float>(L - 1));
-    const float mag = pos ? u : -u;
-    float a = step > 0.0f ? mag / step : 0.0f;
+    using detail::clamp_nan_low;
+    using detail::select;
     constexpr float kLast = static_cast<float>(L - 1);
-    a = a < kLast ? a : kLast;
+    constexpr float kInvLast = 1.0f / kLast;
+    u = clamp_nan_low(u, u_min, u_max);
+    // The sign and zero tests on the bit pattern: integer compares.
+    const std::int32_t ub = bits_of(u);
+    const bool pos = ub > 0;                  // u > 0
+    const bool zero = (ub & 0x7fffffff) == 0;  // u == +-0
+    const float step = select(pos, u_max, -u_min) * kInvLast;
+    const float mag = select(pos, u, -u);
+    // step > 0 for a validated table; 0 / 0 (an all-zero table) gives NaN,
+    // which the clamp turns into cell 0.
+    const float a = clamp_nan_low(mag / step, 0.0f, kLast);
     int i = static_cast<int>(a);
     i = i < L - 2 ? i : L - 2;
     const float t = a - static_cast<float>(i);
     const float* vt = pos ? v_pos : v_neg;
     const float* wt = pos ? w_pos : w_neg;
-    const float v0 = vt[i], dv = vt[i + 1] - vt[i];
+    const float v0 = vt[i], dv = vt[i + 1] - v0;
     const float v = v0 + t * dv;
     // dW/du = 2 R v on the positive side; on the negative side u decreases
     // as the grid index grows, so the cell integral changes sign.
-    const float sign = pos ? 1.0f : -1.0f;
-    const float w = wt[i] + sign * 2.0f * r_diag * step * (t * v0 + 0.5f * t * t * dv);
-    const bool zero = !(u != 0.0f);
-    return Lookup{zero ? 0.0f : v, zero ? 0.0f : w};
+    const float scale = select(pos, 2.0f, -2.0f) * r_diag * step;
+    const float w = wt[i] + scale * (t * v0 + 0.5f * t * t * dv);
+    return Lookup{select(zero, 0.0f, v), select(zero, 0.0f, w)};
+  }
+
+ private:
+  static std::int32_t bits_of(float f) noexcept {
+    return static_cast<std::int32_t>(detail::float_bits(f));
   }
 };
 

@@ -2,9 +2,27 @@
 // layers, each with its own activation policy. Weights live in plain arrays
 // inside the struct; forward() is noexcept, allocation-free and does the same
 // work for every input.
+//
+// The sizes are compile-time constants, so forward() is unrolled completely
+// (ADP_UNROLL): straight-line code with every weight at a fixed offset and
+// the activation inlined once per unit, which lets the compiler keep the
+// activation's constants in registers across the units of a layer.
 #pragma once
 
 #include <cstddef>
+
+// Full unrolling of the fixed-size loops (GCC 8+, Clang); other compilers
+// ignore it.
+#if defined(__GNUC__)
+#define ADP_PRAGMA(x) _Pragma(#x)
+#if defined(__clang__)
+#define ADP_UNROLL ADP_PRAGMA(unroll)
+#else
+#define ADP_UNROLL ADP_PRAGMA(GCC unroll 128)
+#endif
+#else
+#define ADP_UNROLL
+#endif
 
 namespace adp {
 
@@ -19,8 +37,10 @@ struct Dense {
   float b[Out];
 
   void forward(const float* x, float* y) const noexcept {
+    ADP_UNROLL
     for (int o = 0; o < Out; ++o) {
       float s = b[o];
+      ADP_UNROLL
       for (int i = 0; i < In; ++i) s += w[o * In + i] * x[i];
       y[o] = Act::apply(s);
     }

@@ -57,27 +57,26 @@ struct Params {
   float residual_limit[n], spike_limit[n];
   float monitor_ticks[4];
 
-  // Visits every section's floats in blob order. f(section, index, float&)
-  // for section-major, element-minor order; used by the reader and by tests.
+  // Visits every run of floats in blob order: f(section, first, p, count)
+  // for the `count` floats at p, which are elements first .. first+count-1
+  // of that section (per-input tables share one section). This is the one
+  // definition of the payload order; the reader and the writer follow it.
   template <class F>
-  void for_each_float(F&& f) noexcept {
+  void for_each_section(F&& f) noexcept {
     using blob::Section;
-    // first: index of p[0] within its section (per-input tables share one).
-    auto arr = [&](Section s, float* p, int count, int first = 0) {
-      for (int i = 0; i < count; ++i) f(s, first + i, p[i]);
-    };
+    auto arr = [&](Section s, float* p, int count, int first = 0) { f(s, first, p, count); };
     arr(Section::StateOffset, state_offset, n);
     arr(Section::StateScale, state_scale, n);
     arr(Section::EnvelopeMin, envelope_min, n);
     arr(Section::EnvelopeMax, envelope_max, n);
-    for (int j = 0; j < m; ++j) f(Section::OutputMin, j, table[j].u_min);
-    for (int j = 0; j < m; ++j) f(Section::OutputMax, j, table[j].u_max);
+    for (int j = 0; j < m; ++j) arr(Section::OutputMin, &table[j].u_min, 1, j);
+    for (int j = 0; j < m; ++j) arr(Section::OutputMax, &table[j].u_max, 1, j);
     arr(Section::ActionOutOffset, action_out_offset, m);
     arr(Section::ActionOutScale, action_out_scale, m);
     arr(Section::CommandMin, command_min, m);
     arr(Section::CommandMax, command_max, m);
     arr(Section::CommandNeutral, command_neutral, m);
-    f(Section::Gamma, 0, gamma);
+    arr(Section::Gamma, &gamma, 1);
     arr(Section::Q, q, n * n);
     arr(Section::R, r, m * m);
     arr(Section::ActionW1, action.layer.w, S::action_hidden * n);
@@ -88,7 +87,7 @@ struct Params {
     arr(Section::CriticB1, critic.layer.b, S::critic_hidden);
     arr(Section::CriticW2, critic.rest.layer.w, S::critic_hidden);
     arr(Section::CriticB2, critic.rest.layer.b, 1);
-    f(Section::CriticOutScale, 0, critic_out_scale);
+    arr(Section::CriticOutScale, &critic_out_scale, 1);
     arr(Section::ModelInOffset, model_in_offset, n + m);
     arr(Section::ModelInScale, model_in_scale, n + m);
     arr(Section::ModelW1, model.layer.w, S::model_hidden * (n + m));
@@ -104,6 +103,14 @@ struct Params {
     arr(Section::ResidualLimit, residual_limit, n);
     arr(Section::SpikeLimit, spike_limit, n);
     arr(Section::MonitorTicks, monitor_ticks, 4);
+  }
+
+  // The same order one float at a time: f(section, index in section, float&).
+  template <class F>
+  void for_each_float(F&& f) noexcept {
+    for_each_section([&](blob::Section s, int first, float* p, int count) {
+      for (int i = 0; i < count; ++i) f(s, first + i, p[i]);
+    });
   }
 };
 

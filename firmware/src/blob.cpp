@@ -1,4 +1,7 @@
+#include <cstring>
+
 #include "adp/blob_layout.hpp"
+#include "adp/blob_reader.hpp"
 
 namespace adp::blob {
 
@@ -11,6 +14,16 @@ std::uint32_t crc32(const std::uint8_t* data, std::size_t size) noexcept {
     for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
   }
   return ~crc;
+}
+
+bool read_floats(const std::uint8_t* p, float* dst, int count) noexcept {
+  bool finite = true;
+  for (int i = 0; i < count; ++i, p += 4) {
+    const std::uint32_t bits = read_u32(p);
+    std::memcpy(&dst[i], &bits, sizeof(float));
+    finite = finite && is_finite(dst[i]);
+  }
+  return finite;
 }
 
 }  // namespace adp::blob

@@ -1,0 +1,316 @@
+// Host benchmark: ns per control tick and per network for adp::PaperShape,
+// against a plain baseline in the same run (the same networks and steps
+// written with loops over runtime sizes and libm tanhf, the table lookup
+// with floor and branches), and the ratio.
+//
+//   adp_bench_tick [--out FILE] [Google Benchmark flags]
+//
+// Prints the Google Benchmark table, then one line per pair, and writes
+// FILE (default: <build>/reports/bench.json). Figures, not a test: timings
+// depend on the machine and its load; the targets (policy tick under 30 ns,
+// at least 2x faster than the baseline) are printed beside them.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "adp/controller.hpp"
+#include "adp/params.hpp"
+#include "perf_params.hpp"
+
+namespace {
+
+using Shape = adp::PaperShape;
+using Params = adp::Params<Shape>;
+constexpr int n = Shape::n, m = Shape::m;
+constexpr std::uint32_t kSeed = 20240607u;
+
+struct Backend {
+  float x[n] = {};
+  float v[m] = {};
+  adp::Telemetry<n, m> last{};
+  std::uint32_t clock = 0;
+  std::uint32_t now() noexcept { return ++clock; }
+  void read_state(float* out) noexcept {
+    for (int i = 0; i < n; ++i) out[i] = x[i];
+  }
+  void write_command(const float* cmd) noexcept {
+    for (int j = 0; j < m; ++j) v[j] = cmd[j];
+  }
+  void record(const adp::Telemetry<n, m>& t) noexcept { last = t; }
+};
+
+// 1024 states inside the envelope, cycled through.
+std::vector<float> make_states() {
+  adp::perf::Lcg rng{99u};
+  std::vector<float> s(1024 * n);
+  for (auto& v : s) v = 3.9f * rng.symmetric();
+  return s;
+}
+
+const std::vector<float>& states() {
+  static const std::vector<float> s = make_states();
+  return s;
+}
+
+std::vector<std::uint8_t> make_blob() {
+  std::vector<std::uint8_t> b(adp::blob::total_bytes(Shape::dims()));
+  adp::perf::serialise<Shape>(adp::perf::make_params<Shape>(kSeed), b.data());
+  return b;
+}
+
+// ---- the baseline: the same computation written plainly -------------------
+
+struct PlainLayer {
+  int in, out;
+  std::vector<float> w, b;  // w[o * in + i]
+  bool tanh_out;
+};
+
+struct PlainNet {
+  std::vector<PlainLayer> layers;
+  void forward(const float* x, float* y) const {
+    std::vector<float> a(x, x + layers.front().in), z;
+    for (const auto& l : layers) {
+      z.assign(static_cast<std::size_t>(l.out), 0.0f);
+      for (int o = 0; o < l.out; ++o) {
+        float s = l.b[static_cast<std::size_t>(o)];
+        for (int i = 0; i < l.in; ++i) s += l.w[static_cast<std::size_t>(o * l.in + i)] * a[static_cast<std::size_t>(i)];
+        z[static_cast<std::size_t>(o)] = l.tanh_out ? std::tanh(s) : s;
+      }
+      a.swap(z);
+    }
+    for (int j = 0; j < layers.back().out; ++j) y[j] = a[static_cast<std::size_t>(j)];
+  }
+};
+
+template <class D>
+PlainLayer plain_layer(const D& d, bool tanh_out) {
+  return PlainLayer{D::in, D::out, std::vector<float>(d.w, d.w + D::in * D::out), std::vector<float>(d.b, d.b + D::out),
+                    tanh_out};
+}
+
+// Dead-zone inverse lookup the plain way: floor, branches per side.
+float plain_lookup(const adp::InverseTable<Shape::lut_points>& t, float u) {
+  constexpr int L = Shape::lut_points;
+  if (std::isnan(u)) u = t.u_min;
+  if (u < t.u_min) u = t.u_min;
+  if (u > t.u_max) u = t.u_max;
+  if (u == 0.0f) return 0.0f;
+  const float* vt = u > 0.0f ? t.v_pos : t.v_neg;
+  const float range = u > 0.0f ? t.u_max : -t.u_min;
+  const float a = std::fabs(u) / range * static_cast<float>(L - 1);
+  int i = static_cast<int>(std::floor(a));
+  if (i > L - 2) i = L - 2;
+  const float f = a - static_cast<float>(i);
+  return vt[i] + f * (vt[i + 1] - vt[i]);
+}
+
+struct Plain {
+  const Params* p;
+  PlainNet action;
+  explicit Plain(const Params& params)
+      : p(&params),
+        action{{plain_layer(params.action.layer, true), plain_layer(params.action.rest.layer, true)}} {}
+
+  void policy(Backend& hal) const {
+    float x[n], xn[n], y[m], v[m];
+    hal.read_state(x);
+    bool ok = true;
+    for (int i = 0; i < n; ++i) {
+      float xi = x[i];
+      if (!std::isfinite(xi)) {
+        ok = false;
+        xi = 0.0f;
+      }
+      if (xi < p->envelope_min[i]) ok = false, xi = p->envelope_min[i];
+      if (xi > p->envelope_max[i]) ok = false, xi = p->envelope_max[i];
+      xn[i] = (xi - p->state_offset[i]) * p->state_scale[i];
+    }
+    action.forward(xn, y);
+    for (int j = 0; j < m; ++j) {
+      float c = plain_lookup(p->table[j], p->action_out_offset[j] + p->action_out_scale[j] * y[j]);
+      c = std::fmin(std::fmax(c, p->command_min[j]), p->command_max[j]);
+      v[j] = ok ? c : p->command_neutral[j];
+    }
+    hal.write_command(v);
+  }
+};
+
+// ---- the fixture -------------------------------------------------------------
+
+struct Fixture {
+  Backend hal;
+  adp::Controller<Shape, Backend> controller{hal};
+  std::vector<std::uint8_t> blob = make_blob();
+  Fixture() {
+    if (controller.init(blob.data(), blob.size()) != adp::blob::Status::Ok) {
+      std::fprintf(stderr, "adp_bench_tick: the benchmark blob was refused\n");
+      std::exit(1);
+    }
+  }
+};
+
+Fixture& fixture() {
+  static Fixture f;
+  return f;
+}
+
+// The firmware's policy path (the steps of Controller::tick up to the
+// command write, as tests/target/timing.cpp measures them on the target).
+void firmware_policy(const Params& p, bool armed, Backend& hal) noexcept {
+  using adp::detail::clamp_nan_low;
+  using adp::detail::select;
+  float x[n], xn[n], y[m], v[m];
+  hal.read_state(x);
+  bool ok = armed;
+  for (int i = 0; i < n; ++i) {
+    const float xi = x[i];
+    const bool fi = adp::blob::is_finite(xi);
+    const float xc = clamp_nan_low(xi, p.envelope_min[i], p.envelope_max[i]);
+    ok = ok & fi & (xc == xi);
+    xn[i] = (select(fi, xc, 0.0f) - p.state_offset[i]) * p.state_scale[i];
+  }
+  p.action.forward(xn, y);
+  for (int j = 0; j < m; ++j) {
+    const float u = p.action_out_offset[j] + p.action_out_scale[j] * y[j];
+    const float vj = clamp_nan_low(p.table[j].lookup(u).v, p.command_min[j], p.command_max[j]);
+    v[j] = select(ok, vj, p.command_neutral[j]);
+  }
+  hal.write_command(v);
+}
+
+template <class F>
+void cycle_states(benchmark::State& st, Backend& hal, F&& f) {
+  const auto& s = states();
+  std::size_t k = 0;
+  for (auto _ : st) {
+    hal.x[0] = s[k];
+    hal.x[1] = s[k + 1];
+    k = (k + n) & (s.size() - 1);
+    f();
+    benchmark::DoNotOptimize(hal.v[0]);
+    benchmark::ClobberMemory();
+  }
+}
+
+void BM_network_firmware(benchmark::State& st) {
+  auto& f = fixture();
+  float y[m];
+  cycle_states(st, f.hal, [&] {
+    f.controller.params().action.forward(f.hal.x, y);
+    f.hal.v[0] = y[0];
+  });
+}
+
+void BM_network_baseline(benchmark::State& st) {
+  auto& f = fixture();
+  static const Plain plain(f.controller.params());
+  float y[m];
+  cycle_states(st, f.hal, [&] {
+    plain.action.forward(f.hal.x, y);
+    f.hal.v[0] = y[0];
+  });
+}
+
+void BM_policy_tick_firmware(benchmark::State& st) {
+  auto& f = fixture();
+  cycle_states(st, f.hal, [&] { firmware_policy(f.controller.params(), f.controller.armed(), f.hal); });
+}
+
+void BM_policy_tick_baseline(benchmark::State& st) {
+  auto& f = fixture();
+  static const Plain plain(f.controller.params());
+  cycle_states(st, f.hal, [&] { plain.policy(f.hal); });
+}
+
+void BM_full_tick_firmware(benchmark::State& st) {
+  auto& f = fixture();
+  cycle_states(st, f.hal, [&] { f.controller.tick(); });
+}
+
+BENCHMARK(BM_network_firmware);
+BENCHMARK(BM_network_baseline);
+BENCHMARK(BM_policy_tick_firmware);
+BENCHMARK(BM_policy_tick_baseline);
+BENCHMARK(BM_full_tick_firmware);
+
+// Keeps each run's ns per iteration, CPU time (the figure reported: on a
+// shared machine wall time also counts the time the thread waits for a
+// core) and wall time. The console table is printed as usual.
+class Collector : public benchmark::ConsoleReporter {
+ public:
+  std::map<std::string, double> ns, wall_ns;
+  void ReportRuns(const std::vector<Run>& runs) override {
+    for (const auto& r : runs) {
+      if (r.error_occurred) continue;
+      ns[r.benchmark_name()] = r.GetAdjustedCPUTime();  // default unit: ns
+      wall_ns[r.benchmark_name()] = r.GetAdjustedRealTime();
+    }
+    ConsoleReporter::ReportRuns(runs);
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string out = ADP_BENCH_REPORT;
+  std::vector<char*> args;
+  for (int i = 0; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--out") == 0 && i + 1 < argc) {
+      out = argv[++i];
+      continue;
+    }
+    args.push_back(argv[i]);
+  }
+  int bargc = static_cast<int>(args.size());
+  benchmark::Initialize(&bargc, args.data());
+  if (benchmark::ReportUnrecognizedArguments(bargc, args.data())) return 2;
+  Collector collector;
+  benchmark::RunSpecifiedBenchmarks(&collector);
+
+  auto get = [&](const char* name) { return collector.ns.count(name) ? collector.ns[name] : 0.0; };
+  auto wall = [&](const char* name) { return collector.wall_ns.count(name) ? collector.wall_ns[name] : 0.0; };
+  const double net = get("BM_network_firmware"), net_base = get("BM_network_baseline");
+  const double pol = get("BM_policy_tick_firmware"), pol_base = get("BM_policy_tick_baseline");
+  const double full = get("BM_full_tick_firmware");
+  if (net <= 0.0 || pol <= 0.0 || full <= 0.0) {
+    std::fprintf(stderr, "adp_bench_tick: a benchmark did not run (filtered out?)\n");
+    return 1;
+  }
+  std::printf("ns per call, CPU time:\n");
+  std::printf("network:     %.2f ns  baseline %.2f ns  ratio %.2fx\n", net, net_base, net_base / net);
+  std::printf("policy tick: %.2f ns  baseline %.2f ns  ratio %.2fx  (targets: < 30 ns, >= 2x)\n", pol, pol_base,
+              pol_base / pol);
+  std::printf("full tick:   %.2f ns\n", full);
+  std::ofstream f(out);
+  if (!f) {
+    std::fprintf(stderr, "adp_bench_tick: cannot write %s\n", out.c_str());
+    return 1;
+  }
+  f << "{\n"
+    << "  \"shape\": \"PaperShape (action 2-8-1, critic 2-8-1, model 3-12-2, 97 table nodes)\",\n"
+    << "  \"network_ns\": " << net << ",\n"
+    << "  \"network_baseline_ns\": " << net_base << ",\n"
+    << "  \"network_speedup\": " << net_base / net << ",\n"
+    << "  \"policy_tick_ns\": " << pol << ",\n"
+    << "  \"policy_tick_baseline_ns\": " << pol_base << ",\n"
+    << "  \"policy_tick_speedup\": " << pol_base / pol << ",\n"
+    << "  \"full_tick_ns\": " << full << ",\n"
+    << "  \"time\": \"CPU time per call (ns); wall time in wall_ns\",\n"
+    << "  \"wall_ns\": {\"network\": " << wall("BM_network_firmware") << ", \"network_baseline\": "
+    << wall("BM_network_baseline") << ", \"policy_tick\": " << wall("BM_policy_tick_firmware")
+    << ", \"policy_tick_baseline\": " << wall("BM_policy_tick_baseline") << ", \"full_tick\": "
+    << wall("BM_full_tick_firmware") << "},\n"
+    << "  \"compiler_flags\": \"" << ADP_BENCH_FLAGS << "\",\n"
+    << "  \"targets\": {\"policy_tick_ns_below\": 30, \"speedup_at_least\": 2}\n"
+    << "}\n";
+  std::printf("wrote %s\n", out.c_str());
+  return 0;
+}

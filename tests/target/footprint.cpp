@@ -1,0 +1,58 @@
+// The minimal controller image whose size is the footprint budget: startup,
+// the HAL (SysTick clock, semihosting exit), the controller and its blob in
+// flash. No printf, no heap. It loads the blob and runs ticks on a fixed
+// state sequence; the exit code says whether the controller armed (0) or
+// refused the blob (1), so the image is checked to work, not only to link.
+//
+// The blob comes from footprint_blob.inc, generated at build time by the
+// timing image (`target_timing blob`), so no host tool is needed.
+#include <cstdint>
+
+#include "adp/controller.hpp"
+#include "adp/params.hpp"
+#include "adp/hal/cortex_m/systick_clock.hpp"
+
+namespace {
+
+using Shape = adp::PaperShape;
+constexpr int n = Shape::n, m = Shape::m;
+
+// The blob, in flash (.rodata).
+extern "C" const std::uint8_t adp_footprint_blob[] = {
+#include "footprint_blob.inc"
+};
+
+struct Backend {
+  volatile float x[n] = {};
+  volatile float v[m] = {};
+  std::uint32_t now() noexcept { return adp::hal::cortex_m::SysTickClock::now(); }
+  void read_state(float* out) noexcept {
+    for (int i = 0; i < n; ++i) out[i] = x[i];
+  }
+  void write_command(const float* cmd) noexcept {
+    for (int j = 0; j < m; ++j) v[j] = cmd[j];
+  }
+  void record(const adp::Telemetry<n, m>&) noexcept {}
+};
+
+Backend g_backend;
+adp::Controller<Shape, Backend> g_controller{g_backend};
+
+}  // namespace
+
+// The tick as the application calls it: the root of the stack measurement.
+extern "C" __attribute__((noinline)) void adp_footprint_tick() noexcept { g_controller.tick(); }
+
+int main() {
+  adp::hal::cortex_m::SysTickClock::start();
+  const auto s = g_controller.init(adp_footprint_blob, sizeof adp_footprint_blob);
+  if (s != adp::blob::Status::Ok) return 1;
+  float x = 0.5f;
+  for (int k = 0; k < 100; ++k) {
+    g_backend.x[0] = x;
+    g_backend.x[1] = -x;
+    x = 0.9f * x;
+    adp_footprint_tick();
+  }
+  return g_controller.armed() ? 0 : 1;
+}

@@ -1,0 +1,97 @@
+# Performance and footprint of the controller on the target (included by
+# tests/target/CMakeLists.txt). Budgets: tests/target/budgets.json.
+#
+#   target_timing      minimal runtime: instruction counts of the network,
+#                      the policy path and the full tick (timing.cpp);
+#                      test target_timing (label pil) writes
+#                      reports/timing.json and fails over budget
+#   target_footprint   minimal runtime: startup + HAL + controller + the blob
+#                      in flash, no printf (footprint.cpp); test
+#                      target_footprint (label unit) writes
+#                      reports/footprint.json and fails over budget
+#   target_image_symbol_checks   no heap, exceptions, double or libm in the
+#                      linked timing and footprint images (label unit)
+
+set(ADP_PERF_REPORT_DIR ${PROJECT_BINARY_DIR}/reports)
+set(ADP_PERF_BUDGETS ${CMAKE_CURRENT_SOURCE_DIR}/budgets.json)
+set(ADP_PERF_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/perf_report.py)
+
+adp_add_target_image(target_timing RUNTIME minimal SOURCES timing.cpp)
+target_link_libraries(target_timing PRIVATE adp_firmware adp_firmware_strict)
+
+# qemu command line of an image with semihosting arguments
+function(adp_perf_qemu_command out image)
+  set(semihosting "enable=on,target=native,arg=${image}")
+  foreach(a IN LISTS ARGN)
+    string(APPEND semihosting ",arg=${a}")
+  endforeach()
+  set(${out} ${ADP_QEMU} ${ADP_QEMU_ARGS} -semihosting-config ${semihosting} -kernel $<TARGET_FILE:${image}> PARENT_SCOPE)
+endfunction()
+
+adp_perf_qemu_command(timing_run target_timing)
+adp_perf_qemu_command(timing_blob target_timing blob)
+adp_perf_qemu_command(timing_sizes target_timing sizes)
+
+if(ADP_QEMU AND ADP_PYTHON3)
+  add_test(NAME target_timing
+    COMMAND ${ADP_PYTHON3} ${ADP_PERF_SCRIPT} timing
+      --target ${ADP_TARGET} --budgets ${ADP_PERF_BUDGETS}
+      --out ${ADP_PERF_REPORT_DIR}/timing.json --image $<TARGET_FILE:target_timing>
+      -- ${timing_run})
+  set_tests_properties(target_timing PROPERTIES LABELS pil TIMEOUT 600)
+endif()
+
+# The footprint image: its blob from the timing image, run under QEMU at
+# build time.
+set(footprint_blob ${CMAKE_CURRENT_BINARY_DIR}/footprint_blob.inc)
+add_custom_command(OUTPUT ${footprint_blob}
+  COMMAND ${ADP_PYTHON3} ${ADP_PERF_SCRIPT} capture --out ${footprint_blob} -- ${timing_blob}
+  DEPENDS target_timing ${ADP_PERF_SCRIPT}
+  COMMENT "Blob for the footprint image (target_timing blob under QEMU)"
+  VERBATIM)
+add_custom_target(target_footprint_blob DEPENDS ${footprint_blob})
+adp_add_target_image(target_footprint RUNTIME minimal SOURCES footprint.cpp)
+add_dependencies(target_footprint target_footprint_blob)
+target_include_directories(target_footprint PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(target_footprint PRIVATE adp_firmware adp_firmware_strict)
+# The call graph with each function's frame (<object>.ci) for the stack bound.
+target_compile_options(target_footprint PRIVATE -fcallgraph-info=su)
+
+if(ADP_QEMU AND ADP_PYTHON3)
+  adp_perf_qemu_command(footprint_run target_footprint)
+  # One argument each, "|"-separated (a QEMU argument holds commas).
+  list(JOIN footprint_run "|" footprint_run_joined)
+  list(JOIN timing_sizes "|" timing_sizes_joined)
+  add_test(NAME target_footprint
+    COMMAND ${ADP_PYTHON3} ${ADP_PERF_SCRIPT} footprint
+      --target ${ADP_TARGET} --budgets ${ADP_PERF_BUDGETS}
+      --out ${ADP_PERF_REPORT_DIR}/footprint.json --image $<TARGET_FILE:target_footprint>
+      --size-tool ${ADP_SIZE_TOOL} --nm ${CMAKE_NM}
+      --object-dir ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/target_footprint.dir
+      --su-dir ${PROJECT_BINARY_DIR}/hal --su-dir ${PROJECT_BINARY_DIR}/firmware
+      --root adp_footprint_tick
+      --sizes-command "${timing_sizes_joined}"
+      --run-command "${footprint_run_joined}")
+  set_tests_properties(target_footprint PROPERTIES LABELS unit TIMEOUT 120)
+  add_test(NAME target_image_symbol_checks
+    COMMAND ${ADP_PYTHON3} ${ADP_PERF_SCRIPT} symbols --nm ${CMAKE_NM}
+      $<TARGET_FILE:target_timing> $<TARGET_FILE:target_footprint>)
+  # ... and the check does catch each kind in an object that has them.
+  add_test(NAME target_image_symbol_checks_catch
+    COMMAND ${CMAKE_COMMAND} -DEXPECT_CODE=1
+      "-DEXPECT_OUTPUT=FORBIDDEN: .*_Znwj.*FORBIDDEN: .*expf.*FORBIDDEN: .*malloc.*FORBIDDEN: .*tanhf"
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/run_expect.cmake --
+      ${ADP_PYTHON3} ${ADP_PERF_SCRIPT} symbols --nm ${CMAKE_NM} $<TARGET_FILE:target_checks_probe>)
+  set_tests_properties(target_image_symbol_checks target_image_symbol_checks_catch PROPERTIES LABELS unit TIMEOUT 60)
+endif()
+
+# Scale study: counts against network size (reports/scale.json; label pil).
+adp_add_target_image(target_timing_scale RUNTIME minimal SOURCES timing_scale.cpp)
+target_link_libraries(target_timing_scale PRIVATE adp_firmware adp_firmware_strict)
+if(ADP_QEMU AND ADP_PYTHON3)
+  adp_perf_qemu_command(scale_run target_timing_scale)
+  add_test(NAME target_timing_scale
+    COMMAND ${ADP_PYTHON3} ${ADP_PERF_SCRIPT} scale --target ${ADP_TARGET}
+      --out ${ADP_PERF_REPORT_DIR}/scale.json -- ${scale_run})
+  set_tests_properties(target_timing_scale PROPERTIES LABELS pil TIMEOUT 300)
+endif()

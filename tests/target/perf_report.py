@@ -1,0 +1,587 @@
+#!/usr/bin/env python3
+"""Timing and footprint reports of the target images, checked against budgets.
+
+  perf_report.py capture --out FILE -- CMD...
+      runs CMD (a QEMU command line), writes its standard output to FILE
+  perf_report.py timing --target T --budgets B --out J --image ELF -- CMD...
+      runs the timing image (tests/target/timing.cpp), writes J
+      (reports/timing.json) and fails if a count exceeds T's budget
+  perf_report.py footprint --target T --budgets B --out J --image ELF ...
+      sizes of the minimal image from `size -A`, the worst-case stack of the
+      tick from the compiler's call graph, writes J (reports/footprint.json)
+      and fails over budget
+  perf_report.py scale --target T --out J -- CMD...
+      runs the scale-study image (tests/target/timing_scale.cpp), fits the
+      counts against the network sizes, writes J (reports/scale.json)
+  perf_report.py symbols --nm NM ELF...
+      fails if a linked image defines or references heap, exception, double
+      arithmetic or libm symbols
+
+Exit status: 0 within budget, 1 over budget or a failed check, 2 on a usage
+or tool error (one line on stderr).
+"""
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+
+
+class Failure(Exception):
+    """A check that did not pass (exit 1)."""
+
+
+def run(cmd, timeout=300, merge=False):
+    """Runs cmd; with merge, the semihosting console (QEMU writes it to
+    stderr) and stdout come back as one text."""
+    proc = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT if merge else subprocess.PIPE,
+                          text=True, timeout=timeout)
+    return proc.returncode, proc.stdout, proc.stderr or ""
+
+
+def write_json(path, data):
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    with open(path, "w", encoding="utf-8") as f:
+        json.dump(data, f, indent=2, sort_keys=True)
+        f.write("\n")
+
+
+def load_budgets(path, target):
+    with open(path, encoding="utf-8") as f:
+        budgets = json.load(f)
+    if target not in budgets:
+        raise RuntimeError(f"{path}: no budgets for target {target}")
+    return budgets[target]
+
+
+def key_values(line):
+    return dict(kv.split("=", 1) for kv in line.split()[1:] if "=" in kv)
+
+
+def cmd_capture(args):
+    code, out, err = run(args.command, merge=True)
+    if code != 0 or not out.strip():
+        raise RuntimeError(f"capture: {' '.join(args.command[:1])} exited {code}: {err.strip() or out.strip()}")
+    with open(args.out, "w", encoding="utf-8") as f:
+        f.write(out)
+    return 0
+
+
+def cmd_timing(args):
+    budgets = load_budgets(args.budgets, args.target)
+    code, out, err = run(args.command, merge=True)
+    sys.stdout.write(out)
+    if code != 0 or "DONE" not in out:
+        raise Failure(f"timing image exited {code}: {err.strip()}")
+    lines = {}
+    classes = {}
+    for line in out.splitlines():
+        words = line.split()
+        if not words:
+            continue
+        if words[0] == "full_tick_class":
+            classes[words[1]] = {k: int(v) for k, v in key_values(" ".join(words[1:])).items()}
+        elif words[0] == "calibration":
+            lines.setdefault("calibration", {}).update(key_values(line))
+        else:
+            lines[words[0]] = key_values(line)
+
+    def rng(name):
+        return {"min": int(lines[name]["min"]), "max": int(lines[name]["max"])}
+
+    cal = lines["calibration"]
+    bound = int(lines["lower_bound"]["network"])
+    network = rng("network")
+    report = {
+        "target": args.target,
+        "image": os.path.relpath(args.image, os.path.dirname(os.path.dirname(os.path.abspath(args.out)))),
+        "network_instructions": network,
+        "policy_tick_instructions": rng("policy_tick"),
+        "full_tick_instructions": rng("full_tick"),
+        "full_tick_by_state_class": classes,
+        "network_lower_bound": {
+            "instructions": bound,
+            "multiply_adds": int(lines["lower_bound"]["multiply_adds"]),
+            "activations": int(lines["lower_bound"]["activations"]),
+            "instructions_per_activation": int(lines["lower_bound"]["activation_instructions"]),
+            "ratio": round(network["max"] / bound, 3),
+        },
+        "fast_tanh_instructions": int(lines["fast_tanh"]["instructions"]),
+        "states": {"count": int(lines["states"]["count"]), "seed": int(lines["states"]["seed"]),
+                   "classes": lines["states"]["classes"].split(",")},
+        "calibration": {
+            "method": "windows between two SysTick steps under QEMU -icount shift=0, each end read to the "
+                      "instruction by spin loops of known length; the harness cancelled by an empty "
+                      "function; one call per measurement (tests/target/timing.cpp)",
+            "known_loop_instructions": int(cal["known_loop_instructions"]),
+            "known_loop_systick_steps": int(cal["systick_steps"]),
+            "instructions_per_systick_step": int(cal["instructions_per_step"]),
+            "exact": cal["exact"] == "true",
+            "empty_window_min": int(cal["empty_window_min"]),
+            "empty_window_max": int(cal["empty_window_max"]),
+            "resolution_instructions": 1,
+        },
+        "budgets": {k: budgets[k] for k in ("policy_tick_instructions", "full_tick_instructions",
+                                            "network_over_lower_bound") if k in budgets},
+    }
+    write_json(args.out, report)
+    print(f"timing: wrote {args.out}")
+    over = []
+    for key in ("policy_tick_instructions", "full_tick_instructions"):
+        if key in budgets and report[key]["max"] > budgets[key]:
+            over.append(f"{key} max {report[key]['max']} > {budgets[key]}")
+    if "network_over_lower_bound" in budgets and report["network_lower_bound"]["ratio"] > budgets["network_over_lower_bound"]:
+        over.append(f"network {network['max']} over lower bound {bound}: ratio "
+                    f"{report['network_lower_bound']['ratio']} > {budgets['network_over_lower_bound']}")
+    for o in over:
+        print(f"OVER BUDGET: {o}")
+    if over:
+        raise Failure("timing over budget")
+    print("timing: within budget")
+    return 0
+
+
+def size_sections(size_tool, image):
+    code, out, err = run([size_tool, "-A", image])
+    if code != 0:
+        raise RuntimeError(f"{size_tool} -A {image}: {err.strip()}")
+    sections = {}
+    for line in out.splitlines():
+        m = re.match(r"^(\.\S+)\s+(\d+)\s+(\d+)\s*$", line)
+        if m:
+            sections[m.group(1)] = (int(m.group(2)), int(m.group(3)))
+    return sections
+
+
+def symbol_sizes(nm, image):
+    code, out, err = run([nm, "-S", "--size-sort", image])
+    if code != 0:
+        raise RuntimeError(f"{nm} -S {image}: {err.strip()}")
+    sizes = {}
+    for line in out.splitlines():
+        parts = line.split()
+        if len(parts) == 4:
+            sizes[parts[3]] = int(parts[1], 16)
+    return sizes
+
+
+# -fcallgraph-info=su: VCG files with one node per function (title, label
+# with "N bytes (static|dynamic...)") and one edge per call.
+NODE_RE = re.compile(r'node:\s*\{\s*title:\s*"([^"]+)"\s*label:\s*"([^"]*)"')
+EDGE_RE = re.compile(r'edge:\s*\{\s*sourcename:\s*"([^"]+)"\s*targetname:\s*"([^"]+)"')
+
+
+def read_call_graph(object_dir):
+    frames, edges, dynamic = {}, {}, set()
+    found = False
+    for root, _, files in os.walk(object_dir):
+        for name in files:
+            if not name.endswith(".ci"):
+                continue
+            found = True
+            with open(os.path.join(root, name), encoding="utf-8", errors="replace") as f:
+                text = f.read()
+            for title, label in NODE_RE.findall(text):
+                m = re.search(r"(\d+) bytes \((\w+)", label.replace("\\n", "\n"))
+                if m:
+                    frames[title] = int(m.group(1))
+                    if m.group(2) != "static":
+                        dynamic.add(title)
+                else:
+                    frames.setdefault(title, None)  # external: frame from a .su file
+            for src, dst in EDGE_RE.findall(text):
+                edges.setdefault(src, set()).add(dst)
+    if not found:
+        raise RuntimeError(f"no .ci call-graph files under {object_dir} (-fcallgraph-info=su)")
+    return frames, edges, dynamic
+
+
+def qualified(name):
+    """adp::x::f from 'static std::uint32_t adp::x::f()' or 'adp::x::f(int)'."""
+    head = name.split("(", 1)[0].strip()
+    return head.split()[-1] if head else head
+
+
+def read_su(dirs):
+    """Frame sizes of library functions from -fstack-usage .su files, by
+    qualified name (file:line:col:function<TAB>bytes<TAB>kind)."""
+    frames = {}
+    for d in dirs:
+        for root, _, files in os.walk(d):
+            for name in files:
+                if not name.endswith(".su"):
+                    continue
+                with open(os.path.join(root, name), encoding="utf-8", errors="replace") as f:
+                    for line in f:
+                        parts = line.rstrip("\n").split("\t")
+                        if len(parts) >= 3 and parts[0].count(":") >= 3:
+                            fn = qualified(parts[0].split(":", 3)[3])
+                            frames[fn] = max(frames.get(fn, 0), int(parts[1]))
+    return frames
+
+
+def demangle(filt, names):
+    if not names:
+        return {}
+    code, out, err = run([filt] + list(names))
+    if code != 0:
+        raise RuntimeError(f"{filt}: {err.strip()}")
+    return dict(zip(names, out.splitlines()))
+
+
+def leaf_frames(objdump, image):
+    """Frames of leaf functions in the image from their prologues (push,
+    vpush, sub sp): for C library routines that have no .su file. Functions
+    that call others are left out (None)."""
+    code, out, err = run([objdump, "-d", image])
+    if code != 0:
+        raise RuntimeError(f"{objdump} -d {image}: {err.strip()}")
+    frames, current, size, calls = {}, None, 0, False
+    for line in out.splitlines() + [""]:
+        m = re.match(r"^[0-9a-f]+ <([^>]+)>:$", line)
+        if m or not line.strip():
+            if current is not None:
+                frames[current] = None if calls else size
+            current, size, calls = (m.group(1), 0, False) if m else (None, 0, False)
+            continue
+        if current is None:
+            continue
+        ins = line.split("\t")
+        if len(ins) < 3:
+            continue
+        op, operands = ins[2].strip(), ins[3].strip() if len(ins) > 3 else ""
+        if op in ("push", "push.w", "stmdb") and "{" in operands:
+            regs = operands[operands.index("{") + 1:operands.index("}")]
+            count = 0
+            for r in regs.split(","):
+                r = r.strip()
+                if "-" in r:
+                    lo, hi = (int(x.strip()[1:]) for x in r.split("-"))
+                    count += hi - lo + 1
+                elif r:
+                    count += 1
+            size += 4 * count
+        elif op == "vpush" and "{" in operands:
+            regs = operands[operands.index("{") + 1:operands.index("}")]
+            width = 8 if regs.strip().startswith("d") else 4
+            count = 0
+            for r in regs.split(","):
+                r = r.strip()
+                if "-" in r:
+                    lo, hi = (int(x.strip()[1:]) for x in r.split("-"))
+                    count += hi - lo + 1
+                elif r:
+                    count += 1
+            size += width * count
+        elif op.startswith("sub") and operands.startswith("sp, ") and "#" in operands:
+            size += int(operands.split("#")[1].split()[0], 0)
+        elif op in ("bl", "blx"):
+            calls = True
+    return frames
+
+
+def worst_stack(root, frames, edges, su, leaves, names, unresolved):
+    """Largest sum of frames along a call path from root (the graph is acyclic)."""
+    memo = {}
+
+    def frame(fn):
+        f = frames.get(fn)
+        if f is not None:
+            return f
+        q = qualified(names.get(fn, fn))
+        if q in su:
+            return su[q]
+        if leaves.get(fn) is not None:
+            return leaves[fn]
+        unresolved.add(fn)
+        return 0
+
+    def visit(fn, stack):
+        if fn in memo:
+            return memo[fn]
+        if fn in stack:
+            raise Failure(f"recursion through {fn}: the stack has no static bound")
+        best, best_path = 0, []
+        for callee in sorted(edges.get(fn, ())):
+            depth, path = visit(callee, stack | {fn})
+            if depth > best:
+                best, best_path = depth, path
+        memo[fn] = (frame(fn) + best, [fn] + best_path)
+        return memo[fn]
+
+    return visit(root, frozenset())
+
+
+def map_components(map_path, app_object):
+    """Bytes per component from the linker map, by input object: flash
+    (.text, .rodata, .vectors, .init_array, .data load) and RAM (.data,
+    .bss). Components: controller (the application object, i.e. the
+    controller's templates, and libadp_firmware.a), hal (libadp_hal_cortexm.a,
+    startup, runtime entry), libc (toolchain libraries); the blob is the
+    input section .rodata.adp_footprint_blob."""
+    with open(map_path, encoding="utf-8", errors="replace") as f:
+        text = f.read()
+    start = text.find("Linker script and memory map")
+    if start < 0:
+        raise RuntimeError(f"{map_path}: not a GNU ld map file")
+    lines = text[start:].splitlines()
+    entry = re.compile(r"^ (\.[A-Za-z_][^\s]*)(?:\s+(0x[0-9a-f]+)\s+(0x[0-9a-f]+)\s+(\S.*))?$")
+    cont = re.compile(r"^\s+(0x[0-9a-f]+)\s+(0x[0-9a-f]+)\s+(\S.*)$")
+    flash = {"controller": 0, "hal": 0, "libc": 0, "blob": 0}
+    ram = {"controller": 0, "hal": 0, "libc": 0}
+    i = 0
+    while i < len(lines):
+        m = entry.match(lines[i])
+        if not m:
+            i += 1
+            continue
+        section, size, obj = m.group(1), m.group(3), m.group(4)
+        if size is None and i + 1 < len(lines):
+            c = cont.match(lines[i + 1])
+            if c:
+                size, obj = c.group(2), c.group(3)
+                i += 1
+        i += 1
+        if size is None or obj is None:
+            continue
+        nbytes = int(size, 16)
+        if nbytes == 0:
+            continue
+        if app_object in obj or "libadp_firmware.a" in obj:
+            component = "controller"
+        elif "libadp_hal_cortexm.a" in obj or "hal/cortex-m" in obj:
+            component = "hal"
+        else:
+            component = "libc"
+        kind = section.split(".")[1]
+        if section.startswith(".rodata.adp_footprint_blob"):
+            flash["blob"] += nbytes
+        elif kind in ("text", "rodata", "vectors", "init_array", "ARM"):
+            flash[component] += nbytes
+        elif kind == "data":
+            flash[component] += nbytes
+            ram[component] += nbytes
+        elif kind == "bss" or section.startswith("COMMON"):
+            ram[component] += nbytes
+    return flash, ram
+
+
+def cmd_footprint(args):
+    budgets = load_budgets(args.budgets, args.target)
+    code, out, err = run(args.run_command.split("|"), timeout=60, merge=True)
+    if code != 0:
+        raise Failure(f"the footprint image exited {code} (blob refused or fault): {err.strip() or out.strip()}")
+    code, out, err = run(args.sizes_command.split("|"), timeout=60, merge=True)
+    m = re.search(r"params_bytes=(\d+) controller_bytes=(\d+) blob_bytes=(\d+)", out)
+    if code != 0 or not m:
+        raise RuntimeError(f"sizes: exited {code}: {err.strip() or out.strip()}")
+    params_bytes, controller_bytes, blob_bytes = (int(g) for g in m.groups())
+
+    sections = size_sections(args.size_tool, args.image)
+    flash_sections = [s for s in (".text", ".rodata", ".ARM.exidx", ".ARM.extab", ".init_array", ".vectors",
+                                  ".isr_vector") if s in sections]
+    text = sum(sections[s][0] for s in sections if s in flash_sections)
+    data = sections.get(".data", (0, 0))[0]
+    bss = sections.get(".bss", (0, 0))[0]
+    noinit = {s: sections[s][0] for s in sections if s in (".stack", ".heap", ".noinit")}
+    flash = text + data
+    ram = data + bss
+
+    syms = symbol_sizes(args.nm, args.image)
+    blob_symbol = syms.get("adp_footprint_blob")
+    if blob_symbol != blob_bytes:
+        raise Failure(f"the blob in flash is {blob_symbol} bytes, the layout says {blob_bytes}")
+
+    map_path = os.path.splitext(args.image)[0] + ".map"
+    comp_flash, comp_ram = map_components(map_path, os.path.basename(args.image).replace(".elf", "") + ".dir/")
+    core_flash = comp_flash["controller"]
+    core_ram = comp_ram["controller"] - params_bytes
+
+    frames, edges, dynamic = read_call_graph(args.object_dir)
+    roots = [t for t in frames if re.sub(r"\(.*$", "", t) == args.root or t == args.root]
+    if not roots:
+        raise RuntimeError(f"{args.root} not in the call graph under {args.object_dir}")
+    unresolved = set()
+    tool = args.nm[:-2] if args.nm.endswith("nm") else "arm-none-eabi-"
+    names = demangle(tool + "c++filt", sorted(set(frames) | {c for cs in edges.values() for c in cs}))
+    leaves = leaf_frames(tool + "objdump", args.image)
+    stack, path = worst_stack(roots[0], frames, edges, read_su(args.su_dir), leaves, names, unresolved)
+    if unresolved:
+        raise Failure(f"no frame size for {sorted(unresolved)}: the stack bound would be incomplete")
+    dyn = sorted(set(path) & dynamic)
+    if dyn:
+        raise Failure(f"dynamic stack frames on the tick path: {dyn}")
+
+    report = {
+        "target": args.target,
+        "image": os.path.relpath(args.image, os.path.dirname(os.path.dirname(os.path.abspath(args.out)))),
+        "flash_bytes": flash,
+        "ram_bytes": ram,
+        "stack_bytes": stack,
+        "sections": {s: sections[s][0] for s in sorted(sections) if sections[s][1] != 0 or s in noinit},
+        "text_bytes": text,
+        "data_bytes": data,
+        "bss_bytes": bss,
+        "blob_bytes": blob_bytes,
+        "params_bytes": params_bytes,
+        "controller_object_bytes": controller_bytes,
+        "image_flash_bytes_without_blob": flash - blob_bytes,
+        "image_ram_bytes_without_params": ram - params_bytes,
+        "core_flash_bytes": core_flash,
+        "core_ram_bytes": core_ram,
+        "components_flash_bytes": comp_flash,
+        "components_ram_bytes": comp_ram,
+        "core_definition": "controller core: the controller's code and data (the application object, which "
+                           "instantiates Controller, and libadp_firmware.a) from the linker map, without the "
+                           "blob (flash) and without the parameters the controller holds (RAM); startup, HAL "
+                           "and C library are listed apart",
+        "stack_path": [names.get(p, p) for p in path],
+        "stack_method": "worst path from the tick over the call graph of -fcallgraph-info=su (static frames; "
+                        "library functions from their -fstack-usage .su files, C library leaf routines from "
+                        "their prologues in the image); the SysTick interrupt runs on the handler stack "
+                        "and is not included",
+        "budgets": {k: budgets[k] for k in ("core_flash_bytes", "core_ram_bytes", "tick_stack_bytes") if k in budgets},
+    }
+    write_json(args.out, report)
+    print(json.dumps({k: report[k] for k in ("flash_bytes", "ram_bytes", "stack_bytes", "core_flash_bytes",
+                                             "core_ram_bytes", "blob_bytes", "params_bytes",
+                                             "components_flash_bytes", "components_ram_bytes")}))
+    print("stack path: " + " -> ".join(names.get(p, p) for p in path))
+    over = []
+    for key, value in (("core_flash_bytes", report["core_flash_bytes"]), ("core_ram_bytes", report["core_ram_bytes"]),
+                       ("tick_stack_bytes", stack)):
+        if key in budgets and value > budgets[key]:
+            over.append(f"{key} {value} > {budgets[key]}")
+    for o in over:
+        print(f"OVER BUDGET: {o}")
+    if over:
+        raise Failure("footprint over budget")
+    print(f"footprint: wrote {args.out}; within budget")
+    return 0
+
+
+def least_squares(rows, ys):
+    """Coefficients c minimising sum (rows . c - y)^2 (normal equations)."""
+    k = len(rows[0])
+    a = [[sum(r[i] * r[j] for r in rows) for j in range(k)] for i in range(k)]
+    b = [sum(r[i] * y for r, y in zip(rows, ys)) for i in range(k)]
+    for col in range(k):  # Gauss-Jordan with partial pivoting
+        piv = max(range(col, k), key=lambda r: abs(a[r][col]))
+        a[col], a[piv], b[col], b[piv] = a[piv], a[col], b[piv], b[col]
+        for r in range(k):
+            if r != col and a[col][col] != 0.0:
+                f = a[r][col] / a[col][col]
+                a[r] = [x - f * y for x, y in zip(a[r], a[col])]
+                b[r] -= f * b[col]
+    return [b[i] / a[i][i] for i in range(k)]
+
+
+def fit(rows, ys, names):
+    c = least_squares(rows, ys)
+    pred = [sum(ci * ri for ci, ri in zip(c, r)) for r in rows]
+    worst = max(abs(p - y) / y for p, y in zip(pred, ys))
+    return {"model": " + ".join(f"{v:.3f} {n}" if n else f"{v:.1f}" for v, n in zip(c, names)),
+            "coefficients": dict(zip([n or "constant" for n in names], c)),
+            "max_relative_residual": round(worst, 4)}
+
+
+def cmd_scale(args):
+    code, out, err = run(args.command, merge=True)
+    sys.stdout.write(out)
+    if code != 0 or "DONE" not in out:
+        raise Failure(f"scale image exited {code}")
+    cases = []
+    for line in out.splitlines():
+        if line.startswith("scale "):
+            kv = {k: int(v) for k, v in key_values(line).items()}
+            n, h = kv["n"], kv["hidden"]
+            kv["action_multiply_adds"] = n * h + h            # m = 1
+            kv["action_activations"] = h + 1
+            kv["tick_multiply_adds"] = kv["action_multiply_adds"] + (n + 1) * h + h * n + n * n
+            kv["tick_activations"] = h + 1 + h
+            cases.append(kv)
+    net = fit([[1, c["action_multiply_adds"], c["action_activations"]] for c in cases],
+              [c["network_max"] for c in cases], ["", "multiply_adds", "activations"])
+    tick = fit([[1, c["tick_multiply_adds"], c["tick_activations"]] for c in cases],
+               [c["tick_max"] for c in cases], ["", "multiply_adds", "activations"])
+    net_w = fit([[1, c["action_weights"]] for c in cases], [c["network_max"] for c in cases], ["", "weights"])
+    tick_w = fit([[1, c["action_weights"] + c["model_weights"]] for c in cases], [c["tick_max"] for c in cases],
+                 ["", "weights"])
+    report = {"target": args.target, "cases": cases,
+              "network_fit": net, "tick_fit": tick,
+              "network_fit_weights_only": net_w, "tick_fit_weights_only": tick_w,
+              "note": "m = 1; action, critic and model networks all `hidden` wide; 64 nominal states per case; "
+                      "multiply-adds of the tick: action and model networks and x'Qx (n^2); activations: "
+                      "tanh units of the action and model networks"}
+    write_json(args.out, report)
+    for name in ("network_fit", "tick_fit", "network_fit_weights_only", "tick_fit_weights_only"):
+        print(f"{name}: {report[name]['model']}  (max relative residual {report[name]['max_relative_residual']})")
+    print(f"scale: wrote {args.out}")
+    return 0
+
+
+FORBIDDEN = [
+    r"malloc", r"free", r"calloc", r"realloc", r"_malloc_r", r"_free_r", r"_calloc_r", r"_realloc_r",
+    r"_Znw.*", r"_Zna.*", r"_Zdl.*", r"_Zda.*",
+    r"__cxa_throw", r"__cxa_allocate_exception", r"__cxa_begin_catch", r"__gxx_personality.*", r"_Unwind_.*",
+    r"__aeabi_d.*", r"__aeabi_.*2d", r"__aeabi_unwind_cpp_pr[0-9]",
+    r"tanhf?", r"expf?", r"logf?",
+]
+
+
+def cmd_symbols(args):
+    pattern = re.compile("^(" + "|".join(FORBIDDEN) + ")$")
+    bad = []
+    for image in args.images:
+        code, out, err = run([args.nm, image])
+        if code != 0:
+            raise RuntimeError(f"{args.nm} {image}: {err.strip()}")
+        names = sorted({line.split()[-1] for line in out.splitlines() if line.split()})
+        hits = [n for n in names if pattern.match(n)]
+        print(f"symbols: {image}: {len(names)} symbols, {len(hits)} forbidden")
+        bad += [f"{os.path.basename(image)}: {h}" for h in hits]
+    for b in bad:
+        print(f"FORBIDDEN: {b}")
+    if bad:
+        raise Failure("forbidden symbols in a linked image")
+    return 0
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    c = sub.add_parser("capture")
+    c.add_argument("--out", required=True)
+    c.add_argument("command", nargs="+")
+    t = sub.add_parser("timing")
+    for a in ("--target", "--budgets", "--out", "--image"):
+        t.add_argument(a, required=True)
+    t.add_argument("command", nargs="+")
+    f = sub.add_parser("footprint")
+    for a in ("--target", "--budgets", "--out", "--image", "--size-tool", "--nm", "--object-dir", "--root",
+              "--sizes-command", "--run-command"):
+        f.add_argument(a, required=True)
+    f.add_argument("--su-dir", action="append", default=[])
+    sc = sub.add_parser("scale")
+    sc.add_argument("--target", required=True)
+    sc.add_argument("--out", required=True)
+    sc.add_argument("command", nargs="+")
+    s = sub.add_parser("symbols")
+    s.add_argument("--nm", required=True)
+    s.add_argument("images", nargs="+")
+    args = ap.parse_args()
+    try:
+        return {"capture": cmd_capture, "timing": cmd_timing, "footprint": cmd_footprint,
+                "symbols": cmd_symbols, "scale": cmd_scale}[args.cmd](args)
+    except Failure as e:
+        print(f"perf_report: {e}", file=sys.stderr)
+        return 1
+    except (RuntimeError, OSError, subprocess.SubprocessError, KeyError, ValueError) as e:
+        print(f"perf_report: {type(e).__name__}: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
