@@ -1,0 +1,595 @@
+// labels: unit
+// The adp command line, run as a program: every bad input ends with a
+// non-zero exit, exactly one line on stderr that starts with "adp: error:"
+// and names the problem (and the line, where the input has lines), and no
+// output file, whole or partial, left behind. Then the good path, one verb
+// at a time, its outputs, --help of every verb, and bit-identical reruns.
+#include <catch2/catch.hpp>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+using Catch::Matchers::Contains;
+using Catch::Matchers::StartsWith;
+using nlohmann::json;
+
+namespace {
+
+std::string env(const char* name) {
+  const char* v = std::getenv(name);
+  if (v == nullptr || *v == '\0') throw std::runtime_error(std::string(name) + " is not set (run the test with ctest)");
+  return v;
+}
+
+fs::path source_dir() { return env("ADP_SOURCE_DIR"); }
+fs::path adp_binary() { return fs::path(env("ADP_BUILD_DIR")) / "tools" / "adp"; }
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read " + p.string());
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+void write_text(const fs::path& p, const std::string& s) {
+  std::ofstream out(p, std::ios::binary | std::ios::trunc);
+  out << s;
+  if (!out) throw std::runtime_error("cannot write " + p.string());
+}
+
+// A fresh folder under the system temp directory, removed afterwards. The
+// program's captured stdout and stderr go to a sibling folder, so `dir`
+// holds only what the test and the program put there.
+class TempDir {
+ public:
+  explicit TempDir(const std::string& tag) {
+    static std::atomic<int> counter{0};
+    const std::string stem = "adp-cli-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + "-" + tag;
+    root_ = fs::temp_directory_path() / stem;
+    fs::remove_all(root_);
+    fs::create_directories(root_ / "work");
+    fs::create_directories(root_ / "capture");
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(root_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+
+  fs::path dir() const { return root_ / "work"; }
+  fs::path operator/(const std::string& name) const { return dir() / name; }
+  fs::path capture() const { return root_ / "capture"; }
+
+  std::set<std::string> files() const {
+    std::set<std::string> out;
+    for (const auto& e : fs::directory_iterator(dir())) out.insert(e.path().filename().string());
+    return out;
+  }
+
+ private:
+  fs::path root_;
+};
+
+std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+struct Run {
+  int code = -1;
+  std::string out, err;
+};
+
+// Runs `adp <args>` in t.dir(); arguments are passed through the shell as
+// given, so paths in them must be quoted by the caller (see q()).
+Run adp(const TempDir& t, const std::string& args) {
+  const fs::path out = t.capture() / "stdout", err = t.capture() / "stderr";
+  const std::string cmd = "cd " + quote(t.dir().string()) + " && " + quote(adp_binary().string()) + " " + args +
+                          " > " + quote(out.string()) + " 2> " + quote(err.string());
+  const int status = std::system(cmd.c_str());
+  Run r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+  r.out = read_text(out);
+  r.err = read_text(err);
+  return r;
+}
+
+std::string q(const fs::path& p) { return quote(p.string()); }
+
+std::size_t count_lines(const std::string& s) {
+  std::size_t n = 0;
+  for (char c : s) n += c == '\n' ? 1 : 0;
+  return n;
+}
+
+// The contract for every refused input.
+void check_refused(const Run& r, const std::vector<std::string>& mentions) {
+  INFO("stderr: " << r.err);
+  CHECK(r.code != 0);
+  CHECK(count_lines(r.err) == 1);
+  CHECK(!r.err.empty());
+  CHECK(r.err.back() == '\n');
+  CHECK_THAT(r.err, StartsWith("adp: error:"));
+  for (const auto& m : mentions) CHECK_THAT(r.err, Contains(m));
+}
+
+// Runs the command and checks it is refused and leaves the folder as it was.
+void expect_refused(const TempDir& t, const std::string& args, const std::vector<std::string>& mentions) {
+  INFO("adp " << args);
+  const auto before = t.files();
+  const Run r = adp(t, args);
+  check_refused(r, mentions);
+  const auto after = t.files();
+  for (const auto& f : after) {
+    INFO("left behind: " << f);
+    CHECK(before.count(f) == 1);
+  }
+}
+
+// text with the single occurrence of `from` replaced; a changed shipped
+// config that no longer contains `from` fails the test rather than testing
+// nothing.
+std::string edit(const std::string& text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  REQUIRE(at != std::string::npos);
+  REQUIRE(text.find(from, at + 1) == std::string::npos);
+  return text.substr(0, at) + to + text.substr(at + from.size());
+}
+
+// 1-based number of the one line that starts with `start`.
+int line_starting(const std::string& text, const std::string& start) {
+  const std::string needle = "\n" + start;
+  const auto at = text.find(needle);
+  REQUIRE(at != std::string::npos);
+  REQUIRE(text.find(needle, at + 1) == std::string::npos);
+  return 2 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n'));
+}
+
+std::string example1_text() { return read_text(source_dir() / "configs" / "example1.toml"); }
+
+// example1.toml with small sizes, so the good path takes seconds.
+std::string small_config_text() {
+  std::string s = example1_text();
+  s = edit(s, "[collect]\nsamples = 4000", "[collect]\nsamples = 1500");
+  s = edit(s, "iterations = 50\nsamples = 1000", "iterations = 5\nsamples = 300");
+  s = edit(s, "grid = 7", "grid = 2");
+  return s;
+}
+
+std::vector<std::string> csv_lines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::stringstream ss(text);
+  std::string line;
+  while (std::getline(ss, line)) lines.push_back(line);
+  return lines;
+}
+
+std::string join_lines(const std::vector<std::string>& lines) {
+  std::string s;
+  for (const auto& l : lines) s += l + "\n";
+  return s;
+}
+
+std::vector<std::string> split(const std::string& line, char sep) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string f;
+  while (std::getline(ss, f, sep)) out.push_back(f);
+  return out;
+}
+
+std::string join(const std::vector<std::string>& fields, char sep) {
+  std::string s;
+  for (std::size_t i = 0; i < fields.size(); ++i) s += (i ? std::string(1, sep) : "") + fields[i];
+  return s;
+}
+
+// The small-config chain collect -> identify -> train -> export, one verb at
+// a time, built once and shared by the tests that need a log or a blob.
+struct Artifacts {
+  TempDir t{"artifacts"};
+  Run collect, identify, train, exported;
+  Artifacts() {
+    write_text(t / "small.toml", small_config_text());
+    collect = adp(t, "collect --config small.toml --out log.csv");
+    identify = adp(t, "identify --config small.toml --log log.csv --out identified.json");
+    train = adp(t, "train --config small.toml --log log.csv --identified identified.json --out trained.json");
+    exported = adp(t, "export --config small.toml --identified identified.json --trained trained.json --out params.bin");
+  }
+  fs::path operator/(const std::string& name) const { return t / name; }
+};
+
+const Artifacts& artifacts() {
+  static const Artifacts a;
+  return a;
+}
+
+// A config file in t, from text.
+fs::path config(const TempDir& t, const std::string& text) {
+  const fs::path p = t / "bad.toml";
+  write_text(p, text);
+  return p;
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------ configs
+
+TEST_CASE("cli: malformed TOML is refused with its line") {
+  TempDir t("toml");
+  const std::string text = edit(example1_text(), "\ngamma = 0.35\n", "\ngamma = = 0.35\n");
+  config(t, text);
+  expect_refused(t, "collect --config bad.toml --out log.csv",
+                 {"bad.toml:" + std::to_string(line_starting(text, "gamma = = 0.35")) + ":", "malformed TOML"});
+}
+
+TEST_CASE("cli: a missing key is refused and named") {
+  TempDir t("missing");
+  config(t, edit(example1_text(), "\ngamma = 0.35\n", "\n"));
+  expect_refused(t, "collect --config bad.toml --out log.csv", {"missing key 'cost.gamma'"});
+}
+
+TEST_CASE("cli: an unknown key is refused, named, with its line") {
+  TempDir t("unknown");
+  const std::string text = edit(example1_text(), "n_star = 1000\n", "n_star = 1000\nbogus_key = 2\n");
+  config(t, text);
+  expect_refused(t, "collect --config bad.toml --out log.csv",
+                 {"bad.toml:" + std::to_string(line_starting(text, "bogus_key")) + ":", "unknown key 'cost.bogus_key'"});
+}
+
+TEST_CASE("cli: gamma outside (0, 1] is refused") {
+  for (const std::string g : {"0", "0.0", "1.5", "-0.35"}) {
+    TempDir t("gamma");
+    const std::string text = edit(example1_text(), "\ngamma = 0.35\n", "\ngamma = " + g + "\n");
+    config(t, text);
+    expect_refused(t, "collect --config bad.toml --out log.csv",
+                   {"bad.toml:" + std::to_string(line_starting(text, "gamma = " + g + "\n")) + ":",
+                    "'cost.gamma' must be in (0, 1]"});
+  }
+}
+
+TEST_CASE("cli: R that is not positive definite is refused") {
+  for (const std::string r : {"[[-0.05]]", "[[0.0]]"}) {
+    TempDir t("r");
+    config(t, edit(example1_text(), "R = [[0.05]]", "R = " + r));
+    expect_refused(t, "collect --config bad.toml --out log.csv", {"'cost.R' must be symmetric positive definite"});
+  }
+}
+
+TEST_CASE("cli: a wrong-size Q is refused") {
+  TempDir t("q");
+  config(t, edit(example1_text(), "Q = [[1.0, 0.0], [0.0, 1.0]]", "Q = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]"));
+  expect_refused(t, "collect --config bad.toml --out log.csv", {"'cost.Q' must be a 2x2"});
+  TempDir t2("q-row");
+  config(t2, edit(example1_text(), "Q = [[1.0, 0.0], [0.0, 1.0]]", "Q = [[1.0, 0.0], [0.0, 1.0, 2.0]]"));
+  expect_refused(t2, "collect --config bad.toml --out log.csv", {"'cost.Q' has 3 entries, expected 2"});
+}
+
+TEST_CASE("cli: an unknown plant is refused and the known ones listed") {
+  TempDir t("plant");
+  config(t, edit(example1_text(), "model = \"example1\"", "model = \"no_such_plant\""));
+  expect_refused(t, "collect --config bad.toml --out log.csv", {"'plant.model' = 'no_such_plant' is not one of", "example1"});
+}
+
+TEST_CASE("cli: an unknown optimizer is refused") {
+  TempDir t("optimizer");
+  config(t, edit(example1_text(), "[train]\noptimizer = \"lm\"", "[train]\noptimizer = \"sgd\""));
+  expect_refused(t, "collect --config bad.toml --out log.csv", {"'train.optimizer' = 'sgd' is not one of", "lm"});
+}
+
+TEST_CASE("cli: a config file that does not exist is refused") {
+  TempDir t("noconfig");
+  expect_refused(t, "collect --config nowhere.toml --out log.csv", {"nowhere.toml"});
+}
+
+// ------------------------------------------------------------------ data logs
+
+TEST_CASE("cli: data logs with bad rows or headers are refused with the line") {
+  const Artifacts& a = artifacts();
+  REQUIRE(a.collect.code == 0);
+  const std::vector<std::string> log = csv_lines(read_text(a / "log.csv"));
+  REQUIRE(log.size() == 1501);
+  const std::string cfg = q(a / "small.toml");
+
+  SECTION("a NaN names its line and field") {
+    TempDir t("nan");
+    auto lines = log;
+    auto f = split(lines[4], ',');  // line 5 of the file
+    f[2] = "nan";
+    lines[4] = join(f, ',');
+    write_text(t / "bad.csv", join_lines(lines));
+    expect_refused(t, "identify --config " + cfg + " --log bad.csv --out identified.json",
+                   {"bad.csv:5:", "field 3 is not a finite number"});
+  }
+  SECTION("an infinity and a non-number likewise") {
+    for (const std::string bad : {"inf", "1e999", "abc", ""}) {
+      TempDir t("inf");
+      auto lines = log;
+      auto f = split(lines[9], ',');  // line 10
+      f[0] = bad;
+      lines[9] = join(f, ',');
+      write_text(t / "bad.csv", join_lines(lines));
+      expect_refused(t, "identify --config " + cfg + " --log bad.csv --out identified.json",
+                     {"bad.csv:10:", "field 1 is not a finite number"});
+    }
+  }
+  SECTION("a wrong column count names its line") {
+    TempDir t("cols");
+    auto lines = log;
+    auto f = split(lines[6], ',');  // line 7
+    f.pop_back();
+    lines[6] = join(f, ',');
+    write_text(t / "bad.csv", join_lines(lines));
+    expect_refused(t, "identify --config " + cfg + " --log bad.csv --out identified.json",
+                   {"bad.csv:7:", "5 columns, expected 6"});
+  }
+  SECTION("a bad header is line 1") {
+    TempDir t("header");
+    auto lines = log;
+    lines[0] = "x1,x2,v1,u1,x1_next,x2next";
+    write_text(t / "bad.csv", join_lines(lines));
+    expect_refused(t, "identify --config " + cfg + " --log bad.csv --out identified.json",
+                   {"bad.csv:1:", "header", "x1,x2,v1,u1,x1_next,x2_next"});
+  }
+  SECTION("too few rows") {
+    TempDir t("few");
+    const std::vector<std::string> lines(log.begin(), log.begin() + 51);
+    write_text(t / "bad.csv", join_lines(lines));
+    expect_refused(t, "identify --config " + cfg + " --log bad.csv --out identified.json",
+                   {"bad.csv", "50 data rows, at least 100"});
+  }
+  SECTION("train refuses a log too short for train.samples plus the held-out fifth") {
+    TempDir t("trainfew");
+    const std::vector<std::string> lines(log.begin(), log.begin() + 301);
+    write_text(t / "short.csv", join_lines(lines));
+    expect_refused(t, "train --config " + cfg + " --log short.csv --identified " + q(a / "identified.json") +
+                          " --out trained.json",
+                   {"300 rows", "360"});
+  }
+}
+
+TEST_CASE("cli: dead-zone data that is not monotone is refused") {
+  const Artifacts& a = artifacts();
+  REQUIRE(a.collect.code == 0);
+  auto lines = csv_lines(read_text(a / "log.csv"));
+  // The row whose command is nearest 0: inside the band (|v| < 0.1), u = 0.
+  std::size_t at = 0;
+  double best = 1e9;
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    const double v = std::stod(split(lines[i], ',')[2]);
+    if (std::abs(v) < best) {
+      best = std::abs(v);
+      at = i;
+    }
+  }
+  REQUIRE(best < 0.05);
+  auto f = split(lines[at], ',');
+  REQUIRE(std::stod(f[3]) == 0.0);
+  f[3] = "0.05";  // u > 0 for a command inside the dead band
+  lines[at] = join(f, ',');
+  TempDir t("monotone");
+  write_text(t / "bad.csv", join_lines(lines));
+  expect_refused(t, "identify --config " + q(a / "small.toml") + " --log bad.csv --out identified.json",
+                 {"dead-zone data is not monotone", "channel 0"});
+}
+
+// ------------------------------------------------------------------ blobs
+
+TEST_CASE("cli: blobs that do not fit or are damaged are refused with the reason") {
+  const Artifacts& a = artifacts();
+  REQUIRE(a.exported.code == 0);
+  const std::string blob = read_text(a / "params.bin");
+  REQUIRE(blob.size() > 200);
+  const std::string cfg = q(a / "small.toml");
+
+  SECTION("an example1 blob under the twoinput config") {
+    TempDir t("shape");
+    write_text(t / "params.bin", blob);
+    const std::string two = q(source_dir() / "configs" / "twoinput.toml");
+    expect_refused(t, "sil --config " + two + " --params params.bin --csv t.csv --json s.json",
+                   {"parameter blob has n=2 m=1", "config's plant n=2 m=2"});
+    expect_refused(t, "verify --config " + two + " --params params.bin --json v.json", {"parameter blob has n=2 m=1"});
+  }
+  SECTION("a truncated blob") {
+    TempDir t("truncated");
+    write_text(t / "params.bin", blob.substr(0, blob.size() - 40));
+    expect_refused(t, "sil --config " + cfg + " --params params.bin --csv t.csv --json s.json",
+                   {"parameter blob refused", "length does not match header"});
+    write_text(t / "params.bin", blob.substr(0, 10));
+    expect_refused(t, "sil --config " + cfg + " --params params.bin --csv t.csv --json s.json",
+                   {"parameter blob refused", "too short"});
+  }
+  SECTION("one flipped bit in the payload") {
+    TempDir t("flipped");
+    std::string bad = blob;
+    bad[bad.size() / 2] = static_cast<char>(bad[bad.size() / 2] ^ 0x08);
+    write_text(t / "params.bin", bad);
+    expect_refused(t, "sil --config " + cfg + " --params params.bin --csv t.csv --json s.json",
+                   {"parameter blob refused", "CRC mismatch"});
+  }
+  SECTION("one flipped bit in the magic") {
+    TempDir t("magic");
+    std::string bad = blob;
+    bad[0] = static_cast<char>(bad[0] ^ 0x01);
+    write_text(t / "params.bin", bad);
+    expect_refused(t, "sil --config " + cfg + " --params params.bin --csv t.csv --json s.json",
+                   {"parameter blob refused", "bad magic"});
+  }
+}
+
+// ------------------------------------------------------------------ options
+
+TEST_CASE("cli: bad options and verbs are refused") {
+  const Artifacts& a = artifacts();
+  REQUIRE(a.exported.code == 0);
+  const std::string cfg = q(a / "small.toml"), params = q(a / "params.bin");
+  TempDir t("options");
+  expect_refused(t, "collect --config " + cfg + " --out log.csv --bogus-option", {"--bogus-option"});
+  expect_refused(t, "frobnicate --config " + cfg, {"unknown verb 'frobnicate'", "collect"});
+  expect_refused(t, "", {"subcommand is required"});
+  expect_refused(t, "collect --config " + cfg, {"--out", "required"});
+  expect_refused(t, "collect --out log.csv", {"--config", "required"});
+  expect_refused(t, "sil --config " + cfg, {"--params", "required"});
+  expect_refused(t, "identify --config " + cfg + " --log missing.csv --out identified.json", {"missing.csv"});
+  expect_refused(t, "collect --config " + cfg + " --out log.csv --samples 3", {"--samples"});
+  expect_refused(t, "sil --config " + cfg + " --params " + params + " --x0 1,2,3 --csv t.csv --json s.json",
+                 {"--x0", "expected 2 values, got 3"});
+  expect_refused(t, "sil --config " + cfg + " --params " + params + " --x0 1 --csv t.csv", {"--x0", "expected 2"});
+  expect_refused(t, "sil --config " + cfg + " --params " + params + " --x0 1,abc --csv t.csv --json s.json",
+                 {"--x0", "'1,abc'", "not a comma-separated list of numbers"});
+  expect_refused(t, "sil --config " + cfg + " --params " + params + " --x0 1,nan --csv t.csv", {"--x0", "finite"});
+  expect_refused(t, "verify --config " + cfg + " --params " + params + " --x0 0.5 --json v.json",
+                 {"--x0", "expected 2 values, got 1"});
+}
+
+TEST_CASE("cli: --help works for the program and every verb") {
+  TempDir t("help");
+  const Run top = adp(t, "--help");
+  REQUIRE(top.code == 0);
+  CHECK(top.err.empty());
+  // Every verb the program lists under "Subcommands:", which must include the data flow's.
+  std::vector<std::string> verbs;
+  bool in_list = false;
+  for (const auto& line : csv_lines(top.out)) {
+    if (line.rfind("Subcommands:", 0) == 0) {
+      in_list = true;
+      continue;
+    }
+    if (!in_list || line.size() < 3 || line[0] != ' ' || line[2] == ' ') continue;
+    verbs.push_back(split(line.substr(2), ' ')[0]);
+  }
+  for (const std::string want : {"collect", "identify", "train", "export", "sil", "verify", "run"}) {
+    INFO("verb " << want);
+    CHECK(std::find(verbs.begin(), verbs.end(), want) != verbs.end());
+  }
+  for (const auto& verb : verbs) {
+    INFO("adp " << verb << " --help");
+    const Run r = adp(t, verb + " --help");
+    CHECK(r.code == 0);
+    CHECK(r.err.empty());
+    CHECK_THAT(r.out, Contains("--help"));
+    CHECK_THAT(r.out, Contains("--config"));
+  }
+  CHECK(t.files().empty());
+}
+
+// ------------------------------------------------------------------ good path
+
+TEST_CASE("cli: the good path, one verb at a time") {
+  const Artifacts& a = artifacts();
+  for (const Run* r : {&a.collect, &a.identify, &a.train, &a.exported}) {
+    INFO("stdout: " << r->out << "\nstderr: " << r->err);
+    REQUIRE(r->code == 0);
+    CHECK(r->err.empty());
+  }
+
+  // collect: the header and the row count asked for.
+  const auto log = csv_lines(read_text(a / "log.csv"));
+  REQUIRE(log.size() == 1501);
+  CHECK(log[0] == "x1,x2,v1,u1,x1_next,x2_next");
+  CHECK(split(log[1], ',').size() == 6);
+
+  // identify and train: JSON with what the next verbs read.
+  const json id = json::parse(read_text(a / "identified.json"));
+  REQUIRE(id.at("dead_zone").size() == 1);
+  CHECK(id.at("dead_zone")[0].at("b_l").get<double>() == Approx(-0.1).margin(0.02));
+  CHECK(id.at("dead_zone")[0].at("b_r").get<double>() == Approx(0.1).margin(0.02));
+  CHECK(id.at("model").at("holdout_samples").get<int>() == 300);  // collect.holdout 0.2 of 1500
+  const json tr = json::parse(read_text(a / "trained.json"));
+  CHECK(tr.at("iterations").get<int>() == 5);
+  CHECK(tr.at("history").size() == 5);
+
+  // export: the blob and the header beside it.
+  CHECK(fs::file_size(a / "params.bin") > 0);
+  CHECK_THAT(read_text(a / "params_example1.hpp"), Contains("kParams["));
+  CHECK(!fs::exists(a / "params.bin.tmp"));
+
+  // sil
+  TempDir t("sil");
+  const std::string cfg = q(a / "small.toml"), params = q(a / "params.bin");
+  const Run sil = adp(t, "sil --config " + cfg + " --params " + params + " --csv traj.csv --json sil.json");
+  INFO("sil stderr: " << sil.err);
+  REQUIRE(sil.code == 0);
+  const auto traj = csv_lines(read_text(t / "traj.csv"));
+  REQUIRE(traj.size() == 201);  // header + run.steps rows
+  CHECK(traj[0] == "k,x1,x2,v,u");
+  CHECK(split(traj[1], ',')[0] == "0");
+  CHECK(split(traj[200], ',')[0] == "199");
+  const json sj = json::parse(read_text(t / "sil.json"));
+  REQUIRE(sj.contains("discounted_cost"));
+  CHECK(sj.at("discounted_cost").get<double>() > 0.0);
+  REQUIRE(sj.at("final_state").size() == 2);
+  // The state has moved towards the origin from x0 = [1, -1].
+  const double xf = std::hypot(sj["final_state"][0].get<double>(), sj["final_state"][1].get<double>());
+  CHECK(xf < std::sqrt(2.0));
+
+  // sil with another x0 and step count
+  const Run sil2 = adp(t, "sil --config " + cfg + " --params " + params + " --x0 0.5,0.25 --steps 10 --csv t10.csv");
+  REQUIRE(sil2.code == 0);
+  const auto t10 = csv_lines(read_text(t / "t10.csv"));
+  REQUIRE(t10.size() == 11);
+  CHECK(std::stod(split(t10[1], ',')[1]) == 0.5);
+  CHECK(std::stod(split(t10[1], ',')[2]) == 0.25);
+
+  // verify with a grid
+  const Run ver = adp(t, "verify --config " + cfg + " --params " + params + " --grid 2 --json verify.json");
+  INFO("verify stderr: " << ver.err);
+  REQUIRE(ver.code == 0);
+  const json vj = json::parse(read_text(t / "verify.json"));
+  REQUIRE(vj.at("points").size() == 1);
+  const json& p = vj["points"][0];
+  for (const char* key : {"x0", "optimal_cost", "zero_control_cost", "policy_cost", "critic_value",
+                          "optimal_first_control", "policy_first_control"}) {
+    INFO("key " << key);
+    CHECK(p.contains(key));
+  }
+  CHECK(p.at("x0") == json::array({1.0, -1.0}));
+  CHECK(p.at("optimal_cost").get<double>() > 0.0);
+  CHECK(p.at("policy_cost").get<double>() >= p.at("optimal_cost").get<double>() * (1.0 - 1e-9));
+  CHECK(p.at("optimal_first_control").size() == 1);
+  CHECK(p.at("policy_first_control").size() == 1);
+  REQUIRE(vj.contains("eta"));
+  REQUIRE(vj.at("eta").is_number());
+  CHECK(vj.at("eta").get<double>() > 0.9);
+  CHECK(vj.at("eta").get<double>() <= 1.0 + 1e-9);
+  REQUIRE(vj.at("grid").at("points").size() == 4);
+  for (const json& gp : vj["grid"]["points"]) CHECK(gp.contains("optimal_cost"));
+
+  std::printf("cli good path: V*(x0) = %.6f, Jpi = %.6f, eta(2x2) = %.5f\n", p["optimal_cost"].get<double>(),
+              p["policy_cost"].get<double>(), vj["eta"].get<double>());
+  CHECK(t.files() == std::set<std::string>{"traj.csv", "sil.json", "t10.csv", "verify.json"});
+}
+
+TEST_CASE("cli: reruns of collect and sil are byte-identical") {
+  const Artifacts& a = artifacts();
+  REQUIRE(a.exported.code == 0);
+  TempDir t("rerun");
+  const std::string cfg = q(a / "small.toml"), params = q(a / "params.bin");
+  REQUIRE(adp(t, "collect --config " + cfg + " --out log.csv").code == 0);
+  CHECK(read_text(t / "log.csv") == read_text(a / "log.csv"));
+  // A different seed gives a different log (the seed is used).
+  REQUIRE(adp(t, "collect --config " + cfg + " --out log7.csv --seed 7").code == 0);
+  CHECK(read_text(t / "log7.csv") != read_text(a / "log.csv"));
+
+  REQUIRE(adp(t, "sil --config " + cfg + " --params " + params + " --csv t1.csv --json s1.json").code == 0);
+  REQUIRE(adp(t, "sil --config " + cfg + " --params " + params + " --csv t2.csv --json s2.json").code == 0);
+  CHECK(read_text(t / "t1.csv") == read_text(t / "t2.csv"));
+  CHECK(read_text(t / "s1.json") == read_text(t / "s2.json"));
+}
