@@ -5,11 +5,13 @@
 // the simulator's own dead-zone inverse and utility are the ground truth.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "adp/sim/plant.hpp"
 #include "adp/trainer/dead_zone.hpp"
@@ -265,4 +267,177 @@ TEST_CASE("identification refuses bad logs with a clear message", "[identify]") 
   // A log with hardly any output on one side cannot place that breakpoint.
   Log one_sided = collect("example1", sim::DeadZone::paper_linear(), 300, -0.15, 2.1, 7);
   CHECK_THROWS_WITH(run(one_sided, options(-0.15, 2.1)), Contains("samples with u < 0"));
+}
+
+namespace {
+
+// The command at which the true dead-zone puts out `target` (nonzero), by
+// bisection outward from the breakpoint on the target's side.
+double preimage(const sim::DeadZone& dz, double target) {
+  const double dir = target > 0 ? 1.0 : -1.0;
+  double near = target > 0 ? dz.b_r : dz.b_l, far = near + dir;
+  while (std::abs(dz.output(far)) < std::abs(target)) far += dir;
+  for (int it = 0; it < 200; ++it) {
+    const double mid = 0.5 * (near + far);
+    (std::abs(dz.output(mid)) < std::abs(target) ? near : far) = mid;
+  }
+  return 0.5 * (near + far);
+}
+
+// What linear interpolation between L nodes of the exact inverse can reach:
+// the largest midpoint error over the cells of both sides, the nodes evenly
+// spaced in u as in the table. The identified table cannot do better.
+double table_floor(const sim::DeadZone& dz, double v_min, double v_max, int L) {
+  double worst = 0;
+  for (const double u_end : {dz.output(v_min), dz.output(v_max)}) {
+    const auto node = [&](double i) {
+      return i == 0 ? (u_end > 0 ? dz.b_r : dz.b_l) : dz.inverse(u_end * i / (L - 1), v_min, v_max);
+    };
+    for (int i = 0; i + 1 < L; ++i)
+      worst = std::max(worst, std::abs(0.5 * (node(i) + node(i + 1)) - node(i + 0.5)));
+  }
+  return worst;
+}
+
+struct DeadZoneErrors {
+  double b_l, b_r;    // |b_hat - b|
+  double range;       // output range at the command limits
+  double model_inv;   // Phi_hat^-1 against Phi^-1
+  double table_inv;   // inverse table against Phi^-1
+  double table_w;     // W table against the true W
+  double output_rms;  // Phi_hat against the samples
+};
+
+// One channel identified from N (v, u) samples alone, v uniform over the
+// preimage of [-2, 2] under the true dead-zone (as the configs choose their
+// command limits), measured against the truth on a dense grid of u.
+DeadZoneErrors identify_channel(const sim::DeadZone& dz, int N, std::uint64_t seed) {
+  const double v_min = preimage(dz, -2.0), v_max = preimage(dz, 2.0);
+  REQUIRE(dz.monotone_on(v_min, v_max));
+  std::mt19937_64 rng(seed);
+  VectorXd v(N), u(N);
+  for (int k = 0; k < N; ++k) {
+    v(k) = uniform(rng, v_min, v_max);
+    u(k) = dz.output(v(k));
+  }
+  const trainer::DeadZoneIdentification d = trainer::identify_dead_zone(v, u, v_min, v_max, kR);
+  const trainer::InverseTableData& t = d.table;
+  const double u_min = dz.output(v_min), u_max = dz.output(v_max);
+  DeadZoneErrors e{std::abs(d.model.b_l() - dz.b_l),
+                   std::abs(d.model.b_r() - dz.b_r),
+                   std::max(std::abs(t.u_min - u_min), std::abs(t.u_max - u_max)),
+                   0,
+                   0,
+                   0,
+                   d.output_rms};
+  const double lo = std::max(u_min, t.u_min), hi = std::min(u_max, t.u_max);
+  for (int i = 0; i <= 2000; ++i) {
+    const double s = std::clamp(lo + (hi - lo) * i / 2000.0, lo, hi);
+    if (s == 0) continue;
+    const double truth = dz.inverse(s, v_min, v_max);
+    e.model_inv = std::max(e.model_inv, std::abs(d.model.inverse(s) - truth));
+    e.table_inv = std::max(e.table_inv, std::abs(t.command(s) - truth));
+    e.table_w = std::max(e.table_w, std::abs(t.utility(s) - dz.utility(s, kR, v_min, v_max)));
+  }
+  return e;
+}
+
+void check_channel(const sim::DeadZone& dz, int N, std::uint64_t seed) {
+  const DeadZoneErrors e = identify_channel(dz, N, seed);
+  INFO("b_l " << dz.b_l << " b_r " << dz.b_r << " s_l " << dz.s_l << " a_l " << dz.a_l << " c_l " << dz.c_l << " s_r "
+              << dz.s_r << " a_r " << dz.a_r << " c_r " << dz.c_r);
+  INFO("breakpoint errors " << e.b_l << ", " << e.b_r << "; output range error " << e.range
+                            << "; inverse error: model " << e.model_inv << ", table " << e.table_inv << "; W error "
+                            << e.table_w << "; output rms " << e.output_rms);
+  CHECK(e.b_l < 0.01);
+  CHECK(e.b_r < 0.01);
+  CHECK(e.range < 1e-3);
+  CHECK(e.model_inv < 5e-4);
+  CHECK(e.table_inv < 1e-3);
+  CHECK(e.table_w < 1e-4);
+  CHECK(e.output_rms < 1e-3);
+}
+
+// Field i of b_l, b_r, s_l, a_l, c_l, s_r, a_r, c_r.
+double& field(sim::DeadZone& dz, int i) {
+  double* f[] = {&dz.b_l, &dz.b_r, &dz.s_l, &dz.a_l, &dz.c_l, &dz.s_r, &dz.a_r, &dz.c_r};
+  return *f[i];
+}
+
+sim::DeadZone scaled(sim::DeadZone dz, int i, double factor) {
+  field(dz, i) *= factor;
+  return dz;
+}
+
+}  // namespace
+
+TEST_CASE("the monotonicity check takes each side's slope at its breakpoint", "[identify]") {
+  // The two-input config's second channel: b_l = -0.15 with the command
+  // limit -2.15. The evenly spaced point a + (b - a) (n-1)/(n-1) from the
+  // limit a lands one rounding above b, inside the band where the slope is
+  // 0; the check must evaluate the breakpoint itself, by the side's formula.
+  const double v_min = -2.15, b_l = -0.15, b_r = 0.2, v_max = 2.2;
+  REQUIRE(v_min + (b_l - v_min) * 2000 / 2000 > b_l);
+  trainer::Mlp flat(1, 12, 1, trainer::Activation::Identity);  // gain 1 + 0.5 * 0
+  const trainer::DeadZoneModel dz(flat, 0.0, 1.0, 1.0, 0.5, b_l, b_r, v_min, v_max);
+  CHECK(dz.derivative(b_l) == 1.0);
+  CHECK(dz.derivative(b_r) == 1.0);
+  CHECK_NOTHROW(dz.check_monotone(2001, 1));
+  CHECK(dz.output_min() == Approx(-2.0).epsilon(1e-15));
+  CHECK(dz.output_max() == Approx(2.0).epsilon(1e-15));
+  // Phi_hat = -(v - b_l)^2 (nearly) on the left: increasing, but with slope
+  // 0 at the breakpoint alone. With z = v - b_l the gain is
+  // 3 + 3 tanh(K (z - z_mid)) + 10 tanh(-0.1 z): the step is exactly 0 left
+  // of the band and 6 right of it, the last unit exactly 0 at z = 0; the
+  // right side rises throughout.
+  trainer::Mlp valley(1, 2, 1, trainer::Activation::Identity);
+  const double z_mid = 0.5 * (b_r - b_l), K = 20 / z_mid;
+  VectorXd p(valley.parameter_count());
+  p << K, -0.1, -K * z_mid, 0.0, 3.0, 10.0, 3.0;  // W1 | b1 | W2 | b2
+  valley.set_params(p);
+  const trainer::DeadZoneModel touch(valley, b_l, 1.0, 0.0, 1.0, b_l, b_r, v_min, v_max);
+  CHECK(touch.gain(b_l) == 0.0);
+  CHECK(touch.derivative(b_l - 1e-3) > 0);
+  CHECK(touch.derivative(b_r) > 0);
+  CHECK_THROWS_WITH(touch.check_monotone(2001, 1), Contains("slope 0 at v = -0.15 on its negative side"));
+}
+
+TEST_CASE("the asymmetric linear dead-zone of the two-input config is identified", "[identify]") {
+  // u = v - 0.2 (v >= 0.2), 0 inside, v + 0.15 (v <= -0.15): the data puts u
+  // exactly 0 up to each breakpoint, and the command limits [-2.15, 2.2].
+  sim::DeadZone dz = sim::DeadZone::paper_linear();
+  dz.b_l = -0.15;
+  dz.b_r = 0.2;
+  REQUIRE(preimage(dz, -2.0) == Approx(-2.15).epsilon(1e-12));
+  REQUIRE(preimage(dz, 2.0) == Approx(2.2).epsilon(1e-12));
+  check_channel(dz, 4000, 21);
+}
+
+TEST_CASE("dead-zones with breakpoints and slopes moved by 30% are identified", "[identify]") {
+  // Each nonzero field of the paper's two dead-zones (b_l, b_r and the side
+  // coefficients s, a, c of (s + a sin v + c cos v)(v - b)) alone scaled by
+  // 0.7 and by 1.3, then twice all of them at once by factors drawn from
+  // [0.7, 1.3]. Each must be a dead-zone a 65-node table can represent to
+  // within the target (the table interpolates the inverse linearly).
+  std::mt19937_64 rng(31);
+  int n = 0;
+  for (sim::DeadZone base : {sim::DeadZone::paper_linear(), sim::DeadZone::paper_nonlinear()}) {
+    std::vector<sim::DeadZone> cases;
+    for (int i = 0; i < 8; ++i)
+      if (field(base, i) != 0)  // a zero coefficient stays zero
+        for (const double factor : {0.7, 1.3}) cases.push_back(scaled(base, i, factor));
+    for (int draw = 0; draw < 2; ++draw) {
+      sim::DeadZone dz = base;
+      for (int i = 0; i < 8; ++i) dz = scaled(dz, i, uniform(rng, 0.7, 1.3));
+      cases.push_back(dz);
+    }
+    for (const sim::DeadZone& dz : cases) {
+      const double v_min = preimage(dz, -2.0), v_max = preimage(dz, 2.0);
+      INFO("case " << n << ": b_l " << dz.b_l << " b_r " << dz.b_r << " s_l " << dz.s_l << " c_l " << dz.c_l << " s_r "
+                   << dz.s_r << " a_r " << dz.a_r);
+      REQUIRE(table_floor(dz, v_min, v_max, 65) < 0.9e-3);
+      check_channel(dz, 2000, 100 + n++);
+    }
+  }
+  CHECK(n == 8 + 2 + 12 + 2);
 }

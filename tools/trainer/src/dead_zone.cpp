@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -17,6 +18,10 @@ std::string num(double x) {
   s << x;
   return s.str();
 }
+
+// tanh(20) rounds to 1 in double: a unit with w (z - z_mid) = +-20 at the
+// band edges is an exact step on every sample.
+constexpr double kStepSaturation = 20;
 
 std::string channel_name(int channel) { return "dead-zone channel " + std::to_string(channel); }
 
@@ -63,6 +68,65 @@ double extrapolate_to_zero(const std::vector<std::pair<double, double>>& pts, do
     if (ok && std::isfinite(t) && std::abs(t - d_line) < 1.0) d = t;
   }
   return v_edge + d * span;
+}
+
+// The gain network's starting point, for training samples whose input z
+// is the normalised command (band centre z_mid, half-width z_half; 0 for no
+// band).
+//
+// The two side gains need not meet across the band: g_r(b_r) and g_l(b_l)
+// are unrelated, and a network of smooth units alone, forced to bridge that
+// jump over the band where there is no data, smears it into both sides. The
+// gain is then off by up to 8% next to the breakpoints, and the inverse
+// table by up to 5e-3 (the paper's nonlinear dead-zone with s_l scaled by
+// 0.7) or 1e-3 (linear with slopes 0.75 and 0.99). So, with a band and
+// at least two hidden units, hidden unit 0 is a step centred in the band,
+// tanh(20) = 1 in double precision at both breakpoints and beyond: on every
+// sample it is exactly +-1, its input weight and bias get no gradient and
+// stay put, while its output weight (the half jump between the sides) is as
+// free as any other. The other units carry the smooth remainder, continuous
+// across the band: their centres are spread evenly over the samples' z
+// range, each slope the inverse spacing, both jittered by up to 25% from
+// `seed`. The output weights and bias then start at the weighted least-
+// squares fit this hidden layer allows, so the optimiser refines a good fit
+// instead of searching from random output weights.
+Mlp initial_gain_network(const Samples& train, int hidden, double z_mid, double z_half, std::uint64_t seed) {
+  Mlp net(1, hidden, 1, Activation::Identity);
+  Eigen::VectorXd p = Eigen::VectorXd::Zero(net.parameter_count());
+  const int first = (hidden >= 2 && z_half > 0) ? 1 : 0;
+  if (first == 1) {
+    const double steep = kStepSaturation / z_half;
+    p(net.w1_offset()) = steep;
+    p(net.b1_offset()) = -steep * z_mid;
+  }
+  std::mt19937_64 rng(seed);
+  const auto jitter = [&rng] {  // uniform in [-0.25, 0.25), the same on every platform
+    return 0.5 * (static_cast<double>(rng() >> 11) * 0x1.0p-53) - 0.25;
+  };
+  const double z_min = train.inputs.minCoeff(), z_max = train.inputs.maxCoeff();
+  const int smooth = hidden - first;
+  const double spacing = smooth > 1 ? (z_max - z_min) / (smooth - 1) : std::max(z_max - z_min, 1e-12);
+  for (int h = first; h < hidden; ++h) {
+    const double centre = (smooth > 1 ? z_min + (h - first) * spacing : 0.5 * (z_min + z_max)) + spacing * jitter();
+    const double slope = (1.0 + jitter()) / spacing;
+    p(net.w1_offset() + h) = slope;
+    p(net.b1_offset() + h) = -slope * centre;
+  }
+  const Eigen::Index N = train.size();
+  Eigen::MatrixXd A(N, hidden + 1);
+  Eigen::VectorXd y(N);
+  for (Eigen::Index k = 0; k < N; ++k) {
+    const double sw = std::sqrt(train.weights(k));
+    for (int h = 0; h < hidden; ++h)
+      A(k, h) = sw * std::tanh(p(net.w1_offset() + h) * train.inputs(0, k) + p(net.b1_offset() + h));
+    A(k, hidden) = sw;
+    y(k) = sw * train.targets(0, k);
+  }
+  const Eigen::VectorXd out = A.colPivHouseholderQr().solve(y);
+  p.segment(net.w2_offset(), hidden) = out.head(hidden);
+  p(net.b2_offset()) = out(hidden);
+  net.set_params(p);
+  return net;
 }
 
 }  // namespace
@@ -125,20 +189,21 @@ double DeadZoneModel::output(double v) const {
   return 0;
 }
 
-double DeadZoneModel::derivative(double v) const {
-  double b;
-  if (v >= b_r_)
-    b = b_r_;
-  else if (v <= b_l_)
-    b = b_l_;
-  else
-    return 0;
+double DeadZoneModel::side_derivative(double v, double b) const {
   double slope;
   const double g = g_offset_ + g_scale_ * net((v - v_offset_) * v_scale_, &slope);
   return g + g_scale_ * v_scale_ * slope * (v - b);
 }
 
-double DeadZoneModel::inverse(double u) const {
+double DeadZoneModel::derivative(double v) const {
+  if (v >= b_r_) return side_derivative(v, b_r_);
+  if (v <= b_l_) return side_derivative(v, b_l_);
+  return 0;
+}
+
+double DeadZoneModel::inverse(double u) const { return inverse(u, std::numeric_limits<double>::quiet_NaN()); }
+
+double DeadZoneModel::inverse(double u, double guess) const {
   if (std::isnan(u)) throw std::invalid_argument("dead-zone inverse of NaN");
   u = std::clamp(u, u_min_, u_max_);
   if (u == 0) return 0;
@@ -150,7 +215,7 @@ double DeadZoneModel::inverse(double u) const {
   if (f_lo >= 0) return lo;
   if (f_hi <= 0) return hi;
   const double b = pos ? b_r_ : b_l_;
-  double v = lo + (hi - lo) * (-f_lo) / (f_hi - f_lo);
+  double v = guess > lo && guess < hi ? guess : lo + (hi - lo) * (-f_lo) / (f_hi - f_lo);
   for (int it = 0; it < 200; ++it) {
     double slope;
     const double g = g_offset_ + g_scale_ * net((v - v_offset_) * v_scale_, &slope);
@@ -173,10 +238,14 @@ double DeadZoneModel::inverse(double u) const {
 
 void DeadZoneModel::check_monotone(int grid, int channel) const {
   if (grid < 2) throw std::invalid_argument("dead-zone monotonicity grid needs at least 2 points");
-  auto side = [&](double a, double b, const char* name) {
+  // Each side's own formula on points measured from its breakpoint: the
+  // band edge itself is a grid point exactly, and rounding can never move a
+  // point into the band (where derivative() is 0) or past the command limit.
+  auto side = [&](double edge, double limit, const char* name) {
+    const double lo = std::min(edge, limit), hi = std::max(edge, limit);
     for (int i = 0; i < grid; ++i) {
-      const double v = a + (b - a) * i / (grid - 1);
-      const double d = derivative(v);
+      const double v = i == grid - 1 ? limit : std::clamp(edge + (limit - edge) * i / (grid - 1), lo, hi);
+      const double d = side_derivative(v, edge);
       if (!(d > 0))
         throw std::runtime_error("dead-zone data is not monotone: the identified " + channel_name(channel) +
                                  " has slope " + num(d) + " at v = " + num(v) + " on its " + name +
@@ -184,7 +253,7 @@ void DeadZoneModel::check_monotone(int grid, int channel) const {
     }
   };
   side(b_r_, v_max_, "positive");
-  side(v_min_, b_l_, "negative");
+  side(b_l_, v_min_, "negative");
 }
 
 double InverseTableData::command(double u) const {
@@ -234,7 +303,19 @@ InverseTableData build_inverse_table(const DeadZoneModel& dz, double r_diag, int
   t.v_neg.resize(points);
   t.w_pos.resize(points);
   t.w_neg.resize(points);
-  const auto inv = [&dz](double s) { return dz.inverse(s); };
+  // The Riemann sum visits its evenly spaced midpoints in order of |s|:
+  // Newton starts from the line through the previous two roots, within
+  // O(ds^2) of the root, so each inverse costs a few steps, not a search.
+  double prev = 0, last = 0;
+  const auto inv = [&dz, &prev, &last](double s) {
+    const double guess = std::isnan(prev) ? last : 2 * last - prev;
+    prev = last;
+    return last = dz.inverse(s, guess);
+  };
+  const auto restart = [&prev, &last](double b) {
+    prev = std::numeric_limits<double>::quiet_NaN();
+    last = b;
+  };
   t.v_pos(0) = dz.b_r();
   t.v_neg(0) = dz.b_l();
   t.w_pos(0) = t.w_neg(0) = 0;
@@ -243,7 +324,9 @@ InverseTableData build_inverse_table(const DeadZoneModel& dz, double r_diag, int
     const double un = -i * (-u_min / (points - 1));
     t.v_pos(i) = dz.inverse(up);
     t.v_neg(i) = dz.inverse(un);
+    restart(dz.b_r());
     t.w_pos(i) = riemann_utility(inv, up, r_diag, n_star);
+    restart(dz.b_l());
     t.w_neg(i) = riemann_utility(inv, un, r_diag, n_star);
   }
   return t;
@@ -326,14 +409,16 @@ DeadZoneIdentification identify_dead_zone(const Eigen::VectorXd& v, const Eigen:
   const double g_mean = Gn.dot(Wt) / wsum;
   const double g_std = std::sqrt(((Gn.array() - g_mean).square() * Wt.array()).sum() / wsum);
   const double v_scale = v_std > 1e-12 ? 1.0 / v_std : 1.0;
-  const double g_scale = g_std > 1e-9 * std::max(1.0, std::abs(g_mean)) ? g_std : 1.0;
+  // A (nearly) constant gain, as of a linear dead-zone, must not have its
+  // rounding noise blown up to unit variance: the scale has a floor.
+  const double g_scale = std::max(g_std, 1e-3 * std::max(1.0, std::abs(g_mean)));
 
   Samples train;
   train.inputs = ((V.array() - v_mean) * v_scale).matrix().transpose();
   train.targets = ((Gn.array() - g_mean) / g_scale).matrix().transpose();
   train.weights = Wt / (wsum / static_cast<double>(G));  // mean weight 1
-  Mlp net(1, opt.hidden, 1, Activation::Identity);
-  net.init_uniform(opt.init_seed);
+  Mlp net = initial_gain_network(train, opt.hidden, (0.5 * (b_l + b_r) - v_mean) * v_scale,
+                                 0.5 * (b_r - b_l) * v_scale, opt.init_seed);
   const FitReport fit = fit_levenberg_marquardt(net, train, opt.lm);
 
   DeadZoneModel model(std::move(net), v_mean, v_scale, g_mean, g_scale, b_l, b_r, command_min, command_max);

@@ -14,8 +14,11 @@
 // u / (v - b) of the samples outside the band, each weighted by (v - b)^2
 // so the fit minimises the squared error in u itself. The network never
 // has to reproduce the corners at the breakpoints: Phi_hat is exactly zero
-// in the band and exactly continuous at b_l and b_r. Inside the band (no
-// data) the network interpolates freely between the two gains.
+// in the band and exactly continuous at b_l and b_r. g_r(b_r) and g_l(b_l)
+// need not agree, so one hidden unit starts as a step inside the band,
+// saturated on every sample, whose output weight carries the jump between
+// the sides; the other units fit the smooth remainder (see
+// identify_dead_zone). Inside the band (no data) the network is unused.
 #pragma once
 
 #include <Eigen/Dense>
@@ -69,14 +72,22 @@ class DeadZoneModel {
   // the root on the matching side, found by bisection safeguarding Newton
   // steps, to a bracket of 1e-13 (relative). Throws on a NaN.
   double inverse(double u) const;
+  // The same root, Newton started at `guess` when it lies strictly inside
+  // the side's bracket (a guess near the root saves most of the steps); any
+  // other guess, NaN included, is ignored.
+  double inverse(double u, double guess) const;
 
   // Throws std::runtime_error "dead-zone data is not monotone ..." unless
   // d Phi_hat / d v > 0 at `grid` evenly spaced points of each side
-  // ([b_r, command_max] and [command_min, b_l]).
+  // ([b_r, command_max] and [command_min, b_l], both ends included exactly),
+  // each side's slope taken from its own formula, so the one-sided slope at
+  // the breakpoint is checked and never the band's 0.
   void check_monotone(int grid, int channel) const;
 
  private:
   double net(double z, double* slope) const;
+  // d/dv of g_hat(v) (v - b), whichever side v lies on.
+  double side_derivative(double v, double b) const;
 
   Mlp gain_;
   std::vector<double> w1_, b1_, w2_;
@@ -112,6 +123,7 @@ struct DeadZoneIdentifyOptions {
   int table_points = 65;
   int n_star = 1000;
   int monotone_grid = 2001;
+  // Jitter of the smooth hidden units' starting centres and slopes.
   std::uint64_t init_seed = 11;
   LevenbergMarquardtOptions lm{};
 };
@@ -127,7 +139,11 @@ struct DeadZoneIdentification {
   double output_rms;  // RMS of Phi_hat(v) - u over every sample
 };
 
-// One channel from its command samples v and output samples u. Throws
+// One channel from its command samples v and output samples u. The gain
+// network starts with the band step unit (when there is a band and
+// hidden >= 2), the other units' centres spread evenly over the commands,
+// and its output layer at the weighted least-squares fit of that hidden
+// layer; Levenberg-Marquardt (opt.lm) then refines every weight. Throws
 // std::invalid_argument on bad data or limits, std::runtime_error if the data
 // or the fitted network is not monotone.
 DeadZoneIdentification identify_dead_zone(const Eigen::VectorXd& v, const Eigen::VectorXd& u, double command_min,
