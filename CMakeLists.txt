@@ -14,7 +14,8 @@ endif()
 
 option(ADP_SANITIZE "Build the host with ASan and UBSan" OFF)
 if(ADP_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  # -O1: the training tests are numerical and take minutes at -O0 under ASan.
+  add_compile_options(-O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

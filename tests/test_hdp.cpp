@@ -157,7 +157,10 @@ struct Tolerance {
 Tolerance tolerance(const adp::hdp::Result& r) {
   if (r.critic.output_activation() == adp::trainer::Activation::Identity)
     return {0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 1e-3};
-  return {0.03, 0.12, 0.02, 0.15, 0.05, 0.03, 0.01};
+  // Logistic output (the paper's): V at x0 and at |x| ~ 0.8 measured within
+  // 0.94% of x0'Px0 for this seed, so the 1% holds there; near the
+  // origin the logistic cannot reach 0 and the error is 8.9%.
+  return {0.01, 0.12, 0.02, 0.15, 0.05, 0.03, 0.01};
 }
 
 std::string critic_output(const adp::hdp::Result& r) { return adp::trainer::to_string(r.critic.output_activation()); }
