@@ -348,6 +348,17 @@ json sil_summary(const Config& c, const SilRun& run) {
 
 std::vector<VectorXd> grid_states(const Config& c, int g) { return verify::grid_initial_states(g, c.n); }
 
+json verify_at(const Config& c, const std::vector<std::uint8_t>& blob, const VectorXd& x0, int grid) {
+  json out = verify_stage(c, blob, {x0}, false);
+  if (grid > 0) {
+    json g = verify_stage(c, blob, grid_states(c, grid), true);
+    out["eta"] = g["eta"];
+    out["mean_gap"] = g["mean_gap"];
+    out["grid"] = std::move(g);
+  }
+  return out;
+}
+
 std::string cost_text(const json& cost) {
   return cost.is_null() ? std::string("diverges") : fmt::format("{:.10g}", cost.get<double>());
 }
@@ -454,28 +465,12 @@ void run_all(const Config& c, const std::string& out_dir) {
   timings["sil"] = seconds_since(t);
 
   t = std::chrono::steady_clock::now();
-  json verify = verify_stage(c, bytes, {c.x0}, false);
-  json grid;
-  if (c.grid > 1) {
-    grid = verify_stage(c, bytes, grid_states(c, c.grid), true);
-    verify["grid"] = grid;
-    verify["eta"] = grid["eta"];
-    verify["mean_gap"] = grid["mean_gap"];
-  }
+  json verify = verify_at(c, bytes, c.x0, c.grid > 1 ? c.grid : 0);
+  const json grid = c.grid > 1 ? verify["grid"] : json();
   write_json((dir / "verify.json").string(), verify);
   timings["verify"] = seconds_since(t);
 
-  json iterations = json::array();
-  for (const auto& it : trained.history)
-    iterations.push_back(json{{"i", it.i},
-                              {"value_x0", it.value_x0},
-                              {"nondecreasing", it.nondecreasing},
-                              {"bellman_residual", it.bellman_residual},
-                              {"bellman_relative", it.bellman_relative},
-                              {"policy_change", it.policy_change},
-                              {"critic_fit_rms", it.critic_fit_rms},
-                              {"action_fit_rms", it.action_fit_rms},
-                              {"seconds", it.seconds}});
+  const json iterations = hdp_to_json(trained)["history"];
   bool monotone = true;
   for (const auto& it : trained.history) monotone = monotone && it.nondecreasing;
   const json& p0 = verify["points"][0];

@@ -62,6 +62,8 @@ json sil_summary(const Config& c, const SilRun& run);
 json verify_stage(const Config& c, const std::vector<std::uint8_t>& blob, const std::vector<Eigen::VectorXd>& x0s,
                   bool grid);
 std::vector<Eigen::VectorXd> grid_states(const Config& c, int g);
+// verify_stage at x0 and, for grid > 0, over a grid x grid set too (with eta).
+json verify_at(const Config& c, const std::vector<std::uint8_t>& blob, const Eigen::VectorXd& x0, int grid);
 // A cost for printing: "diverges" where it is null (not finite).
 std::string cost_text(const json& cost);
 

@@ -90,13 +90,7 @@ void verb_verify(const Args& a) {
   const Config c = load_config(a.config);
   const auto bytes = blobio::read_file(a.params);
   const Eigen::VectorXd x0 = a.x0.empty() ? c.x0 : parse_vector(a.x0, c.n, "--x0");
-  json out = verify_stage(c, bytes, {x0}, false);
-  if (a.grid > 0) {
-    json grid = verify_stage(c, bytes, grid_states(c, a.grid), true);
-    out["grid"] = grid;
-    out["eta"] = grid["eta"];
-    out["mean_gap"] = grid["mean_gap"];
-  }
+  const json out = verify_at(c, bytes, x0, a.grid);
   if (!a.json_out.empty()) write_json(a.json_out, out);
   const json& p = out["points"][0];
   fmt::print("verify: V*(x0) = {:.10g}, J0 = {}, Jpi = {:.10g}, gap = {:.4f}%, critic = {:.10g}\n",
