@@ -240,12 +240,6 @@ Config load_config(const std::string& path) {
   }
   const std::set<std::string> optimisers{"lm", "adam", "backprop"};
   {
-    Table t = top.sub("identify", false);
-    c.identify_optimizer = t.get_string("optimizer", c.identify_optimizer, optimisers);
-    c.identify_learning_rate = t.get_number("learning_rate", c.identify_learning_rate);
-    t.finish();
-  }
-  {
     Table t = top.sub("train", false);
     c.train_optimizer = t.get_string("optimizer", c.train_optimizer, optimisers);
     c.critic_learning_rate = t.get_number("critic_learning_rate", c.critic_learning_rate);
@@ -255,7 +249,7 @@ Config load_config(const std::string& path) {
     c.max_iterations = t.get_int("max_iterations", std::max(c.iterations, 50), c.iterations, 100000);
     c.train_samples = t.get_int("samples", c.train_samples, 20, 1000000);
     t.finish();
-    for (double lr : {c.identify_learning_rate, c.critic_learning_rate, c.action_learning_rate})
+    for (double lr : {c.critic_learning_rate, c.action_learning_rate})
       if (!(lr > 0.0 && lr < 10.0)) fail(path, nullptr, "learning rates must be in (0, 10)");
   }
   {

@@ -36,8 +36,8 @@ struct Config {
   int model_hidden = 12, dead_zone_hidden = 12, critic_hidden = 8, action_hidden = 8;
   int lut_points = 97;  // the firmware's default (adp::Shape)
 
-  std::string identify_optimizer = "lm";
-  double identify_learning_rate = 0.05;
+  // Identification always fits by Levenberg-Marquardt (tools/trainer): the
+  // paper's l_m = 0.05 backprop is offered for HDP only (train.optimizer).
 
   std::string train_optimizer = "lm";
   double critic_learning_rate = 0.05, action_learning_rate = 0.05;
