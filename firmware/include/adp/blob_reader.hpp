@@ -113,7 +113,7 @@ Status load(const std::uint8_t* data, std::size_t size, Params<S>& out) noexcept
   bool finite = true;
   out.for_each_section([&](Section, int, float* dst, int count) {
     finite = read_floats(p, dst, count) && finite;
-    p += 4 * count;
+    p += 4 * static_cast<std::size_t>(count);
   });
   if (!finite) return Status::NonFinite;
   for (int j = 0; j < S::m; ++j) out.table[j].r_diag = out.r[j * S::m + j];

@@ -8,6 +8,7 @@
 // what crt0 does: semihosting file handles, constructors, argc/argv, and
 // exit() (which flushes stdio and reports the code).
 #include <cerrno>
+#include <cstdint>
 #include <cstddef>
 #include <cstdlib>
 
@@ -34,12 +35,16 @@ extern "C" void _fini() noexcept {}
 // The heap is exactly the linker script's .heap region; librdimon's weak
 // _sbrk would instead grow up to the stack pointer, which lies below it.
 extern "C" void* _sbrk(std::ptrdiff_t increment) noexcept {
-  static char* top = __adp_heap_start;
-  if (increment > __adp_heap_end - top || increment < __adp_heap_start - top) {
+  // Addresses as integers: the region's ends are two linker symbols.
+  static std::uintptr_t top = reinterpret_cast<std::uintptr_t>(__adp_heap_start);
+  const auto start = static_cast<std::ptrdiff_t>(reinterpret_cast<std::uintptr_t>(__adp_heap_start));
+  const auto end = static_cast<std::ptrdiff_t>(reinterpret_cast<std::uintptr_t>(__adp_heap_end));
+  const auto now = static_cast<std::ptrdiff_t>(top);
+  if (increment > end - now || increment < start - now) {
     errno = ENOMEM;
     return reinterpret_cast<void*>(-1);
   }
-  char* previous = top;
-  top += increment;
-  return previous;
+  const std::uintptr_t previous = top;
+  top = static_cast<std::uintptr_t>(now + increment);
+  return reinterpret_cast<void*>(previous);
 }
