@@ -295,6 +295,8 @@ TEST_CASE("Semantic checks: non-monotone tables and inconsistent limits", "[blob
     CHECK(refused_as([](P& p) { p.gamma = 0.0f; }) == Status::BadRange);
     CHECK(refused_as([](P& p) { p.gamma = 1.5f; }) == Status::BadRange);
     CHECK(refused_as([](P& p) { p.critic_out_scale = 0.0f; }) == Status::BadRange);
+    CHECK(refused_as([](P& p) { p.critic_out_offset = 1.0f; }) == Status::BadRange);
+    CHECK(refused_as([](P& p) { p.critic_out_offset = -0.1f; }) == Status::BadRange);
     CHECK(refused_as([](P& p) { p.r[3] = 0.0f; }) == Status::BadRange);
     CHECK(refused_as([](P& p) { p.q[4] = -1.0f; }) == Status::BadRange);
     CHECK(refused_as([](P& p) { p.residual_limit[2] = 0.0f; }) == Status::BadRange);

@@ -10,15 +10,15 @@
 // the plant through the Identified functions, exactly as it sees the
 // identified networks in the pipeline.
 //
-// How close HDP gets is set by the critic's output layer. The target (1% in
-// V, a fraction of that in the greedy control) is what a critic with an
-// identity output reaches on this problem (measured: |V/V* - 1| <= 0.08%,
-// greedy control within 0.15% of -Kx, seeds 1-6). A logistic output cannot
-// represent the quadratic bowl near its floor (log V -> -inf at the origin):
-// measured over seeds 1-8, |V/V* - 1| up to 3.3% at |x| ~ 0.8, 7.7% at
-// |x| ~ 0.36, greedy control up to 10% off, and V^i(x0) wandering by up to
-// 1.6% around V* after convergence. The tolerances below are the target for
-// an identity output and these measured bounds for a logistic one.
+// How close HDP gets is set by the critic's output layer. The paper's
+// logistic output with no offset cannot represent the quadratic bowl near its
+// floor (V = 0 needs z -> -inf): measured over seeds 1-8, |V/V* - 1| up to
+// 3.3% at |x| ~ 0.8 and 7.7% at |x| ~ 0.36, greedy control up to 10% off.
+// The trainer's logistic output is offset so that V = 0 sits at 0.2
+// (hdp::Options::critic_output_floor); with it this seed measures
+// |V/V* - 1| <= 0.36% everywhere below, 0.12% RMS, and the greedy control
+// within 0.33% of -Kx. The tolerances are the 1% in V and a 1% RMS
+// in the control.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -154,14 +154,7 @@ struct Tolerance {
   double drop;          // largest fall of V^i(x0) per iteration, over V*(x0)
 };
 
-Tolerance tolerance(const adp::hdp::Result& r) {
-  if (r.critic.output_activation() == adp::trainer::Activation::Identity)
-    return {0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 1e-3};
-  // Logistic output (the paper's): V at x0 and at |x| ~ 0.8 measured within
-  // 0.94% of x0'Px0 for this seed, so the 1% holds there; near the
-  // origin the logistic cannot reach 0 and the error is 8.9%.
-  return {0.01, 0.12, 0.02, 0.15, 0.05, 0.03, 0.01};
-}
+Tolerance tolerance(const adp::hdp::Result&) { return {0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 1e-3}; }
 
 std::string critic_output(const adp::hdp::Result& r) { return adp::trainer::to_string(r.critic.output_activation()); }
 

@@ -155,11 +155,9 @@ TEST_CASE("pipeline: adp run on example1 meets the paper's numbers and reruns bi
   CHECK(gap >= -1e-9);  // V* is the optimum: no policy beats it
   CHECK(gap <= 1e-3);
 
-  // The critic at x0 against V*: the goal is 1%; it lands at a few percent
-  // (the logistic-output critic under-fits the valley of V), so only 5% is
-  // asserted and the measured value printed.
+  // The critic at x0 against V* (issue target 1%; measured -0.29%).
   const double critic_error = report.at("verify").at("critic_error").get<double>();
-  CHECK(std::abs(critic_error) <= 0.05);
+  CHECK(std::abs(critic_error) <= 0.01);
   std::printf(
       "pipeline example1: b_l %.5f b_r %.5f, model held-out %.4f%% of the RMS increment, eta %.5f, gap at x0 "
       "%.5f%%, critic error at x0 %+.3f%%, V^i(x0) strict decreases %d (worst %.3g = %.4f%% of V)\n",

@@ -63,7 +63,7 @@ GAUSS_NODES = 24  # Gauss-Legendre nodes for int Phi(s) ds beyond a breakpoint
 
 # params.bin, as firmware/include/adp/blob_layout.hpp defines it.
 BLOB_MAGIC = 0x5A504441
-BLOB_VERSION = 1
+BLOB_VERSION = 2
 BLOB_HEADER = struct.Struct("<IHHIHHHHHH")
 # (section name, size as a function of n, m, ha, hc, hm, L), in blob order.
 BLOB_SECTIONS = (
@@ -90,6 +90,7 @@ BLOB_SECTIONS = (
     ("critic_w2", lambda n, m, ha, hc, hm, L: hc),
     ("critic_b2", lambda n, m, ha, hc, hm, L: 1),
     ("critic_out_scale", lambda n, m, ha, hc, hm, L: 1),
+    ("critic_out_offset", lambda n, m, ha, hc, hm, L: 1),
     ("model_in_offset", lambda n, m, ha, hc, hm, L: n + m),
     ("model_in_scale", lambda n, m, ha, hc, hm, L: n + m),
     ("model_w1", lambda n, m, ha, hc, hm, L: hm * (n + m)),
@@ -365,14 +366,14 @@ def cost_weights(inputs, n, m):
 
 
 def critic_values(blob, x):
-    """The exported critic V(x) = scale * logistic(w2 . tanh(W1 xn + b1) + b2) at each row of x."""
+    """The exported critic V(x) = scale * (logistic(w2 . tanh(W1 xn + b1) + b2) - offset) at each row of x."""
     n, hc = blob["dims"]["n"], blob["dims"]["critic_hidden"]
     if x.shape[1] != n:
         raise InputError(f"params.bin has {n} states, the trajectory {x.shape[1]}")
     xn = (x - blob["state_offset"]) * blob["state_scale"]
     h = np.tanh(xn @ blob["critic_w1"].reshape(hc, n).T + blob["critic_b1"])
     z = h @ blob["critic_w2"] + blob["critic_b2"][0]
-    return blob["critic_out_scale"][0] / (1.0 + np.exp(-z))
+    return blob["critic_out_scale"][0] * (1.0 / (1.0 + np.exp(-z)) - blob["critic_out_offset"][0])
 
 
 def discounted_to_go(c, gamma):

@@ -130,6 +130,7 @@ Params<S> reference_params(const sim::DeadZone& dz, double v_min, double v_max, 
   fill(p.critic.rest.layer.w, hc, 0.5);
   fill(p.critic.rest.layer.b, 1, 0.1);
   p.critic_out_scale = 1.0f;
+  p.critic_out_offset = 0.2f;
 
   for (int i = 0; i < n + m; ++i) {
     p.model_in_offset[i] = 0.0f;

@@ -67,6 +67,7 @@ Params<S> make_params(std::uint32_t seed) noexcept {
   for (auto& w : p.critic.rest.layer.w) w = 0.5f * rng.symmetric();
   for (auto& b : p.critic.rest.layer.b) b = 0.1f * rng.symmetric();
   p.critic_out_scale = 10.0f;
+  p.critic_out_offset = 0.2f;
   for (int i = 0; i < n + m; ++i) p.model_in_scale[i] = 0.5f;
   for (auto& w : p.model.layer.w) w = 0.5f * rng.symmetric();
   for (auto& b : p.model.layer.b) b = 0.1f * rng.symmetric();

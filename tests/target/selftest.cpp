@@ -111,6 +111,7 @@ Params make_params() {
   for (auto& w : p.critic.rest.layer.w) w = 0.5f * rng.symmetric();
   for (auto& b : p.critic.rest.layer.b) b = 0.1f * rng.symmetric();
   p.critic_out_scale = 10.0f;
+  p.critic_out_offset = 0.2f;
   for (int i = 0; i < n + m; ++i) {
     p.model_in_offset[i] = 0.0f;
     p.model_in_scale[i] = 0.5f;

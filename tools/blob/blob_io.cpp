@@ -46,6 +46,7 @@ const char* section_name(blob::Section s) {
     case Section::CriticW2: return "critic_w2";
     case Section::CriticB2: return "critic_b2";
     case Section::CriticOutScale: return "critic_out_scale";
+    case Section::CriticOutOffset: return "critic_out_offset";
     case Section::ModelInOffset: return "model_in_offset";
     case Section::ModelInScale: return "model_in_scale";
     case Section::ModelW1: return "model_w1";

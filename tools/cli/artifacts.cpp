@@ -156,6 +156,7 @@ json hdp_to_json(const hdp::Result& r) {
                         {"seconds", it.seconds}});
   return json{{"critic", to_json(r.critic)},
               {"critic_scale", r.critic_scale},
+              {"critic_offset", r.critic_offset},
               {"action", to_json(r.action)},
               {"action_out_offset", vec(r.action_out_offset)},
               {"action_out_scale", vec(r.action_out_scale)},
@@ -168,6 +169,7 @@ hdp::Result hdp_from_json(const json& j) {
   hdp::Result r;
   r.critic = mlp_from_json(j.at("critic"));
   r.critic_scale = j.at("critic_scale").get<double>();
+  r.critic_offset = j.at("critic_offset").get<double>();
   r.action = mlp_from_json(j.at("action"));
   r.action_out_offset = vec_from(j.at("action_out_offset"));
   r.action_out_scale = vec_from(j.at("action_out_scale"));

@@ -207,6 +207,7 @@ std::vector<std::uint8_t> export_blob(const Config& c, const Identified& id, con
   put_network(s, r.action, Section::ActionW1, Section::ActionB1, Section::ActionW2, Section::ActionB2);
   put_network(s, r.critic, Section::CriticW1, Section::CriticB1, Section::CriticW2, Section::CriticB2);
   set(Section::CriticOutScale, {static_cast<float>(r.critic_scale)});
+  set(Section::CriticOutOffset, {static_cast<float>(r.critic_offset)});
   set(Section::ModelInOffset, floats(model.in_offset()));
   set(Section::ModelInScale, floats(model.in_scale()));
   put_network(s, model.network(), Section::ModelW1, Section::ModelB1, Section::ModelW2, Section::ModelB2);
@@ -303,11 +304,9 @@ SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const 
       out.commands.col(k) = row.v;
       out.outputs.col(k) = row.u;
       out.utility(k) = sim::stage_cost(setup, row.x, row.u);
-      float xn[S::n], v[1];
-      for (int i = 0; i < S::n; ++i)
-        xn[i] = (static_cast<float>(row.x(i)) - p->state_offset[i]) * p->state_scale[i];
-      p->critic.forward(xn, v);
-      out.critic_value.push_back(static_cast<double>(p->critic_out_scale * v[0]));
+      float x[S::n];
+      for (int i = 0; i < S::n; ++i) x[i] = static_cast<float>(row.x(i));
+      out.critic_value.push_back(static_cast<double>(p->value(x)));
       out.fault.push_back(res.telemetry[static_cast<std::size_t>(k)].fault);
     }
     out.states.col(steps) = res.final_state;

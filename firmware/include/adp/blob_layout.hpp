@@ -18,7 +18,7 @@
 namespace adp::blob {
 
 constexpr std::uint32_t kMagic = 0x5A504441u;  // "ADPZ" read little-endian
-constexpr std::uint16_t kVersion = 1;
+constexpr std::uint16_t kVersion = 2;  // 2: CriticOutOffset
 constexpr std::uint16_t kHeaderBytes = 24;
 constexpr std::size_t kCrcBytes = 4;
 
@@ -55,7 +55,8 @@ enum class Section : std::uint16_t {
   CriticB1,         // [hc]
   CriticW2,         // [hc]
   CriticB2,         // [1]
-  CriticOutScale,   // [1]  V = scale * logistic(z)
+  CriticOutScale,   // [1]  V = scale * (logistic(z) - offset)
+  CriticOutOffset,  // [1]  the logistic's value that means V = 0, in [0, 1)
   ModelInOffset,    // [n+m] model input normalisation of (x, u)
   ModelInScale,     // [n+m]
   ModelW1,          // [hm*(n+m)]
@@ -99,7 +100,8 @@ constexpr std::size_t section_size(Section s, const Dims& d) noexcept {
     case Section::ActionB2: return m;
     case Section::Gamma:
     case Section::CriticB2:
-    case Section::CriticOutScale: return 1;
+    case Section::CriticOutScale:
+    case Section::CriticOutOffset: return 1;
     case Section::Q: return n * n;
     case Section::R: return m * m;
     case Section::ActionW1: return ha * n;

@@ -75,6 +75,7 @@ Status check_values(const Params<S>& p) noexcept {
     if (!(p.model_in_scale[i] > 0.0f)) return Status::BadRange;
   if (!(p.gamma > 0.0f && p.gamma <= 1.0f)) return Status::BadRange;
   if (!(p.critic_out_scale > 0.0f)) return Status::BadRange;
+  if (!(p.critic_out_offset >= 0.0f && p.critic_out_offset < 1.0f)) return Status::BadRange;
   for (int k = 0; k < 4; ++k) {
     const float t = p.monitor_ticks[k];
     if (!(t >= 1.0f && t <= 1.0e7f) || static_cast<float>(static_cast<std::int32_t>(t)) != t)

@@ -50,6 +50,7 @@ struct Params {
   Action action;
   Critic critic;
   float critic_out_scale;
+  float critic_out_offset;
   float model_in_offset[n + m], model_in_scale[n + m];
   Model model;
   float model_out_offset[n], model_out_scale[n];
@@ -88,6 +89,7 @@ struct Params {
     arr(Section::CriticW2, critic.rest.layer.w, S::critic_hidden);
     arr(Section::CriticB2, critic.rest.layer.b, 1);
     arr(Section::CriticOutScale, &critic_out_scale, 1);
+    arr(Section::CriticOutOffset, &critic_out_offset, 1);
     arr(Section::ModelInOffset, model_in_offset, n + m);
     arr(Section::ModelInScale, model_in_scale, n + m);
     arr(Section::ModelW1, model.layer.w, S::model_hidden * (n + m));
@@ -103,6 +105,16 @@ struct Params {
     arr(Section::ResidualLimit, residual_limit, n);
     arr(Section::SpikeLimit, spike_limit, n);
     arr(Section::MonitorTicks, monitor_ticks, 4);
+  }
+
+  // The critic's estimate V(x) = scale * (logistic(z) - offset) of the
+  // optimal cost from x. The tick does not use it; telemetry and the host
+  // tools do.
+  float value(const float (&x)[n]) const noexcept {
+    float xn[n], z[1];
+    for (int i = 0; i < n; ++i) xn[i] = (x[i] - state_offset[i]) * state_scale[i];
+    critic.forward(xn, z);
+    return critic_out_scale * (z[0] - critic_out_offset);
   }
 
   // The same order one float at a time: f(section, index in section, float&).

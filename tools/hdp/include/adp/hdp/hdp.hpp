@@ -8,7 +8,7 @@
 //
 // F is the identified model network, Phi its identified dead-zone, W the
 // Riemann sum (16) over the identified inverse. The critic V^i is a network
-// with a logistic output scaled by a positive factor, the action network a
+// with a logistic output scaled by a positive factor and offset, the action network a
 // tanh output scaled to the actuator-output range; both are refitted every
 // iteration, warm-started from the previous one.
 #pragma once
@@ -45,6 +45,7 @@ struct Options {
   Vec r_diag;  // R is diagonal (one W per channel)
   int n_star = 1000;
   int critic_hidden = 8, action_hidden = 8;
+  double critic_output_floor = 0.2;  // the logistic's value at V = 0
   std::string optimizer = "lm";  // lm | adam | backprop
   double critic_learning_rate = 0.05, action_learning_rate = 0.05;
   int iterations = 50;
@@ -74,6 +75,7 @@ struct Iteration {
 struct Result {
   trainer::Mlp critic{1, 1, 1, trainer::Activation::Logistic};
   double critic_scale = 1;
+  double critic_offset = 0;  // V = critic_scale * (critic(x) - critic_offset)
   trainer::Mlp action{1, 1, 1, trainer::Activation::Tanh};
   Vec action_out_offset, action_out_scale;
   std::vector<Iteration> history;
