@@ -17,6 +17,7 @@
 #include "adp/sim/plant.hpp"
 #include "config.hpp"
 #include "faults.hpp"
+#include "pipeline.hpp"
 #include "support/reference_params.hpp"
 
 namespace {
@@ -92,14 +93,17 @@ std::vector<std::uint8_t> fitted_blob(const Config& c) {
   }
   sample(1000, Ht, Dt, unused);
   const Eigen::VectorXd rms = ((Ht * W - Dt).array().square().colwise().mean()).sqrt().transpose();
+  const auto lim = adp::cli::monitor_limits(c, rms, max_inc);
   for (int i = 0; i < 2; ++i) {
-    p.residual_limit[i] = static_cast<float>(c.residual_sigmas * rms(i) + c.residual_floor);
-    p.spike_limit[i] = static_cast<float>(2.0 * max_inc(i) + c.residual_floor);
+    p.residual_limit[i] = static_cast<float>(lim.residual(i));
+    p.spike_limit[i] = static_cast<float>(lim.spike(i));
+    p.bias_limit[i] = static_cast<float>(lim.bias(i));
   }
   p.monitor_ticks[adp::kResidualPersist] = static_cast<float>(c.residual_persist);
   p.monitor_ticks[adp::kFaultClear] = static_cast<float>(c.fault_clear);
   p.monitor_ticks[adp::kStuckWindow] = static_cast<float>(c.stuck_window);
   p.monitor_ticks[adp::kTickBudget] = static_cast<float>(c.tick_budget);
+  p.monitor_ticks[adp::kBiasWindow] = static_cast<float>(c.bias_window);
   return adp::test::reference_blob(p);
 }
 

@@ -61,12 +61,14 @@ Params<S> still_model_params() {
     p.model_out_offset[i] = 0.0f;
     p.residual_limit[i] = 0.01f;
     p.spike_limit[i] = 0.5f;
+    p.bias_limit[i] = 1.0e3f;  // the filtered-residual check has its own test
   }
   p.command_neutral[0] = kNeutral;
   p.monitor_ticks[adp::kResidualPersist] = 3.0f;
   p.monitor_ticks[adp::kFaultClear] = 5.0f;
   p.monitor_ticks[adp::kStuckWindow] = 10.0f;
   p.monitor_ticks[adp::kTickBudget] = 100.0f;
+  p.monitor_ticks[adp::kBiasWindow] = 8.0f;
   return p;
 }
 
@@ -193,6 +195,33 @@ TEST_CASE("Model residual: one tick far over the limit raises it at once", "[mon
   }
 }
 
+TEST_CASE("Model residual: a persistent mismatch under the one-step limit adds up in the filtered residual", "[monitors]") {
+  // Residual limit 0.01, filtered-residual limit 0.03 over a window of 8
+  // (b_k = 0.875 b_{k-1} + r_k).
+  auto p = still_model_params();
+  for (int i = 0; i < S::n; ++i) p.bias_limit[i] = 0.03f;
+  p.monitor_ticks[adp::kBiasWindow] = 8.0f;
+  SECTION("a steady 0.005 per tick: half the one-step limit") {
+    Rig r(p);
+    int raised_at = -1;
+    for (int k = 0; k < 40 && raised_at < 0; ++k) {
+      r.tick(0.3f + 0.005f * static_cast<float>(k), 0.2f);
+      if (r.raised(FaultCode::ModelResidual)) raised_at = k;
+    }
+    // b after j residuals is 0.04 (1 - 0.875^j): 0.0295 at j = 10, 0.0308 at j = 11.
+    CHECK(raised_at == 11);
+    CHECK(std::abs(r.hal.last.residual[0] - 0.005f) < 1e-6f);
+  }
+  SECTION("noise: readings alternating by 0.008, 0.8 of the one-step limit, do not add up") {
+    Rig r(p);
+    for (int k = 0; k < 400; ++k) {
+      r.tick(0.3f + (k % 2 == 0 ? 0.004f : -0.004f), 0.2f + (k % 3 == 0 ? 0.003f : 0.0f));
+      INFO("tick " << k);
+      REQUIRE(r.hal.last.raised == 0u);
+    }
+  }
+}
+
 TEST_CASE("Residual telemetry is the measured state minus the model's one-step prediction", "[monitors]") {
   // Random model weights and scalings; the prediction recomputed in double
   // from (x_{k-1}, u_pred_{k-1}) of the telemetry.
@@ -240,49 +269,73 @@ TEST_CASE("Residual telemetry is the measured state minus the model's one-step p
   }
 }
 
-TEST_CASE("Stuck sensor: one channel bit-identical for the window while commanding", "[monitors]") {
+// The still model shifted to predict a step of 0.02 per tick in each state:
+// over half the residual limit of 0.03, so the model expects motion, and a
+// frozen reading's residual (-0.02) stays under the limit itself.
+Params<S> stepping_model_params() {
   auto p = still_model_params();
-  p.residual_limit[0] = p.residual_limit[1] = 10.0f;
+  for (int i = 0; i < S::n; ++i) {
+    p.model_out_offset[i] = 0.02f;
+    p.residual_limit[i] = 0.03f;
+  }
+  return p;
+}
+
+TEST_CASE("Stuck sensor: one channel bit-identical for the window while the model expects motion", "[monitors]") {
+  const auto p = stepping_model_params();
   for (int channel : {0, 1}) {
     INFO("stuck channel " << channel);
     Rig r(p);
     for (int k = 0; k <= 10; ++k) {
-      const float moving = 0.3f + 0.001f * static_cast<float>(k);
+      const float moving = 0.3f + 0.02f * static_cast<float>(k);
       r.tick(channel == 0 ? 0.4f : moving, channel == 1 ? 0.4f : moving);
       INFO("tick " << k);
-      if (k < 10) REQUIRE(r.hal.command[0] != kNeutral);  // nominal: commanding
       CHECK(r.raised(FaultCode::StuckSensor) == (k == 10));  // 10 repeats after the first reading
+      CHECK(!r.raised(FaultCode::ModelResidual));
     }
     CHECK(r.c.fault() == FaultCode::StuckSensor);
     // Still stuck: stays raised while held neutral; a change resets the count.
-    r.tick(channel == 0 ? 0.4f : 0.5f, channel == 1 ? 0.4f : 0.5f);
+    r.tick(channel == 0 ? 0.4f : 0.52f, channel == 1 ? 0.4f : 0.52f);
     CHECK(r.raised(FaultCode::StuckSensor));
     r.tick(0.41f, 0.41f);
     CHECK(!r.raised(FaultCode::StuckSensor));
   }
 }
 
-TEST_CASE("Stuck sensor: a neutral command pauses the count", "[monitors]") {
-  auto p = still_model_params();
-  p.residual_limit[0] = p.residual_limit[1] = 10.0f;
+TEST_CASE("Stuck sensor: a plant the model expects at rest is not stuck", "[monitors]") {
+  // A settled loop read by a noiseless (or coarsely quantised) sensor gives
+  // bit-identical readings while the command is not neutral: no fault.
+  Rig r(still_model_params());
+  for (int k = 0; k < 200; ++k) {
+    r.tick(0.4f, -0.2f);
+    INFO("tick " << k);
+    REQUIRE(r.hal.command[0] != kNeutral);
+    CHECK(r.hal.last.raised == 0u);
+  }
+}
+
+TEST_CASE("Stuck sensor: ticks without a valid comparison pause the count", "[monitors]") {
+  // Channel 1 constant throughout, the model expecting motion: repeats count
+  // except on ticks without a valid comparison.
+  auto p = stepping_model_params();
   Rig r(p);
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  // Channel 1 constant throughout; channel 0 moves, then a NaN holds the
-  // command neutral for the clear time (5 ticks).
   int k = 0;
-  for (; k < 4; ++k) r.tick(0.3f + 0.001f * static_cast<float>(k), 0.4f);  // repeats at ticks 1..3
-  r.tick(nan, 0.4f);                                                       // tick 4: repeat 4, then neutral
+  for (; k < 5; ++k) r.tick(0.3f + 0.02f * static_cast<float>(k), 0.4f);  // repeats 1..4 count
+  // A NaN: the comparison with the previous reading is off for two ticks
+  // (this one, and the next, whose predecessor was invalid), so those
+  // repeats do not count; the hold that follows does not stop the count.
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  r.tick(nan, 0.4f);  // tick 5
   ++k;
   REQUIRE(r.c.fault() == FaultCode::NonFiniteState);
   int raised_at = -1;
   for (; k < 40 && raised_at < 0; ++k) {
-    r.tick(0.5f + 0.001f * static_cast<float>(k), 0.4f);
+    r.tick(0.5f + 0.02f * static_cast<float>(k), 0.4f);
     if (r.raised(FaultCode::StuckSensor)) raised_at = k;
   }
-  // Held ticks 5..8 (their predecessors commanded neutral) do not count;
-  // tick 9 clears, and repeats 5..10 come at ticks 10..15... tick 9 itself
-  // follows the neutral command of tick 8, so the count resumes at tick 10.
-  CHECK(raised_at == 15);
+  // Repeats counted at ticks 1..4, reset by nothing (channel 1 never
+  // changes), paused at ticks 5 and 6, then 5..10 at ticks 7..12.
+  CHECK(raised_at == 12);
 }
 
 TEST_CASE("Fault manager: latching, priority, clearing, fatal BadParams", "[monitors]") {

@@ -105,7 +105,8 @@ BLOB_SECTIONS = (
     ("lut_w_neg", lambda n, m, ha, hc, hm, L: m * L),
     ("residual_limit", lambda n, m, ha, hc, hm, L: n),
     ("spike_limit", lambda n, m, ha, hc, hm, L: n),
-    ("monitor_ticks", lambda n, m, ha, hc, hm, L: 4),
+    ("bias_limit", lambda n, m, ha, hc, hm, L: n),
+    ("monitor_ticks", lambda n, m, ha, hc, hm, L: 5),
 )
 
 DEAD_ZONE_KEYS = ("b_l", "b_r", "s_l", "a_l", "c_l", "s_r", "a_r", "c_r")

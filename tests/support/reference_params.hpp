@@ -100,6 +100,7 @@ Params<S> reference_params(const sim::DeadZone& dz, double v_min, double v_max, 
     p.model_out_scale[i] = 0.1f;
     p.residual_limit[i] = 1.0e3f;
     p.spike_limit[i] = 1.0e3f;
+    p.bias_limit[i] = 1.0e3f;
   }
   p.gamma = 0.35f;
   for (int i = 0; i < n * n; ++i) p.q[i] = (i % (n + 1) == 0) ? 1.0f : 0.0f;
@@ -145,6 +146,7 @@ Params<S> reference_params(const sim::DeadZone& dz, double v_min, double v_max, 
   p.monitor_ticks[kFaultClear] = 5.0f;
   p.monitor_ticks[kStuckWindow] = 50.0f;
   p.monitor_ticks[kTickBudget] = 100.0f;
+  p.monitor_ticks[kBiasWindow] = 8.0f;
   return p;
 }
 

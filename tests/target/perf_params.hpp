@@ -37,6 +37,7 @@ Params<S> make_params(std::uint32_t seed) noexcept {
     p.model_out_scale[i] = 1.0f;
     p.residual_limit[i] = 1.0f;
     p.spike_limit[i] = 1.0f;
+    p.bias_limit[i] = 1.0f;
     p.q[i * n + i] = 1.0f;
   }
   constexpr float kBand = 0.1f, kOutput = 2.0f, kR = 0.05f;
@@ -77,6 +78,7 @@ Params<S> make_params(std::uint32_t seed) noexcept {
   p.monitor_ticks[kFaultClear] = 5.0f;
   p.monitor_ticks[kStuckWindow] = 10.0f;
   p.monitor_ticks[kTickBudget] = 1.0e7f;
+  p.monitor_ticks[kBiasWindow] = 8.0f;
   return p;
 }
 

@@ -78,6 +78,7 @@ Params make_params() {
     p.model_out_scale[i] = 1.0f;
     p.residual_limit[i] = 1.0e3f;  // monitors off: the sweeps below jump between random states
     p.spike_limit[i] = 1.0e3f;
+    p.bias_limit[i] = 1.0e3f;
     for (int k = 0; k < n; ++k) p.q[i * n + k] = i == k ? 1.0f : 0.0f;
   }
   constexpr float kBand = 0.1f, kOutput = 2.0f, kR = 0.05f;
@@ -124,6 +125,7 @@ Params make_params() {
   p.monitor_ticks[adp::kFaultClear] = 5.0f;
   p.monitor_ticks[adp::kStuckWindow] = 10.0f;
   p.monitor_ticks[adp::kTickBudget] = 1.0e7f;
+  p.monitor_ticks[adp::kBiasWindow] = 8.0f;
   return p;
 }
 

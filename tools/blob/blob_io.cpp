@@ -61,6 +61,7 @@ const char* section_name(blob::Section s) {
     case Section::LutWNeg: return "lut_w_neg";
     case Section::ResidualLimit: return "residual_limit";
     case Section::SpikeLimit: return "spike_limit";
+    case Section::BiasLimit: return "bias_limit";
     case Section::MonitorTicks: return "monitor_ticks";
     case Section::Count: break;
   }

@@ -269,6 +269,9 @@ Config load_config(const std::string& path) {
     c.residual_floor = t.get_number("residual_floor", c.residual_floor);
     if (!(c.residual_sigmas > 0.0) || !(c.residual_floor > 0.0))
       fail(path, nullptr, "'monitor.residual_sigmas' and 'monitor.residual_floor' must be positive");
+    c.bias_window = t.get_int("bias_window", c.bias_window, 1, 1000000);
+    c.bias_sigmas = t.get_number("bias_sigmas", c.bias_sigmas);
+    if (!(c.bias_sigmas > 0.0)) fail(path, nullptr, "'monitor.bias_sigmas' must be positive");
     t.finish();
   }
   top.finish();

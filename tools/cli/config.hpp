@@ -54,6 +54,11 @@ struct Config {
   int residual_persist = 3, fault_clear = 20, stuck_window = 10, tick_budget = 100000;
   double residual_sigmas = 8.0;  // residual limit = sigmas * held-out residual RMS (+ floor)
   double residual_floor = 3e-3;  // zero false positives under sensor noise up to sigma 6e-4 (adp faults)
+  // The filtered residual's limit: bias_window * bias_sigmas * held-out RMS
+  // (what the model's own error can add up to over the window) + the floor
+  // (the sensor noise, which does not add up there).
+  int bias_window = 8;
+  double bias_sigmas = 4.0;
 };
 
 Config load_config(const std::string& path);

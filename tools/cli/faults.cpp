@@ -416,6 +416,7 @@ struct RunResult {
   std::vector<std::uint32_t> raised; // monitors raised per tick
   std::vector<std::uint32_t> fault;  // latched fault per tick
   std::vector<double> residual_ratio;  // max_i |residual_i| / limit_i
+  std::vector<double> bias_ratio;      // max_i |filtered residual_i| / bias limit_i
   std::vector<double> step_ratio;      // max_i |x_k - x_{k-1}| (as read) / spike limit
   long long out_of_bounds = 0, nonfinite = 0;
   bool refused = false;
@@ -424,7 +425,7 @@ struct RunResult {
 };
 
 struct Limits {
-  std::vector<double> command_min, command_max, neutral, residual, spike;
+  std::vector<double> command_min, command_max, neutral, residual, spike, bias;
 };
 
 template <class S>
@@ -451,14 +452,16 @@ RunResult run_one(const Config& c, const sim::Plant& nominal, const sim::Plant* 
     r.x.push_back(world.state());
     r.raised.push_back(t.raised);
     r.fault.push_back(t.fault);
-    double rr = 0.0, sr = 0.0;
+    double rr = 0.0, sr = 0.0, br = 0.0;
     for (int i = 0; i < n; ++i) {
       rr = std::max(rr, std::abs(static_cast<double>(t.residual[i])) / lim.residual[static_cast<std::size_t>(i)]);
+      br = std::max(br, std::abs(static_cast<double>(t.residual_filtered[i])) / lim.bias[static_cast<std::size_t>(i)]);
       const double d = static_cast<double>(t.x[i]) - static_cast<double>(prev_read[i]);
       if (k > 0 && std::isfinite(d)) sr = std::max(sr, std::abs(d) / lim.spike[static_cast<std::size_t>(i)]);
       prev_read[i] = t.x[i];
     }
     r.residual_ratio.push_back(rr);
+    r.bias_ratio.push_back(br);
     r.step_ratio.push_back(sr);
     for (int j = 0; j < m; ++j) {
       const float v = world.command()[j];
@@ -514,6 +517,7 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
     for (int i = 0; i < S::n; ++i) {
       lim.residual.push_back(p->residual_limit[i]);
       lim.spike.push_back(p->spike_limit[i]);
+      lim.bias.push_back(p->bias_limit[i]);
     }
     const int clear = static_cast<int>(p->monitor_ticks[kFaultClear]);
     const int stuck_window = static_cast<int>(p->monitor_ticks[kStuckWindow]);
@@ -618,9 +622,10 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
               const double d = (r.x[static_cast<std::size_t>(t)] - ref.x[static_cast<std::size_t>(t)]).cwiseAbs().maxCoeff();
               effect_target = std::isfinite(d) ? std::max(effect_target, d) : std::numeric_limits<double>::infinity();
             }
-          double rmax = 0.0, smax = 0.0;
+          double rmax = 0.0, smax = 0.0, bmax = 0.0;
           for (int t = onset; t <= last; ++t) {
             rmax = std::max(rmax, r.residual_ratio[static_cast<std::size_t>(t)]);
+            bmax = std::max(bmax, r.bias_ratio[static_cast<std::size_t>(t)]);
             smax = std::max(smax, r.step_ratio[static_cast<std::size_t>(t)]);
           }
           // Unusable readings, a late tick and a bad blob always count.
@@ -663,7 +668,8 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
               why = "below the monitors' thresholds: largest one-tick step " + fmt_num(smax) +
                     " x spike limit, largest residual " + fmt_num(rmax) + " x residual limit (needs " +
                     std::to_string(static_cast<int>(p->monitor_ticks[kResidualPersist])) +
-                    " ticks in a row); closed-loop deviation " + fmt_num(effect);
+                    " ticks in a row), largest filtered residual " + fmt_num(bmax) +
+                    " x its limit; closed-loop deviation " + fmt_num(effect);
             ts.undetected.push_back({{"x0", std::vector<double>(k.initial_states[i].data(), k.initial_states[i].data() + c.n)},
                                      {"onset", onset}, {"channel", spec.channel}, {"magnitude", spec.magnitude},
                                      {"changes_closed_loop", changes}, {"reason", why}});
@@ -704,6 +710,7 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
            {"noise_sigma", std::vector<double>(k.noise_sigma.data(), k.noise_sigma.data() + c.n)},
            {"residual_limit", lim.residual},
            {"spike_limit", lim.spike},
+           {"bias_limit", lim.bias},
            {"fault_clear_ticks", clear},
            {"stuck_window_ticks", stuck_window},
            {"window_ticks", k.window},

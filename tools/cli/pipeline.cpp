@@ -160,6 +160,12 @@ void put_network(blobio::Sections& s, const trainer::Mlp& net, blob::Section w1,
 
 }  // namespace
 
+MonitorLimits monitor_limits(const Config& c, const VectorXd& holdout_rms, const VectorXd& max_increment) {
+  const VectorXd floor = VectorXd::Constant(c.n, c.residual_floor);
+  return MonitorLimits{c.residual_sigmas * holdout_rms + floor, 2.0 * max_increment + floor,
+                       c.bias_window * c.bias_sigmas * holdout_rms + floor};
+}
+
 std::vector<std::uint8_t> export_blob(const Config& c, const Identified& id, const hdp::Result& r) {
   using blob::Section;
   const hdp::Options o = hdp_options(c);
@@ -217,11 +223,13 @@ std::vector<std::uint8_t> export_blob(const Config& c, const Identified& id, con
   set(Section::LutVNeg, vneg);
   set(Section::LutWPos, wpos);
   set(Section::LutWNeg, wneg);
-  const VectorXd residual = c.residual_sigmas * id.id.model.holdout_rms + VectorXd::Constant(c.n, c.residual_floor);
-  set(Section::ResidualLimit, floats(residual));
-  set(Section::SpikeLimit, floats(VectorXd(2.0 * id.max_increment + VectorXd::Constant(c.n, c.residual_floor))));
+  const MonitorLimits lim = monitor_limits(c, id.id.model.holdout_rms, id.max_increment);
+  set(Section::ResidualLimit, floats(lim.residual));
+  set(Section::SpikeLimit, floats(lim.spike));
+  set(Section::BiasLimit, floats(lim.bias));
   set(Section::MonitorTicks, {static_cast<float>(c.residual_persist), static_cast<float>(c.fault_clear),
-                              static_cast<float>(c.stuck_window), static_cast<float>(c.tick_budget)});
+                              static_cast<float>(c.stuck_window), static_cast<float>(c.tick_budget),
+                              static_cast<float>(c.bias_window)});
   std::vector<std::uint8_t> bytes = blobio::write(d, s);
   // Refuse to export what the firmware would refuse to arm with.
   bool checked = false;

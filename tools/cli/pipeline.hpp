@@ -37,6 +37,15 @@ hdp::Options hdp_options(const Config& c);
 // Training and held-out states are the log's own states.
 hdp::Result train_stage(const Config& c, const Identified& id, const DataLog& log);
 
+// The monitors' limits per state, from the model's held-out one-step RMS
+// error and the largest one-tick change in the log: residual = sigmas * rms
+// + floor, spike = 2 * max change + floor, bias (the filtered residual) =
+// window * bias_sigmas * rms + floor.
+struct MonitorLimits {
+  Eigen::VectorXd residual, spike, bias;
+};
+MonitorLimits monitor_limits(const Config& c, const Eigen::VectorXd& holdout_rms, const Eigen::VectorXd& max_increment);
+
 // The firmware parameter blob, and the C++ header that bakes it into flash.
 std::vector<std::uint8_t> export_blob(const Config& c, const Identified& id, const hdp::Result& r);
 std::string export_header(const Config& c, const std::vector<std::uint8_t>& blob);

@@ -71,7 +71,8 @@ enum class Section : std::uint16_t {
   LutWNeg,          // [m*L]
   ResidualLimit,    // [n]  model-residual fault threshold per state
   SpikeLimit,       // [n]  largest believable one-tick change per state
-  MonitorTicks,     // [4]  residual persistence, fault clear, stuck window, tick budget
+  BiasLimit,        // [n]  limit on the filtered residual (persistent model mismatch)
+  MonitorTicks,     // [5]  residual persistence, fault clear, stuck window, tick budget, bias window
   Count
 };
 
@@ -89,7 +90,8 @@ constexpr std::size_t section_size(Section s, const Dims& d) noexcept {
     case Section::ModelOutOffset:
     case Section::ModelOutScale:
     case Section::ResidualLimit:
-    case Section::SpikeLimit: return n;
+    case Section::SpikeLimit:
+    case Section::BiasLimit: return n;
     case Section::OutputMin:
     case Section::OutputMax:
     case Section::ActionOutOffset:
@@ -119,7 +121,7 @@ constexpr std::size_t section_size(Section s, const Dims& d) noexcept {
     case Section::LutVNeg:
     case Section::LutWPos:
     case Section::LutWNeg: return m * L;
-    case Section::MonitorTicks: return 4;
+    case Section::MonitorTicks: return 5;
     case Section::Count: return 0;
   }
   return 0;

@@ -68,7 +68,8 @@ Status check_values(const Params<S>& p) noexcept {
     if (!(p.envelope_min[i] < p.envelope_max[i])) return Status::BadRange;
     if (!(p.state_scale[i] > 0.0f)) return Status::BadRange;
     if (!(p.model_out_scale[i] > 0.0f)) return Status::BadRange;
-    if (!(p.residual_limit[i] > 0.0f) || !(p.spike_limit[i] > 0.0f)) return Status::BadRange;
+    if (!(p.residual_limit[i] > 0.0f) || !(p.spike_limit[i] > 0.0f) || !(p.bias_limit[i] > 0.0f))
+      return Status::BadRange;
     if (!(p.q[i * n + i] >= 0.0f)) return Status::BadRange;
   }
   for (int i = 0; i < n + m; ++i)
@@ -76,7 +77,7 @@ Status check_values(const Params<S>& p) noexcept {
   if (!(p.gamma > 0.0f && p.gamma <= 1.0f)) return Status::BadRange;
   if (!(p.critic_out_scale > 0.0f)) return Status::BadRange;
   if (!(p.critic_out_offset >= 0.0f && p.critic_out_offset < 1.0f)) return Status::BadRange;
-  for (int k = 0; k < 4; ++k) {
+  for (int k = 0; k < kMonitorTickCount; ++k) {
     const float t = p.monitor_ticks[k];
     if (!(t >= 1.0f && t <= 1.0e7f) || static_cast<float>(static_cast<std::int32_t>(t)) != t)
       return Status::BadRange;

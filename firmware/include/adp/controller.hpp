@@ -12,8 +12,9 @@
 //   OutOfEnvelope   a reading outside [envelope_min, envelope_max]
 //   SensorSpike     |x_k - x_{k-1}| > spike_limit in any state
 //   StuckSensor     one state's reading bit-identical to the previous one
-//                   for stuck-window repeats counted while the previous command
-//                   was not neutral (a neutral command pauses the count)
+//                   for stuck-window repeats counted while the model predicts
+//                   that state to move by more than half its residual limit
+//                   (a plant at rest, or moving less, pauses the count)
 //   ModelResidual   |x_k - x^_k| > residual_limit in some state on consecutive
 //                   ticks whose ratios max_i |x_k - x^_k|_i / limit_i add up to
 //                   residual-persistence P (P ticks just over the limit, or
@@ -22,6 +23,13 @@
 //                   z = ([x; u] - in_offset) .* in_scale,
 //                   x^ = x + out_offset + out_scale .* model(z), and u^ the
 //                   previous tick's predicted actuator output (0 when neutral)
+//                   Also raised when the residual filtered over the bias
+//                   window W, b_k = (1 - 1/W) b_{k-1} + r_k, leaves
+//                   [-bias_limit, bias_limit] in some state: a small
+//                   persistent mismatch (a weak actuator, a drifting plant)
+//                   adds up there, while sensor noise, which enters the
+//                   one-step residual of consecutive ticks with opposite
+//                   signs, does not
 //   DeadlineMiss    the previous tick took longer than tick_budget counts
 // Spike and residual compare two valid (finite, inside) readings in a row;
 // the previous state kept is the sanitised one, so a bad reading never
@@ -70,6 +78,7 @@ class Controller {
     status_ = s;
     armed_ = true;
     for (int j = 0; j < m; ++j) neutral_[j] = params_.command_neutral[j];
+    bias_decay_ = 1.0f - 1.0f / params_.monitor_ticks[kBiasWindow];
     faults_ = FaultManager{};
     reset_monitors();
     return s;
@@ -119,19 +128,6 @@ class Controller {
     }
     spike = spike & compare;
 
-    // Stuck: repeats are counted only while the previous command was not the
-    // neutral one (the plant should then move); a neutral command pauses the
-    // count, any change of reading resets it.
-    bool commanding = false;
-    for (int j = 0; j < m; ++j) commanding = commanding | (prev_v_[j] != neutral_[j]);
-    const auto window = static_cast<std::uint32_t>(params_.monitor_ticks[kStuckWindow]);
-    bool stuck = false;
-    for (int i = 0; i < n; ++i) {
-      const bool repeat = same[i] & have_prev_;
-      stuck_count_[i] = (stuck_count_[i] + static_cast<std::uint32_t>(commanding)) * static_cast<std::uint32_t>(repeat);
-      stuck = stuck | (stuck_count_[i] >= window);
-    }
-
     // Residual: measured state minus the model's one-step prediction from
     // the previous (sanitised) state and the previous predicted output. The
     // model runs every tick; only the selects depend on the outcome.
@@ -142,20 +138,41 @@ class Controller {
     float dx[n];
     params_.model.forward(z, dx);
     float ratio = 0.0f;  // largest |r_i| / limit_i
+    bool biased = false;
+    bool moving[n];
     for (int i = 0; i < n; ++i) {
-      const float pred = prev_x_[i] + params_.model_out_offset[i] + params_.model_out_scale[i] * dx[i];
+      const float step = params_.model_out_offset[i] + params_.model_out_scale[i] * dx[i];
+      const float pred = prev_x_[i] + step;
       float r = xs[i] - pred;
       r = detail::select(compare, r, 0.0f);
       r = detail::select(blob::is_finite(r), r, 0.0f);
       rec.residual[i] = r;
       const float ar = __builtin_fabsf(r) / params_.residual_limit[i];
       ratio = detail::select(ar > ratio, ar, ratio);
+      bias_[i] = bias_decay_ * bias_[i] + r;
+      rec.residual_filtered[i] = bias_[i];
+      biased = biased | (__builtin_fabsf(bias_[i]) > params_.bias_limit[i]);
+      moving[i] = __builtin_fabsf(step) > 0.5f * params_.residual_limit[i];
+    }
+
+    // Stuck: repeats are counted only while the model expects the state to
+    // move (the previous valid reading and output predict a step over half
+    // the residual limit); a plant at rest pauses the count, so a settled
+    // loop read by a noiseless or quantised sensor is not a fault. Any
+    // change of reading resets it.
+    const auto window = static_cast<std::uint32_t>(params_.monitor_ticks[kStuckWindow]);
+    bool stuck = false;
+    for (int i = 0; i < n; ++i) {
+      const bool repeat = same[i] & have_prev_;
+      const bool counts = moving[i] & compare;
+      stuck_count_[i] = (stuck_count_[i] + static_cast<std::uint32_t>(counts)) * static_cast<std::uint32_t>(repeat);
+      stuck = stuck | (stuck_count_[i] >= window);
     }
     // Over the limit, the excess ratios add up until the run ends: P ticks
     // just over the limit raise it, as does one tick P times over.
     const bool over = ratio > 1.0f;
     residual_score_ = detail::select(over, residual_score_ + ratio, 0.0f);
-    const bool residual = residual_score_ >= params_.monitor_ticks[kResidualPersist];
+    const bool residual = (residual_score_ >= params_.monitor_ticks[kResidualPersist]) | biased;
 
     const bool late = last_duration_ > static_cast<std::uint32_t>(params_.monitor_ticks[kTickBudget]);
     std::uint32_t raised = 0;
@@ -245,6 +262,7 @@ class Controller {
       prev_x_[i] = 0.0f;
       prev_bits_[i] = 0u;
       stuck_count_[i] = 0u;
+      bias_[i] = 0.0f;
     }
     for (int j = 0; j < m; ++j) {
       prev_v_[j] = neutral_[j];
@@ -275,6 +293,8 @@ class Controller {
   bool prev_valid_ = false;
   std::uint32_t stuck_count_[n] = {};  // per state: repeats of the reading while commanding
   float residual_score_ = 0.0f;  // sum of |r|/limit over the current run of ticks over the limit
+  float bias_[n] = {};           // per state: the residual filtered over the bias window
+  float bias_decay_ = 0.0f;      // 1 - 1 / bias window
 };
 
 }  // namespace adp

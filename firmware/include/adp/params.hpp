@@ -31,7 +31,8 @@ struct Shape {
 // The paper's structures: action 2-8-1, critic 2-8-1, model 3-12-2.
 using PaperShape = Shape<2, 1, 8, 8, 12>;
 
-enum MonitorTick : int { kResidualPersist = 0, kFaultClear = 1, kStuckWindow = 2, kTickBudget = 3 };
+enum MonitorTick : int { kResidualPersist = 0, kFaultClear = 1, kStuckWindow = 2, kTickBudget = 3, kBiasWindow = 4 };
+constexpr int kMonitorTickCount = 5;
 
 template <class S>
 struct Params {
@@ -55,8 +56,8 @@ struct Params {
   Model model;
   float model_out_offset[n], model_out_scale[n];
   InverseTable<S::lut_points> table[m];
-  float residual_limit[n], spike_limit[n];
-  float monitor_ticks[4];
+  float residual_limit[n], spike_limit[n], bias_limit[n];
+  float monitor_ticks[kMonitorTickCount];
 
   // Visits every run of floats in blob order: f(section, first, p, count)
   // for the `count` floats at p, which are elements first .. first+count-1
@@ -104,7 +105,8 @@ struct Params {
     for (int j = 0; j < m; ++j) arr(Section::LutWNeg, table[j].w_neg, S::lut_points, j * S::lut_points);
     arr(Section::ResidualLimit, residual_limit, n);
     arr(Section::SpikeLimit, spike_limit, n);
-    arr(Section::MonitorTicks, monitor_ticks, 4);
+    arr(Section::BiasLimit, bias_limit, n);
+    arr(Section::MonitorTicks, monitor_ticks, kMonitorTickCount);
   }
 
   // The critic's estimate V(x) = scale * (logistic(z) - offset) of the

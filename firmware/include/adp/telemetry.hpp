@@ -14,6 +14,7 @@ struct Telemetry {
   float utility;                // x'Qx + W(u_pred) of this tick
   float running_cost;           // sum_k gamma^k utility_k since init
   float residual[N];            // measured state minus the model's prediction
+  float residual_filtered[N];   // that residual filtered over the bias window
   std::uint32_t tick_duration;  // clock counts spent in the previous tick
   std::uint32_t raised;         // fault_bit() mask of the monitors that fired this tick
   std::uint32_t fault;          // active (latched) fault code (0: none)
