@@ -10,7 +10,9 @@
 #include "adp/hal/cortex_m/registers.hpp"
 #include "adp/hal/cortex_m/systick_clock.hpp"
 
-// Spin loops of known instruction counts (Thumb-2).
+// Spin loops of known instruction counts, in the Armv6-M subset of Thumb
+// (no high register as a load or store operand), so that one source serves
+// every part.
 //
 //   void adp_perf_sync(volatile std::uint32_t* cvr, std::uint32_t out[5])
 //     spins (ldr, cmp, beq) until CVR steps at some instruction S; the load
@@ -20,9 +22,10 @@
 //     step, then the four loads.
 //   std::uint32_t adp_perf_count(volatile std::uint32_t* cvr, std::uint32_t out[6])
 //     spins (ldr, adds, cmp, beq: 4 instructions a turn) until CVR steps at
-//     E, seen b in {0..3} instructions late; five loads 32 nops later
-//     straddle E + 40 and give b. Returns the turns; out: the value after
-//     the step, then the five loads.
+//     E, seen b in {0..3} instructions late; five loads 32 instructions
+//     later (a copy of the value seen, then nops) straddle E + 40 and give
+//     b. Returns the turns; out: the five loads, then the value after the
+//     step.
 //   void adp_perf_known_loop(std::uint32_t turns)
 //     subs, bne: exactly 2 instructions a turn
 asm(R"(
@@ -60,11 +63,12 @@ adp_perf_count:
   movs r3, #0
   ldr r2, [r0]
 1:
-  ldr ip, [r0]
+  ldr r4, [r0]
   adds r3, r3, #1
-  cmp ip, r2
+  cmp r4, r2
   beq 1b
-  .rept 32
+  mov ip, r4
+  .rept 31
   nop
   .endr
   ldr r2, [r0]
@@ -73,7 +77,8 @@ adp_perf_count:
   ldr r6, [r0]
   ldr r7, [r0]
   stmia r1!, {r2, r4, r5, r6, r7}
-  str ip, [r1]
+  mov r2, ip
+  str r2, [r1]
   mov r0, r3
   pop {r4, r5, r6, r7}
   bx lr

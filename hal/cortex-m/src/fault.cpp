@@ -48,10 +48,11 @@ bool in_range(std::uint32_t a, const std::uint32_t* lo, const std::uint32_t* hi)
 extern "C" [[noreturn]] void adp_fault_report(const std::uint32_t* frame, std::uint32_t ipsr,
                                               std::uint32_t exc_return) noexcept {
   const std::uint32_t number = ipsr & 0x1FFu;
-  const std::uint32_t cfsr = reg::word(reg::kScbCfsr);
-  const std::uint32_t hfsr = reg::word(reg::kScbHfsr);
-  const std::uint32_t mmfar = reg::word(reg::kScbMmfar);
-  const std::uint32_t bfar = reg::word(reg::kScbBfar);
+  // Armv6-M: no status registers, read as 0 here (and not printed).
+  const std::uint32_t cfsr = reg::kFaultStatus ? reg::word(reg::kScbCfsr) : 0u;
+  const std::uint32_t hfsr = reg::kFaultStatus ? reg::word(reg::kScbHfsr) : 0u;
+  const std::uint32_t mmfar = reg::kFaultStatus ? reg::word(reg::kScbMmfar) : 0u;
+  const std::uint32_t bfar = reg::kFaultStatus ? reg::word(reg::kScbBfar) : 0u;
   const std::uint32_t sp = reinterpret_cast<std::uint32_t>(frame);
 
   // MSTKERR / STKERR: exception entry could not stack (the guard, or past
@@ -82,7 +83,11 @@ extern "C" [[noreturn]] void adp_fault_report(const std::uint32_t* frame, std::u
   } else {
     out.put("  stacked frame not readable, sp=").put_hex(sp).put('\n');
   }
-  out.put("  cfsr=").put_hex(cfsr).put(" hfsr=").put_hex(hfsr);
+  if (reg::kFaultStatus) {
+    out.put("  cfsr=").put_hex(cfsr).put(" hfsr=").put_hex(hfsr);
+  } else {
+    out.put(' ');
+  }
   if (mmarvalid) out.put(" mmfar=").put_hex(mmfar);
   if ((cfsr & (1u << 15)) != 0u) out.put(" bfar=").put_hex(bfar);
   out.put(" exc_return=").put_hex(exc_return).put('\n');

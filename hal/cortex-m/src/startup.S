@@ -1,4 +1,5 @@
-/* Cortex-M (Armv7-M) reset and exception entry, shared by every board.
+/* Cortex-M (Armv7-M and Armv6-M) reset and exception entry, shared by
+ * every board.
  *
  * The vector table sits in .isr_vector, which the linker script places at
  * the start of the boot memory (address 0 on the MPS2 boards). Entry 0 is the
@@ -18,12 +19,29 @@
  *
  * Every exception without its own handler reports itself and exits with a
  * non-zero code (fault.cpp) instead of spinning.
+ *
+ * Armv6-M (Cortex-M0/M0+) is built from the same source with only the
+ * Armv6-M Thumb instructions, and without what that architecture lacks:
+ * step 2 (no FPU; it is left out wherever __ARM_FP is undefined), the
+ * divide-by-zero trap (no divide instruction: libgcc's __aeabi_idiv0
+ * returns 0) and the MPU guard (the Cortex-M0+ MPU is optional and its
+ * regions are 256 bytes at least), and there are no MemManage, BusFault or
+ * UsageFault exceptions: every fault is a HardFault. Step 1 stays (VTOR is
+ * an implementation option of the Cortex-M0+ that parts include). The
+ * Armv7-M code is unchanged.
  */
     .syntax unified
     .thumb
 
 #ifndef ADP_IRQ_COUNT
 #error "ADP_IRQ_COUNT (external interrupts of the board) must be defined"
+#endif
+#if defined(__ARM_ARCH_7M__) || defined(__ARM_ARCH_7EM__)
+#define ADP_ARMV7M 1
+#elif defined(__ARM_ARCH_6M__)
+#define ADP_ARMV7M 0
+#else
+#error "startup.S supports Armv7-M and Armv6-M"
 #endif
 
     .section .isr_vector, "a", %progbits
@@ -59,6 +77,7 @@ Reset_Handler:
     ldr   r0, =0xE000ED08
     ldr   r1, =adp_vector_table
     str   r1, [r0]
+#if defined(__ARM_FP)
     /* CPACR: CP10 and CP11 full access (bits 20-23). */
     ldr   r0, =0xE000ED88
     ldr   r1, [r0]
@@ -66,14 +85,20 @@ Reset_Handler:
     str   r1, [r0]
     dsb
     isb
+#endif
     /* .data: copy from flash. */
     ldr   r0, =__adp_data_load
     ldr   r1, =__adp_data_start
     ldr   r2, =__adp_data_end
 1:  cmp   r1, r2
     bhs   2f
+#if ADP_ARMV7M
     ldr   r3, [r0], #4
     str   r3, [r1], #4
+#else
+    ldm   r0!, {r3}
+    stm   r1!, {r3}
+#endif
     b     1b
 2:  /* .bss: zero. */
     ldr   r1, =__adp_bss_start
@@ -81,14 +106,21 @@ Reset_Handler:
     movs  r3, #0
 3:  cmp   r1, r2
     bhs   4f
+#if ADP_ARMV7M
     str   r3, [r1], #4
+#else
+    stm   r1!, {r3}
+#endif
     b     3b
-4:  /* CCR: trap integer division by zero (UsageFault) instead of giving 0. */
+4:
+#if ADP_ARMV7M
+    /* CCR: trap integer division by zero (UsageFault) instead of giving 0. */
     ldr   r0, =0xE000ED14
     ldr   r1, [r0]
     orr   r1, r1, #(1 << 4)
     str   r1, [r0]
     bl    adp_mpu_guard
+#endif
     /* Thread mode on the process stack. */
     ldr   r0, =__adp_stack_top
     msr   psp, r0
@@ -103,6 +135,7 @@ Reset_Handler:
     b     Default_Handler
     .size Reset_Handler, . - Reset_Handler
 
+#if ADP_ARMV7M
 /* MPU region 0: no access to the guard block just below the thread stack,
  * so an overflow raises MemManage. The background map stays enabled for
  * privileged code (PRIVDEFENA), so nothing else changes. The guard's base
@@ -136,6 +169,7 @@ adp_mpu_guard:
     isb
 5:  bx    lr
     .size adp_mpu_guard, . - adp_mpu_guard
+#endif
 
 /* Unhandled exceptions: pass the stacked frame (from the stack that was in
  * use, EXC_RETURN bit 2) and IPSR to the C++ reporter, which never returns. */
@@ -144,6 +178,7 @@ adp_mpu_guard:
     .type Default_Handler, %function
     .thumb_func
 Default_Handler:
+#if ADP_ARMV7M
     tst   lr, #4
     ite   eq
     mrseq r0, msp
@@ -151,6 +186,18 @@ Default_Handler:
     mrs   r1, ipsr
     mov   r2, lr
     b     adp_fault_report
+#else
+    mov   r2, lr
+    movs  r0, #4
+    tst   r0, r2
+    bne   6f
+    mrs   r0, msp
+    b     7f
+6:  mrs   r0, psp
+7:  mrs   r1, ipsr
+    ldr   r3, =adp_fault_report  /* B reaches 2 KiB only */
+    bx    r3
+#endif
     .size Default_Handler, . - Default_Handler
 
     .macro default_alias name

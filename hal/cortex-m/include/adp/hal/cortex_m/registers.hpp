@@ -1,6 +1,8 @@
 // Armv7-M system control space registers used by the Cortex-M backends
 // (ARMv7-M Architecture Reference Manual, B3.2 and B3.3). Common to every
-// Cortex-M3/M4/M7 part; board-specific peripherals live in the board folder.
+// Cortex-M3/M4/M7 part; SysTick, ICSR, VTOR and SHCSR also on the Armv6-M
+// Cortex-M0+ (see kFaultStatus). Board-specific peripherals live in the
+// board folder.
 #pragma once
 
 #include <cstdint>
@@ -31,5 +33,14 @@ constexpr std::uintptr_t kScbHfsr = 0xE000ED2Cu;   // HardFault status
 constexpr std::uintptr_t kScbMmfar = 0xE000ED34u;  // MemManage fault address
 constexpr std::uintptr_t kScbBfar = 0xE000ED38u;   // BusFault address
 constexpr std::uintptr_t kScbCpacr = 0xE000ED88u;  // coprocessor access control
+
+// The fault status registers above (CFSR, HFSR, MMFAR, BFAR) are Armv7-M
+// only; on Armv6-M (Cortex-M0/M0+) their addresses are reserved and every
+// fault is a HardFault with no status to read.
+#if defined(__ARM_ARCH_6M__)
+constexpr bool kFaultStatus = false;
+#else
+constexpr bool kFaultStatus = true;
+#endif
 
 }  // namespace adp::hal::cortex_m::reg
