@@ -24,6 +24,14 @@ find_program(CMAKE_OBJDUMP ${ADP_TOOLCHAIN_PREFIX}objdump)
 find_program(CMAKE_NM ${ADP_TOOLCHAIN_PREFIX}nm)
 find_program(ADP_SIZE_TOOL ${ADP_TOOLCHAIN_PREFIX}size)
 
+# Armv6-M parts (Cortex-M0, M0+, M1): no FPU, no divide instruction, no
+# MPU guard or configurable faults in the startup (hal/cortex-m/src/startup.S).
+if(ADP_CPU_FLAGS MATCHES "-mcpu=cortex-m(0|0plus|1)( |$)")
+  set(ADP_ARMV6M ON)
+else()
+  set(ADP_ARMV6M OFF)
+endif()
+
 # The QEMU machine is also the default board folder under hal/; another
 # board for the same part is chosen with -DADP_BOARD=<folder>.
 set(ADP_BOARD "${ADP_QEMU_MACHINE}" CACHE STRING "Board folder under hal/ (memory map, linker script)")

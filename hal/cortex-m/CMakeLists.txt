@@ -16,8 +16,13 @@ if(NOT EXISTS ${ADP_BOARD_DIR}/board.cmake)
   message(FATAL_ERROR "ADP_BOARD=${ADP_BOARD}: no hal/${ADP_BOARD}/board.cmake")
 endif()
 include(${ADP_BOARD_DIR}/board.cmake)
-if(NOT ADP_BOARD_CPU STREQUAL ADP_TARGET)
-  message(FATAL_ERROR "board ${ADP_BOARD} has a ${ADP_BOARD_CPU}, the toolchain builds for ${ADP_TARGET}")
+# A board runs the images of its own core and of the parts listed in
+# ADP_BOARD_TARGETS (a core that executes a subset architecture's code).
+if(NOT DEFINED ADP_BOARD_TARGETS)
+  set(ADP_BOARD_TARGETS ${ADP_BOARD_CPU})
+endif()
+if(NOT ADP_TARGET IN_LIST ADP_BOARD_TARGETS)
+  message(FATAL_ERROR "board ${ADP_BOARD} has a ${ADP_BOARD_CPU} (runs ${ADP_BOARD_TARGETS}), the toolchain builds for ${ADP_TARGET}")
 endif()
 # The part's flags arrive through CMAKE_<LANG>_FLAGS_INIT; a -DCMAKE_CXX_FLAGS
 # on the command line replaces them and would silently build for the wrong

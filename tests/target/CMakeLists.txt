@@ -74,12 +74,19 @@ endforeach()
 # Exit code 128 + exception number, after a one-line report.
 adp_qemu_test(target_fault_hardfault target_faults LABELS unit ARGS hardfault
   EXIT_CODE 131 OUTPUT "fault: HardFault \\(exception 3\\)")
-adp_qemu_test(target_fault_divide target_faults LABELS unit ARGS divide
-  EXIT_CODE 134 OUTPUT "fault: UsageFault \\(exception 6\\)")
-adp_qemu_test(target_fault_busfault target_faults LABELS unit ARGS busfault
-  EXIT_CODE 133 OUTPUT "fault: BusFault \\(exception 5\\).*bfar=0x30000000")
-adp_qemu_test(target_fault_stack_overflow target_faults LABELS unit ARGS overflow
-  EXIT_CODE 132 OUTPUT "fault: MemManage \\(exception 4\\): thread stack overflow")
+if(ADP_ARMV6M)
+  # Armv6-M: a bus error is a HardFault; there is no divide instruction to
+  # trap (libgcc's __aeabi_idiv0 returns 0) and no MPU guard (startup.S).
+  adp_qemu_test(target_fault_busfault target_faults LABELS unit ARGS busfault
+    EXIT_CODE 131 OUTPUT "fault: HardFault \\(exception 3\\)")
+else()
+  adp_qemu_test(target_fault_divide target_faults LABELS unit ARGS divide
+    EXIT_CODE 134 OUTPUT "fault: UsageFault \\(exception 6\\)")
+  adp_qemu_test(target_fault_busfault target_faults LABELS unit ARGS busfault
+    EXIT_CODE 133 OUTPUT "fault: BusFault \\(exception 5\\).*bfar=0x30000000")
+  adp_qemu_test(target_fault_stack_overflow target_faults LABELS unit ARGS overflow
+    EXIT_CODE 132 OUTPUT "fault: MemManage \\(exception 4\\): thread stack overflow")
+endif()
 adp_qemu_test(target_exit_code target_faults LABELS unit ARGS exit7 EXIT_CODE 7)
 
 # The firmware and HAL libraries reference no heap, exceptions, double or
