@@ -231,20 +231,26 @@ def demangle(filt, names):
     return dict(zip(names, out.splitlines()))
 
 
-def leaf_frames(objdump, image):
-    """Frames of leaf functions in the image from their prologues (push,
-    vpush, sub sp): for C library routines that have no .su file. Functions
-    that call others are left out (None)."""
+def library_frames(objdump, image):
+    """Stack depths of C library routines in the image, which have no .su
+    file: each function's frame from its prologues (push, vpush, sub sp),
+    plus the deepest of the functions it calls (bl to a symbol) or
+    tail-calls (b to another function's start), as on Armv6-M where the
+    soft-float routines call __clzsi2 and each other. A function with an
+    indirect call, or in a cycle, is left out (None)."""
     code, out, err = run([objdump, "-d", image])
     if code != 0:
         raise RuntimeError(f"{objdump} -d {image}: {err.strip()}")
-    frames, current, size, calls = {}, None, 0, False
+    own, callees, indirect = {}, {}, set()
+    current, size = None, 0
     for line in out.splitlines() + [""]:
         m = re.match(r"^[0-9a-f]+ <([^>]+)>:$", line)
         if m or not line.strip():
             if current is not None:
-                frames[current] = None if calls else size
-            current, size, calls = (m.group(1), 0, False) if m else (None, 0, False)
+                own[current] = size
+            current, size = (m.group(1), 0) if m else (None, 0)
+            if current is not None:
+                callees.setdefault(current, set())
             continue
         if current is None:
             continue
@@ -277,9 +283,31 @@ def leaf_frames(objdump, image):
             size += width * count
         elif op.startswith("sub") and operands.startswith("sp, ") and "#" in operands:
             size += int(operands.split("#")[1].split()[0], 0)
-        elif op in ("bl", "blx"):
-            calls = True
-    return frames
+        elif op in ("bl", "blx", "b", "b.n", "b.w"):
+            target = re.search(r"<([^>+]+)>", operands)
+            if target and target.group(1) != current:
+                callees[current].add(target.group(1))
+            elif op in ("bl", "blx") and not target:
+                indirect.add(current)
+
+    memo = {}
+
+    def depth(fn, seen):
+        if fn in memo:
+            return memo[fn]
+        if fn not in own or fn in indirect or fn in seen:
+            return None
+        deepest = 0
+        for callee in callees[fn]:
+            d = depth(callee, seen | {fn})
+            if d is None:
+                memo[fn] = None
+                return None
+            deepest = max(deepest, d)
+        memo[fn] = own[fn] + deepest
+        return memo[fn]
+
+    return {fn: depth(fn, frozenset()) for fn in own}
 
 
 def worst_stack(root, frames, edges, su, leaves, names, unresolved):
@@ -406,7 +434,7 @@ def cmd_footprint(args):
     unresolved = set()
     tool = args.nm[:-2] if args.nm.endswith("nm") else "arm-none-eabi-"
     names = demangle(tool + "c++filt", sorted(set(frames) | {c for cs in edges.values() for c in cs}))
-    leaves = leaf_frames(tool + "objdump", args.image)
+    leaves = library_frames(tool + "objdump", args.image)
     stack, path = worst_stack(roots[0], frames, edges, read_su(args.su_dir), leaves, names, unresolved)
     if unresolved:
         raise Failure(f"no frame size for {sorted(unresolved)}: the stack bound would be incomplete")
@@ -439,8 +467,8 @@ def cmd_footprint(args):
                            "and C library are listed apart",
         "stack_path": [names.get(p, p) for p in path],
         "stack_method": "worst path from the tick over the call graph of -fcallgraph-info=su (static frames; "
-                        "library functions from their -fstack-usage .su files, C library leaf routines from "
-                        "their prologues in the image); the SysTick interrupt runs on the handler stack "
+                        "library functions from their -fstack-usage .su files, C library routines from "
+                        "their prologues in the image and those of the routines they call); the SysTick interrupt runs on the handler stack "
                         "and is not included",
         "budgets": {k: budgets[k] for k in ("core_flash_bytes", "core_ram_bytes", "tick_stack_bytes") if k in budgets},
     }
