@@ -110,6 +110,14 @@ add_test(NAME target_symbol_checks_catch
     -P ${CMAKE_CURRENT_SOURCE_DIR}/run_expect.cmake --
     ${PROJECT_SOURCE_DIR}/tools/target-checks --lib $<TARGET_FILE:target_checks_probe>)
 set_tests_properties(target_symbol_checks target_symbol_checks_catch PROPERTIES LABELS unit)
+# A soft-float helper is how float works without an FPU, and a fault with one.
+if(NOT ADP_CPU_FLAGS MATCHES "-mfloat-abi=soft")
+  add_test(NAME target_symbol_checks_catch_soft_float
+    COMMAND ${CMAKE_COMMAND} -DEXPECT_CODE=1 "-DEXPECT_OUTPUT=FORBIDDEN: __aeabi_fmul"
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/run_expect.cmake --
+      ${PROJECT_SOURCE_DIR}/tools/target-checks --lib $<TARGET_FILE:target_checks_probe>)
+  set_tests_properties(target_symbol_checks_catch_soft_float PROPERTIES LABELS unit)
+endif()
 
 # PIL against SIL: needs the host CLI (build/host/tools/adp).
 if(ADP_PYTHON3)

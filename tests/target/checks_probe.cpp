@@ -12,3 +12,7 @@ extern "C" double adp_probe_double_divide(double a, double b) { return a / b; }
 extern "C" void* adp_probe_heap() { return std::malloc(16); }
 extern "C" void* adp_probe_new() { return new int(3); }
 extern "C" float adp_probe_libm(float x) { return tanhf(x) + expf(x); }
+// A soft-float helper called directly (with its AEABI base-standard calling
+// convention): allowed without an FPU, forbidden in a library built for one.
+extern "C" __attribute__((pcs("aapcs"))) float __aeabi_fmul(float, float);
+extern "C" float adp_probe_soft_float(float a, float b) { return __aeabi_fmul(a, b); }
