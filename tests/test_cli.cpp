@@ -577,6 +577,54 @@ TEST_CASE("cli: the good path, one verb at a time") {
   CHECK(t.files() == std::set<std::string>{"traj.csv", "sil.json", "t10.csv", "verify.json"});
 }
 
+TEST_CASE("cli: robustness, drift without retraining and retraining on an unseen dead-zone") {
+  const Artifacts& a = artifacts();
+  REQUIRE(a.exported.code == 0);
+  const std::string cfg = q(a / "small.toml"), params = q(a / "params.bin");
+  TempDir t("robustness");
+  expect_refused(t, "robustness --config " + cfg + " --params " + params + " --retrain -1", {"--retrain"});
+  expect_refused(t, "robustness --config " + cfg + " --params missing.bin", {"missing.bin"});
+  expect_refused(t, "robustness --config " + cfg + " --params " + params + " --long-steps 0", {"--long-steps"});
+  CHECK(t.files().empty());
+
+  const Run r = adp(t, "robustness --config " + cfg + " --params " + params +
+                           " --long-steps 300 --retrain 1 --seed 5 --json r.json");
+  INFO("stdout: " << r.out << "\nstderr: " << r.err);
+  REQUIRE(r.code == 0);
+  const json j = json::parse(read_text(t / "r.json"));
+  const json& cases = j.at("drift").at("cases");
+  REQUIRE(cases.size() == 15);
+  CHECK(cases[0].at("case") == "nominal");
+  for (const char* run : {"control_law", "shipped"}) {
+    CHECK(cases[0].at(run).at("cost_rise").get<double>() == 0.0);
+    for (const json& k : cases) {
+      INFO(k.at("case").get<std::string>() << " " << run);
+      const json& v = k.at(run);
+      CHECK(std::isfinite(v.at("cost_rise").get<double>()));
+      CHECK(v.at("gap").get<double>() >= -1e-9);  // V* of the drifted plant: no controller beats it
+      CHECK(v.at("bounded").get<bool>() == (v.at("max_abs_state").is_number() &&
+                                             v.at("max_abs_state").get<double>() <= j["drift"]["envelope"].get<double>()));
+    }
+  }
+  // The drifted actuator really is another one: the breakpoint cases move
+  // the cost and the monitors see it.
+  CHECK(cases[4].at("case") == "b_r +30%");
+  CHECK(cases[4].at("control_law").at("cost_rise").get<double>() != 0.0);
+  // The unseen dead-zone is identified from its own data.
+  const json& rc = j.at("retrain").at("cases");
+  REQUIRE(rc.size() == 1);
+  for (const char* f : {"b_l", "b_r", "slope_l", "slope_r"}) {
+    const double k = rc[0].at("factors").at(f).get<double>();
+    CHECK(k >= 0.7);
+    CHECK(k <= 1.3);
+  }
+  CHECK(rc[0].at("breakpoint_error").get<double>() < 0.01);
+  const json& dz = rc[0].at("dead_zone").at(0);
+  CHECK(dz.at("true_b_r").get<double>() == Approx(0.1 * rc[0]["factors"]["b_r"].get<double>()));
+  CHECK(rc[0].at("eta").is_number());
+  CHECK(t.files() == std::set<std::string>{"r.json"});
+}
+
 TEST_CASE("cli: reruns of collect and sil are byte-identical") {
   const Artifacts& a = artifacts();
   REQUIRE(a.exported.code == 0);

@@ -13,6 +13,7 @@
 #include "datalog.hpp"
 #include "faults.hpp"
 #include "pipeline.hpp"
+#include "robustness.hpp"
 
 namespace adp::cli {
 
@@ -177,6 +178,10 @@ void register_verbs(CLI::App& app) {
   {
     // faults: the fault-injection campaign (tools/cli/faults.cpp).
     register_faults_verb(app);
+  }
+  {
+    // robustness: drift after training and retraining on unseen dead-zones (tools/cli/robustness.cpp).
+    register_robustness_verb(app);
   }
 }
 

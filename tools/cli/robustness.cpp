@@ -1,0 +1,216 @@
+#include "robustness.hpp"
+
+#include <CLI/CLI.hpp>
+#include <fmt/core.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "artifacts.hpp"
+#include "blob_io.hpp"
+#include "collect.hpp"
+#include "pipeline.hpp"
+#include "random.hpp"
+
+namespace adp::cli {
+
+namespace {
+
+struct Case {
+  const char* name;
+  double kb_l, kb_r, ks_l, ks_r;
+};
+
+// The drift cases: each quantity alone, both sides together, and the two
+// combinations that widen the band while weakening the gain and back.
+constexpr Case kDriftCases[] = {
+    {"nominal", 1.0, 1.0, 1.0, 1.0},
+    {"b_l -30%", 0.7, 1.0, 1.0, 1.0},       {"b_l +30%", 1.3, 1.0, 1.0, 1.0},
+    {"b_r -30%", 1.0, 0.7, 1.0, 1.0},       {"b_r +30%", 1.0, 1.3, 1.0, 1.0},
+    {"b -30%", 0.7, 0.7, 1.0, 1.0},         {"b +30%", 1.3, 1.3, 1.0, 1.0},
+    {"slope_l -30%", 1.0, 1.0, 0.7, 1.0},   {"slope_l +30%", 1.0, 1.0, 1.3, 1.0},
+    {"slope_r -30%", 1.0, 1.0, 1.0, 0.7},   {"slope_r +30%", 1.0, 1.0, 1.0, 1.3},
+    {"slope -30%", 1.0, 1.0, 0.7, 0.7},     {"slope +30%", 1.0, 1.0, 1.3, 1.3},
+    {"b +30%, slope -30%", 1.3, 1.3, 0.7, 0.7}, {"b -30%, slope +30%", 0.7, 0.7, 1.3, 1.3},
+};
+
+json factors(double kb_l, double kb_r, double ks_l, double ks_r) {
+  return json{{"b_l", kb_l}, {"b_r", kb_r}, {"slope_l", ks_l}, {"slope_r", ks_r}};
+}
+
+// The largest |x_i| over a run; infinite once any entry is not finite.
+double max_abs(const Eigen::MatrixXd& m) {
+  return m.allFinite() ? m.array().abs().maxCoeff() : std::numeric_limits<double>::infinity();
+}
+
+}  // namespace
+
+Config with_dead_zone_scaled(const Config& c, double kb_l, double kb_r, double ks_l, double ks_r) {
+  Config d = c;
+  for (auto& z : d.dead_zone) {
+    z.b_l *= kb_l;
+    z.b_r *= kb_r;
+    z.s_l *= ks_l;
+    z.a_l *= ks_l;
+    z.c_l *= ks_l;
+    z.s_r *= ks_r;
+    z.a_r *= ks_r;
+    z.c_r *= ks_r;
+  }
+  return d;
+}
+
+namespace {
+
+// The blob with the model-based monitors (one-step and filtered residual)
+// opened: the control law alone, as if those monitors were not fitted.
+std::vector<std::uint8_t> without_model_monitors(const std::vector<std::uint8_t>& blob) {
+  blobio::Decoded d = blobio::read(blob);
+  for (blob::Section s : {blob::Section::ResidualLimit, blob::Section::BiasLimit})
+    for (float& v : blobio::at(d.sections, s)) v = 1.0e30f;
+  return blobio::write(d.dims, d.sections);
+}
+
+// One drift case for one blob: the cost from x0 over the verify horizon on
+// the drifted plant, its optimum, and a long run for stability.
+json drift_case(const Config& d, const std::vector<std::uint8_t>& blob, const Eigen::VectorXd& x0, int long_steps,
+                double envelope) {
+  const json v = verify_stage(d, blob, {x0}, false)["points"][0];
+  const SilRun run = sil_stage(d, blob, x0, long_steps);
+  const double largest = max_abs(run.states);
+  long long faulted = 0;
+  for (unsigned f : run.fault) faulted += f != 0 ? 1 : 0;
+  return json{{"policy_cost", v["policy_cost"]},
+              {"optimal_cost", v["optimal_cost"]},
+              {"gap", v["gap"]},
+              {"max_abs_state", std::isfinite(largest) ? json(largest) : json(nullptr)},
+              {"final_abs_state", std::isfinite(largest) ? json(run.states.col(run.states.cols() - 1).cwiseAbs().maxCoeff()) : json(nullptr)},
+              {"bounded", std::isfinite(largest) && largest <= envelope},
+              {"faulted_ticks", faulted}};
+}
+
+}  // namespace
+
+json drift_study(const Config& c, const std::vector<std::uint8_t>& blob, int long_steps) {
+  const std::vector<std::uint8_t> law = without_model_monitors(blob);
+  const double envelope = std::max(c.fault_min.cwiseAbs().maxCoeff(), c.fault_max.cwiseAbs().maxCoeff());
+  json cases = json::array();
+  double nominal_law = 0.0, nominal_shipped = 0.0;
+  double worst_breakpoint_rise = 0.0;
+  bool slopes_bounded = true, shipped_bounded = true;
+  for (const Case& k : kDriftCases) {
+    const Config d = with_dead_zone_scaled(c, k.kb_l, k.kb_r, k.ks_l, k.ks_r);
+    json a = drift_case(d, law, c.x0, long_steps, envelope);
+    json b = drift_case(d, blob, c.x0, long_steps, envelope);
+    if (k.kb_l == 1.0 && k.kb_r == 1.0 && k.ks_l == 1.0 && k.ks_r == 1.0) {
+      nominal_law = a["policy_cost"].get<double>();
+      nominal_shipped = b["policy_cost"].get<double>();
+    }
+    a["cost_rise"] = a["policy_cost"].get<double>() / nominal_law - 1.0;
+    b["cost_rise"] = b["policy_cost"].get<double>() / nominal_shipped - 1.0;
+    const bool slope_case = k.ks_l != 1.0 || k.ks_r != 1.0;
+    if (!slope_case) worst_breakpoint_rise = std::max(worst_breakpoint_rise, a["cost_rise"].get<double>());
+    else slopes_bounded = slopes_bounded && a["bounded"].get<bool>();
+    shipped_bounded = shipped_bounded && b["bounded"].get<bool>();
+    cases.push_back(json{{"case", k.name}, {"factors", factors(k.kb_l, k.kb_r, k.ks_l, k.ks_r)},
+                         {"control_law", a}, {"shipped", b}});
+  }
+  return json{{"x0", std::vector<double>(c.x0.data(), c.x0.data() + c.n)},
+              {"long_run_steps", long_steps},
+              {"envelope", envelope},
+              {"cases", cases},
+              {"worst_breakpoint_cost_rise", worst_breakpoint_rise},
+              {"slope_cases_bounded", slopes_bounded},
+              {"shipped_cases_bounded", shipped_bounded}};
+}
+
+json retrain_study(const Config& c, int cases, std::uint64_t seed) {
+  Uniform draw(seed);
+  json out = json::array();
+  double worst_eta = 1.0, worst_gap = 0.0, worst_mean_gap = 0.0;
+  for (int r = 0; r < cases; ++r) {
+    const double kb_l = draw(0.7, 1.3), kb_r = draw(0.7, 1.3), ks_l = draw(0.7, 1.3), ks_r = draw(0.7, 1.3);
+    const Config d = with_dead_zone_scaled(c, kb_l, kb_r, ks_l, ks_r);
+    const DataLog log = collect(d, d.collect_samples, d.seed + 1000u * static_cast<unsigned>(r + 1));
+    const Identified id = identify_stage(d, log);
+    const hdp::Result trained = train_stage(d, id, log);
+    const auto blob = export_blob(d, id, trained);
+    const json v = verify_at(d, blob, d.x0, d.grid > 1 ? d.grid : 0);
+    const json& p0 = v["points"][0];
+    json ident = json::array();
+    double breakpoint_error = 0.0;
+    for (std::size_t j = 0; j < id.id.dead_zone.size(); ++j) {
+      const auto& est = id.id.dead_zone[j].model;
+      const auto& truth = d.dead_zone[j];
+      breakpoint_error = std::max({breakpoint_error, std::abs(est.b_l() - truth.b_l), std::abs(est.b_r() - truth.b_r)});
+      ident.push_back(json{{"b_l", est.b_l()}, {"b_r", est.b_r()}, {"true_b_l", truth.b_l}, {"true_b_r", truth.b_r}});
+    }
+    const double critic_x0 = trained.value(d.x0, hdp_options(d));
+    json row{{"factors", factors(kb_l, kb_r, ks_l, ks_r)},
+             {"dead_zone", ident},
+             {"breakpoint_error", breakpoint_error},
+             {"iterations", trained.iterations},
+             {"gap", p0["gap"]},
+             {"critic_error", critic_x0 / p0["optimal_cost"].get<double>() - 1.0},
+             {"eta", v.value("eta", json(nullptr))},
+             {"mean_gap", v.value("mean_gap", json(nullptr))}};
+    if (row["eta"].is_number()) worst_eta = std::min(worst_eta, row["eta"].get<double>());
+    worst_gap = std::max(worst_gap, p0["gap"].get<double>());
+    if (row["mean_gap"].is_number()) worst_mean_gap = std::max(worst_mean_gap, row["mean_gap"].get<double>());
+    out.push_back(row);
+  }
+  return json{{"cases", out}, {"seed", seed}, {"worst_eta", worst_eta}, {"worst_gap", worst_gap},
+              {"worst_mean_gap", worst_mean_gap}};
+}
+
+void register_robustness_verb(CLI::App& app) {
+  struct Args {
+    std::string config, params, json_out;
+    int retrain = 0, long_steps = 2000;
+    long long seed = -1;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* s = app.add_subcommand(
+      "robustness", "The controller against a drifted dead-zone (no retraining), and retrained on unseen ones");
+  s->add_option("--config", a->config, "Scenario config (TOML)")->required();
+  s->add_option("--params", a->params, "Parameter blob trained on the config's dead-zone")
+      ->required()
+      ->check(CLI::ExistingFile);
+  s->add_option("--retrain", a->retrain, "Also collect, identify and train on N unseen dead-zones (default 0)")
+      ->check(CLI::Range(0, 1000));
+  s->add_option("--seed", a->seed, "Seed of the unseen dead-zones (default: config seed)")
+      ->check(CLI::NonNegativeNumber);
+  s->add_option("--long-steps", a->long_steps, "Ticks of the stability run per drift case (default 2000)")
+      ->check(CLI::Range(1, 1000000));
+  s->add_option("--json", a->json_out, "Results JSON to write");
+  s->callback([a] {
+    const Config c = load_config(a->config);
+    const auto bytes = blobio::read_file(a->params);
+    json out{{"scenario", c.name}, {"gamma", c.gamma}, {"drift", drift_study(c, bytes, a->long_steps)}};
+    if (a->retrain > 0)
+      out["retrain"] = retrain_study(c, a->retrain, a->seed >= 0 ? static_cast<std::uint64_t>(a->seed) : c.seed);
+    if (!a->json_out.empty()) write_json(a->json_out, out);
+    fmt::print("robustness: {}: dead-zone drift without retraining, from x0 (control law alone | as shipped, with "
+               "the model monitors)\n", c.name);
+    fmt::print("  {:<20} {:>10} {:>10} {:>11} {:>10} {:>11} {:>8}\n", "case", "cost rise", "gap to V*", "max |x|",
+               "cost rise", "max |x|", "faulted");
+    auto state = [](const json& v) { return v.is_null() ? std::string("diverges") : fmt::format("{:.4g}", v.get<double>()); };
+    for (const json& k : out["drift"]["cases"]) {
+      const json &l = k["control_law"], &h = k["shipped"];
+      fmt::print("  {:<20} {:>9.3f}% {:>9.3f}% {:>11} {:>9.3f}% {:>11} {:>8}\n", k["case"].get<std::string>(),
+                 100.0 * l["cost_rise"].get<double>(), 100.0 * l["gap"].get<double>(), state(l["max_abs_state"]),
+                 100.0 * h["cost_rise"].get<double>(), state(h["max_abs_state"]), h["faulted_ticks"].get<long long>());
+    }
+    if (a->retrain > 0) {
+      const json& r = out["retrain"];
+      fmt::print("robustness: retrained on {} unseen dead-zones: worst eta {:.5f}, worst gap at x0 {:.4f}%, "
+                 "worst mean gap {:.4f}%\n",
+                 a->retrain, r["worst_eta"].get<double>(), 100.0 * r["worst_gap"].get<double>(),
+                 100.0 * r["worst_mean_gap"].get<double>());
+    }
+  });
+}
+
+}  // namespace adp::cli
