@@ -58,7 +58,7 @@ struct Config {
   // (what the model's own error can add up to over the window) + the floor
   // (the sensor noise, which does not add up there).
   int bias_window = 8;
-  double bias_sigmas = 4.0;
+  double bias_sigmas = 3.0;  // measured: no false positive under sensor noise up to sigma 6e-4 (adp faults)
 };
 
 Config load_config(const std::string& path);
