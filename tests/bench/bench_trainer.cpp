@@ -41,6 +41,8 @@
 #include <string>
 #include <vector>
 
+#include <malloc.h>
+
 #include <Eigen/Eigenvalues>
 #include <nlohmann/json.hpp>
 
@@ -236,6 +238,15 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  // glibc serves blocks above its mmap threshold (128 KiB, then the largest
+  // freed so far) by mmap and gives them back on free, so a fresh process
+  // pays page faults on every LM step's Jacobian, by an amount that depends
+  // on what ran before (measured: HDP n = 4, h = 16 took 0.77 s CPU, 2 of
+  // every 5 s in the kernel, after n = 2 alone, and 0.25 s in this sweep).
+  // Fixed thresholds above the largest block (the n = 8, h = 32 model
+  // Jacobian, 30 MB) keep the heap warm and the cases independent of order.
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
   nlohmann::json cases = nlohmann::json::array();
   for (int n : {2, 4, 8})
     for (int hidden : {8, 16, 32}) cases.push_back(run_case(n, hidden));
@@ -274,7 +285,8 @@ int main(int argc, char** argv) {
        "s/iteration = (CPU of a 5-iteration run - CPU of a 1-iteration run) / 4 (steady-state iterations, 20 LM "
        "steps per network at most). Each CPU time the least of 3 runs. Identification: adp::trainer::identify_model, (n+1)-h-n model on 800 of 1000 random "
        "transitions, 10 LM steps, stopping tests off; s per LM step. The dead-zone network does not scale with n "
-       "or h and is left out (tests/bench/bench_trainer.cpp)"},
+       "or h and is left out. glibc's mmap and trim thresholds fixed at 64 and 256 MiB (a warm heap; "
+       "tests/bench/bench_trainer.cpp)"},
       {"compiler_flags", ADP_BENCH_FLAGS},
   };
   std::ofstream f(out);
