@@ -12,7 +12,9 @@
       and fails over budget
   perf_report.py scale --target T --out J -- CMD...
       runs the scale-study image (tests/target/timing_scale.cpp), fits the
-      counts against the network sizes, writes J (reports/scale.json)
+      counts against the network sizes (multiply-adds and activations;
+      weights alone, over all cases and per n; weights, activations and
+      states), writes J (reports/scale.json)
   perf_report.py symbols --nm NM ELF...
       fails if a linked image defines or references heap, exception, double
       arithmetic or libm symbols
@@ -509,14 +511,28 @@ def cmd_scale(args):
     net_w = fit([[1, c["action_weights"]] for c in cases], [c["network_max"] for c in cases], ["", "weights"])
     tick_w = fit([[1, c["action_weights"] + c["model_weights"]] for c in cases], [c["tick_max"] for c in cases],
                  ["", "weights"])
+    # The tick also does work per state (normalisation, envelope, monitors):
+    # with n as a term, and per n against the weights alone.
+    tick_wan = fit([[1, c["action_weights"] + c["model_weights"], c["tick_activations"], c["n"]] for c in cases],
+                   [c["tick_max"] for c in cases], ["", "weights", "activations", "states"])
+    per_n = {"network": {}, "tick": {}}
+    for n in sorted({c["n"] for c in cases}):
+        rows = [c for c in cases if c["n"] == n]
+        per_n["network"][str(n)] = fit([[1, c["action_weights"]] for c in rows], [c["network_max"] for c in rows],
+                                       ["", "weights"])
+        per_n["tick"][str(n)] = fit([[1, c["action_weights"] + c["model_weights"]] for c in rows],
+                                    [c["tick_max"] for c in rows], ["", "weights"])
     report = {"target": args.target, "cases": cases,
               "network_fit": net, "tick_fit": tick,
               "network_fit_weights_only": net_w, "tick_fit_weights_only": tick_w,
+              "tick_fit_weights_activations_states": tick_wan,
+              "network_fit_weights_per_n": per_n["network"], "tick_fit_weights_per_n": per_n["tick"],
               "note": "m = 1; action, critic and model networks all `hidden` wide; 64 nominal states per case; "
                       "multiply-adds of the tick: action and model networks and x'Qx (n^2); activations: "
                       "tanh units of the action and model networks"}
     write_json(args.out, report)
-    for name in ("network_fit", "tick_fit", "network_fit_weights_only", "tick_fit_weights_only"):
+    for name in ("network_fit", "tick_fit", "network_fit_weights_only", "tick_fit_weights_only",
+                 "tick_fit_weights_activations_states"):
         print(f"{name}: {report[name]['model']}  (max relative residual {report[name]['max_relative_residual']})")
     print(f"scale: wrote {args.out}")
     return 0
