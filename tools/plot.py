@@ -2,7 +2,7 @@
 """Figures of one `adp run` result folder.
 
 Usage: /usr/bin/python3 tools/plot.py DIR
-       /usr/bin/python3 tools/plot.py --scale SCALE_JSON OUT.png
+       /usr/bin/python3 tools/plot.py --scale SCALE_JSON [TRAINER_JSON] OUT.png
 
 DIR is the folder `adp run` writes: report.json (required), verify.json,
 sil.json, trajectory.csv, identified.json, trained.json, params.bin. Each
@@ -16,6 +16,12 @@ state trajectory (Figs 3, 7), the cost-to-go and control along it (Figs 4, 6),
 the dead-zone command and output (Figs 8, 9), plus the identified dead-zone
 against the true one, the learned policy against the optimal first control on
 the verification grid, and the grid's optimality gap.
+
+With --scale, one figure of the scale study instead (fig_scale_study): the
+target's instruction counts against the number of weights from SCALE_JSON
+(build/<target>/reports/scale.json) and, with TRAINER_JSON
+(build/host/reports/trainer_scale.json), the host trainer's seconds per
+iteration against the hidden size, written to OUT.png.
 """
 
 import csv
@@ -854,53 +860,88 @@ DRAWERS = {
 # ----------------------------------------------------------------- main
 
 
-def fig_scale_study(scale_path):
-    """Exact Cortex-M instruction counts of the action network and of the full
-    tick against the multiply-adds they evaluate, for n = 2, 4, 8 states and
-    hidden sizes 8, 16, 32 (reports/scale.json of a target build, written by
-    the CTest target_timing_scale), with the linear fits."""
+def fig_scale_study(scale_path, trainer_path=None):
+    """The scale study: exact Cortex-M instruction counts of the action
+    network and of the full tick against the number of weights they evaluate
+    (action; action + model), for n = 2, 4, 8 states and hidden sizes 8, 16,
+    32 (reports/scale.json of a target build, written by the CTest
+    target_timing_scale), with the linear fit per n; and, given the trainer's
+    report (reports/trainer_scale.json of the host build, written by
+    tests/bench/adp_bench_trainer), CPU seconds per HDP iteration and per
+    model-identification LM step against the hidden size, log-log."""
     report = load_json(scale_path)
     cases = field(report, "cases", str(scale_path))
     if not isinstance(cases, list) or not cases:
         raise FatalError(f"{scale_path}: no cases")
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6))
-    for ax, kind, title in ((axes[0], "network", "action network"), (axes[1], "tick", "full tick")):
-        fitted = field(report, f"{kind}_fit", str(scale_path))
-        coef = field(fitted, "coefficients", f"{kind}_fit")
+    trainer = load_json(trainer_path) if trainer_path is not None else None
+    fig, axes = plt.subplots(1, 3 if trainer else 2, figsize=(16 if trainer else 11, 4.6))
+    weights_of = {"network": lambda c: number(c["action_weights"], "action_weights"),
+                  "tick": lambda c: number(c["action_weights"], "action_weights") + number(c["model_weights"],
+                                                                                          "model_weights")}
+    for ax, kind, title, xlabel in ((axes[0], "network", "action network", "action weights"),
+                                    (axes[1], "tick", "full tick", "action + model weights")):
+        fitted = field(report, f"{kind}_fit_weights_only", str(scale_path))
+        per_n = field(report, f"{kind}_fit_weights_per_n", str(scale_path))
         for n in sorted({int(number(c["n"], "n")) for c in cases}):
             rows = sorted((c for c in cases if int(c["n"]) == n), key=lambda c: c["hidden"])
-            macs = [number(c["action_multiply_adds" if kind == "network" else "tick_multiply_adds"], "macs")
-                    for c in rows]
-            acts = [number(c["action_activations" if kind == "network" else "tick_activations"], "acts")
-                    for c in rows]
+            weights = [weights_of[kind](c) for c in rows]
             lo = [number(c[f"{kind}_min"], "min") for c in rows]
             hi = [number(c[f"{kind}_max"], "max") for c in rows]
-            line = ax.plot(macs, hi, "o", label=f"n = {n} (max)")[0]
-            ax.vlines(macs, lo, hi, color=line.get_color())
-            pred = [coef["constant"] + coef["multiply_adds"] * m + coef["activations"] * a for m, a in zip(macs, acts)]
-            ax.plot(macs, pred, "--", color=line.get_color(), linewidth=1)
-            for m, h, c in zip(macs, hi, rows):
-                ax.annotate(f"h={int(c['hidden'])}", (m, h), textcoords="offset points", xytext=(4, -10), fontsize=8)
-        ax.set_xlabel("multiply-adds per evaluation")
+            coef = field(field(per_n, str(n), f"{kind}_fit_weights_per_n"), "coefficients", f"fit for n = {n}")
+            line = ax.plot(weights, hi, "o", label=f"n = {n}: fit {coef['constant']:.0f} + {coef['weights']:.2f} w")[0]
+            ax.vlines(weights, lo, hi, color=line.get_color())
+            span = np.linspace(0.0, max(weights) * 1.05, 20)
+            ax.plot(span, coef["constant"] + coef["weights"] * span, "--", color=line.get_color(), linewidth=1)
+            for w, h, c in zip(weights, hi, rows):
+                ax.annotate(f"h={int(c['hidden'])}", (w, h), textcoords="offset points", xytext=(4, -10), fontsize=8)
+        ax.set_xlim(left=0)
+        ax.set_ylim(bottom=0)
+        ax.set_xlabel(xlabel)
         ax.set_ylabel("instructions")
-        ax.set_title(f"{title}: {fitted['model']}\n(max relative residual {fitted['max_relative_residual']})",
-                     fontsize=9)
+        ax.set_title(f"{title}; all n: {fitted['model']}\n(max relative residual {fitted['max_relative_residual']}); "
+                     "dashed: per n", fontsize=9)
         ax.legend(fontsize=8)
-    fig.suptitle(f"{report.get('target', 'target')}: instruction counts against network size")
+    if trainer:
+        ax = axes[2]
+        tcases = field(trainer, "cases", str(trainer_path))
+        exps = field(trainer, "exponents", str(trainer_path))
+        if not isinstance(tcases, list) or not tcases:
+            raise FatalError(f"{trainer_path}: no cases")
+        for n in sorted({int(number(c["n"], "n")) for c in tcases}):
+            rows = sorted((c for c in tcases if int(c["n"]) == n), key=lambda c: c["hidden"])
+            hidden = [number(c["hidden"], "hidden") for c in rows]
+            hdp = [number(c["hdp_seconds_per_iteration"], "hdp_seconds_per_iteration") for c in rows]
+            ident = [number(c["identify_seconds_per_lm_step"], "identify_seconds_per_lm_step") for c in rows]
+            p_hdp = number(field(exps, "hdp_vs_hidden", "exponents")[f"n={n}"], "exponent")
+            line = ax.plot(hidden, hdp, "o-", label=f"n = {n}: HDP s/iteration (~h^{p_hdp:.2f})")[0]
+            ax.plot(hidden, ident, "s--", mfc="none", color=line.get_color(), linewidth=1,
+                    label=f"n = {n}: identification s/LM step")
+        ax.set_xscale("log", base=2)
+        ax.set_yscale("log")
+        ax.set_xticks(sorted({number(c["hidden"], "hidden") for c in tcases}))
+        ax.xaxis.set_major_formatter(mticker.ScalarFormatter())
+        ax.set_xlabel("hidden units (critic, action, model)")
+        ax.set_ylabel("CPU seconds")
+        ax.set_title("host trainer: HDP s/iteration ~ (critic + action weights)^"
+                     f"{number(exps['hdp_vs_weights'], 'exponent'):.2f},\nidentification s/LM step ~ "
+                     f"(model weights)^{number(exps['identify_vs_weights'], 'exponent'):.2f}", fontsize=9)
+        ax.legend(fontsize=7)
+    fig.suptitle(f"{report.get('target', 'target')}: instruction counts against network size"
+                 + ("; host trainer time" if trainer else ""))
     fig.tight_layout()
     return fig
 
 
 def run(argv):
-    if len(argv) == 4 and argv[1] == "--scale":
+    if len(argv) in (4, 5) and argv[1] == "--scale":
         plt.rcParams.update(STYLE)
-        fig = fig_scale_study(pathlib.Path(argv[2]))
-        fig.savefig(argv[3], dpi=DPI, metadata=PNG_METADATA)
+        fig = fig_scale_study(pathlib.Path(argv[2]), pathlib.Path(argv[3]) if len(argv) == 5 else None)
+        fig.savefig(argv[-1], dpi=DPI, metadata=PNG_METADATA)
         plt.close(fig)
-        print(f"wrote {argv[3]}")
+        print(f"wrote {argv[-1]}")
         return
     if len(argv) != 2:
-        raise FatalError("usage: plot.py DIR")
+        raise FatalError("usage: plot.py DIR | plot.py --scale SCALE_JSON [TRAINER_JSON] OUT.png")
     run_dir = pathlib.Path(argv[1])
     if not run_dir.is_dir():
         raise FatalError(f"{run_dir}: no such directory")
