@@ -297,6 +297,14 @@ TEST_CASE("Semantic checks: non-monotone tables and inconsistent limits", "[blob
     CHECK(refused_as([](P& p) { p.critic_out_scale = 0.0f; }) == Status::BadRange);
     CHECK(refused_as([](P& p) { p.critic_out_offset = 1.0f; }) == Status::BadRange);
     CHECK(refused_as([](P& p) { p.critic_out_offset = -0.1f; }) == Status::BadRange);
+    CHECK(refused_as([](P& p) { p.fault_report_only = static_cast<float>(adp::fault_bit(adp::FaultCode::NonFiniteState)); }) ==
+          Status::BadRange);
+    CHECK(refused_as([](P& p) { p.fault_report_only = 32.5f; }) == Status::BadRange);
+    CHECK(refused_as([](P& p) { p.fault_report_only = -1.0f; }) == Status::BadRange);
+    CHECK(refused_as([](P& p) {
+            p.fault_report_only = static_cast<float>(adp::fault_bit(adp::FaultCode::ModelResidual) |
+                                                     adp::fault_bit(adp::FaultCode::DeadlineMiss));
+          }) == Status::Ok);
     CHECK(refused_as([](P& p) { p.r[3] = 0.0f; }) == Status::BadRange);
     CHECK(refused_as([](P& p) { p.q[4] = -1.0f; }) == Status::BadRange);
     CHECK(refused_as([](P& p) { p.residual_limit[2] = 0.0f; }) == Status::BadRange);

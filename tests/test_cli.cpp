@@ -294,6 +294,16 @@ TEST_CASE("cli: an unknown optimizer is refused") {
   expect_refused(t, "collect --config bad.toml --out log.csv", {"'train.optimizer' = 'sgd' is not one of", "lm"});
 }
 
+TEST_CASE("cli: a fault that must hold the safe state cannot be made report-only") {
+  TempDir t("report_only");
+  config(t, edit(example1_text(), "report_only = [\"model_residual\"]", "report_only = [\"non_finite_state\"]"));
+  expect_refused(t, "collect --config bad.toml --out log.csv",
+                 {"'monitor.report_only' = 'non_finite_state' is not one of: deadline_miss, model_residual"});
+  config(t, edit(example1_text(), "report_only = [\"model_residual\"]",
+                 "report_only = [\"model_residual\", \"model_residual\"]"));
+  expect_refused(t, "collect --config bad.toml --out log.csv", {"'monitor.report_only' lists 'model_residual' twice"});
+}
+
 TEST_CASE("cli: a config file that does not exist is refused") {
   TempDir t("noconfig");
   expect_refused(t, "collect --config nowhere.toml --out log.csv", {"nowhere.toml"});

@@ -104,6 +104,7 @@ std::vector<std::uint8_t> fitted_blob(const Config& c) {
   p.monitor_ticks[adp::kStuckWindow] = static_cast<float>(c.stuck_window);
   p.monitor_ticks[adp::kTickBudget] = static_cast<float>(c.tick_budget);
   p.monitor_ticks[adp::kBiasWindow] = static_cast<float>(c.bias_window);
+  p.fault_report_only = 0.0f;
   return adp::test::reference_blob(p);
 }
 

@@ -69,6 +69,7 @@ Params<S> still_model_params() {
   p.monitor_ticks[adp::kStuckWindow] = 10.0f;
   p.monitor_ticks[adp::kTickBudget] = 100.0f;
   p.monitor_ticks[adp::kBiasWindow] = 8.0f;
+  p.fault_report_only = 0.0f;
   return p;
 }
 
@@ -193,6 +194,31 @@ TEST_CASE("Model residual: one tick far over the limit raises it at once", "[mon
     CHECK(r.raised(FaultCode::ModelResidual) == (std::abs(step) > 0.03f));
     CHECK(!r.raised(FaultCode::SensorSpike));
   }
+}
+
+TEST_CASE("Report-only faults are latched and reported but keep the policy's command", "[monitors]") {
+  auto p = still_model_params();
+  p.fault_report_only = static_cast<float>(fault_bit(FaultCode::ModelResidual));
+  Rig r(p);
+  r.tick(0.1f, 0.2f);
+  const float nominal = r.hal.command[0];
+  REQUIRE(nominal != kNeutral);
+  r.tick(0.15f, 0.2f);  // a residual of 0.05, five times the limit
+  CHECK(r.raised(FaultCode::ModelResidual));
+  CHECK(r.c.fault() == FaultCode::ModelResidual);
+  CHECK(r.hal.last.fault == static_cast<std::uint32_t>(FaultCode::ModelResidual));
+  CHECK(r.hal.command[0] != kNeutral);  // still the policy's command
+  // A fault that is not report-only ranks over it and holds the safe state.
+  r.tick(std::numeric_limits<float>::quiet_NaN(), 0.2f);
+  CHECK(r.c.fault() == FaultCode::NonFiniteState);
+  CHECK(r.hal.command[0] == kNeutral);
+  // The same residual without the mask holds the safe state.
+  p.fault_report_only = 0.0f;
+  Rig h(p);
+  h.tick(0.1f, 0.2f);
+  h.tick(0.15f, 0.2f);
+  CHECK(h.c.fault() == FaultCode::ModelResidual);
+  CHECK(h.hal.command[0] == kNeutral);
 }
 
 TEST_CASE("Model residual: a persistent mismatch under the one-step limit adds up in the filtered residual", "[monitors]") {

@@ -113,6 +113,7 @@ BLOB_SECTIONS = (
     ("spike_limit", lambda n, m, ha, hc, hm, L: n),
     ("bias_limit", lambda n, m, ha, hc, hm, L: n),
     ("monitor_ticks", lambda n, m, ha, hc, hm, L: 5),
+    ("fault_report_only", lambda n, m, ha, hc, hm, L: 1),
 )
 
 DEAD_ZONE_KEYS = ("b_l", "b_r", "s_l", "a_l", "c_l", "s_r", "a_r", "c_r")

@@ -147,6 +147,7 @@ Params<S> reference_params(const sim::DeadZone& dz, double v_min, double v_max, 
   p.monitor_ticks[kStuckWindow] = 50.0f;
   p.monitor_ticks[kTickBudget] = 100.0f;
   p.monitor_ticks[kBiasWindow] = 8.0f;
+  p.fault_report_only = 0.0f;
   return p;
 }
 

@@ -79,6 +79,7 @@ Params<S> make_params(std::uint32_t seed) noexcept {
   p.monitor_ticks[kStuckWindow] = 10.0f;
   p.monitor_ticks[kTickBudget] = 1.0e7f;
   p.monitor_ticks[kBiasWindow] = 8.0f;
+  p.fault_report_only = 0.0f;
   return p;
 }
 

@@ -126,6 +126,7 @@ Params make_params() {
   p.monitor_ticks[adp::kStuckWindow] = 10.0f;
   p.monitor_ticks[adp::kTickBudget] = 1.0e7f;
   p.monitor_ticks[adp::kBiasWindow] = 8.0f;
+  p.fault_report_only = 0.0f;
   return p;
 }
 

@@ -1,5 +1,6 @@
 #include "config.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <set>
@@ -64,7 +65,24 @@ class Table {
   }
   std::string get_string(const std::string& key, const std::string& fallback, const std::set<std::string>& allowed) {
     const toml::node* n = find(key);
-    if (n == nullptr) return fallback;
+    return n == nullptr ? fallback : string(key, n, allowed);
+  }
+  // An array of strings, each one of `allowed` (any if empty), no repeats.
+  std::vector<std::string> get_strings(const std::string& key, const std::set<std::string>& allowed) {
+    const toml::node* n = find(key);
+    if (n == nullptr) return {};
+    const toml::array* a = n->as_array();
+    if (a == nullptr) fail(file_, n, "'" + qualified(key) + "' must be an array of strings");
+    std::vector<std::string> out;
+    for (const auto& e : *a) {
+      std::string s = string(key, &e, allowed);
+      if (std::find(out.begin(), out.end(), s) != out.end())
+        fail(file_, &e, "'" + qualified(key) + "' lists '" + s + "' twice");
+      out.push_back(std::move(s));
+    }
+    return out;
+  }
+  std::string string(const std::string& key, const toml::node* n, const std::set<std::string>& allowed) const {
     auto v = n->value_exact<std::string>();
     if (!v) fail(file_, n, "'" + qualified(key) + "' must be a string");
     if (!allowed.empty() && allowed.count(*v) == 0) {
@@ -272,6 +290,7 @@ Config load_config(const std::string& path) {
     c.bias_window = t.get_int("bias_window", c.bias_window, 1, 1000000);
     c.bias_sigmas = t.get_number("bias_sigmas", c.bias_sigmas);
     if (!(c.bias_sigmas > 0.0)) fail(path, nullptr, "'monitor.bias_sigmas' must be positive");
+    c.report_only = t.get_strings("report_only", {"model_residual", "deadline_miss"});
     t.finish();
   }
   top.finish();

@@ -51,13 +51,16 @@ struct Config {
   int grid = 7;
 
   // Monitor settings carried into the blob.
-  int residual_persist = 3, fault_clear = 20, stuck_window = 10, tick_budget = 100000;
+  int residual_persist = 3, fault_clear = 20, stuck_window = 1, tick_budget = 100000;
   double residual_sigmas = 8.0;  // residual limit = sigmas * held-out residual RMS (+ floor)
   double residual_floor = 3e-3;  // zero false positives under sensor noise up to sigma 6e-4 (adp faults)
   // The filtered residual's limit: bias_window * bias_sigmas * held-out RMS
   // (what the model's own error can add up to over the window) + the floor
   // (the sensor noise, which does not add up there).
   int bias_window = 8;
+  // Faults reported without holding the safe state ("model_residual",
+  // "deadline_miss"): for a plant the neutral command does not keep stable.
+  std::vector<std::string> report_only;
   double bias_sigmas = 3.0;  // measured: no false positive under sensor noise up to sigma 6e-4 (adp faults)
 };
 

@@ -230,6 +230,10 @@ std::vector<std::uint8_t> export_blob(const Config& c, const Identified& id, con
   set(Section::MonitorTicks, {static_cast<float>(c.residual_persist), static_cast<float>(c.fault_clear),
                               static_cast<float>(c.stuck_window), static_cast<float>(c.tick_budget),
                               static_cast<float>(c.bias_window)});
+  std::uint32_t report_only = 0;
+  for (const std::string& f : c.report_only)
+    report_only |= fault_bit(f == "model_residual" ? FaultCode::ModelResidual : FaultCode::DeadlineMiss);
+  set(Section::FaultReportOnly, {static_cast<float>(report_only)});
   std::vector<std::uint8_t> bytes = blobio::write(d, s);
   // Refuse to export what the firmware would refuse to arm with.
   bool checked = false;

@@ -73,6 +73,7 @@ enum class Section : std::uint16_t {
   SpikeLimit,       // [n]  largest believable one-tick change per state
   BiasLimit,        // [n]  limit on the filtered residual (persistent model mismatch)
   MonitorTicks,     // [5]  residual persistence, fault clear, stuck window, tick budget, bias window
+  FaultReportOnly,  // [1]  fault_bit() mask of faults reported without holding the safe state
   Count
 };
 
@@ -103,7 +104,8 @@ constexpr std::size_t section_size(Section s, const Dims& d) noexcept {
     case Section::Gamma:
     case Section::CriticB2:
     case Section::CriticOutScale:
-    case Section::CriticOutOffset: return 1;
+    case Section::CriticOutOffset:
+    case Section::FaultReportOnly: return 1;
     case Section::Q: return n * n;
     case Section::R: return m * m;
     case Section::ActionW1: return ha * n;

@@ -8,6 +8,7 @@
 #include <cstring>
 
 #include "adp/blob_layout.hpp"
+#include "adp/fault.hpp"
 #include "adp/params.hpp"
 
 namespace adp::blob {
@@ -77,6 +78,15 @@ Status check_values(const Params<S>& p) noexcept {
   if (!(p.gamma > 0.0f && p.gamma <= 1.0f)) return Status::BadRange;
   if (!(p.critic_out_scale > 0.0f)) return Status::BadRange;
   if (!(p.critic_out_offset >= 0.0f && p.critic_out_offset < 1.0f)) return Status::BadRange;
+  // Only faults whose reading is still usable may keep the loop running:
+  // a model mismatch (the actuator or plant changed) and a late tick.
+  {
+    constexpr std::uint32_t allowed = fault_bit(FaultCode::ModelResidual) | fault_bit(FaultCode::DeadlineMiss);
+    const float f = p.fault_report_only;
+    if (!(f >= 0.0f && f < 256.0f) || static_cast<float>(static_cast<std::uint32_t>(f)) != f ||
+        (static_cast<std::uint32_t>(f) & ~allowed) != 0u)
+      return Status::BadRange;
+  }
   for (int k = 0; k < kMonitorTickCount; ++k) {
     const float t = p.monitor_ticks[k];
     if (!(t >= 1.0f && t <= 1.0e7f) || static_cast<float>(static_cast<std::int32_t>(t)) != t)

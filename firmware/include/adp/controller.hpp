@@ -5,7 +5,10 @@
 // through the dead-zone inverse table, clamps to the command limits, writes
 // the command and records telemetry. Every tick runs the same instructions
 // whatever the state: a fault only changes which value the final selects
-// pick, and the selected command is then the neutral one.
+// pick, and the selected command is then the neutral one. A fault the blob
+// marks report-only (FaultReportOnly: a model residual or a late tick, for a
+// plant that is unstable without control) is latched and reported the same
+// way but keeps the policy's command.
 //
 // Monitors, each raising one FaultCode bit per tick (fault.hpp ranks them):
 //   NonFiniteState  a NaN or Inf in the reading
@@ -79,6 +82,7 @@ class Controller {
     armed_ = true;
     for (int j = 0; j < m; ++j) neutral_[j] = params_.command_neutral[j];
     bias_decay_ = 1.0f - 1.0f / params_.monitor_ticks[kBiasWindow];
+    report_only_ = static_cast<std::uint32_t>(params_.fault_report_only);
     faults_ = FaultManager{};
     reset_monitors();
     return s;
@@ -191,7 +195,11 @@ class Controller {
     params_.action.forward(xn, y);
 
     faults_.update(raised, tick_, static_cast<std::uint32_t>(params_.monitor_ticks[kFaultClear]));
-    const bool ok = armed_ & !faults_.holding();
+    // The latched fault holds the safe state unless the blob marks it
+    // report-only ((1 << code) >> 1 is fault_bit(code), 0 for None).
+    const std::uint32_t active_bit = (1u << faults_.active) >> 1u;
+    const bool hold = faults_.holding() & ((active_bit & report_only_) == 0u);
+    const bool ok = armed_ & !hold;
 
     float w_sum = 0.0f;
     for (int j = 0; j < m; ++j) {
@@ -246,6 +254,7 @@ class Controller {
   void disarm(blob::Status s) noexcept {
     status_ = s;
     armed_ = false;
+    report_only_ = 0u;
     for (int j = 0; j < m; ++j) neutral_[j] = 0.0f;
     faults_ = FaultManager{};
     faults_.active = static_cast<std::uint32_t>(FaultCode::BadParams);
@@ -295,6 +304,7 @@ class Controller {
   float residual_score_ = 0.0f;  // sum of |r|/limit over the current run of ticks over the limit
   float bias_[n] = {};           // per state: the residual filtered over the bias window
   float bias_decay_ = 0.0f;      // 1 - 1 / bias window
+  std::uint32_t report_only_ = 0u;  // fault_bit() mask of faults that do not hold the safe state
 };
 
 }  // namespace adp

@@ -58,6 +58,7 @@ struct Params {
   InverseTable<S::lut_points> table[m];
   float residual_limit[n], spike_limit[n], bias_limit[n];
   float monitor_ticks[kMonitorTickCount];
+  float fault_report_only;  // fault_bit() mask, an integer in a float (see blob_reader.hpp)
 
   // Visits every run of floats in blob order: f(section, first, p, count)
   // for the `count` floats at p, which are elements first .. first+count-1
@@ -107,6 +108,7 @@ struct Params {
     arr(Section::SpikeLimit, spike_limit, n);
     arr(Section::BiasLimit, bias_limit, n);
     arr(Section::MonitorTicks, monitor_ticks, kMonitorTickCount);
+    arr(Section::FaultReportOnly, &fault_report_only, 1);
   }
 
   // The critic's estimate V(x) = scale * (logistic(z) - offset) of the
