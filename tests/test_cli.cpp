@@ -612,14 +612,21 @@ TEST_CASE("cli: robustness, drift without retraining and retraining on an unseen
       const json& v = k.at(run);
       CHECK(std::isfinite(v.at("cost_rise").get<double>()));
       CHECK(v.at("gap").get<double>() >= -1e-9);  // V* of the drifted plant: no controller beats it
-      CHECK(v.at("bounded").get<bool>() == (v.at("max_abs_state").is_number() &&
-                                             v.at("max_abs_state").get<double>() <= j["drift"]["envelope"].get<double>()));
+      // Bounded implies finite; a state beyond the largest envelope bound is not bounded.
+      const double widest = std::max(std::abs(j["drift"]["envelope_min"][0].get<double>()),
+                                     std::abs(j["drift"]["envelope_max"][0].get<double>()));
+      if (v.at("bounded").get<bool>()) CHECK(v.at("max_abs_state").is_number());
+      if (v.at("max_abs_state").is_null() || v.at("max_abs_state").get<double>() > 2.0 * widest)
+        CHECK(!v.at("bounded").get<bool>());
     }
   }
   // The drifted actuator really is another one: the breakpoint cases move
-  // the cost and the monitors see it.
+  // the cost, and as shipped the monitors see it (they are opened for the
+  // control law alone).
   CHECK(cases[4].at("case") == "b_r +30%");
   CHECK(cases[4].at("control_law").at("cost_rise").get<double>() != 0.0);
+  CHECK(cases[4].at("shipped").at("faulted_ticks").get<long long>() > 0);
+  CHECK(cases[4].at("control_law").at("faulted_ticks").get<long long>() < cases[4].at("shipped").at("faulted_ticks").get<long long>());
   // The unseen dead-zone is identified from its own data.
   const json& rc = j.at("retrain").at("cases");
   REQUIRE(rc.size() == 1);

@@ -31,11 +31,12 @@ using S = PaperShape;
 struct Backend {
   static constexpr int n = S::n, m = S::m;
   std::uint32_t clock = 0;
+  std::uint32_t step = 1;  // clock counts per reading: raise it to overrun the tick budget
   float state[n] = {};
   float command[m] = {};
   adp::Telemetry<n, m> last{};
   std::vector<adp::Telemetry<n, m>> log;
-  std::uint32_t now() noexcept { return ++clock; }
+  std::uint32_t now() noexcept { return clock += step; }
   void read_state(float* x) noexcept {
     for (int i = 0; i < n; ++i) x[i] = state[i];
   }
@@ -219,6 +220,58 @@ TEST_CASE("Report-only faults are latched and reported but keep the policy's com
   h.tick(0.15f, 0.2f);
   CHECK(h.c.fault() == FaultCode::ModelResidual);
   CHECK(h.hal.command[0] == kNeutral);
+}
+
+TEST_CASE("Report-only: a residual raised every tick does not keep a held fault from clearing", "[monitors]") {
+  auto p = still_model_params();
+  p.fault_report_only = static_cast<float>(fault_bit(FaultCode::ModelResidual));
+  for (int i = 0; i < S::n; ++i) p.bias_limit[i] = 0.03f;
+  Rig r(p);
+  float x = 0.0f;
+  int k = 0;
+  for (; k < 30; ++k) {  // a steady drift: the filtered residual stays over its limit
+    x += 0.008f;
+    r.tick(x, 0.2f + 0.001f * static_cast<float>(k));
+  }
+  REQUIRE(r.c.fault() == FaultCode::ModelResidual);
+  REQUIRE(r.hal.command[0] != kNeutral);
+  r.tick(std::numeric_limits<float>::quiet_NaN(), 0.2f);  // one bad reading holds the safe state
+  ++k;
+  CHECK(r.c.fault() == FaultCode::NonFiniteState);
+  CHECK(r.hal.command[0] == kNeutral);
+  int neutral = 0;
+  for (int j = 0; j < 200; ++j, ++k) {
+    x += 0.008f;
+    r.tick(x, 0.2f + 0.001f * static_cast<float>(k));
+    neutral += r.hal.command[0] == kNeutral ? 1 : 0;
+    CHECK((r.hal.last.raised & fault_bit(FaultCode::ModelResidual)) != 0u);
+  }
+  // The hold ends after the clear time (5 ticks) plus the tick after the
+  // NaN, whose comparison is off; the residual stays reported throughout.
+  CHECK(neutral <= 6);
+  CHECK(r.c.fault() == FaultCode::ModelResidual);
+}
+
+TEST_CASE("Report-only: a fault that holds is not hidden by a latched report-only one", "[monitors]") {
+  auto p = still_model_params();
+  p.fault_report_only = static_cast<float>(fault_bit(FaultCode::ModelResidual));
+  Rig r(p);
+  r.tick(0.1f, 0.2f);
+  r.tick(0.15f, 0.2f);  // a residual five times the limit: latched, report-only
+  REQUIRE(r.c.fault() == FaultCode::ModelResidual);
+  REQUIRE(r.hal.command[0] != kNeutral);
+  r.hal.step = 1000;  // every tick now overruns its budget of 100 counts
+  for (int k = 0; k < 5; ++k) {
+    r.tick(0.15f + 0.0001f * static_cast<float>(k), 0.2f);
+    INFO("tick " << k);
+    if (k >= 1) {  // the overrun is measured at the end of a tick, raised in the next
+      CHECK((r.hal.last.raised & fault_bit(FaultCode::DeadlineMiss)) != 0u);
+      CHECK(r.hal.command[0] == kNeutral);
+    }
+  }
+  // While held, the fault reported is the one that holds the command.
+  CHECK(r.c.fault() == FaultCode::DeadlineMiss);
+  CHECK(r.hal.last.fault == static_cast<std::uint32_t>(FaultCode::DeadlineMiss));
 }
 
 TEST_CASE("Model residual: a persistent mismatch under the one-step limit adds up in the filtered residual", "[monitors]") {

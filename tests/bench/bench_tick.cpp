@@ -15,7 +15,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
+#include <sstream>
 #include <map>
 #include <string>
 #include <vector>
@@ -23,6 +23,7 @@
 #include "adp/controller.hpp"
 #include "adp/params.hpp"
 #include "perf_params.hpp"
+#include "report_file.hpp"
 
 namespace {
 
@@ -289,11 +290,7 @@ int main(int argc, char** argv) {
   std::printf("policy tick: %.2f ns  baseline %.2f ns  ratio %.2fx  (targets: < 30 ns, >= 2x)\n", pol, pol_base,
               pol_base / pol);
   std::printf("full tick:   %.2f ns\n", full);
-  std::ofstream f(out);
-  if (!f) {
-    std::fprintf(stderr, "adp_bench_tick: cannot write %s\n", out.c_str());
-    return 1;
-  }
+  std::ostringstream f;
   f << "{\n"
     << "  \"shape\": \"PaperShape (action 2-8-1, critic 2-8-1, model 3-12-2, 97 table nodes)\",\n"
     << "  \"network_ns\": " << net << ",\n"
@@ -311,6 +308,10 @@ int main(int argc, char** argv) {
     << "  \"compiler_flags\": \"" << ADP_BENCH_FLAGS << "\",\n"
     << "  \"targets\": {\"policy_tick_ns_below\": 30, \"speedup_at_least\": 2}\n"
     << "}\n";
+  if (!adp::bench::write_report(out, f.str())) {
+    std::fprintf(stderr, "adp_bench_tick: cannot write %s\n", out.c_str());
+    return 1;
+  }
   std::printf("wrote %s\n", out.c_str());
   return 0;
 }

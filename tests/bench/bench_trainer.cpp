@@ -37,7 +37,6 @@
 #include <cstdio>
 #include <cstring>
 #include <ctime>
-#include <fstream>
 #include <string>
 #include <vector>
 
@@ -48,6 +47,7 @@
 
 #include "adp/hdp/hdp.hpp"
 #include "adp/trainer/identify.hpp"
+#include "report_file.hpp"
 
 namespace {
 
@@ -289,8 +289,7 @@ int main(int argc, char** argv) {
        "tests/bench/bench_trainer.cpp)"},
       {"compiler_flags", ADP_BENCH_FLAGS},
   };
-  std::ofstream f(out);
-  if (!(f << report.dump(2) << "\n")) {
+  if (!adp::bench::write_report(out, report.dump(2) + "\n")) {
     std::fprintf(stderr, "adp_bench_trainer: cannot write %s\n", out.c_str());
     return 1;
   }

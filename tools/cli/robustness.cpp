@@ -64,22 +64,27 @@ Config with_dead_zone_scaled(const Config& c, double kb_l, double kb_r, double k
 
 namespace {
 
-// The blob with the model-based monitors (one-step and filtered residual)
-// opened: the control law alone, as if those monitors were not fitted.
+// The blob with the model-residual fault opened (the one-step residual's
+// persistence at its largest, the filtered residual's limit out of reach):
+// the control law alone, as if that monitor were not fitted. The residual
+// limit itself stays, so the stuck-sensor gate that uses it is unchanged.
 std::vector<std::uint8_t> without_model_monitors(const std::vector<std::uint8_t>& blob) {
   blobio::Decoded d = blobio::read(blob);
-  for (blob::Section s : {blob::Section::ResidualLimit, blob::Section::BiasLimit})
-    for (float& v : blobio::at(d.sections, s)) v = 1.0e30f;
+  for (float& v : blobio::at(d.sections, blob::Section::BiasLimit)) v = 1.0e30f;
+  blobio::at(d.sections, blob::Section::MonitorTicks)[kResidualPersist] = 1.0e7f;
   return blobio::write(d.dims, d.sections);
 }
 
 // One drift case for one blob: the cost from x0 over the verify horizon on
 // the drifted plant, its optimum, and a long run for stability.
-json drift_case(const Config& d, const std::vector<std::uint8_t>& blob, const Eigen::VectorXd& x0, int long_steps,
-                double envelope) {
+json drift_case(const Config& d, const std::vector<std::uint8_t>& blob, const Eigen::VectorXd& x0, int long_steps) {
   const json v = verify_stage(d, blob, {x0}, false)["points"][0];
   const SilRun run = sil_stage(d, blob, x0, long_steps);
   const double largest = max_abs(run.states);
+  // Bounded: every state inside its own fault envelope throughout.
+  const bool inside = run.states.allFinite() &&
+                      ((run.states.colwise() - d.fault_min).array() >= 0.0).all() &&
+                      ((run.states.colwise() - d.fault_max).array() <= 0.0).all();
   long long faulted = 0;
   for (unsigned f : run.fault) faulted += f != 0 ? 1 : 0;
   return json{{"policy_cost", v["policy_cost"]},
@@ -87,7 +92,7 @@ json drift_case(const Config& d, const std::vector<std::uint8_t>& blob, const Ei
               {"gap", v["gap"]},
               {"max_abs_state", std::isfinite(largest) ? json(largest) : json(nullptr)},
               {"final_abs_state", std::isfinite(largest) ? json(run.states.col(run.states.cols() - 1).cwiseAbs().maxCoeff()) : json(nullptr)},
-              {"bounded", std::isfinite(largest) && largest <= envelope},
+              {"bounded", inside},
               {"faulted_ticks", faulted}};
 }
 
@@ -95,15 +100,14 @@ json drift_case(const Config& d, const std::vector<std::uint8_t>& blob, const Ei
 
 json drift_study(const Config& c, const std::vector<std::uint8_t>& blob, int long_steps) {
   const std::vector<std::uint8_t> law = without_model_monitors(blob);
-  const double envelope = std::max(c.fault_min.cwiseAbs().maxCoeff(), c.fault_max.cwiseAbs().maxCoeff());
   json cases = json::array();
   double nominal_law = 0.0, nominal_shipped = 0.0;
   double worst_breakpoint_rise = 0.0;
   bool slopes_bounded = true, shipped_bounded = true;
   for (const Case& k : kDriftCases) {
     const Config d = with_dead_zone_scaled(c, k.kb_l, k.kb_r, k.ks_l, k.ks_r);
-    json a = drift_case(d, law, c.x0, long_steps, envelope);
-    json b = drift_case(d, blob, c.x0, long_steps, envelope);
+    json a = drift_case(d, law, c.x0, long_steps);
+    json b = drift_case(d, blob, c.x0, long_steps);
     if (k.kb_l == 1.0 && k.kb_r == 1.0 && k.ks_l == 1.0 && k.ks_r == 1.0) {
       nominal_law = a["policy_cost"].get<double>();
       nominal_shipped = b["policy_cost"].get<double>();
@@ -119,7 +123,8 @@ json drift_study(const Config& c, const std::vector<std::uint8_t>& blob, int lon
   }
   return json{{"x0", std::vector<double>(c.x0.data(), c.x0.data() + c.n)},
               {"long_run_steps", long_steps},
-              {"envelope", envelope},
+              {"envelope_min", std::vector<double>(c.fault_min.data(), c.fault_min.data() + c.n)},
+              {"envelope_max", std::vector<double>(c.fault_max.data(), c.fault_max.data() + c.n)},
               {"cases", cases},
               {"worst_breakpoint_cost_rise", worst_breakpoint_rise},
               {"slope_cases_bounded", slopes_bounded},
@@ -129,7 +134,8 @@ json drift_study(const Config& c, const std::vector<std::uint8_t>& blob, int lon
 json retrain_study(const Config& c, int cases, std::uint64_t seed) {
   Uniform draw(seed);
   json out = json::array();
-  double worst_eta = 1.0, worst_gap = 0.0, worst_mean_gap = 0.0;
+  json worst_eta = nullptr;
+  double worst_gap = 0.0, worst_mean_gap = 0.0;
   for (int r = 0; r < cases; ++r) {
     const double kb_l = draw(0.7, 1.3), kb_r = draw(0.7, 1.3), ks_l = draw(0.7, 1.3), ks_r = draw(0.7, 1.3);
     const Config d = with_dead_zone_scaled(c, kb_l, kb_r, ks_l, ks_r);
@@ -156,8 +162,9 @@ json retrain_study(const Config& c, int cases, std::uint64_t seed) {
              {"critic_error", critic_x0 / p0["optimal_cost"].get<double>() - 1.0},
              {"eta", v.value("eta", json(nullptr))},
              {"mean_gap", v.value("mean_gap", json(nullptr))}};
-    if (row["eta"].is_number()) worst_eta = std::min(worst_eta, row["eta"].get<double>());
-    worst_gap = std::max(worst_gap, p0["gap"].get<double>());
+    if (row["eta"].is_number() && (worst_eta.is_null() || row["eta"].get<double>() < worst_eta.get<double>()))
+      worst_eta = row["eta"];
+    if (p0["gap"].is_number()) worst_gap = std::max(worst_gap, p0["gap"].get<double>());
     if (row["mean_gap"].is_number()) worst_mean_gap = std::max(worst_mean_gap, row["mean_gap"].get<double>());
     out.push_back(row);
   }
@@ -205,9 +212,11 @@ void register_robustness_verb(CLI::App& app) {
     }
     if (a->retrain > 0) {
       const json& r = out["retrain"];
-      fmt::print("robustness: retrained on {} unseen dead-zones: worst eta {:.5f}, worst gap at x0 {:.4f}%, "
+      const std::string eta =
+          r["worst_eta"].is_null() ? std::string("n/a") : fmt::format("{:.5f}", r["worst_eta"].get<double>());
+      fmt::print("robustness: retrained on {} unseen dead-zones: worst eta {}, worst gap at x0 {:.4f}%, "
                  "worst mean gap {:.4f}%\n",
-                 a->retrain, r["worst_eta"].get<double>(), 100.0 * r["worst_gap"].get<double>(),
+                 a->retrain, eta, 100.0 * r["worst_gap"].get<double>(),
                  100.0 * r["worst_mean_gap"].get<double>());
     }
   });

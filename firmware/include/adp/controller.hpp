@@ -84,6 +84,7 @@ class Controller {
     bias_decay_ = 1.0f - 1.0f / params_.monitor_ticks[kBiasWindow];
     report_only_ = static_cast<std::uint32_t>(params_.fault_report_only);
     faults_ = FaultManager{};
+    reported_ = FaultManager{};
     reset_monitors();
     return s;
   }
@@ -194,12 +195,14 @@ class Controller {
     float y[m];
     params_.action.forward(xn, y);
 
-    faults_.update(raised, tick_, static_cast<std::uint32_t>(params_.monitor_ticks[kFaultClear]));
-    // The latched fault holds the safe state unless the blob marks it
-    // report-only ((1 << code) >> 1 is fault_bit(code), 0 for None).
-    const std::uint32_t active_bit = (1u << faults_.active) >> 1u;
-    const bool hold = faults_.holding() & ((active_bit & report_only_) == 0u);
-    const bool ok = armed_ & !hold;
+    // Two latches: faults that hold the safe state, and the report-only ones
+    // the blob names. Each clears on its own quiet ticks, so a report-only
+    // fault raised every tick neither keeps a held fault from clearing nor
+    // hides one raised after it.
+    const auto clear = static_cast<std::uint32_t>(params_.monitor_ticks[kFaultClear]);
+    faults_.update(raised & ~report_only_, tick_, clear);
+    reported_.update(raised & report_only_, tick_, clear);
+    const bool ok = armed_ & !faults_.holding();
 
     float w_sum = 0.0f;
     for (int j = 0; j < m; ++j) {
@@ -237,8 +240,9 @@ class Controller {
     rec.running_cost = running_cost_;
     rec.tick_duration = last_duration_;
     rec.raised = raised;
-    rec.fault = faults_.active;
-    rec.fault_since = faults_.since;
+    const bool held = held_first();
+    rec.fault = FaultManager::pick(held, faults_.active, reported_.active);
+    rec.fault_since = FaultManager::pick(held, faults_.since, reported_.since);
     rec.armed = static_cast<std::uint8_t>(armed_);
     hal_.record(rec);
     ++tick_;
@@ -247,16 +251,25 @@ class Controller {
 
   bool armed() const noexcept { return armed_; }
   blob::Status status() const noexcept { return status_; }
-  FaultCode fault() const noexcept { return static_cast<FaultCode>(faults_.active); }
+  // The latched fault that holds the safe state, else the report-only one.
+  FaultCode fault() const noexcept {
+    return static_cast<FaultCode>(FaultManager::pick(held_first(), faults_.active, reported_.active));
+  }
   const Params<S>& params() const noexcept { return params_; }
 
  private:
+  // The fault reported is the held one while the safe state is held (it
+  // explains the command), else the report-only one.
+  bool held_first() const noexcept { return faults_.holding(); }
+
   void disarm(blob::Status s) noexcept {
     status_ = s;
     armed_ = false;
     report_only_ = 0u;
     for (int j = 0; j < m; ++j) neutral_[j] = 0.0f;
+    bias_decay_ = 0.0f;
     faults_ = FaultManager{};
+    reported_ = FaultManager{};
     faults_.active = static_cast<std::uint32_t>(FaultCode::BadParams);
     reset_monitors();
   }
@@ -287,7 +300,8 @@ class Controller {
   blob::Status status_ = blob::Status::NotLoaded;
   bool armed_ = false;
   float neutral_[m] = {};
-  FaultManager faults_{};
+  FaultManager faults_{};    // faults that hold the safe state
+  FaultManager reported_{};  // report-only faults (FaultReportOnly)
   std::uint32_t tick_ = 0;
   float discount_ = 1.0f;
   float running_cost_ = 0.0f;
