@@ -22,6 +22,7 @@
 #include "adp/params.hpp"
 #include "adp/hal/cortex_m/console.hpp"
 #include "adp/hal/cortex_m/systick_clock.hpp"
+#include "perf_params.hpp"
 
 namespace {
 
@@ -30,6 +31,7 @@ using adp::hal::cortex_m::Console;
 using adp::hal::cortex_m::SysTickClock;
 using Shape = adp::PaperShape;
 using Params = adp::Params<Shape>;
+using adp::perf::Lcg;
 
 Console g_out;
 std::uint32_t g_checks = 0;
@@ -56,77 +58,16 @@ bool check_status(Status got, Status want, const char* what) {
 }
 
 // Deterministic 32-bit LCG (Numerical Recipes constants), fixed seed.
-struct Lcg {
-  std::uint32_t state;
-  std::uint32_t next() { return state = state * 1664525u + 1013904223u; }
-  // Uniform in [-1, 1).
-  float symmetric() { return static_cast<float>(static_cast<std::int32_t>(next())) * (1.0f / 2147483648.0f); }
-};
-
-// A valid parameter set: small random weights, identity scalings, and the
-// paper's linear dead-zone (b = +-0.1, unit slope) as the inverse table.
+// A valid parameter set (tests/target/perf_params.hpp: small random weights,
+// identity scalings, the paper's linear dead-zone as the inverse table) with
+// the state monitors off: the sweeps below jump between random states.
 Params make_params() {
-  Params p{};
-  constexpr int n = Shape::n, m = Shape::m, L = Shape::lut_points;
-  Lcg rng{12345u};
-  for (int i = 0; i < n; ++i) {
-    p.state_offset[i] = 0.0f;
-    p.state_scale[i] = 0.5f;
-    p.envelope_min[i] = -4.0f;
-    p.envelope_max[i] = 4.0f;
-    p.model_out_offset[i] = 0.0f;
-    p.model_out_scale[i] = 1.0f;
-    p.residual_limit[i] = 1.0e3f;  // monitors off: the sweeps below jump between random states
+  Params p = adp::perf::make_params<Shape>(12345u);
+  for (int i = 0; i < Shape::n; ++i) {
+    p.residual_limit[i] = 1.0e3f;
     p.spike_limit[i] = 1.0e3f;
     p.bias_limit[i] = 1.0e3f;
-    for (int k = 0; k < n; ++k) p.q[i * n + k] = i == k ? 1.0f : 0.0f;
   }
-  constexpr float kBand = 0.1f, kOutput = 2.0f, kR = 0.05f;
-  for (int j = 0; j < m; ++j) {
-    p.action_out_offset[j] = 0.0f;
-    p.action_out_scale[j] = kOutput;
-    // Narrower than the table's command range (+-2.1), so clamping happens.
-    p.command_min[j] = -1.5f;
-    p.command_max[j] = 1.5f;
-    p.command_neutral[j] = 0.0f;
-    p.r[j * m + j] = kR;
-    auto& t = p.table[j];
-    t.u_min = -kOutput;
-    t.u_max = kOutput;
-    for (int i = 0; i < L; ++i) {
-      const float u = kOutput * static_cast<float>(i) / static_cast<float>(L - 1);
-      t.v_pos[i] = kBand + u;
-      t.v_neg[i] = -kBand - u;
-      // W(u) = 2 R int_0^u Phi^-1(s) ds = 2 R (b |u| + u^2 / 2), both sides.
-      t.w_pos[i] = 2.0f * kR * (kBand * u + 0.5f * u * u);
-      t.w_neg[i] = t.w_pos[i];
-    }
-  }
-  p.gamma = 0.35f;
-  for (auto& w : p.action.layer.w) w = 2.0f * rng.symmetric();
-  for (auto& b : p.action.layer.b) b = 0.5f * rng.symmetric();
-  for (auto& w : p.action.rest.layer.w) w = 2.0f * rng.symmetric();
-  for (auto& b : p.action.rest.layer.b) b = 0.1f * rng.symmetric();
-  for (auto& w : p.critic.layer.w) w = 0.5f * rng.symmetric();
-  for (auto& b : p.critic.layer.b) b = 0.1f * rng.symmetric();
-  for (auto& w : p.critic.rest.layer.w) w = 0.5f * rng.symmetric();
-  for (auto& b : p.critic.rest.layer.b) b = 0.1f * rng.symmetric();
-  p.critic_out_scale = 10.0f;
-  p.critic_out_offset = 0.2f;
-  for (int i = 0; i < n + m; ++i) {
-    p.model_in_offset[i] = 0.0f;
-    p.model_in_scale[i] = 0.5f;
-  }
-  for (auto& w : p.model.layer.w) w = 0.5f * rng.symmetric();
-  for (auto& b : p.model.layer.b) b = 0.1f * rng.symmetric();
-  for (auto& w : p.model.rest.layer.w) w = 0.1f * rng.symmetric();
-  for (auto& b : p.model.rest.layer.b) b = 0.01f * rng.symmetric();
-  p.monitor_ticks[adp::kResidualPersist] = 3.0f;
-  p.monitor_ticks[adp::kFaultClear] = 5.0f;
-  p.monitor_ticks[adp::kStuckWindow] = 10.0f;
-  p.monitor_ticks[adp::kTickBudget] = 1.0e7f;
-  p.monitor_ticks[adp::kBiasWindow] = 8.0f;
-  p.fault_report_only = 0.0f;
   return p;
 }
 

@@ -256,35 +256,32 @@ void DeadZoneModel::check_monotone(int grid, int channel) const {
   side(b_l_, v_min_, "negative");
 }
 
-double InverseTableData::command(double u) const {
+InverseTableData::Cell InverseTableData::cell(double u) const {
   const int L = points();
   if (L < 2) throw std::logic_error("inverse table is empty");
   u = std::isnan(u) ? u_min : std::clamp(u, u_min, u_max);
-  if (u == 0) return 0;
   const bool pos = u > 0;
   const double step = pos ? u_max / (L - 1) : -u_min / (L - 1);
-  double a = std::min((pos ? u : -u) / step, static_cast<double>(L - 1));
+  const double a = std::min((pos ? u : -u) / step, static_cast<double>(L - 1));
   const int i = std::min(static_cast<int>(a), L - 2);
-  const double t = a - i;
-  const Eigen::VectorXd& vt = pos ? v_pos : v_neg;
-  return vt(i) + t * (vt(i + 1) - vt(i));
+  return Cell{u == 0, pos, i, a - i, step};
+}
+
+double InverseTableData::command(double u) const {
+  const Cell c = cell(u);
+  if (c.zero) return 0;
+  const Eigen::VectorXd& vt = c.pos ? v_pos : v_neg;
+  return vt(c.i) + c.t * (vt(c.i + 1) - vt(c.i));
 }
 
 double InverseTableData::utility(double u) const {
-  const int L = points();
-  if (L < 2) throw std::logic_error("inverse table is empty");
-  u = std::isnan(u) ? u_min : std::clamp(u, u_min, u_max);
-  if (u == 0) return 0;
-  const bool pos = u > 0;
-  const double step = pos ? u_max / (L - 1) : -u_min / (L - 1);
-  double a = std::min((pos ? u : -u) / step, static_cast<double>(L - 1));
-  const int i = std::min(static_cast<int>(a), L - 2);
-  const double t = a - i;
-  const Eigen::VectorXd& vt = pos ? v_pos : v_neg;
-  const Eigen::VectorXd& wt = pos ? w_pos : w_neg;
-  const double v0 = vt(i), dv = vt(i + 1) - vt(i);
-  const double sign = pos ? 1.0 : -1.0;
-  return wt(i) + sign * 2.0 * r_diag * step * (t * v0 + 0.5 * t * t * dv);
+  const Cell c = cell(u);
+  if (c.zero) return 0;
+  const Eigen::VectorXd& vt = c.pos ? v_pos : v_neg;
+  const Eigen::VectorXd& wt = c.pos ? w_pos : w_neg;
+  const double v0 = vt(c.i), dv = vt(c.i + 1) - vt(c.i);
+  const double sign = c.pos ? 1.0 : -1.0;
+  return wt(c.i) + sign * 2.0 * r_diag * c.step * (c.t * v0 + 0.5 * c.t * c.t * dv);
 }
 
 InverseTableData build_inverse_table(const DeadZoneModel& dz, double r_diag, int points, int n_star) {

@@ -110,6 +110,16 @@ struct InverseTableData {
   // interpolation of v; W by the exact in-cell integral of that line.
   double command(double u) const;
   double utility(double u) const;
+
+ private:
+  // Where u falls: its side, cell i and fraction t in the cell, the side's
+  // node spacing; zero when u (clamped) is 0.
+  struct Cell {
+    bool zero, pos;
+    int i;
+    double t, step;
+  };
+  Cell cell(double u) const;
 };
 
 // Throws std::invalid_argument if points < 2, n_star < 1 or r_diag <= 0.
