@@ -222,6 +222,13 @@ TEST_CASE("monotone_on: the pendulum's dead-zone is monotone on [-4, 4.5], not o
   CHECK_FALSE(d.monotone_on(1.0, 1.0));   // empty range
   CHECK_FALSE(d.monotone_on(2.0, -2.0));  // reversed
   CHECK_FALSE(d.monotone_on(-4.0, INFINITY));
+  // Ranges far wider than 0.01 x INT_MAX (found by fuzz_config: the cell
+  // count overflowed an int): a linear dead-zone is still proved monotone,
+  // the nonlinear one still refused, both with at most 10^5 starting cells.
+  CHECK(DeadZone::paper_linear().monotone_on(-2e74, 2.1));
+  CHECK(DeadZone::paper_linear().monotone_on(-1e9, 1e9));
+  CHECK_FALSE(d.monotone_on(-2e74, 2.1));
+  CHECK_FALSE(d.monotone_on(-1e9, 1e9));
 }
 
 TEST_CASE("monotone_on finds a narrow dip that sparse sampling would miss") {

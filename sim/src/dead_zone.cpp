@@ -104,7 +104,12 @@ bool side_increasing(const DeadZone& d, bool right, double lo, double hi) {
   const double k = std::hypot(a, c);
   const double reach = std::max(std::fabs(lo - b), std::fabs(hi - b));
   const double lip = k * (reach + 2.0);
-  const int cells = std::max(1, static_cast<int>(std::ceil((hi - lo) / 0.01)));
+  // Cells of 0.01 to start with, at most 10^5 of them (a wider range starts
+  // coarser and is refined where the bound needs it; an absurd one, say
+  // 1e74 wide, fails the proof instead of overflowing the count).
+  constexpr double kMaxCells = 1e5;
+  const double want = std::ceil((hi - lo) / 0.01);
+  const int cells = want < kMaxCells ? std::max(1, static_cast<int>(want)) : static_cast<int>(kMaxCells);
   const double h = (hi - lo) / cells;
   // Explicit stack of cells to refine; a cell is proved when the lower bound
   // (p0 + p1)/2 - lip * width / 2 of the slope on it is positive.
