@@ -233,6 +233,24 @@ def demangle(filt, names):
     return dict(zip(names, out.splitlines()))
 
 
+def register_list(operands):
+    """The text between the braces of a push/vpush operand: "{r4, r5, lr}" -> "r4, r5, lr"."""
+    return operands[operands.index("{") + 1:operands.index("}")]
+
+
+def register_count(operands):
+    """Registers named in a push/vpush list, ranges such as d8-d11 counted in full."""
+    count = 0
+    for r in register_list(operands).split(","):
+        r = r.strip()
+        if "-" in r:
+            lo, hi = (int(x.strip()[1:]) for x in r.split("-"))
+            count += hi - lo + 1
+        elif r:
+            count += 1
+    return count
+
+
 def library_frames(objdump, image):
     """Stack depths of C library routines in the image, which have no .su
     file: each function's frame from its prologues (push, vpush, sub sp),
@@ -261,28 +279,10 @@ def library_frames(objdump, image):
             continue
         op, operands = ins[2].strip(), ins[3].strip() if len(ins) > 3 else ""
         if op in ("push", "push.w", "stmdb") and "{" in operands:
-            regs = operands[operands.index("{") + 1:operands.index("}")]
-            count = 0
-            for r in regs.split(","):
-                r = r.strip()
-                if "-" in r:
-                    lo, hi = (int(x.strip()[1:]) for x in r.split("-"))
-                    count += hi - lo + 1
-                elif r:
-                    count += 1
-            size += 4 * count
+            size += 4 * register_count(operands)
         elif op == "vpush" and "{" in operands:
-            regs = operands[operands.index("{") + 1:operands.index("}")]
-            width = 8 if regs.strip().startswith("d") else 4
-            count = 0
-            for r in regs.split(","):
-                r = r.strip()
-                if "-" in r:
-                    lo, hi = (int(x.strip()[1:]) for x in r.split("-"))
-                    count += hi - lo + 1
-                elif r:
-                    count += 1
-            size += width * count
+            width = 8 if register_list(operands).strip().startswith("d") else 4
+            size += width * register_count(operands)
         elif op.startswith("sub") and operands.startswith("sp, ") and "#" in operands:
             size += int(operands.split("#")[1].split()[0], 0)
         elif op in ("bl", "blx", "b", "b.n", "b.w"):

@@ -240,9 +240,10 @@ class Controller {
     rec.running_cost = running_cost_;
     rec.tick_duration = last_duration_;
     rec.raised = raised;
-    const bool held = held_first();
-    rec.fault = FaultManager::pick(held, faults_.active, reported_.active);
-    rec.fault_since = FaultManager::pick(held, faults_.since, reported_.since);
+    // Reported: the held fault while the safe state is held (it explains the
+    // command), else the report-only one.
+    rec.fault = FaultManager::pick(faults_.holding(), faults_.active, reported_.active);
+    rec.fault_since = FaultManager::pick(faults_.holding(), faults_.since, reported_.since);
     rec.armed = static_cast<std::uint8_t>(armed_);
     hal_.record(rec);
     ++tick_;
@@ -253,15 +254,11 @@ class Controller {
   blob::Status status() const noexcept { return status_; }
   // The latched fault that holds the safe state, else the report-only one.
   FaultCode fault() const noexcept {
-    return static_cast<FaultCode>(FaultManager::pick(held_first(), faults_.active, reported_.active));
+    return static_cast<FaultCode>(FaultManager::pick(faults_.holding(), faults_.active, reported_.active));
   }
   const Params<S>& params() const noexcept { return params_; }
 
  private:
-  // The fault reported is the held one while the safe state is held (it
-  // explains the command), else the report-only one.
-  bool held_first() const noexcept { return faults_.holding(); }
-
   void disarm(blob::Status s) noexcept {
     status_ = s;
     armed_ = false;
