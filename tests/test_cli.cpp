@@ -24,6 +24,8 @@
 #include <string>
 #include <vector>
 
+#include "support/files.hpp"
+
 namespace fs = std::filesystem;
 using Catch::Matchers::Contains;
 using Catch::Matchers::StartsWith;
@@ -31,26 +33,13 @@ using nlohmann::json;
 
 namespace {
 
-std::string env(const char* name) {
-  const char* v = std::getenv(name);
-  if (v == nullptr || *v == '\0') throw std::runtime_error(std::string(name) + " is not set (run the test with ctest)");
-  return v;
-}
+using test_support::env;
+using test_support::quote;
+using test_support::read_text;
+using test_support::write_text;
 
 fs::path source_dir() { return env("ADP_SOURCE_DIR"); }
 fs::path adp_binary() { return fs::path(env("ADP_BUILD_DIR")) / "tools" / "adp"; }
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot read " + p.string());
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
-
-void write_text(const fs::path& p, const std::string& s) {
-  std::ofstream out(p, std::ios::binary | std::ios::trunc);
-  out << s;
-  if (!out) throw std::runtime_error("cannot write " + p.string());
-}
 
 // A fresh folder under the system temp directory, removed afterwards. The
 // program's captured stdout and stderr go to a sibling folder, so `dir`
@@ -85,12 +74,6 @@ class TempDir {
  private:
   fs::path root_;
 };
-
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
 
 struct Run {
   int code = -1;

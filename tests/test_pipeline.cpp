@@ -25,6 +25,7 @@
 #include "adp/blob_reader.hpp"
 #include "adp/params.hpp"
 #include "config.hpp"
+#include "support/files.hpp"
 #include "pipeline.hpp"
 
 namespace fs = std::filesystem;
@@ -32,25 +33,11 @@ using nlohmann::json;
 
 namespace {
 
-std::string env(const char* name) {
-  const char* v = std::getenv(name);
-  if (v == nullptr || *v == '\0') throw std::runtime_error(std::string(name) + " is not set (run the test with ctest)");
-  return v;
-}
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot read " + p.string());
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
+using test_support::env;
+using test_support::quote;
+using test_support::read_text;
 
 json read_json(const fs::path& p) { return json::parse(read_text(p)); }
-
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
 
 // The figure names plot.py promises (its FIGURES tuple): the one list.
 std::vector<std::string> promised_figures(const fs::path& plot_py) {
