@@ -183,3 +183,50 @@ TEST_CASE("act::Identity and act::Tanh apply what they name") {
   static_assert(noexcept(adp::act::Tanh::apply(0.0f)), "policies are noexcept");
   static_assert(noexcept(adp::act::Logistic::apply(0.0f)), "policies are noexcept");
 }
+
+TEST_CASE("detail::clamp_nan_low and clamp_nan_through: NaN, bounds, infinities") {
+  using adp::detail::clamp_nan_low;
+  using adp::detail::clamp_nan_through;
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  CHECK(clamp_nan_low(at_run_time(nan), -2.0f, 3.0f) == -2.0f);
+  CHECK(clamp_nan_low(at_run_time(-inf), -2.0f, 3.0f) == -2.0f);
+  CHECK(clamp_nan_low(at_run_time(inf), -2.0f, 3.0f) == 3.0f);
+  CHECK(clamp_nan_low(at_run_time(0.25f), -2.0f, 3.0f) == 0.25f);
+  CHECK(clamp_nan_low(at_run_time(-2.5f), -2.0f, 3.0f) == -2.0f);
+  CHECK(clamp_nan_low(at_run_time(3.5f), -2.0f, 3.0f) == 3.0f);
+  // At a bound the bound itself comes back: only the sign of a zero shows it.
+  CHECK(bits(clamp_nan_low(at_run_time(-0.0f), 0.0f, 1.0f)) == bits(0.0f));
+  CHECK(bits(clamp_nan_low(at_run_time(0.0f), -1.0f, -0.0f)) == bits(-0.0f));
+  CHECK(std::isnan(clamp_nan_through(at_run_time(nan), -1.0f, 1.0f)));
+  CHECK(clamp_nan_through(at_run_time(-inf), -1.0f, 1.0f) == -1.0f);
+  CHECK(clamp_nan_through(at_run_time(inf), -1.0f, 1.0f) == 1.0f);
+  CHECK(clamp_nan_through(at_run_time(0.5f), -1.0f, 1.0f) == 0.5f);
+}
+
+#ifdef ADP_SIMD
+// The networks evaluate layers of a multiple of four units four lanes at a
+// time (mlp.hpp): each lane must be the scalar function, bit for bit.
+TEST_CASE("fast_tanh on four lanes (ADP_SIMD) is the scalar fast_tanh bit for bit") {
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  const float special[] = {0.0f, -0.0f, 1e-40f, -1e-40f, 1e-30f, 8.999f, 9.0f, 16.0f, -16.0f, 17.0f, 1e30f, inf, -inf};
+  long mismatches = 0, points = 0;
+  auto check4 = [&](float a, float b, float c, float d) {
+    const adp::f32x4 y = adp::fast_tanh(adp::f32x4{at_run_time(a), at_run_time(b), at_run_time(c), at_run_time(d)});
+    const float x[4] = {a, b, c, d};
+    for (int k = 0; k < 4; ++k) mismatches += bits(y[k]) != bits(tanh_rt(x[k]));
+    points += 4;
+  };
+  for (int i = 0; i + 3 < kGridPoints; i += 4)
+    check4(grid_point(-20.0, 20.0, i), grid_point(-20.0, 20.0, i + 1), grid_point(-20.0, 20.0, i + 2),
+           grid_point(-20.0, 20.0, i + 3));
+  for (float s : special) check4(s, -s, 0.5f * s, s);
+  const adp::f32x4 yn = adp::fast_tanh(adp::f32x4{nan, 1.0f, -nan, -1.0f});
+  CHECK(std::isnan(yn[0]));
+  CHECK(std::isnan(yn[2]));
+  CHECK(bits(yn[1]) == bits(tanh_rt(1.0f)));
+  CHECK(bits(adp::act::Logistic::apply(adp::f32x4{0.0f, 1.0f, -3.0f, 40.0f})[2]) ==
+        bits(adp::act::Logistic::apply(at_run_time(-3.0f))));
+  INFO(mismatches << " of " << points << " lanes differ from the scalar result");
+  CHECK(mismatches == 0);
+}
+#endif

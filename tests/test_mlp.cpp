@@ -6,6 +6,7 @@
 #include <Eigen/Dense>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <random>
 #include <type_traits>
 #include <utility>
@@ -188,4 +189,58 @@ TEST_CASE("Network forward is finite and bounded for extreme inputs", "[mlp]") {
       CHECK(y[0] >= 0.0f);
       CHECK(y[0] <= 1.0f);
     }
+}
+
+// With ADP_SIMD, layers of a multiple of four units run four units at a
+// time (mlp.hpp). They must equal the scalar loop (b + w x_0 + w x_1 ...,
+// then the activation) bit for bit, so host results do not depend on it.
+template <class D>
+void scalar_forward(const D& d, const float* x, float* y) {
+  for (int o = 0; o < D::out; ++o) {
+    float s = d.b[o];
+    for (int i = 0; i < D::in; ++i) s += d.w[o * D::in + i] * x[i];
+    y[o] = D::activation::apply(s);
+  }
+}
+
+template <class D>
+long differences_from_scalar(std::uint32_t seed, long& outputs) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> xdist(-3.0f, 3.0f);
+  long mismatches = 0;
+  for (int draw = 0; draw < 50; ++draw) {
+    D d{};
+    std::vector<RefLayer> unused;
+    fill_layer(d, rng, unused);
+    for (int k = 0; k < 200; ++k) {
+      float x[D::in], y[D::out], ys[D::out];
+      for (auto& v : x) v = xdist(rng);
+      d.forward(x, y);
+      scalar_forward(d, x, ys);
+      for (int o = 0; o < D::out; ++o) {
+        std::uint32_t a, b;
+        std::memcpy(&a, &y[o], sizeof a);
+        std::memcpy(&b, &ys[o], sizeof b);
+        mismatches += a != b;
+        ++outputs;
+      }
+    }
+  }
+  return mismatches;
+}
+
+TEST_CASE("Dense: every layer shape gives the scalar loop's result bit for bit", "[mlp]") {
+  long outputs = 0, mismatches = 0;
+  // Four units at a time with ADP_SIMD: 2-8, 3-12, 4-32, 8-4.
+  mismatches += differences_from_scalar<Dense<2, 8, act::Tanh>>(31u, outputs);
+  mismatches += differences_from_scalar<Dense<3, 12, act::Tanh>>(32u, outputs);
+  mismatches += differences_from_scalar<Dense<4, 32, act::Logistic>>(33u, outputs);
+  mismatches += differences_from_scalar<Dense<8, 4, act::Identity>>(34u, outputs);
+  // Scalar everywhere: 8-1, 12-2, 3-10.
+  mismatches += differences_from_scalar<Dense<8, 1, act::Tanh>>(35u, outputs);
+  mismatches += differences_from_scalar<Dense<12, 2, act::Identity>>(36u, outputs);
+  mismatches += differences_from_scalar<Dense<3, 10, act::Logistic>>(37u, outputs);
+  INFO(mismatches << " of " << outputs << " outputs differ");
+  CHECK(outputs == 50 * 200 * (8 + 12 + 32 + 4 + 1 + 2 + 10));
+  CHECK(mismatches == 0);
 }

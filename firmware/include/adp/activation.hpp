@@ -19,6 +19,11 @@
 // 0: absolute, not relative, accuracy there); elsewhere exact clamps (a NaN
 // goes through, signed zeros and tiny arguments keep their relative
 // accuracy). The function is exactly odd and |y| <= 1; tanh(+-Inf) = +-1.
+// On x86 the scalar clamps stay ternaries, which GCC compiles to branches
+// that skip the saturated case: the argument rarely saturates, so they are
+// predicted and cost less than MINSS/MAXSS on the dependent chain (measured:
+// 29 against 32 ns per policy tick). The four-lane form (ADP_SIMD) uses
+// MINPS/MAXPS, which compute exactly the same selects.
 //
 // Coefficients: tools/fit_tanh.py (defaults: degrees (4, 4), fit range 9).
 // Lawson-weighted linearised least squares (Sanathanan-Koerner) towards the
@@ -43,6 +48,14 @@
 
 #include <cstdint>
 #include <cstring>
+
+// Four lanes of float on hosts with 128-bit SIMD (SSE2, NEON); see f32x4.
+#if defined(__GNUC__) && (defined(__SSE2__) || defined(__ARM_NEON)) && !defined(ADP_NO_SIMD)
+#define ADP_SIMD 1
+#endif
+#ifdef __SSE2__
+#include <xmmintrin.h>
+#endif
 
 namespace adp {
 
@@ -126,25 +139,30 @@ inline float clamp_nan_through(float x, float lo, float hi) noexcept {
 #endif
 }
 
-// x >= lo ? (x <= hi ? x : hi) : lo; a NaN becomes lo. (LT is "less than or
-// unordered".)
+// x > lo ? (x < hi ? x : hi) : lo; a NaN becomes lo. (LE is "less than,
+// equal or unordered".) At a bound the bound itself is returned, so this
+// differs from x >= lo ? (x <= hi ? x : hi) : lo only in the sign of a zero
+// that equals a bound; it is the form SSE computes in two instructions
+// (MAXSS(a, b) is a > b ? a : b, MINSS(a, b) a < b ? a : b).
 inline float clamp_nan_low(float x, float lo, float hi) noexcept {
 #ifdef ADP_ARM_FP_ASM
   asm("vcmp.f32 %0, %1\n\t"
       "vmrs APSR_nzcv, fpscr\n\t"
-      "it lt\n\t"
-      "vmovlt.f32 %0, %1\n\t"
+      "it le\n\t"
+      "vmovle.f32 %0, %1\n\t"
       "vcmp.f32 %0, %2\n\t"
       "vmrs APSR_nzcv, fpscr\n\t"
-      "it gt\n\t"
-      "vmovgt.f32 %0, %2"
+      "it ge\n\t"
+      "vmovge.f32 %0, %2"
       : "+t"(x)
       : "t"(lo), "t"(hi)
       : "cc", "vfpcc");
   return x;
+#elif defined(__SSE2__)
+  return _mm_cvtss_f32(_mm_min_ss(_mm_max_ss(_mm_set_ss(x), _mm_set_ss(lo)), _mm_set_ss(hi)));
 #else
-  x = x >= lo ? x : lo;
-  return x <= hi ? x : hi;
+  x = x > lo ? x : lo;
+  return x < hi ? x : hi;
 #endif
 }
 
@@ -178,33 +196,84 @@ inline float clamp_unit(float y) noexcept {
 
 }  // namespace detail
 
-inline float fast_tanh(float x) noexcept {
-  namespace k = tanh_fit;
-  const float xc = detail::clamp_tanh_argument(x);
+namespace detail {
 
+// The rational part of fast_tanh on a clamped argument, for a float or (on
+// hosts with SIMD, ADP_SIMD) four lanes at once: the same operations in the
+// same order, so a lane gives the scalar result bit for bit.
+template <class T>
+inline T tanh_quotient(T xc) noexcept {
+  namespace k = tanh_fit;
   // P and Q split into even and odd halves in t (Estrin): every
   // multiply-add accumulates into a variable, so a constant is copied at
   // most once per polynomial.
-  const float t = xc * xc;
-  const float t2 = t * t;
-  const float p = (k::p0 + k::p1 * t) + t2 * ((k::p2 + t2) + k::p3 * t);
-  const float q = (k::q0 + k::q1 * t) + t2 * ((k::q2 + k::q3 * t) + k::q4 * t2);
-  return detail::clamp_unit((xc * p) / q);
+  const T t = xc * xc;
+  const T t2 = t * t;
+  const T p = (k::p0 + k::p1 * t) + t2 * ((k::p2 + t2) + k::p3 * t);
+  const T q = (k::q0 + k::q1 * t) + t2 * ((k::q2 + k::q3 * t) + k::q4 * t2);
+  return (xc * p) / q;
 }
+
+}  // namespace detail
+
+inline float fast_tanh(float x) noexcept {
+  return detail::clamp_unit(detail::tanh_quotient(detail::clamp_tanh_argument(x)));
+}
+
+// Four lanes of float on hosts with 128-bit SIMD (SSE2, NEON), as GCC and
+// Clang vector extensions: the networks' layers of a multiple of four units
+// evaluate their activations four at a time (mlp.hpp). Not on the Cortex-M
+// targets, which have no float SIMD. Define ADP_NO_SIMD to turn it off.
+#ifdef ADP_SIMD
+using f32x4 = float __attribute__((vector_size(16)));
+
+namespace detail {
+inline f32x4 broadcast(float v) noexcept { return f32x4{v, v, v, v}; }
+
+// The host clamps of fast_tanh lane by lane: a NaN goes through. On SSE
+// MINPS and MAXPS are exactly these selects (they return the second operand
+// when a compare is unordered).
+inline f32x4 clamp_nan_through(f32x4 x, float lo, float hi) noexcept {
+  const f32x4 l = broadcast(lo), h = broadcast(hi);
+#ifdef __SSE2__
+  return _mm_max_ps(l, _mm_min_ps(h, x));
+#else
+  x = x > h ? h : x;
+  return x < l ? l : x;
+#endif
+}
+}  // namespace detail
+
+inline f32x4 fast_tanh(f32x4 x) noexcept {
+  using detail::clamp_nan_through;
+  return clamp_nan_through(detail::tanh_quotient(clamp_nan_through(x, -tanh_fit::clamp, tanh_fit::clamp)), -1.0f,
+                           1.0f);
+}
+#endif
 
 namespace act {
 
+// Each policy's apply() takes a float or, with ADP_SIMD, an f32x4.
 struct Identity {
-  static float apply(float x) noexcept { return x; }
+  template <class T>
+  static T apply(T x) noexcept {
+    return x;
+  }
 };
 
 struct Tanh {
-  static float apply(float x) noexcept { return fast_tanh(x); }
+  template <class T>
+  static T apply(T x) noexcept {
+    return fast_tanh(x);
+  }
 };
 
 // logistic(x) = 1 / (1 + exp(-x)) = (1 + tanh(x / 2)) / 2
 struct Logistic {
-  static float apply(float x) noexcept { return 0.5f + 0.5f * fast_tanh(0.5f * x); }
+  template <class T>
+  static T apply(T x) noexcept {
+    return 0.5f + 0.5f * fast_tanh(0.5f * x);
+  }
 };
 
 }  // namespace act
