@@ -31,6 +31,12 @@ using Shape = adp::PaperShape;
 using Params = adp::Params<Shape>;
 constexpr int n = Shape::n, m = Shape::m;
 constexpr std::uint32_t kSeed = 20240607u;
+// The firmware networks' host SIMD path (activation.hpp, mlp.hpp).
+#ifdef ADP_SIMD
+constexpr const char* kSimd = "ADP_SIMD: layers of four units four lanes at a time";
+#else
+constexpr const char* kSimd = "none: scalar loops";
+#endif
 
 struct Backend {
   float x[n] = {};
@@ -187,14 +193,17 @@ void firmware_policy(const Params& p, bool armed, Backend& hal) noexcept {
   hal.write_command(v);
 }
 
+// The states' address and index mask are locals, so the ClobberMemory
+// below does not make every iteration reload them from the vector.
 template <class F>
 void cycle_states(benchmark::State& st, Backend& hal, F&& f) {
-  const auto& s = states();
+  const float* s = states().data();
+  const std::size_t mask = states().size() - 1;
   std::size_t k = 0;
   for (auto _ : st) {
     hal.x[0] = s[k];
     hal.x[1] = s[k + 1];
-    k = (k + n) & (s.size() - 1);
+    k = (k + n) & mask;
     f();
     benchmark::DoNotOptimize(hal.v[0]);
     benchmark::ClobberMemory();
@@ -306,6 +315,7 @@ int main(int argc, char** argv) {
     << ", \"policy_tick_baseline\": " << wall("BM_policy_tick_baseline") << ", \"full_tick\": "
     << wall("BM_full_tick_firmware") << "},\n"
     << "  \"compiler_flags\": \"" << ADP_BENCH_FLAGS << "\",\n"
+    << "  \"simd\": \"" << kSimd << "\",\n"
     << "  \"targets\": {\"policy_tick_ns_below\": 30, \"speedup_at_least\": 2}\n"
     << "}\n";
   if (!adp::bench::write_report(out, f.str())) {
