@@ -1,8 +1,10 @@
-// Compiles the controller templates for the paper's shapes under the
+// Compiles the controller templates for the paper's shapes (float and
+// fixed-point network backends) under the
 // firmware's strict flags (no exceptions, RTTI or double promotion), so a
 // violation anywhere on the tick path fails the firmware build itself, on the
 // host and on every target.
 #include "adp/controller.hpp"
+#include "adp/fixed_networks.hpp"
 
 namespace adp {
 namespace detail {
@@ -14,4 +16,5 @@ struct NullBackend {
 };
 }  // namespace detail
 template class Controller<PaperShape, detail::NullBackend>;
+template class Controller<PaperShape, detail::NullBackend, FixedNetworks>;
 }  // namespace adp

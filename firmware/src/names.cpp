@@ -19,6 +19,7 @@ const char* status_name(Status s) noexcept {
     case Status::BadRange: return "inconsistent limits, envelope or scaling";
     case Status::NotMonotone: return "dead-zone inverse table not monotone";
     case Status::NotLoaded: return "no parameters loaded";
+    case Status::NotQuantisable: return "networks not representable in fixed point";
   }
   return "unknown";
 }

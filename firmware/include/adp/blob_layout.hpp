@@ -153,6 +153,7 @@ enum class Status : std::uint8_t {
   BadRange = 9,       // limits, envelope or scales inconsistent
   NotMonotone = 10,   // inverse table is not monotone / dead band malformed
   NotLoaded = 11,     // no blob given yet
+  NotQuantisable = 12,  // a network does not fit the fixed-point backend's format (fixed_mlp.hpp)
 };
 
 const char* status_name(Status s) noexcept;

@@ -58,7 +58,21 @@
 
 namespace adp {
 
-template <class S, class Hal>
+// The network backend: how the tick evaluates the action and model networks.
+// FloatNetworks (the default) calls the blob's float networks in params_;
+// FixedNetworks (fixed_networks.hpp) runs quantised integer copies made at
+// init. A backend's For<S> has load(params) (a blob::Status, Ok to arm),
+// action(params, x, y) and model(params, z, dx).
+struct FloatNetworks {
+  template <class S>
+  struct For {
+    static constexpr blob::Status load(const Params<S>&) noexcept { return blob::Status::Ok; }
+    static void action(const Params<S>& p, const float* x, float* y) noexcept { p.action.forward(x, y); }
+    static void model(const Params<S>& p, const float* z, float* y) noexcept { p.model.forward(z, y); }
+  };
+};
+
+template <class S, class Hal, class Nets = FloatNetworks>
 class Controller {
  public:
   static constexpr int n = S::n;
@@ -68,13 +82,16 @@ class Controller {
 
   explicit Controller(Hal& hal) noexcept : hal_(hal), params_{} { disarm(blob::Status::NotLoaded); }
 
-  // Validates and loads the blob. On any failure the controller stays
-  // disarmed with the BadParams fault latched and commands neutral (0).
+  // Validates and loads the blob (and, for a fixed-point backend, quantises
+  // its networks). On any failure the controller stays disarmed with the
+  // BadParams fault latched and commands neutral (0).
   blob::Status init(const std::uint8_t* data, std::size_t size) noexcept {
     params_ = Params<S>{};
-    const blob::Status s = blob::load(data, size, params_);
+    blob::Status s = blob::load(data, size, params_);
+    if (s == blob::Status::Ok) s = nets_.load(params_);
     if (s != blob::Status::Ok) {
       params_ = Params<S>{};
+      nets_ = typename Nets::template For<S>{};
       disarm(s);
       return s;
     }
@@ -141,7 +158,7 @@ class Controller {
     for (int j = 0; j < m; ++j)
       z[n + j] = (prev_u_[j] - params_.model_in_offset[n + j]) * params_.model_in_scale[n + j];
     float dx[n];
-    params_.model.forward(z, dx);
+    nets_.model(params_, z, dx);
     float ratio = 0.0f;  // largest |r_i| / limit_i
     bool biased = false;
     bool moving[n];
@@ -193,7 +210,7 @@ class Controller {
     float xn[n];
     for (int i = 0; i < n; ++i) xn[i] = (xs[i] - params_.state_offset[i]) * params_.state_scale[i];
     float y[m];
-    params_.action.forward(xn, y);
+    nets_.action(params_, xn, y);
 
     // Two latches: faults that hold the safe state, and the report-only ones
     // the blob names. Each clears on its own quiet ticks, so a report-only
@@ -257,6 +274,8 @@ class Controller {
     return static_cast<FaultCode>(FaultManager::pick(faults_.holding(), faults_.active, reported_.active));
   }
   const Params<S>& params() const noexcept { return params_; }
+  // The network backend's state (FixedNetworks: the quantised networks).
+  const typename Nets::template For<S>& networks() const noexcept { return nets_; }
 
  private:
   void disarm(blob::Status s) noexcept {
@@ -316,6 +335,9 @@ class Controller {
   float bias_[n] = {};           // per state: the residual filtered over the bias window
   float bias_decay_ = 0.0f;      // 1 - 1 / bias window
   std::uint32_t report_only_ = 0u;  // fault_bit() mask of faults that do not hold the safe state
+  // The network backend's state (none for FloatNetworks: no bytes, last so
+  // no other member moves).
+  [[no_unique_address]] typename Nets::template For<S> nets_{};
 };
 
 }  // namespace adp

@@ -191,7 +191,8 @@ class HostBackend {
 // std::runtime_error if the controller refuses the blob (with the firmware's
 // reason) or W_true cannot be evaluated for an output (e.g. one an injector
 // pushed outside the monotone range).
-template <class S, class Faults>
+// Nets: the controller's network backend (FloatNetworks, FixedNetworks).
+template <class S, class Nets = FloatNetworks, class Faults>
 SilResult<S::n, S::m> run_sil(const SilSetup& setup, Faults& faults) {
   constexpr int n = S::n, m = S::m;
   validate(setup, n, m);
@@ -199,7 +200,7 @@ SilResult<S::n, S::m> run_sil(const SilSetup& setup, Faults& faults) {
   Backend world(*setup.plant, setup.dead_zones, setup.x0, hal::ParamView{setup.blob, setup.blob_size}, faults,
                 setup.clock_counts_per_reading);
   world.reserve_records(static_cast<std::size_t>(setup.steps));
-  Controller<S, Backend> controller(world);
+  Controller<S, Backend, Nets> controller(world);
   const hal::ParamView store = world.params();
   const blob::Status status = controller.init(store.data, store.size);
   if (status != blob::Status::Ok)
@@ -235,10 +236,10 @@ SilResult<S::n, S::m> run_sil(const SilSetup& setup, Faults& faults) {
   return result;
 }
 
-template <class S>
+template <class S, class Nets = FloatNetworks>
 SilResult<S::n, S::m> run_sil(const SilSetup& setup) {
   NoFaults none;
-  return run_sil<S>(setup, none);
+  return run_sil<S, Nets>(setup, none);
 }
 
 }  // namespace adp::sim

@@ -1,0 +1,189 @@
+// labels: sil
+// The fixed-point network backend in closed loop on the paper's Example 1
+// (configs/example1.toml): the blob trained here (collect, identify, train,
+// export, as `adp run` does) drives the true plant and dead-zone once with
+// the float networks and once with their quantised copies
+// (Controller<S, Hal, FixedNetworks>), from x0 and from the 7x7 grid of
+// initial states. Measured and printed: the trained networks' fixed-point
+// errors over the fault envelope, the largest command difference and the
+// largest relative difference of the discounted cost.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "adp/blob_reader.hpp"
+#include "adp/fixed_networks.hpp"
+#include "adp/params.hpp"
+#include "adp/sim/plant.hpp"
+#include "adp/sim/sil.hpp"
+#include "collect.hpp"
+#include "config.hpp"
+#include "pipeline.hpp"
+#include "support/reference_params.hpp"
+
+namespace {
+
+using S = adp::PaperShape;
+using Params = adp::Params<S>;
+
+// Budgets from the measurement (printed below) with about 2-3x margin.
+// The trained action network within the 1e-3 target (measured 3.6e-4); the
+// model within 6e-4 in its normalised units (measured 2.9e-4), which is at most 2% of the residual monitor's
+// limit once scaled to the state: the fixed model moves that monitor's
+// threshold by no more than 2%. In closed loop: the aimed-for output u and
+// the command (slope 1 beyond the band) within 2e-3 (measured 7.3e-4: the
+// action error times the output scale 2.1, plus the loop's own drift over
+// 200 ticks), at most 0.2% of ticks on the other side of the band
+// (measured 4 of 10^4), the discounted cost within 1e-5 relative (measured
+// 3.5e-6) and 5e-6 absolute (2.0e-6).
+constexpr double kTrainedActionBudget = 1.0e-3;
+constexpr double kTrainedModelBudget = 6.0e-4;
+constexpr double kResidualShareBudget = 0.02;
+constexpr double kOutputBudget = 2.0e-3;
+constexpr double kCommandBudget = 2.0e-3;
+constexpr double kCostBudget = 1.0e-5;
+constexpr double kCostAbsBudget = 5.0e-6;
+
+const adp::cli::Config& example1() {
+  static const adp::cli::Config c = [] {
+    const char* d = std::getenv("ADP_SOURCE_DIR");
+    REQUIRE(d != nullptr);
+    return adp::cli::load_config(std::string(d) + "/configs/example1.toml");
+  }();
+  return c;
+}
+
+const std::vector<std::uint8_t>& trained_blob() {
+  static const std::vector<std::uint8_t> blob = [] {
+    const auto& c = example1();
+    const auto log = adp::cli::collect(c, c.collect_samples, c.seed);
+    const auto id = adp::cli::identify_stage(c, log);
+    const auto trained = adp::cli::train_stage(c, id, log);
+    return adp::cli::export_blob(c, id, trained);
+  }();
+  return blob;
+}
+
+template <class Nets>
+adp::sim::SilResult<S::n, S::m> run(const Eigen::VectorXd& x0) {
+  const auto& c = example1();
+  const auto& bytes = trained_blob();
+  auto plant = adp::sim::make_plant(c.plant);
+  adp::sim::SilSetup setup;
+  setup.plant = plant.get();
+  setup.dead_zones = c.dead_zone;
+  setup.v_min.assign(c.command_min.data(), c.command_min.data() + c.m);
+  setup.v_max.assign(c.command_max.data(), c.command_max.data() + c.m);
+  setup.blob = bytes.data();
+  setup.blob_size = bytes.size();
+  setup.x0 = x0;
+  setup.steps = c.steps;
+  setup.gamma = c.gamma;
+  setup.Q = c.Q;
+  setup.R = c.R;
+  return adp::sim::run_sil<S, Nets>(setup);
+}
+
+// Max |fixed - float| of a network over random inputs within its bound.
+template <class Net>
+double network_error(const Net& net, const adp::fx::QuantisedT<Net>& q, const float* lo, const float* hi,
+                     std::uint64_t seed) {
+  adp::test::SplitMix64 rng(seed);
+  double worst = 0.0;
+  float x[Net::in], yf[Net::out], yq[Net::out];
+  for (int s = 0; s < 50000; ++s) {
+    for (int i = 0; i < Net::in; ++i) {
+      const double t = 0.5 * (rng.symmetric() + 1.0);
+      x[i] = static_cast<float>(lo[i] + t * (hi[i] - lo[i]));
+    }
+    net.forward(x, yf);
+    q.forward(x, yq);
+    for (int o = 0; o < Net::out; ++o) worst = std::max(worst, std::fabs(static_cast<double>(yq[o]) - yf[o]));
+  }
+  return worst;
+}
+
+}  // namespace
+
+TEST_CASE("Fixed-point backend on the trained Example 1 networks", "[fixed][sil]") {
+  const auto& bytes = trained_blob();
+  auto p = std::make_unique<Params>();
+  REQUIRE(adp::blob::load(bytes.data(), bytes.size(), *p) == adp::blob::Status::Ok);
+  adp::FixedNetworks::For<S> nets;
+  REQUIRE(nets.load(*p) == adp::blob::Status::Ok);
+
+  // The inputs the tick forms: the normalised state over the fault envelope,
+  // and the model's (state, predicted output) over envelope and table range.
+  float alo[S::n], ahi[S::n], mlo[S::n + S::m], mhi[S::n + S::m];
+  for (int i = 0; i < S::n; ++i) {
+    alo[i] = (p->envelope_min[i] - p->state_offset[i]) * p->state_scale[i];
+    ahi[i] = (p->envelope_max[i] - p->state_offset[i]) * p->state_scale[i];
+    mlo[i] = (p->envelope_min[i] - p->model_in_offset[i]) * p->model_in_scale[i];
+    mhi[i] = (p->envelope_max[i] - p->model_in_offset[i]) * p->model_in_scale[i];
+  }
+  mlo[S::n] = (p->table[0].u_min - p->model_in_offset[S::n]) * p->model_in_scale[S::n];
+  mhi[S::n] = (p->table[0].u_max - p->model_in_offset[S::n]) * p->model_in_scale[S::n];
+  const double action = network_error(p->action, nets.action_network(), alo, ahi, 1);
+  const double model = network_error(p->model, nets.model_network(), mlo, mhi, 2);
+  // The model's error as the residual monitor sees it: times the output
+  // scale, against the residual limit.
+  double residual_share = 0.0;
+  for (int i = 0; i < S::n; ++i)
+    residual_share = std::max(residual_share, model * std::fabs(p->model_out_scale[i]) / p->residual_limit[i]);
+  std::printf("fixed, trained example1: action max |error| %.3g, model max |error| %.3g (normalised; %.3g of the "
+              "residual limit)\n",
+              action, model, residual_share);
+  CHECK(action <= kTrainedActionBudget);
+  CHECK(model <= kTrainedModelBudget);
+  CHECK(residual_share <= kResidualShareBudget);
+}
+
+TEST_CASE("Fixed-point backend in closed loop on Example 1: commands and cost follow the float backend", "[fixed][sil]") {
+  // Compared per tick: the actuator output the policy aims for (telemetry
+  // u_pred, before the inverse table), and the command where both lie on
+  // the same side of the dead band (at u = 0 the inverse jumps across the
+  // band, b_l to b_r, so outputs a hair apart near 0 can command 0.2 apart:
+  // those ticks are counted). The discounted cost relative to the float
+  // one, from starts whose cost is at least 0.01 (the start at the origin
+  // costs 5e-5), and absolute from every start.
+  const auto& c = example1();
+  std::vector<Eigen::VectorXd> starts{c.x0};
+  for (const auto& x : adp::cli::grid_states(c, 7)) starts.push_back(x);
+  double worst_output = 0.0, worst_command = 0.0, worst_cost = 0.0, worst_cost_abs = 0.0;
+  int across_band = 0, faults_float = 0, faults_fixed = 0, ticks = 0;
+  for (const auto& x0 : starts) {
+    const auto f = run<adp::FloatNetworks>(x0);
+    const auto q = run<adp::FixedNetworks>(x0);
+    REQUIRE(f.trajectory.rows.size() == q.trajectory.rows.size());
+    for (std::size_t k = 0; k < f.trajectory.rows.size(); ++k, ++ticks) {
+      const double vf = f.trajectory.rows[k].v(0), vq = q.trajectory.rows[k].v(0);
+      worst_output = std::max(worst_output, std::fabs(static_cast<double>(q.telemetry[k].u_pred[0]) - f.telemetry[k].u_pred[0]));
+      if ((vf > 0.0) == (vq > 0.0)) {
+        worst_command = std::max(worst_command, std::fabs(vq - vf));
+      } else {
+        ++across_band;
+      }
+      faults_float += f.telemetry[k].fault != 0;
+      faults_fixed += q.telemetry[k].fault != 0;
+    }
+    const double d = std::fabs(q.discounted_cost - f.discounted_cost);
+    worst_cost_abs = std::max(worst_cost_abs, d);
+    if (f.discounted_cost >= 0.01) worst_cost = std::max(worst_cost, d / f.discounted_cost);
+  }
+  std::printf("fixed, closed loop example1 (%zu starts x %d ticks): max |u_pred difference| %.3g, max |command "
+              "difference| %.3g (%d of %d ticks across the band), discounted cost max relative difference %.3g, "
+              "absolute %.3g; fault ticks float %d, fixed %d\n",
+              starts.size(), c.steps, worst_output, worst_command, across_band, ticks, worst_cost, worst_cost_abs,
+              faults_float, faults_fixed);
+  CHECK(worst_output <= kOutputBudget);
+  CHECK(worst_command <= kCommandBudget);
+  CHECK(across_band <= ticks / 500);
+  CHECK(worst_cost <= kCostBudget);
+  CHECK(worst_cost_abs <= kCostAbsBudget);
+  CHECK(faults_fixed == faults_float);
+}
