@@ -4,6 +4,9 @@
 // state sequence; the exit code says whether the controller armed (0) or
 // refused the blob (1), so the image is checked to work, not only to link.
 //
+// With ADP_FOOTPRINT_FIXED (target_footprint_fixed) the controller runs the
+// fixed-point network backend.
+//
 // The blob comes from footprint_blob.inc, generated at build time by the
 // timing image (`target_timing blob`), so no host tool is needed.
 #include <cstdint>
@@ -11,6 +14,9 @@
 #include "adp/controller.hpp"
 #include "adp/params.hpp"
 #include "adp/hal/cortex_m/systick_clock.hpp"
+#if ADP_FOOTPRINT_FIXED
+#include "adp/fixed_networks.hpp"
+#endif
 
 namespace {
 
@@ -36,7 +42,11 @@ struct Backend {
 };
 
 Backend g_backend;
+#if ADP_FOOTPRINT_FIXED
+adp::Controller<Shape, Backend, adp::FixedNetworks> g_controller{g_backend};  // target_footprint_fixed
+#else
 adp::Controller<Shape, Backend> g_controller{g_backend};
+#endif
 
 }  // namespace
 

@@ -9,6 +9,9 @@
 #                      in flash, no printf (footprint.cpp); test
 #                      target_footprint (label unit) writes
 #                      reports/footprint.json and fails over budget
+#   target_footprint_fixed   (Armv6-M only) the same with the fixed-point
+#                      network backend: reports/footprint_fixed.json, held
+#                      to the fixed_* budgets
 #   target_image_symbol_checks   no heap, exceptions, double or libm in the
 #                      linked timing and footprint images (label unit)
 
@@ -18,6 +21,13 @@ set(ADP_PERF_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/perf_report.py)
 
 adp_add_target_image(target_timing RUNTIME minimal SOURCES timing.cpp)
 target_link_libraries(target_timing PRIVATE adp_firmware adp_firmware_strict)
+# A part without an FPU also measures the fixed-point network backend
+# (fixed_* figures in timing.json, footprint_fixed.json); the FPU parts'
+# images stay as they are.
+if(ADP_ARMV6M)
+  target_sources(target_timing PRIVATE timing_fixed.cpp)
+  target_compile_definitions(target_timing PRIVATE ADP_TIMING_FIXED=1)
+endif()
 
 # qemu command line of an image with semihosting arguments
 function(adp_perf_qemu_command out image)
@@ -31,6 +41,7 @@ endfunction()
 adp_perf_qemu_command(timing_run target_timing)
 adp_perf_qemu_command(timing_blob target_timing blob)
 adp_perf_qemu_command(timing_sizes target_timing sizes)
+adp_perf_qemu_command(timing_sizes_fixed target_timing sizes fixed)
 
 if(ADP_QEMU AND ADP_PYTHON3)
   add_test(NAME target_timing
@@ -50,32 +61,47 @@ add_custom_command(OUTPUT ${footprint_blob}
   COMMENT "Blob for the footprint image (target_timing blob under QEMU)"
   VERBATIM)
 add_custom_target(target_footprint_blob DEPENDS ${footprint_blob})
-adp_add_target_image(target_footprint RUNTIME minimal SOURCES footprint.cpp)
-add_dependencies(target_footprint target_footprint_blob)
-target_include_directories(target_footprint PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
-target_link_libraries(target_footprint PRIVATE adp_firmware adp_firmware_strict)
-# The call graph with each function's frame (<object>.ci) for the stack bound.
-target_compile_options(target_footprint PRIVATE -fcallgraph-info=su)
+# adp_footprint_image(<image> <report> <sizes command> <budget prefix> [definitions...])
+function(adp_footprint_image image report sizes prefix)
+  adp_add_target_image(${image} RUNTIME minimal SOURCES footprint.cpp)
+  add_dependencies(${image} target_footprint_blob)
+  target_include_directories(${image} PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
+  target_link_libraries(${image} PRIVATE adp_firmware adp_firmware_strict)
+  if(ARGN)
+    target_compile_definitions(${image} PRIVATE ${ARGN})
+  endif()
+  # The call graph with each function's frame (<object>.ci) for the stack bound.
+  target_compile_options(${image} PRIVATE -fcallgraph-info=su)
+  if(ADP_QEMU AND ADP_PYTHON3)
+    adp_perf_qemu_command(run ${image})
+    # One argument each, "|"-separated (a QEMU argument holds commas).
+    list(JOIN run "|" run_joined)
+    list(JOIN sizes "|" sizes_joined)
+    add_test(NAME ${image}
+      COMMAND ${ADP_PYTHON3} ${ADP_PERF_SCRIPT} footprint
+        --target ${ADP_TARGET} --budgets ${ADP_PERF_BUDGETS} --budget-prefix "${prefix}"
+        --out ${ADP_PERF_REPORT_DIR}/${report} --image $<TARGET_FILE:${image}>
+        --size-tool ${ADP_SIZE_TOOL} --nm ${CMAKE_NM}
+        --object-dir ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/${image}.dir
+        --su-dir ${PROJECT_BINARY_DIR}/hal --su-dir ${PROJECT_BINARY_DIR}/firmware
+        --root adp_footprint_tick
+        --sizes-command "${sizes_joined}"
+        --run-command "${run_joined}")
+    set_tests_properties(${image} PROPERTIES LABELS unit TIMEOUT 120)
+  endif()
+endfunction()
+
+adp_footprint_image(target_footprint footprint.json "${timing_sizes}" "")
+set(footprint_images $<TARGET_FILE:target_footprint>)
+if(ADP_ARMV6M)
+  adp_footprint_image(target_footprint_fixed footprint_fixed.json "${timing_sizes_fixed}" fixed_ ADP_FOOTPRINT_FIXED=1)
+  list(APPEND footprint_images $<TARGET_FILE:target_footprint_fixed>)
+endif()
 
 if(ADP_QEMU AND ADP_PYTHON3)
-  adp_perf_qemu_command(footprint_run target_footprint)
-  # One argument each, "|"-separated (a QEMU argument holds commas).
-  list(JOIN footprint_run "|" footprint_run_joined)
-  list(JOIN timing_sizes "|" timing_sizes_joined)
-  add_test(NAME target_footprint
-    COMMAND ${ADP_PYTHON3} ${ADP_PERF_SCRIPT} footprint
-      --target ${ADP_TARGET} --budgets ${ADP_PERF_BUDGETS}
-      --out ${ADP_PERF_REPORT_DIR}/footprint.json --image $<TARGET_FILE:target_footprint>
-      --size-tool ${ADP_SIZE_TOOL} --nm ${CMAKE_NM}
-      --object-dir ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/target_footprint.dir
-      --su-dir ${PROJECT_BINARY_DIR}/hal --su-dir ${PROJECT_BINARY_DIR}/firmware
-      --root adp_footprint_tick
-      --sizes-command "${timing_sizes_joined}"
-      --run-command "${footprint_run_joined}")
-  set_tests_properties(target_footprint PROPERTIES LABELS unit TIMEOUT 120)
   add_test(NAME target_image_symbol_checks
     COMMAND ${ADP_PYTHON3} ${ADP_PERF_SCRIPT} symbols --nm ${CMAKE_NM}
-      $<TARGET_FILE:target_timing> $<TARGET_FILE:target_footprint>)
+      $<TARGET_FILE:target_timing> ${footprint_images})
   # ... and the check does catch each kind in an object that has them.
   add_test(NAME target_image_symbol_checks_catch
     COMMAND ${CMAKE_COMMAND} -DEXPECT_CODE=1

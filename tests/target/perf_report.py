@@ -71,6 +71,9 @@ def cmd_capture(args):
     return 0
 
 
+FIXED_TIMING_KEYS = ("fixed_network_instructions", "fixed_policy_tick_instructions", "fixed_full_tick_instructions")
+
+
 def cmd_timing(args):
     budgets = load_budgets(args.budgets, args.target)
     code, out, err = run(args.command, merge=True)
@@ -126,12 +129,22 @@ def cmd_timing(args):
             "resolution_instructions": 1,
         },
         "budgets": {k: budgets[k] for k in ("policy_tick_instructions", "full_tick_instructions",
-                                            "network_over_lower_bound") if k in budgets},
+                                            "network_over_lower_bound") + FIXED_TIMING_KEYS if k in budgets},
     }
+    # The fixed-point network backend, where the image measures it (Armv6-M).
+    for key in FIXED_TIMING_KEYS:
+        line = key[:-len("_instructions")]
+        if line in lines:
+            report[key] = rng(line)
     write_json(args.out, report)
     print(f"timing: wrote {args.out}")
     over = []
-    for key in ("policy_tick_instructions", "full_tick_instructions"):
+    for key in FIXED_TIMING_KEYS:
+        if key in budgets and key not in report:
+            over.append(f"{key}: budgeted but not measured by the image")
+    for key in ("policy_tick_instructions", "full_tick_instructions") + FIXED_TIMING_KEYS:
+        if key not in report:
+            continue
         if key in budgets and report[key]["max"] > budgets[key]:
             over.append(f"{key} max {report[key]['max']} > {budgets[key]}")
     if "network_over_lower_bound" in budgets and report["network_lower_bound"]["ratio"] > budgets["network_over_lower_bound"]:
@@ -399,7 +412,9 @@ def map_components(map_path, app_object):
 
 
 def cmd_footprint(args):
-    budgets = load_budgets(args.budgets, args.target)
+    # --budget-prefix fixed_: the fixed-point image's own budgets (fixed_core_flash_bytes, ...)
+    budgets = {k[len(args.budget_prefix):]: v for k, v in load_budgets(args.budgets, args.target).items()
+               if k.startswith(args.budget_prefix) and (args.budget_prefix or not k.startswith("fixed_"))}
     code, out, err = run(args.run_command.split("|"), timeout=60, merge=True)
     if code != 0:
         raise Failure(f"the footprint image exited {code} (blob refused or fault): {err.strip() or out.strip()}")
@@ -608,6 +623,7 @@ def main():
               "--sizes-command", "--run-command"):
         f.add_argument(a, required=True)
     f.add_argument("--su-dir", action="append", default=[])
+    f.add_argument("--budget-prefix", default="")
     sc = sub.add_parser("scale")
     sc.add_argument("--target", required=True)
     sc.add_argument("--out", required=True)

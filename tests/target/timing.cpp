@@ -41,6 +41,10 @@
 //                the telemetry record
 // and the fast_tanh alone, for the arithmetic lower bound of the network:
 //   multiply-adds (weights) + activations x (fast_tanh count - 1 for bx lr).
+// With ADP_TIMING_FIXED (the Cortex-M0+ image) the same three again, as
+// fixed_network, fixed_policy_tick and fixed_full_tick, for a second
+// controller with the fixed-point network backend (fixed_networks.hpp,
+// measured in timing_fixed.cpp) on the same blob and states.
 //
 // Arguments: none (measure), `blob` (print the blob of the parameter set as
 // C initialiser lines, for the footprint image) or `sizes` (the byte sizes
@@ -57,6 +61,7 @@
 #include "adp/hal/cortex_m/systick_clock.hpp"
 #include "perf_harness.hpp"
 #include "perf_params.hpp"
+#include "perf_timing.hpp"
 
 namespace {
 
@@ -73,21 +78,7 @@ Console g_out;
 using adp::perf::harness::count;
 using adp::perf::harness::Fn;
 
-// The HAL of the measured tick: the state from an array, the command and the
-// telemetry record kept, the clock the SysTick counter.
-struct Backend {
-  float x[n] = {};
-  float v[m] = {};
-  adp::Telemetry<n, m> last{};
-  std::uint32_t now() noexcept { return SysTickClock::now(); }
-  void read_state(float* out) noexcept {
-    for (int i = 0; i < n; ++i) out[i] = x[i];
-  }
-  void write_command(const float* cmd) noexcept {
-    for (int j = 0; j < m; ++j) v[j] = cmd[j];
-  }
-  void record(const adp::Telemetry<n, m>& t) noexcept { last = t; }
-};
+using Backend = adp::perf::TimingBackend;
 
 std::uint8_t g_blob[kBlobBytes];
 Backend g_backend;
@@ -104,7 +95,8 @@ __attribute__((noinline)) void copy_call() noexcept { g_tanh_out = g_tanh_in; }
 
 __attribute__((noinline)) void network_call() noexcept { g_controller.params().action.forward(g_xn, g_y); }
 
-// The policy path, written branch-free with the firmware's selects.
+// The policy path, written branch-free with the firmware's selects
+// (perf_timing.hpp has the same for the fixed-point backend).
 __attribute__((noinline)) void policy_call() noexcept {
   using adp::detail::clamp_nan_low;
   using adp::detail::select;
@@ -186,6 +178,9 @@ int measure() {
       .put('\n');
 
   Range network, policy, tick, tick_class[4];
+#if ADP_TIMING_FIXED
+  Range fixed_network, fixed_policy, fixed_tick;
+#endif
   adp::perf::Lcg rng{kSeed};
   std::uint32_t differing = 0, first_tick = 0;
   for (std::uint32_t i = 0; i < kStates; ++i) {
@@ -204,6 +199,12 @@ int measure() {
     differing += t != first_tick;
     tick.add(t, i);
     tick_class[i % 4u].add(t, i);
+#if ADP_TIMING_FIXED
+    adp::perf::timing_fixed::set_state(g_backend.x, g_xn);
+    fixed_network.add(count(adp::perf::timing_fixed::network_call), i);
+    fixed_policy.add(count(adp::perf::timing_fixed::policy_call), i);
+    fixed_tick.add(count(adp::perf::timing_fixed::tick_call), i);
+#endif
   }
   g_out.put("states count=").put_uint(kStates).put(" seed=").put_uint(kSeed)
       .put(" classes=nominal,out_of_envelope,nan,inf").put(" full_tick_differing_from_first=").put_uint(differing)
@@ -211,6 +212,11 @@ int measure() {
   put_range("network", network, nullptr);
   put_range("policy_tick", policy, nullptr);
   put_range("full_tick", tick, nullptr);
+#if ADP_TIMING_FIXED
+  put_range("fixed_network", fixed_network, nullptr);
+  put_range("fixed_policy_tick", fixed_policy, nullptr);
+  put_range("fixed_full_tick", fixed_tick, nullptr);
+#endif
   for (int c = 0; c < 4; ++c)
     g_out.put("full_tick_class ").put(kClassNames[c]).put(" min=").put_uint(tick_class[c].min).put(" max=")
         .put_uint(tick_class[c].max).put('\n');
@@ -239,13 +245,18 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (argc > 1 && std::strcmp(argv[1], "sizes") == 0) {
+    std::size_t controller_bytes = sizeof(g_controller);
+#if ADP_TIMING_FIXED
+    // `sizes fixed`: the controller with the fixed-point backend (target_footprint_fixed)
+    if (argc > 2 && std::strcmp(argv[2], "fixed") == 0) controller_bytes = adp::perf::timing_fixed::controller_bytes();
+#endif
     g_out.put("sizes params_bytes=").put_uint(sizeof(Params)).put(" controller_bytes=")
-        .put_uint(sizeof(g_controller)).put(" blob_bytes=").put_uint(kBlobBytes).put('\n');
+        .put_uint(controller_bytes).put(" blob_bytes=").put_uint(kBlobBytes).put('\n');
     g_out.flush();
     return 0;
   }
   if (argc > 1) {
-    g_out.put("timing: unknown argument '").put(argv[1]).put("' (none, blob or sizes)\n");
+    g_out.put("timing: unknown argument '").put(argv[1]).put("' (none, blob or sizes [fixed])\n");
     return 2;
   }
   const adp::blob::Status s = g_controller.init(g_blob, kBlobBytes);
@@ -253,6 +264,13 @@ int main(int argc, char** argv) {
     g_out.put("timing: blob refused: ").put(adp::blob::status_name(s)).put('\n');
     return 1;
   }
+#if ADP_TIMING_FIXED
+  const adp::blob::Status sf = adp::perf::timing_fixed::init(g_blob, kBlobBytes);
+  if (sf != adp::blob::Status::Ok) {
+    g_out.put("timing: blob refused by the fixed-point backend: ").put(adp::blob::status_name(sf)).put('\n');
+    return 1;
+  }
+#endif
   SysTickClock::start();
   return measure();
 }
