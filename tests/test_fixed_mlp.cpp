@@ -21,6 +21,7 @@
 #include "adp/fixed_networks.hpp"
 #include "adp/params.hpp"
 #include "adp/sim/plant.hpp"
+#include "support/fixed_error.hpp"
 #include "support/reference_params.hpp"
 
 namespace {
@@ -75,19 +76,12 @@ template <class Net>
 double max_error(const Net& net, float bound, int samples, std::uint64_t seed) {
   fx::QuantisedT<Net> q{};
   REQUIRE(fx::quantise(net, bound, q));
-  adp::test::SplitMix64 rng(seed);
-  double worst = 0.0;
-  float x[Net::in], yf[Net::out], yq[Net::out];
-  for (int s = 0; s < samples + (1 << Net::in); ++s) {
-    for (int i = 0; i < Net::in; ++i) {
-      x[i] = s < samples ? static_cast<float>(bound * rng.symmetric())
-                         : (((s - samples) >> i) & 1 ? bound : -bound);
-    }
-    net.forward(x, yf);
-    q.forward(x, yq);
-    for (int o = 0; o < Net::out; ++o) worst = std::max(worst, std::fabs(static_cast<double>(yq[o]) - yf[o]));
+  float lo[Net::in], hi[Net::in];
+  for (int i = 0; i < Net::in; ++i) {
+    lo[i] = -bound;
+    hi[i] = bound;
   }
-  return worst;
+  return adp::test::fixed_point_error(net, q, lo, hi, samples, seed);
 }
 
 }  // namespace

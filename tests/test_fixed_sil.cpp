@@ -24,7 +24,7 @@
 #include "collect.hpp"
 #include "config.hpp"
 #include "pipeline.hpp"
-#include "support/reference_params.hpp"
+#include "support/fixed_error.hpp"
 
 namespace {
 
@@ -72,40 +72,8 @@ const std::vector<std::uint8_t>& trained_blob() {
 template <class Nets>
 adp::sim::SilResult<S::n, S::m> run(const Eigen::VectorXd& x0) {
   const auto& c = example1();
-  const auto& bytes = trained_blob();
   auto plant = adp::sim::make_plant(c.plant);
-  adp::sim::SilSetup setup;
-  setup.plant = plant.get();
-  setup.dead_zones = c.dead_zone;
-  setup.v_min.assign(c.command_min.data(), c.command_min.data() + c.m);
-  setup.v_max.assign(c.command_max.data(), c.command_max.data() + c.m);
-  setup.blob = bytes.data();
-  setup.blob_size = bytes.size();
-  setup.x0 = x0;
-  setup.steps = c.steps;
-  setup.gamma = c.gamma;
-  setup.Q = c.Q;
-  setup.R = c.R;
-  return adp::sim::run_sil<S, Nets>(setup);
-}
-
-// Max |fixed - float| of a network over random inputs within its bound.
-template <class Net>
-double network_error(const Net& net, const adp::fx::QuantisedT<Net>& q, const float* lo, const float* hi,
-                     std::uint64_t seed) {
-  adp::test::SplitMix64 rng(seed);
-  double worst = 0.0;
-  float x[Net::in], yf[Net::out], yq[Net::out];
-  for (int s = 0; s < 50000; ++s) {
-    for (int i = 0; i < Net::in; ++i) {
-      const double t = 0.5 * (rng.symmetric() + 1.0);
-      x[i] = static_cast<float>(lo[i] + t * (hi[i] - lo[i]));
-    }
-    net.forward(x, yf);
-    q.forward(x, yq);
-    for (int o = 0; o < Net::out; ++o) worst = std::max(worst, std::fabs(static_cast<double>(yq[o]) - yf[o]));
-  }
-  return worst;
+  return adp::sim::run_sil<S, Nets>(adp::cli::sil_setup(c, *plant, trained_blob(), x0, c.steps));
 }
 
 }  // namespace
@@ -128,8 +96,8 @@ TEST_CASE("Fixed-point backend on the trained Example 1 networks", "[fixed][sil]
   }
   mlo[S::n] = (p->table[0].u_min - p->model_in_offset[S::n]) * p->model_in_scale[S::n];
   mhi[S::n] = (p->table[0].u_max - p->model_in_offset[S::n]) * p->model_in_scale[S::n];
-  const double action = network_error(p->action, nets.action_network(), alo, ahi, 1);
-  const double model = network_error(p->model, nets.model_network(), mlo, mhi, 2);
+  const double action = adp::test::fixed_point_error(p->action, nets.action_network(), alo, ahi, 50000, 1);
+  const double model = adp::test::fixed_point_error(p->model, nets.model_network(), mlo, mhi, 50000, 2);
   // The model's error as the residual monitor sees it: times the output
   // scale, against the residual limit.
   double residual_share = 0.0;

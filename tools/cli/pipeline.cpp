@@ -280,14 +280,10 @@ std::string export_header(const Config& c, const std::vector<std::uint8_t>& byte
 
 // ---------------------------------------------------------------- sil
 
-SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const VectorXd& x0, int steps) {
-  const blobio::Decoded dec = blobio::read(bytes);
-  if (dec.dims.n_states != c.n || dec.dims.m_inputs != c.m)
-    throw std::runtime_error("parameter blob has " + dims_text(dec.dims) + ", the config's plant n=" +
-                             std::to_string(c.n) + " m=" + std::to_string(c.m));
-  const auto plant = sim::make_plant(c.plant);
+sim::SilSetup sil_setup(const Config& c, const sim::Plant& plant, const std::vector<std::uint8_t>& bytes,
+                        const VectorXd& x0, int steps) {
   sim::SilSetup setup;
-  setup.plant = plant.get();
+  setup.plant = &plant;
   setup.dead_zones = c.dead_zone;
   setup.v_min.assign(c.command_min.data(), c.command_min.data() + c.m);
   setup.v_max.assign(c.command_max.data(), c.command_max.data() + c.m);
@@ -298,6 +294,16 @@ SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const 
   setup.gamma = c.gamma;
   setup.Q = c.Q;
   setup.R = c.R;
+  return setup;
+}
+
+SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const VectorXd& x0, int steps) {
+  const blobio::Decoded dec = blobio::read(bytes);
+  if (dec.dims.n_states != c.n || dec.dims.m_inputs != c.m)
+    throw std::runtime_error("parameter blob has " + dims_text(dec.dims) + ", the config's plant n=" +
+                             std::to_string(c.n) + " m=" + std::to_string(c.m));
+  const auto plant = sim::make_plant(c.plant);
+  const sim::SilSetup setup = sil_setup(c, *plant, bytes, x0, steps);
   SilRun out;
   out.n = c.n;
   out.m = c.m;

@@ -15,6 +15,11 @@
 #include "config.hpp"
 #include "datalog.hpp"
 
+namespace adp::sim {
+class Plant;
+struct SilSetup;
+}  // namespace adp::sim
+
 namespace adp::cli {
 
 using nlohmann::json;
@@ -62,6 +67,9 @@ struct SilRun {
   std::vector<unsigned> fault;       // active fault per tick
 };
 
+// The SIL setup of config c for the blob on the plant (both must outlive it).
+sim::SilSetup sil_setup(const Config& c, const sim::Plant& plant, const std::vector<std::uint8_t>& blob,
+                        const Eigen::VectorXd& x0, int steps);
 // Runs the firmware controller on the blob in lockstep with the true plant.
 SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& blob, const Eigen::VectorXd& x0, int steps);
 void write_sil_csv(const std::string& path, const SilRun& run);

@@ -47,9 +47,11 @@
 // instruction count does not depend on the input (tests/target/timing.cpp
 // measures min and max on the Cortex-M0+).
 //
-// Accuracy (tests/test_fixed_mlp.cpp, measured there and printed): the
-// tanh here within 2.6e-5 of tanh; the networks against their float
-// originals as that test reports.
+// Accuracy (measured and printed by tests/test_fixed_mlp.cpp and
+// tests/test_fixed_sil.cpp): the tanh here within 2.6e-5 of tanh; random
+// 2-8-1 action networks (|w| <= 2, inputs +-2) within 2.3e-4 of their float
+// originals, the trained Example 1 action network within 3.6e-4 and its
+// model network within 2.9e-4 (normalised units) over the fault envelope.
 #pragma once
 
 #include <cstdint>
