@@ -264,6 +264,41 @@ TEST_CASE("Accumulator bound: every row driven to its worst case stays exact in 
   REQUIRE(fx::quantise(model, 3.0f, qm));
   check_layer(qm.hidden, "model hidden");
   check_layer(qm.output, "model output");
+
+  // Nearly dead units at a narrow input bound: the finest weight scales
+  // leave an activation shift of 30 or 31, where the rounding constant is
+  // 2^29 or 2^30 and the bias is near 2^30. A constant computed as
+  // (1 << 31) >> 1 came out as -2^30 and let such a row overflow; every
+  // row's bias must be the rounded float bias plus half the shift's step.
+  int shift31 = 0;
+  const float cases[2][2] = {{3.0e-5f, 1.2e-5f}, {1.0e-5f, 2.0e-6f}};  // hidden weight, bias
+  for (const auto& c : cases) {
+    const float bias = c[1];
+    Params::Action dead{};
+    for (auto& w : dead.layer.w) w = c[0];
+    for (int o = 0; o < 8; ++o) dead.layer.b[o] = (o & 1) != 0 ? bias : -bias;
+    for (auto& w : dead.rest.layer.w) w = 0.1f;
+    fx::QuantisedT<Params::Action> qd{};
+    REQUIRE(fx::quantise(dead, 0.1f, qd));
+    check_layer(qd.hidden, "dead-unit hidden");
+    for (int o = 0; o < 8; ++o) {
+      const int r = qd.hidden.shift[o];
+      shift31 += r == 31;
+      const std::int64_t expected = std::llround(std::ldexp(static_cast<double>(dead.layer.b[o]), r + 16)) +
+                                    (r > 0 ? std::int64_t{1} << (r - 1) : 0);
+      INFO("bias " << bias << ", row " << o << ", shift " << r);
+      CHECK(static_cast<std::int64_t>(qd.hidden.b[o]) == expected);
+    }
+    for (float x0 : {-0.1f, 0.0f, 0.1f})
+      for (float x1 : {-0.1f, 0.0f, 0.1f}) {
+        const float x[2] = {x0, x1};
+        float yq[1], yf[1];
+        qd.forward(x, yq);
+        dead.forward(x, yf);
+        CHECK(std::fabs(static_cast<double>(yq[0]) - yf[0]) < 1e-3);
+      }
+  }
+  CHECK(shift31 > 0);  // the case reaches the last shift
 }
 
 TEST_CASE("Accuracy of the paper's action and model networks against the float ones", "[fixed]") {

@@ -194,6 +194,9 @@ TEST_CASE("Network forward is finite and bounded for extreme inputs", "[mlp]") {
 // With ADP_SIMD, layers of a multiple of four units run four units at a
 // time (mlp.hpp). They must equal the scalar loop (b + w x_0 + w x_1 ...,
 // then the activation) bit for bit, so host results do not depend on it.
+// (Without ADP_SIMD every layer is that loop, and there is nothing to
+// compare.)
+#ifdef ADP_SIMD
 template <class D>
 void scalar_forward(const D& d, const float* x, float* y) {
   for (int o = 0; o < D::out; ++o) {
@@ -229,18 +232,15 @@ long differences_from_scalar(std::uint32_t seed, long& outputs) {
   return mismatches;
 }
 
-TEST_CASE("Dense: every layer shape gives the scalar loop's result bit for bit", "[mlp]") {
+TEST_CASE("Dense: layers of four units (ADP_SIMD) give the scalar loop's result bit for bit", "[mlp]") {
   long outputs = 0, mismatches = 0;
-  // Four units at a time with ADP_SIMD: 2-8, 3-12, 4-32, 8-4.
+  // The 2-input path (two loads and shuffles) and the general one.
   mismatches += differences_from_scalar<Dense<2, 8, act::Tanh>>(31u, outputs);
   mismatches += differences_from_scalar<Dense<3, 12, act::Tanh>>(32u, outputs);
   mismatches += differences_from_scalar<Dense<4, 32, act::Logistic>>(33u, outputs);
   mismatches += differences_from_scalar<Dense<8, 4, act::Identity>>(34u, outputs);
-  // Scalar everywhere: 8-1, 12-2, 3-10.
-  mismatches += differences_from_scalar<Dense<8, 1, act::Tanh>>(35u, outputs);
-  mismatches += differences_from_scalar<Dense<12, 2, act::Identity>>(36u, outputs);
-  mismatches += differences_from_scalar<Dense<3, 10, act::Logistic>>(37u, outputs);
   INFO(mismatches << " of " << outputs << " outputs differ");
-  CHECK(outputs == 50 * 200 * (8 + 12 + 32 + 4 + 1 + 2 + 10));
+  CHECK(outputs == 50 * 200 * (8 + 12 + 32 + 4));
   CHECK(mismatches == 0);
 }
+#endif

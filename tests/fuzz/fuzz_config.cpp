@@ -10,7 +10,8 @@
 #include "input_file.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const std::string path = adp::fuzz::write_input("config", ".toml", data, size);
+  const adp::fuzz::InputFile input("config", ".toml", data, size);
+  const std::string& path = input.path();
   try {
     const adp::cli::Config c = adp::cli::load_config(path);
     if (c.n <= 0 || c.m <= 0 || c.Q.rows() != c.n || c.R.rows() != c.m || c.x0.size() != c.n ||

@@ -12,7 +12,8 @@
 #include "input_file.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const std::string path = adp::fuzz::write_input("datalog", "", data, size);
+  const adp::fuzz::InputFile input("datalog", "", data, size);
+  const std::string& path = input.path();
   try {
     const adp::cli::DataLog log = adp::cli::read_datalog(path, 2, 1, 1);
     if (log.n != 2 || log.m != 1 || log.X.rows() != 2 || log.V.rows() != 1 || log.U.rows() != 1 ||

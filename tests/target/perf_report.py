@@ -129,7 +129,8 @@ def cmd_timing(args):
             "resolution_instructions": 1,
         },
         "budgets": {k: budgets[k] for k in ("policy_tick_instructions", "full_tick_instructions",
-                                            "network_over_lower_bound") + FIXED_TIMING_KEYS if k in budgets},
+                                            "network_over_lower_bound", "constant_time") + FIXED_TIMING_KEYS
+                    if k in budgets},
     }
     # The fixed-point network backend, where the image measures it (Armv6-M).
     for key in FIXED_TIMING_KEYS:
@@ -147,6 +148,12 @@ def cmd_timing(args):
             continue
         if key in budgets and report[key]["max"] > budgets[key]:
             over.append(f"{key} max {report[key]['max']} > {budgets[key]}")
+    # The counts this target's budgets say are constant-time: min must equal max.
+    for key in budgets.get("constant_time", []):
+        if key not in report:
+            over.append(f"{key}: budgeted as constant-time but not measured by the image")
+        elif report[key]["min"] != report[key]["max"]:
+            over.append(f"{key} is not constant-time: {report[key]['min']}-{report[key]['max']}")
     if "network_over_lower_bound" in budgets and report["network_lower_bound"]["ratio"] > budgets["network_over_lower_bound"]:
         over.append(f"network {network['max']} over lower bound {bound}: ratio "
                     f"{report['network_lower_bound']['ratio']} > {budgets['network_over_lower_bound']}")

@@ -39,7 +39,11 @@
 // range to the bias (In terms of at most 2^(31 - P) <= 2^30 / In each).
 // The saturating input conversion makes the bound hold for any float input,
 // NaN and Inf included (they saturate; the controller never passes them).
-// tests/test_fixed_mlp.cpp drives every row to its bound.
+// tests/test_fixed_mlp.cpp drives the rows of networks built near the limits
+// (large weights and bias, and nearly dead units at a narrow input bound,
+// where the activation shift is 31) to their largest sums and compares them
+// with exact int64 sums; tests/fuzz/fuzz_quantise.cpp does the same for
+// arbitrary networks and input bounds under the sanitizers.
 //
 // Constant work: every select is arithmetic (masks from sign shifts), the
 // float conversions are done on the bit patterns here (no libgcc call, no
@@ -71,7 +75,7 @@ namespace tanh_table {
 constexpr int step_bits = 10;  // Q16 argument: 2^10 per step of 1/64
 constexpr int points = 385;    // nodes 0 .. 384 cover [0, 6]
 constexpr std::int32_t argument_max = (points - 1) * (1 << step_bits) - 1;
-constexpr std::uint16_t value[points] = {
+inline constexpr std::uint16_t value[points] = {
     0, 1024, 2047, 3070, 4091, 5110, 6126, 7140, 8150, 9156, 10158, 11155,
     12146, 13132, 14112, 15085, 16051, 17010, 17961, 18904, 19839, 20765, 21681, 22588,
     23486, 24373, 25251, 26117, 26973, 27818, 28652, 29475, 30286, 31086, 31873, 32649,
@@ -110,11 +114,7 @@ constexpr std::uint16_t value[points] = {
 
 namespace detail {
 
-inline std::uint32_t bits_of(float f) noexcept {
-  std::uint32_t u;
-  std::memcpy(&u, &f, sizeof u);
-  return u;
-}
+inline std::uint32_t bits_of(float f) noexcept { return adp::detail::float_bits(f); }
 
 inline float float_of(std::uint32_t u) noexcept {
   float f;
@@ -316,10 +316,9 @@ using QuantisedT = typename Quantised<FloatNet>::type;
 
 namespace detail {
 
-// |v| as a float without libm.
-inline float magnitude(float v) noexcept { return float_of(bits_of(v) & 0x7FFFFFFFu); }
-
-// round(v), half away from zero; |v| < 2^31 - 128 checked by the caller.
+// round(v), half away from zero up to the rounding of v +- 0.5 itself (it
+// takes 0.49999997 to 1, and odd values in [2^23, 2^24) to even: one step of
+// W either way); |v| < 2^31 - 128 checked by the caller.
 inline std::int32_t round_to_int(float v) noexcept {
   return static_cast<std::int32_t>(v + (v < 0.0f ? -0.5f : 0.5f));
 }
@@ -345,7 +344,7 @@ bool quantise_layer(const adp::Dense<In, Out, Act>& f, int in_frac, Dense<In, Ou
       bool fits = true;
       for (int i = 0; i < In; ++i) {
         const float v = f.w[o * In + i] * ws;
-        if (!(magnitude(v) <= 1073700000.0f)) {  // w_hi stays within int16
+        if (!(__builtin_fabsf(v) <= 1073700000.0f)) {  // w_hi stays within int16
           fits = false;
           break;
         }
@@ -359,8 +358,9 @@ bool quantise_layer(const adp::Dense<In, Out, Act>& f, int in_frac, Dense<In, Ou
       }
       if (!fits) continue;
       const float bv = f.b[o] * pow2(acc_frac);
-      if (!(magnitude(bv) <= 2147483520.0f - 128.0f)) continue;
-      const std::int32_t rounding = A::bounded ? ((1 << r) >> 1) : 0;
+      if (!(__builtin_fabsf(bv) <= 2147483520.0f - 128.0f)) continue;
+      // Half the activation shift's step (r in [0, 31]: 1 << 31 would not fit).
+      const std::int32_t rounding = A::bounded && r > 0 ? static_cast<std::int32_t>(1u << (r - 1)) : 0;
       const std::int32_t bi = round_to_int(bv);
       const auto ab = static_cast<std::uint32_t>(bi < 0 ? -bi : bi) + static_cast<std::uint32_t>(rounding);
       if (terms > static_cast<std::uint32_t>(kAccumulatorLimit) || ab > static_cast<std::uint32_t>(kAccumulatorLimit) - terms)
@@ -380,9 +380,18 @@ bool quantise_layer(const adp::Dense<In, Out, Act>& f, int in_frac, Dense<In, Ou
 // saturate there). Fails, leaving out zeroed, when input_bound is not a
 // positive normal float of at most 32768, or a row cannot be represented:
 // a weight or bias non-finite, or too large for the weight format and the
-// accumulator at every weight scale (2^45 down to 2^7, W < 2^30) that still resolves a tanh or
-// logistic argument to 2^-16 (input fraction bits + weight scale bits -
-// product shift >= 16: |w| * input_bound up to about 2^13).
+// accumulator at every weight scale (2^45 down to 2^7, W < 2^30) that still
+// resolves a tanh or logistic argument to 2^-16 (input fraction bits +
+// weight scale bits - 15 - product shift P >= 16, plus 1 for logistic):
+// |w| * input_bound must stay under 2^(15 - P - h), h = 1 for logistic and
+// 0 for tanh, or under half that when the bound is just over a power of
+// two (for 2 inputs, P = 2: 2^12 to 2^13).
+//
+// Representable is not accurate: every input gets the same 17 bits over
+// [-input_bound, input_bound], so a wide bound costs resolution. The
+// accuracy figures above are for the shipped configs' bound, 2; a random
+// 2-8-1 network of the test's kind (|w| <= 2) measured 2.0e-4 at bound 3,
+// 3.9e-4 at bound 5 and 2.2e-3 at bound 100.
 template <int In, int Hidden, int Out, class HiddenAct, class OutAct>
 bool quantise(const adp::Mlp<In, Hidden, Out, HiddenAct, OutAct>& net, float input_bound,
               Mlp<In, Hidden, Out, HiddenAct, OutAct>& out) noexcept {

@@ -35,6 +35,13 @@
 #define ADP_UNROLL
 #endif
 
+// __builtin_shufflevector: Clang, and GCC from 12.
+#if defined(ADP_SIMD) && defined(__has_builtin)
+#if __has_builtin(__builtin_shufflevector)
+#define ADP_SHUFFLE 1
+#endif
+#endif
+
 namespace adp {
 
 template <int In, int Out, class Act>
@@ -74,6 +81,7 @@ struct Dense {
     for (int o = 0; o < Out; o += 4) {
       f32x4 s;
       std::memcpy(&s, b + o, sizeof s);
+#ifdef ADP_SHUFFLE
       if constexpr (In == 2) {
         // Rows o .. o+3 are 8 consecutive floats: two loads, and a
         // shuffle per column.
@@ -82,7 +90,9 @@ struct Dense {
         std::memcpy(&hi, w + o * In + 4, sizeof hi);
         s += __builtin_shufflevector(lo, hi, 0, 2, 4, 6) * x[0];
         s += __builtin_shufflevector(lo, hi, 1, 3, 5, 7) * x[1];
-      } else {
+      } else
+#endif
+      {
         ADP_UNROLL
         for (int i = 0; i < In; ++i)
           s += f32x4{w[o * In + i], w[(o + 1) * In + i], w[(o + 2) * In + i], w[(o + 3) * In + i]} * x[i];
