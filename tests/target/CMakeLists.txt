@@ -67,7 +67,7 @@ target_include_directories(pil_loop PRIVATE ${PROJECT_SOURCE_DIR}/sim/include)
 target_link_libraries(pil_loop PRIVATE adp_firmware)
 target_compile_options(pil_loop PRIVATE -Wall -Wextra -Werror)
 
-foreach(group blob limits fast_tanh clock)
+foreach(group blob limits fast_tanh clamps fixed clock)
   adp_qemu_test(target_selftest_${group} target_selftest LABELS unit ARGS ${group})
 endforeach()
 

@@ -10,6 +10,11 @@
 //               finite and inside the command limits, and faults go neutral
 //   fast_tanh   adp::fast_tanh on the target FPU against libm's tanh in
 //               double on a grid of [-10, 10]: max error < 5e-7
+//   clamps      the branch-free clamps (activation.hpp) as this core
+//               compiles them: NaN, infinities, bounds, interior
+//   fixed       the fixed-point networks (fixed_mlp.hpp) as this core
+//               compiles them, against the float ones: action within 1e-3,
+//               model within 6e-4 (the host tests' budgets)
 //   clock       the SysTick clock counts up monotonically across wraps
 #include <cmath>
 #include <cstdint>
@@ -19,6 +24,7 @@
 #include "adp/blob_layout.hpp"
 #include "adp/blob_reader.hpp"
 #include "adp/controller.hpp"
+#include "adp/fixed_mlp.hpp"
 #include "adp/params.hpp"
 #include "adp/hal/cortex_m/console.hpp"
 #include "adp/hal/cortex_m/systick_clock.hpp"
@@ -393,6 +399,66 @@ void test_clock() {
         "the late interrupt does not count the wrap twice");
 }
 
+// Hides a value from the optimiser, so the clamps run on the target's code
+// path rather than being folded at compile time.
+float opaque(float x) {
+  volatile float v = x;
+  return v;
+}
+
+std::uint32_t bits(float f) {
+  std::uint32_t u;
+  std::memcpy(&u, &f, sizeof u);
+  return u;
+}
+
+void test_clamps() {
+  g_out.put("clamps: clamp_nan_low and clamp_nan_through\n");
+  using adp::detail::clamp_nan_low;
+  using adp::detail::clamp_nan_through;
+  const float nan = __builtin_nanf(""), inf = __builtin_inff();
+  check(clamp_nan_low(opaque(nan), -2.0f, 3.0f) == -2.0f, "clamp_nan_low: NaN gives lo");
+  check(clamp_nan_low(opaque(-inf), -2.0f, 3.0f) == -2.0f, "clamp_nan_low: -Inf gives lo");
+  check(clamp_nan_low(opaque(inf), -2.0f, 3.0f) == 3.0f, "clamp_nan_low: +Inf gives hi");
+  check(clamp_nan_low(opaque(0.25f), -2.0f, 3.0f) == 0.25f, "clamp_nan_low: interior unchanged");
+  check(clamp_nan_low(opaque(-2.5f), -2.0f, 3.0f) == -2.0f && clamp_nan_low(opaque(3.5f), -2.0f, 3.0f) == 3.0f,
+        "clamp_nan_low: outside gives the bound");
+  check(bits(clamp_nan_low(opaque(-0.0f), 0.0f, 1.0f)) == bits(0.0f) &&
+            bits(clamp_nan_low(opaque(0.0f), -1.0f, -0.0f)) == bits(-0.0f),
+        "clamp_nan_low: at a bound the bound itself");
+  check(clamp_nan_through(opaque(nan), -1.0f, 1.0f) != clamp_nan_through(opaque(nan), -1.0f, 1.0f),
+        "clamp_nan_through: NaN goes through");
+  check(clamp_nan_through(opaque(-inf), -1.0f, 1.0f) == -1.0f && clamp_nan_through(opaque(inf), -1.0f, 1.0f) == 1.0f,
+        "clamp_nan_through: infinities give the bounds");
+  check(clamp_nan_through(opaque(0.5f), -1.0f, 1.0f) == 0.5f, "clamp_nan_through: interior unchanged");
+}
+
+template <class Net>
+float fixed_error(const Net& net, float bound, Lcg& rng, const char* what) {
+  static adp::fx::QuantisedT<Net> q{};
+  if (!check(adp::fx::quantise(net, bound, q), what)) return 1.0f;
+  float worst = 0.0f;
+  for (int k = 0; k < 2000; ++k) {
+    float x[Net::in], yf[Net::out], yq[Net::out];
+    for (float& v : x) v = bound * rng.symmetric();
+    net.forward(x, yf);
+    q.forward(x, yq);
+    for (int o = 0; o < Net::out; ++o) worst = std::fmax(worst, std::fabs(yq[o] - yf[o]));
+  }
+  return worst;
+}
+
+void test_fixed() {
+  g_out.put("fixed: fixed-point networks against the float ones\n");
+  static const Params p = make_params();
+  Lcg rng{777u};
+  const float action = fixed_error(p.action, 2.0f, rng, "the action network quantises");
+  const float model = fixed_error(p.model, 2.0f, rng, "the model network quantises");
+  check(action < 1e-3f, "fixed action network within 1e-3 of the float one");
+  check(model < 6e-4f, "fixed model network within 6e-4 of the float one");
+  g_out.put("  max |fixed - float|: action ").put_sci(action).put(", model ").put_sci(model).put('\n');
+}
+
 bool wanted(int argc, char** argv, const char* group) {
   if (argc <= 1) return true;
   for (int i = 1; i < argc; ++i)
@@ -403,12 +469,12 @@ bool wanted(int argc, char** argv, const char* group) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  static const char* const kGroups[] = {"blob", "limits", "fast_tanh", "clock"};
+  static const char* const kGroups[] = {"blob", "limits", "fast_tanh", "clamps", "fixed", "clock"};
   for (int i = 1; i < argc; ++i) {
     bool known = false;
     for (const char* g : kGroups) known = known || std::strcmp(argv[i], g) == 0;
     if (!known) {
-      g_out.put("selftest: unknown group '").put(argv[i]).put("' (blob, limits, fast_tanh, clock)\n");
+      g_out.put("selftest: unknown group '").put(argv[i]).put("' (blob, limits, fast_tanh, clamps, fixed, clock)\n");
       return 2;
     }
   }
@@ -416,6 +482,8 @@ int main(int argc, char** argv) {
   if (wanted(argc, argv, "blob")) test_blob();
   if (wanted(argc, argv, "limits")) test_limits();
   if (wanted(argc, argv, "fast_tanh")) test_fast_tanh();
+  if (wanted(argc, argv, "clamps")) test_clamps();
+  if (wanted(argc, argv, "fixed")) test_fixed();
   if (wanted(argc, argv, "clock")) test_clock();
   g_out.put(g_failures == 0 ? "PASS" : "FAIL").put(": ").put_uint(g_checks - g_failures).put(" of ")
       .put_uint(g_checks).put(" checks passed\n");
