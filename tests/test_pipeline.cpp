@@ -116,6 +116,13 @@ TEST_CASE("pipeline: adp run on example1 meets the paper's numbers and reruns bi
   CHECK(b_r == Approx(0.1).margin(0.01));
   CHECK(holdout_relative <= 0.01);
 
+  // The fixed-point backend represents the exported networks: the action
+  // within 1e-3 (tanh units), the model within 5% of the residual limit.
+  const json& fixed = report.at("fixed_point");
+  REQUIRE(fixed.at("status") == "ok");
+  CHECK(fixed.at("action_max_error").get<double>() <= 1e-3);
+  CHECK(fixed.at("model_max_error_share_of_residual_limit").get<double>() <= 0.05);
+
   // Value iteration: V^i(x0) nondecreasing (Theorem 1) up to the critic's fit
   // noise once converged (0.1% of the final value per iteration).
   const json& hist = report.at("train").at("history");

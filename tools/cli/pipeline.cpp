@@ -2,15 +2,20 @@
 
 #include <fmt/core.h>
 
+#include <algorithm>
+#include <array>
 #include <cctype>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <random>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 
 #include "adp/blob_reader.hpp"
+#include "adp/fixed_networks.hpp"
 #include "adp/sim/sil.hpp"
 #include "adp/verify/optimal.hpp"
 #include "artifacts.hpp"
@@ -278,6 +283,100 @@ std::string export_header(const Config& c, const std::vector<std::uint8_t>& byte
   return os.str();
 }
 
+// ---------------------------------------------------------------- fixed point
+
+namespace {
+
+// The corners of the box [lo, hi] (when there are at most 4096) and `count`
+// uniform points inside it, from a fixed seed: f(x) for each.
+template <int D, class F>
+void probe_box(const std::array<float, D>& lo, const std::array<float, D>& hi, int count, F&& f) {
+  std::array<float, D> x{};
+  if constexpr (D <= 12) {
+    for (unsigned k = 0; k < (1u << D); ++k) {
+      for (int i = 0; i < D; ++i) x[static_cast<std::size_t>(i)] = ((k >> i) & 1u) != 0 ? hi[i] : lo[i];
+      f(x.data());
+    }
+  }
+  std::mt19937 rng(20261212u);
+  std::uniform_real_distribution<float> t(0.0f, 1.0f);
+  for (int k = 0; k < count; ++k) {
+    for (int i = 0; i < D; ++i) x[static_cast<std::size_t>(i)] = lo[i] + t(rng) * (hi[i] - lo[i]);
+    f(x.data());
+  }
+}
+
+}  // namespace
+
+json fixed_point_report(const Config& c, const std::vector<std::uint8_t>& bytes) {
+  constexpr int kProbes = 20000;
+  json out;
+  const blobio::Decoded dec = blobio::read(bytes);
+  with_shape(dec.dims, [&](auto shape) {
+    using S = decltype(shape);
+    constexpr int n = S::n, m = S::m;
+    auto p = std::make_unique<Params<S>>();
+    if (blob::load(bytes.data(), bytes.size(), *p) != blob::Status::Ok)
+      throw std::runtime_error("fixed point: the blob does not load");
+    auto nets = std::make_unique<typename FixedNetworks::template For<S>>();
+    const blob::Status status = nets->load(*p);
+    out["status"] = blob::status_name(status);
+    out["probes"] = kProbes;
+    if (status != blob::Status::Ok) return;
+    // The inputs each network can see in the tick: the sanitised state
+    // (inside the envelope, or 0) and the predicted output (inside the
+    // table's range, or 0), through each network's input map.
+    auto range = [](float a, float b, float c) { return std::pair{std::min({a, b, c}), std::max({a, b, c})}; };
+    std::array<float, n> alo{}, ahi{};
+    std::array<float, n + m> mlo{}, mhi{};
+    for (int i = 0; i < n; ++i) {
+      auto map_a = [&](float x) { return (x - p->state_offset[i]) * p->state_scale[i]; };
+      auto map_m = [&](float x) { return (x - p->model_in_offset[i]) * p->model_in_scale[i]; };
+      std::tie(alo[i], ahi[i]) = range(map_a(p->envelope_min[i]), map_a(p->envelope_max[i]), map_a(0.0f));
+      std::tie(mlo[i], mhi[i]) = range(map_m(p->envelope_min[i]), map_m(p->envelope_max[i]), map_m(0.0f));
+    }
+    for (int j = 0; j < m; ++j) {
+      auto map_u = [&](float u) { return (u - p->model_in_offset[n + j]) * p->model_in_scale[n + j]; };
+      std::tie(mlo[n + j], mhi[n + j]) = range(map_u(p->table[j].u_min), map_u(p->table[j].u_max), map_u(0.0f));
+    }
+    double action = 0.0, action_output = 0.0, model_share = 0.0;
+    probe_box<n>(alo, ahi, kProbes, [&](const float* x) {
+      float yf[m], yq[m];
+      p->action.forward(x, yf);
+      nets->action(*p, x, yq);
+      for (int j = 0; j < m; ++j) {
+        const double e = std::fabs(static_cast<double>(yq[j]) - yf[j]);
+        action = std::max(action, e);
+        action_output = std::max(action_output, e * std::fabs(static_cast<double>(p->action_out_scale[j])));
+      }
+    });
+    probe_box<n + m>(mlo, mhi, kProbes, [&](const float* z) {
+      float df[n], dq[n];
+      p->model.forward(z, df);
+      nets->model(*p, z, dq);
+      for (int i = 0; i < n; ++i)
+        model_share = std::max(model_share, std::fabs(static_cast<double>(p->model_out_scale[i]) * (dq[i] - df[i])) /
+                                                static_cast<double>(p->residual_limit[i]));
+    });
+    out["action_max_error"] = action;
+    out["action_max_error_output_units"] = action_output;
+    out["model_max_error_share_of_residual_limit"] = model_share;
+    // The closed loop from x0 with each backend.
+    const auto plant = sim::make_plant(c.plant);
+    const sim::SilSetup setup = sil_setup(c, *plant, bytes, c.x0, c.steps);
+    const auto with_float = sim::run_sil<S>(setup);
+    const auto with_fixed = sim::run_sil<S, FixedNetworks>(setup);
+    double command = 0.0;
+    for (std::size_t k = 0; k < with_float.trajectory.rows.size(); ++k)
+      command = std::max(command, (with_fixed.trajectory.rows[k].v - with_float.trajectory.rows[k].v).cwiseAbs().maxCoeff());
+    out["sil_cost_float"] = with_float.discounted_cost;
+    out["sil_cost_fixed"] = with_fixed.discounted_cost;
+    out["sil_cost_relative_difference"] = with_fixed.discounted_cost / with_float.discounted_cost - 1.0;
+    out["sil_max_command_difference"] = command;
+  });
+  return out;
+}
+
 // ---------------------------------------------------------------- sil
 
 sim::SilSetup sil_setup(const Config& c, const sim::Plant& plant, const std::vector<std::uint8_t>& bytes,
@@ -503,6 +602,7 @@ void run_all(const Config& c, const std::string& out_dir) {
                 {"critic_value_x0", critic_x0},
                 {"history", iterations}}},
               {"sil", sil},
+              {"fixed_point", fixed_point_report(c, bytes)},
               {"verify",
                {{"optimal_cost", p0["optimal_cost"]},
                 {"zero_control_cost", p0["zero_control_cost"]},
