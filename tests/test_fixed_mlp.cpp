@@ -8,6 +8,7 @@
 // and the neutral command under faults. Measured maxima are printed.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -21,7 +22,7 @@
 #include "adp/fixed_networks.hpp"
 #include "adp/params.hpp"
 #include "adp/sim/plant.hpp"
-#include "support/fixed_error.hpp"
+#include "fixed_point.hpp"
 #include "support/reference_params.hpp"
 
 namespace {
@@ -34,8 +35,8 @@ namespace fx = adp::fx;
 // Budgets: tanh within 3e-5 of std::tanh (interpolation 1.2e-5 after the
 // node correction, plus the Q16 rounding of nodes and interpolation); the
 // action network within 1e-3 (the target) and the model within 5e-4 of its
-// float original in its own (normalised increment) units (measured 2.3e-4
-// and 1.2e-4), on random weights of the size the trainer produces (|w| up
+// float original in its own (normalised increment) units (measured 2.0e-4
+// and 1.3e-4), on random weights of the size the trainer produces (|w| up
 // to 2); tests/test_fixed_sil.cpp measures the trained Example 1 networks.
 constexpr double kTanhBudget = 3.0e-5;
 constexpr double kActionBudget = 1.0e-3;
@@ -73,7 +74,7 @@ void fill_net(Net& net, std::uint64_t seed, float w1, float b1, float w2, float 
 
 // Max |fixed - float| over random inputs in [-bound, bound]^In and the corners.
 template <class Net>
-double max_error(const Net& net, float bound, int samples, std::uint64_t seed) {
+double max_error(const Net& net, float bound, int samples, std::uint32_t seed) {
   fx::QuantisedT<Net> q{};
   REQUIRE(fx::quantise(net, bound, q));
   float lo[Net::in], hi[Net::in];
@@ -81,7 +82,8 @@ double max_error(const Net& net, float bound, int samples, std::uint64_t seed) {
     lo[i] = -bound;
     hi[i] = bound;
   }
-  return adp::test::fixed_point_error(net, q, lo, hi, samples, seed);
+  const auto worst = adp::cli::fixed_point_errors(net, q, lo, hi, samples, seed);
+  return *std::max_element(worst.begin(), worst.end());
 }
 
 }  // namespace

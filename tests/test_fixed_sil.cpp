@@ -24,7 +24,6 @@
 #include "collect.hpp"
 #include "config.hpp"
 #include "pipeline.hpp"
-#include "support/fixed_error.hpp"
 
 namespace {
 
@@ -32,8 +31,8 @@ using S = adp::PaperShape;
 using Params = adp::Params<S>;
 
 // Budgets from the measurement (printed below) with about 2-3x margin.
-// The trained action network within the 1e-3 target (measured 3.6e-4); the
-// model within 6e-4 in its normalised units (measured 2.9e-4), which is at most 2% of the residual monitor's
+// The trained action network within the 1e-3 target (measured 3.3e-4); the
+// model within 6e-4 in its normalised units (measured 2.8e-4), which is at most 2% of the residual monitor's
 // limit once scaled to the state: the fixed model moves that monitor's
 // threshold by no more than 2%. In closed loop: the aimed-for output u and
 // the command (slope 1 beyond the band) within 2e-3 (measured 7.3e-4: the
@@ -80,29 +79,18 @@ adp::sim::SilResult<S::n, S::m> run(const Eigen::VectorXd& x0) {
 
 TEST_CASE("Fixed-point backend on the trained Example 1 networks", "[fixed][sil]") {
   const auto& bytes = trained_blob();
-  auto p = std::make_unique<Params>();
-  REQUIRE(adp::blob::load(bytes.data(), bytes.size(), *p) == adp::blob::Status::Ok);
-  adp::FixedNetworks::For<S> nets;
-  REQUIRE(nets.load(*p) == adp::blob::Status::Ok);
-
-  // The inputs the tick forms: the normalised state over the fault envelope,
-  // and the model's (state, predicted output) over envelope and table range.
-  float alo[S::n], ahi[S::n], mlo[S::n + S::m], mhi[S::n + S::m];
-  for (int i = 0; i < S::n; ++i) {
-    alo[i] = (p->envelope_min[i] - p->state_offset[i]) * p->state_scale[i];
-    ahi[i] = (p->envelope_max[i] - p->state_offset[i]) * p->state_scale[i];
-    mlo[i] = (p->envelope_min[i] - p->model_in_offset[i]) * p->model_in_scale[i];
-    mhi[i] = (p->envelope_max[i] - p->model_in_offset[i]) * p->model_in_scale[i];
-  }
-  mlo[S::n] = (p->table[0].u_min - p->model_in_offset[S::n]) * p->model_in_scale[S::n];
-  mhi[S::n] = (p->table[0].u_max - p->model_in_offset[S::n]) * p->model_in_scale[S::n];
-  const double action = adp::test::fixed_point_error(p->action, nets.action_network(), alo, ahi, 50000, 1);
-  const double model = adp::test::fixed_point_error(p->model, nets.model_network(), mlo, mhi, 50000, 2);
+  // The inputs the tick forms (the normalised state over the envelope, and
+  // the model's state and predicted output over envelope and table range),
+  // measured as adp run reports them.
+  const auto& c = example1();
+  const nlohmann::json report =
+      adp::cli::fixed_point_report(c, bytes, adp::cli::sil_stage(c, bytes, c.x0, c.steps), 50000);
+  REQUIRE(report.at("status") == "ok");
+  const double action = report.at("action_max_error").get<double>();
+  const double model = report.at("model_max_error").get<double>();
   // The model's error as the residual monitor sees it: times the output
   // scale, against the residual limit.
-  double residual_share = 0.0;
-  for (int i = 0; i < S::n; ++i)
-    residual_share = std::max(residual_share, model * std::fabs(p->model_out_scale[i]) / p->residual_limit[i]);
+  const double residual_share = report.at("model_max_error_share_of_residual_limit").get<double>();
   std::printf("fixed, trained example1: action max |error| %.3g, model max |error| %.3g (normalised; %.3g of the "
               "residual limit)\n",
               action, model, residual_share);

@@ -9,7 +9,6 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
-#include <random>
 #include <sstream>
 #include <stdexcept>
 #include <tuple>
@@ -21,6 +20,7 @@
 #include "artifacts.hpp"
 #include "blob_io.hpp"
 #include "collect.hpp"
+#include "fixed_point.hpp"
 #include "shapes.hpp"
 
 namespace adp::cli {
@@ -285,31 +285,8 @@ std::string export_header(const Config& c, const std::vector<std::uint8_t>& byte
 
 // ---------------------------------------------------------------- fixed point
 
-namespace {
-
-// The corners of the box [lo, hi] (when there are at most 4096) and `count`
-// uniform points inside it, from a fixed seed: f(x) for each.
-template <int D, class F>
-void probe_box(const std::array<float, D>& lo, const std::array<float, D>& hi, int count, F&& f) {
-  std::array<float, D> x{};
-  if constexpr (D <= 12) {
-    for (unsigned k = 0; k < (1u << D); ++k) {
-      for (int i = 0; i < D; ++i) x[static_cast<std::size_t>(i)] = ((k >> i) & 1u) != 0 ? hi[i] : lo[i];
-      f(x.data());
-    }
-  }
-  std::mt19937 rng(20261212u);
-  std::uniform_real_distribution<float> t(0.0f, 1.0f);
-  for (int k = 0; k < count; ++k) {
-    for (int i = 0; i < D; ++i) x[static_cast<std::size_t>(i)] = lo[i] + t(rng) * (hi[i] - lo[i]);
-    f(x.data());
-  }
-}
-
-}  // namespace
-
-json fixed_point_report(const Config& c, const std::vector<std::uint8_t>& bytes) {
-  constexpr int kProbes = 20000;
+json fixed_point_report(const Config& c, const std::vector<std::uint8_t>& bytes, const SilRun& float_run,
+                        int probes) {
   json out;
   const blobio::Decoded dec = blobio::read(bytes);
   with_shape(dec.dims, [&](auto shape) {
@@ -321,14 +298,13 @@ json fixed_point_report(const Config& c, const std::vector<std::uint8_t>& bytes)
     auto nets = std::make_unique<typename FixedNetworks::template For<S>>();
     const blob::Status status = nets->load(*p);
     out["status"] = blob::status_name(status);
-    out["probes"] = kProbes;
+    out["probes"] = probes;
     if (status != blob::Status::Ok) return;
     // The inputs each network can see in the tick: the sanitised state
     // (inside the envelope, or 0) and the predicted output (inside the
     // table's range, or 0), through each network's input map.
-    auto range = [](float a, float b, float c) { return std::pair{std::min({a, b, c}), std::max({a, b, c})}; };
-    std::array<float, n> alo{}, ahi{};
-    std::array<float, n + m> mlo{}, mhi{};
+    auto range = [](float a, float b, float z) { return std::pair{std::min({a, b, z}), std::max({a, b, z})}; };
+    float alo[n], ahi[n], mlo[n + m], mhi[n + m];
     for (int i = 0; i < n; ++i) {
       auto map_a = [&](float x) { return (x - p->state_offset[i]) * p->state_scale[i]; };
       auto map_m = [&](float x) { return (x - p->model_in_offset[i]) * p->model_in_scale[i]; };
@@ -339,39 +315,36 @@ json fixed_point_report(const Config& c, const std::vector<std::uint8_t>& bytes)
       auto map_u = [&](float u) { return (u - p->model_in_offset[n + j]) * p->model_in_scale[n + j]; };
       std::tie(mlo[n + j], mhi[n + j]) = range(map_u(p->table[j].u_min), map_u(p->table[j].u_max), map_u(0.0f));
     }
-    double action = 0.0, action_output = 0.0, model_share = 0.0;
-    probe_box<n>(alo, ahi, kProbes, [&](const float* x) {
-      float yf[m], yq[m];
-      p->action.forward(x, yf);
-      nets->action(*p, x, yq);
-      for (int j = 0; j < m; ++j) {
-        const double e = std::fabs(static_cast<double>(yq[j]) - yf[j]);
-        action = std::max(action, e);
-        action_output = std::max(action_output, e * std::fabs(static_cast<double>(p->action_out_scale[j])));
-      }
-    });
-    probe_box<n + m>(mlo, mhi, kProbes, [&](const float* z) {
-      float df[n], dq[n];
-      p->model.forward(z, df);
-      nets->model(*p, z, dq);
-      for (int i = 0; i < n; ++i)
-        model_share = std::max(model_share, std::fabs(static_cast<double>(p->model_out_scale[i]) * (dq[i] - df[i])) /
-                                                static_cast<double>(p->residual_limit[i]));
-    });
-    out["action_max_error"] = action;
+    const auto action = fixed_point_errors(p->action, nets->action_network(), alo, ahi, probes, 20261212u);
+    const auto model = fixed_point_errors(p->model, nets->model_network(), mlo, mhi, probes, 20261213u);
+    double action_max = 0.0, action_output = 0.0, model_max = 0.0, model_share = 0.0;
+    for (int j = 0; j < m; ++j) {
+      action_max = std::max(action_max, action[static_cast<std::size_t>(j)]);
+      action_output = std::max(action_output, action[static_cast<std::size_t>(j)] *
+                                                  std::fabs(static_cast<double>(p->action_out_scale[j])));
+    }
+    for (int i = 0; i < n; ++i) {
+      model_max = std::max(model_max, model[static_cast<std::size_t>(i)]);
+      model_share = std::max(model_share, model[static_cast<std::size_t>(i)] *
+                                              std::fabs(static_cast<double>(p->model_out_scale[i])) /
+                                              static_cast<double>(p->residual_limit[i]));
+    }
+    out["action_max_error"] = action_max;
     out["action_max_error_output_units"] = action_output;
+    out["model_max_error"] = model_max;
     out["model_max_error_share_of_residual_limit"] = model_share;
-    // The closed loop from x0 with each backend.
+    // The closed loop from x0 with the fixed backend, against the float run.
     const auto plant = sim::make_plant(c.plant);
-    const sim::SilSetup setup = sil_setup(c, *plant, bytes, c.x0, c.steps);
-    const auto with_float = sim::run_sil<S>(setup);
-    const auto with_fixed = sim::run_sil<S, FixedNetworks>(setup);
+    const auto with_fixed = sim::run_sil<S, FixedNetworks>(sil_setup(c, *plant, bytes, c.x0, c.steps));
     double command = 0.0;
-    for (std::size_t k = 0; k < with_float.trajectory.rows.size(); ++k)
-      command = std::max(command, (with_fixed.trajectory.rows[k].v - with_float.trajectory.rows[k].v).cwiseAbs().maxCoeff());
-    out["sil_cost_float"] = with_float.discounted_cost;
+    for (std::size_t k = 0; k < with_fixed.trajectory.rows.size(); ++k)
+      command = std::max(command,
+                         (with_fixed.trajectory.rows[k].v - float_run.commands.col(static_cast<Eigen::Index>(k)))
+                             .cwiseAbs()
+                             .maxCoeff());
+    out["sil_cost_float"] = float_run.discounted_cost;
     out["sil_cost_fixed"] = with_fixed.discounted_cost;
-    out["sil_cost_relative_difference"] = with_fixed.discounted_cost / with_float.discounted_cost - 1.0;
+    out["sil_cost_relative_difference"] = with_fixed.discounted_cost / float_run.discounted_cost - 1.0;
     out["sil_max_command_difference"] = command;
   });
   return out;
@@ -602,7 +575,7 @@ void run_all(const Config& c, const std::string& out_dir) {
                 {"critic_value_x0", critic_x0},
                 {"history", iterations}}},
               {"sil", sil},
-              {"fixed_point", fixed_point_report(c, bytes)},
+              {"fixed_point", fixed_point_report(c, bytes, run, 20000)},
               {"verify",
                {{"optimal_cost", p0["optimal_cost"]},
                 {"zero_control_cost", p0["zero_control_cost"]},

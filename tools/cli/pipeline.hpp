@@ -78,13 +78,15 @@ json sil_summary(const Config& c, const SilRun& run);
 // How closely the fixed-point backend (adp::FixedNetworks) represents the
 // blob's action and model networks: "status" (the backend's load status)
 // and, when it loads, the largest |fixed - float| over the corners and
-// "probes" uniform points of each network's input box in the tick: the
-// action in its tanh units ("action_max_error") and in actuator-output
-// units, the model's predicted step as a share of the residual monitor's
-// limit ("model_max_error_share_of_residual_limit"); and the SIL from the
-// config's x0 with each backend: discounted costs, their relative
+// `probes` uniform points of each network's input box in the tick
+// (fixed_point_errors): the action in its tanh units ("action_max_error")
+// and in actuator-output units, the model in its normalised units
+// ("model_max_error") and its predicted step as a share of the residual
+// monitor's limit ("model_max_error_share_of_residual_limit"); and the SIL
+// from the config's x0 with the fixed backend against float_run (the same
+// SIL with the float backend, sil_stage): discounted costs, their relative
 // difference and the largest command difference.
-json fixed_point_report(const Config& c, const std::vector<std::uint8_t>& blob);
+json fixed_point_report(const Config& c, const std::vector<std::uint8_t>& blob, const SilRun& float_run, int probes);
 
 // Ground truth at the given initial states, plus eta over them when grid.
 json verify_stage(const Config& c, const std::vector<std::uint8_t>& blob, const std::vector<Eigen::VectorXd>& x0s,

@@ -53,9 +53,9 @@
 //
 // Accuracy (measured and printed by tests/test_fixed_mlp.cpp and
 // tests/test_fixed_sil.cpp): the tanh here within 2.6e-5 of tanh; random
-// 2-8-1 action networks (|w| <= 2, inputs +-2) within 2.3e-4 of their float
-// originals, the trained Example 1 action network within 3.6e-4 and its
-// model network within 2.9e-4 (normalised units) over the fault envelope.
+// 2-8-1 action networks (|w| <= 2, inputs +-2) within 2.0e-4 of their float
+// originals, the trained Example 1 action network within 3.3e-4 and its
+// model network within 2.8e-4 (normalised units) over the fault envelope.
 #pragma once
 
 #include <cstdint>
