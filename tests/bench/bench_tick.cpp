@@ -5,12 +5,15 @@
 //
 //   adp_bench_tick [--out FILE] [Google Benchmark flags]
 //
-// Prints the Google Benchmark table, then one line per pair, and writes
+// Runs each benchmark five times (unless --benchmark_repetitions says
+// otherwise), prints the Google Benchmark table, then one line per pair
+// with the least CPU time of the repetitions and their median, and writes
 // FILE (default: <build>/reports/bench.json). Figures, not a test: timings
 // depend on the machine and its load; the targets (policy tick under 30 ns,
 // at least 2x faster than the baseline) are printed beside them.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -251,19 +254,33 @@ BENCHMARK(BM_policy_tick_firmware);
 BENCHMARK(BM_policy_tick_baseline);
 BENCHMARK(BM_full_tick_firmware);
 
-// Keeps each run's ns per iteration, CPU time (the figure reported: on a
-// shared machine wall time also counts the time the thread waits for a
-// core) and wall time. The console table is printed as usual.
+// Keeps, per benchmark, the least CPU time per iteration over its
+// repetitions (the figure reported: on a shared machine load only ever adds
+// time, and wall time also counts the time the thread waits for a core),
+// that repetition's wall time and the median CPU time. The console table is
+// printed as usual, one row per repetition and the aggregates.
 class Collector : public benchmark::ConsoleReporter {
  public:
-  std::map<std::string, double> ns, wall_ns;
-  void ReportRuns(const std::vector<Run>& runs) override {
-    for (const auto& r : runs) {
-      if (r.error_occurred) continue;
-      ns[r.benchmark_name()] = r.GetAdjustedCPUTime();  // default unit: ns
-      wall_ns[r.benchmark_name()] = r.GetAdjustedRealTime();
+  struct Figures {
+    double ns = 0, wall_ns = 0;
+    std::vector<double> all;
+    double median() const {
+      std::vector<double> v = all;
+      std::sort(v.begin(), v.end());
+      const std::size_t k = v.size() / 2;
+      return v.empty() ? 0.0 : v.size() % 2 ? v[k] : 0.5 * (v[k - 1] + v[k]);
     }
-    ConsoleReporter::ReportRuns(runs);
+  };
+  std::map<std::string, Figures> runs;
+  void ReportRuns(const std::vector<Run>& rs) override {
+    for (const auto& r : rs) {
+      if (r.error_occurred || r.run_type != Run::RT_Iteration) continue;
+      Figures& f = runs[r.run_name.function_name];
+      const double cpu = r.GetAdjustedCPUTime();  // default unit: ns
+      if (f.all.empty() || cpu < f.ns) f.ns = cpu, f.wall_ns = r.GetAdjustedRealTime();
+      f.all.push_back(cpu);
+    }
+    ConsoleReporter::ReportRuns(rs);
   }
 };
 
@@ -279,14 +296,25 @@ int main(int argc, char** argv) {
     }
     args.push_back(argv[i]);
   }
+  // Five repetitions unless the caller chose a number.
+  static char repetitions[] = "--benchmark_repetitions=5";
+  bool chosen = false;
+  for (const char* a : args) chosen = chosen || std::strncmp(a, "--benchmark_repetitions", 23) == 0;
+  if (!chosen) args.insert(args.begin() + 1, repetitions);
   int bargc = static_cast<int>(args.size());
   benchmark::Initialize(&bargc, args.data());
   if (benchmark::ReportUnrecognizedArguments(bargc, args.data())) return 2;
   Collector collector;
   benchmark::RunSpecifiedBenchmarks(&collector);
 
-  auto get = [&](const char* name) { return collector.ns.count(name) ? collector.ns[name] : 0.0; };
-  auto wall = [&](const char* name) { return collector.wall_ns.count(name) ? collector.wall_ns[name] : 0.0; };
+  auto figures = [&](const char* name) {
+    const auto it = collector.runs.find(name);
+    return it == collector.runs.end() ? Collector::Figures{} : it->second;
+  };
+  auto get = [&](const char* name) { return figures(name).ns; };
+  auto wall = [&](const char* name) { return figures(name).wall_ns; };
+  auto median = [&](const char* name) { return figures(name).median(); };
+  const std::size_t repeats = figures("BM_policy_tick_firmware").all.size();
   const double net = get("BM_network_firmware"), net_base = get("BM_network_baseline");
   const double pol = get("BM_policy_tick_firmware"), pol_base = get("BM_policy_tick_baseline");
   const double full = get("BM_full_tick_firmware");
@@ -294,11 +322,12 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "adp_bench_tick: a benchmark did not run (filtered out?)\n");
     return 1;
   }
-  std::printf("ns per call, CPU time:\n");
-  std::printf("network:     %.2f ns  baseline %.2f ns  ratio %.2fx\n", net, net_base, net_base / net);
-  std::printf("policy tick: %.2f ns  baseline %.2f ns  ratio %.2fx  (targets: < 30 ns, >= 2x)\n", pol, pol_base,
-              pol_base / pol);
-  std::printf("full tick:   %.2f ns\n", full);
+  std::printf("ns per call, CPU time, least of %zu repetitions (median in brackets):\n", repeats);
+  std::printf("network:     %.2f ns (%.2f)  baseline %.2f ns (%.2f)  ratio %.2fx\n", net,
+              median("BM_network_firmware"), net_base, median("BM_network_baseline"), net_base / net);
+  std::printf("policy tick: %.2f ns (%.2f)  baseline %.2f ns (%.2f)  ratio %.2fx  (targets: < 30 ns, >= 2x)\n", pol,
+              median("BM_policy_tick_firmware"), pol_base, median("BM_policy_tick_baseline"), pol_base / pol);
+  std::printf("full tick:   %.2f ns (%.2f)\n", full, median("BM_full_tick_firmware"));
   std::ostringstream f;
   f << "{\n"
     << "  \"shape\": \"PaperShape (action 2-8-1, critic 2-8-1, model 3-12-2, 97 table nodes)\",\n"
@@ -309,7 +338,13 @@ int main(int argc, char** argv) {
     << "  \"policy_tick_baseline_ns\": " << pol_base << ",\n"
     << "  \"policy_tick_speedup\": " << pol_base / pol << ",\n"
     << "  \"full_tick_ns\": " << full << ",\n"
-    << "  \"time\": \"CPU time per call (ns); wall time in wall_ns\",\n"
+    << "  \"time\": \"CPU time per call (ns), the least of the repetitions; that repetition's wall time in "
+       "wall_ns, the median CPU time in median_ns\",\n"
+    << "  \"repetitions\": " << repeats << ",\n"
+    << "  \"median_ns\": {\"network\": " << median("BM_network_firmware") << ", \"network_baseline\": "
+    << median("BM_network_baseline") << ", \"policy_tick\": " << median("BM_policy_tick_firmware")
+    << ", \"policy_tick_baseline\": " << median("BM_policy_tick_baseline") << ", \"full_tick\": "
+    << median("BM_full_tick_firmware") << "},\n"
     << "  \"wall_ns\": {\"network\": " << wall("BM_network_firmware") << ", \"network_baseline\": "
     << wall("BM_network_baseline") << ", \"policy_tick\": " << wall("BM_policy_tick_firmware")
     << ", \"policy_tick_baseline\": " << wall("BM_policy_tick_baseline") << ", \"full_tick\": "

@@ -37,6 +37,7 @@
 #include <cstdio>
 #include <cstring>
 #include <ctime>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -187,6 +188,13 @@ nlohmann::json run_case(int n, int hidden) {
   const auto critic_weights = rk.critic.parameter_count(), action_weights = rk.action.parameter_count();
   const double per_iteration = (tk.cpu - t1.cpu) / (kIterations - 1);
   const double per_step = tm.cpu / std::max(1, model_steps);
+  // A difference at or below zero means the load swamped the measurement; its
+  // logarithm would turn every growth exponent into NaN, so no report is written.
+  if (!(per_iteration > 0) || !(per_step > 0))
+    throw std::runtime_error("n=" + std::to_string(n) + " hidden=" + std::to_string(hidden) +
+                             ": non-positive time per HDP iteration (" + std::to_string(per_iteration) +
+                             " s) or per LM step (" + std::to_string(per_step) +
+                             " s); the machine was too busy to measure, rerun on an idle machine");
   std::printf("n=%d hidden=%-2d  HDP %.4f s/iteration (critic+action %ld weights; 1-iteration run %.3f s, "
               "%d-iteration run %.3f s CPU)  model identification %.4f s/LM step (%ld weights, %d steps)\n",
               n, hidden, per_iteration, static_cast<long>(critic_weights + action_weights), t1.cpu, kIterations, tk.cpu,
@@ -248,8 +256,13 @@ int main(int argc, char** argv) {
   mallopt(M_MMAP_THRESHOLD, 64 << 20);
   mallopt(M_TRIM_THRESHOLD, 256 << 20);
   nlohmann::json cases = nlohmann::json::array();
-  for (int n : {2, 4, 8})
-    for (int hidden : {8, 16, 32}) cases.push_back(run_case(n, hidden));
+  try {
+    for (int n : {2, 4, 8})
+      for (int hidden : {8, 16, 32}) cases.push_back(run_case(n, hidden));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "adp_bench_trainer: %s\n", e.what());
+    return 1;
+  }
 
   // Growth exponents: per n, s/iteration ~ hidden^p; over all cases,
   // s/iteration ~ weights^p (critic + action for HDP, model for identification).

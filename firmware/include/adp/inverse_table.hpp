@@ -3,7 +3,7 @@
 // Each side of the dead band has its own uniform grid of L nodes starting at
 // u = 0: node 0 of the positive side holds b_r (the command where the output
 // starts to rise), node 0 of the negative side holds b_l. u = 0 itself maps to
-// the command 0. Lookup is O(1): one multiply for the cell index, one linear
+// the command 0. Lookup is O(1): one division for the cell index, one linear
 // interpolation; both sides are handled by selecting a table pointer, so the
 // work does not depend on u. Every select and clamp is branch-free
 // (detail::select and detail::clamp_nan_low, activation.hpp): the same
