@@ -117,11 +117,18 @@ TEST_CASE("pipeline: adp run on example1 meets the paper's numbers and reruns bi
   CHECK(holdout_relative <= 0.01);
 
   // The fixed-point backend represents the exported networks: the action
-  // within 1e-3 (tanh units), the model within 5% of the residual limit.
+  // within 1e-3 (tanh units), the model within 5% of the residual limit;
+  // its SIL from x0 follows the float one (test_fixed_sil's budgets: cost
+  // within 1e-5 relative, commands on the same side of the band within
+  // 2e-3; measured 3e-8, 4.9e-4 and no tick across the band).
   const json& fixed = report.at("fixed_point");
   REQUIRE(fixed.at("status") == "ok");
   CHECK(fixed.at("action_max_error").get<double>() <= 1e-3);
   CHECK(fixed.at("model_max_error_share_of_residual_limit").get<double>() <= 0.05);
+  CHECK(std::fabs(fixed.at("sil_cost_relative_difference").get<double>()) <= 1e-5);
+  CHECK(fixed.at("sil_max_command_difference_same_side").get<double>() <= 2e-3);
+  CHECK(fixed.at("sil_ticks").get<int>() == c.steps);
+  CHECK(fixed.at("sil_ticks_across_band").get<int>() <= c.steps / 100);
 
   // Value iteration: V^i(x0) nondecreasing (Theorem 1) up to the critic's fit
   // noise once converged (0.1% of the final value per iteration).

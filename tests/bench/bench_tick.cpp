@@ -296,10 +296,18 @@ int main(int argc, char** argv) {
     }
     args.push_back(argv[i]);
   }
-  // Five repetitions unless the caller chose a number.
+  // Five repetitions unless the caller chose a number. The figures are
+  // taken from the repetitions, which the aggregates-only flags hide from
+  // this reporter.
   static char repetitions[] = "--benchmark_repetitions=5";
   bool chosen = false;
-  for (const char* a : args) chosen = chosen || std::strncmp(a, "--benchmark_repetitions", 23) == 0;
+  for (const char* a : args) {
+    chosen = chosen || std::strncmp(a, "--benchmark_repetitions", 23) == 0;
+    if (std::strstr(a, "aggregates_only") != nullptr) {
+      std::fprintf(stderr, "adp_bench_tick: %s is not supported: the report is taken from every repetition\n", a);
+      return 2;
+    }
+  }
   if (!chosen) args.insert(args.begin() + 1, repetitions);
   int bargc = static_cast<int>(args.size());
   benchmark::Initialize(&bargc, args.data());

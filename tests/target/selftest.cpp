@@ -13,8 +13,11 @@
 //   clamps      the branch-free clamps (activation.hpp) as this core
 //               compiles them: NaN, infinities, bounds, interior
 //   fixed       the fixed-point networks (fixed_mlp.hpp) as this core
-//               compiles them, against the float ones: action within 1e-3,
-//               model within 6e-4 (the host tests' budgets)
+//               compiles them, against the float ones: action within 3e-4,
+//               model within 3e-5 (about 3x the 9.6e-5 and 7e-6 measured on
+//               these networks; the fixed path is integer arithmetic and
+//               bit-level conversions, the same on every core, so a fault
+//               of one core's code shows as a jump)
 //   clock       the SysTick clock counts up monotonically across wraps
 #include <cmath>
 #include <cstdint>
@@ -406,16 +409,11 @@ float opaque(float x) {
   return v;
 }
 
-std::uint32_t bits(float f) {
-  std::uint32_t u;
-  std::memcpy(&u, &f, sizeof u);
-  return u;
-}
-
 void test_clamps() {
   g_out.put("clamps: clamp_nan_low and clamp_nan_through\n");
   using adp::detail::clamp_nan_low;
   using adp::detail::clamp_nan_through;
+  using adp::detail::float_bits;
   const float nan = __builtin_nanf(""), inf = __builtin_inff();
   check(clamp_nan_low(opaque(nan), -2.0f, 3.0f) == -2.0f, "clamp_nan_low: NaN gives lo");
   check(clamp_nan_low(opaque(-inf), -2.0f, 3.0f) == -2.0f, "clamp_nan_low: -Inf gives lo");
@@ -423,8 +421,8 @@ void test_clamps() {
   check(clamp_nan_low(opaque(0.25f), -2.0f, 3.0f) == 0.25f, "clamp_nan_low: interior unchanged");
   check(clamp_nan_low(opaque(-2.5f), -2.0f, 3.0f) == -2.0f && clamp_nan_low(opaque(3.5f), -2.0f, 3.0f) == 3.0f,
         "clamp_nan_low: outside gives the bound");
-  check(bits(clamp_nan_low(opaque(-0.0f), 0.0f, 1.0f)) == bits(0.0f) &&
-            bits(clamp_nan_low(opaque(0.0f), -1.0f, -0.0f)) == bits(-0.0f),
+  check(float_bits(clamp_nan_low(opaque(-0.0f), 0.0f, 1.0f)) == float_bits(0.0f) &&
+            float_bits(clamp_nan_low(opaque(0.0f), -1.0f, -0.0f)) == float_bits(-0.0f),
         "clamp_nan_low: at a bound the bound itself");
   check(clamp_nan_through(opaque(nan), -1.0f, 1.0f) != clamp_nan_through(opaque(nan), -1.0f, 1.0f),
         "clamp_nan_through: NaN goes through");
@@ -433,6 +431,8 @@ void test_clamps() {
   check(clamp_nan_through(opaque(0.5f), -1.0f, 1.0f) == 0.5f, "clamp_nan_through: interior unchanged");
 }
 
+// The target's own sweep (no <random>, no double), not tools/cli's
+// fixed_point_errors, which the host tools use.
 template <class Net>
 float fixed_error(const Net& net, float bound, Lcg& rng, const char* what) {
   static adp::fx::QuantisedT<Net> q{};
@@ -454,8 +454,8 @@ void test_fixed() {
   Lcg rng{777u};
   const float action = fixed_error(p.action, 2.0f, rng, "the action network quantises");
   const float model = fixed_error(p.model, 2.0f, rng, "the model network quantises");
-  check(action < 1e-3f, "fixed action network within 1e-3 of the float one");
-  check(model < 6e-4f, "fixed model network within 6e-4 of the float one");
+  check(action < 3e-4f, "fixed action network within 3e-4 of the float one");
+  check(model < 3e-5f, "fixed model network within 3e-5 of the float one");
   g_out.put("  max |fixed - float|: action ").put_sci(action).put(", model ").put_sci(model).put('\n');
 }
 
