@@ -23,6 +23,7 @@
 #include "adp/sim/sil.hpp"
 #include "collect.hpp"
 #include "config.hpp"
+#include "fixed_point.hpp"
 #include "pipeline.hpp"
 
 namespace {
@@ -110,20 +111,16 @@ TEST_CASE("Fixed-point backend in closed loop on Example 1: commands and cost fo
   const auto& c = example1();
   std::vector<Eigen::VectorXd> starts{c.x0};
   for (const auto& x : adp::cli::grid_states(c, 7)) starts.push_back(x);
-  double worst_output = 0.0, worst_command = 0.0, worst_cost = 0.0, worst_cost_abs = 0.0;
-  int across_band = 0, faults_float = 0, faults_fixed = 0, ticks = 0;
+  double worst_output = 0.0, worst_cost = 0.0, worst_cost_abs = 0.0;
+  adp::cli::CommandAgreement commands;
+  int faults_float = 0, faults_fixed = 0;
   for (const auto& x0 : starts) {
     const auto f = run<adp::FloatNetworks>(x0);
     const auto q = run<adp::FixedNetworks>(x0);
     REQUIRE(f.trajectory.rows.size() == q.trajectory.rows.size());
-    for (std::size_t k = 0; k < f.trajectory.rows.size(); ++k, ++ticks) {
-      const double vf = f.trajectory.rows[k].v(0), vq = q.trajectory.rows[k].v(0);
+    for (std::size_t k = 0; k < f.trajectory.rows.size(); ++k) {
       worst_output = std::max(worst_output, std::fabs(static_cast<double>(q.telemetry[k].u_pred[0]) - f.telemetry[k].u_pred[0]));
-      if ((vf > 0.0) == (vq > 0.0)) {
-        worst_command = std::max(worst_command, std::fabs(vq - vf));
-      } else {
-        ++across_band;
-      }
+      commands.add(q.trajectory.rows[k].v, f.trajectory.rows[k].v, S::m);
       faults_float += f.telemetry[k].fault != 0;
       faults_fixed += q.telemetry[k].fault != 0;
     }
@@ -134,11 +131,12 @@ TEST_CASE("Fixed-point backend in closed loop on Example 1: commands and cost fo
   std::printf("fixed, closed loop example1 (%zu starts x %d ticks): max |u_pred difference| %.3g, max |command "
               "difference| %.3g (%d of %d ticks across the band), discounted cost max relative difference %.3g, "
               "absolute %.3g; fault ticks float %d, fixed %d\n",
-              starts.size(), c.steps, worst_output, worst_command, across_band, ticks, worst_cost, worst_cost_abs,
+              starts.size(), c.steps, worst_output, commands.max_same_side, commands.across_band, commands.ticks,
+              worst_cost, worst_cost_abs,
               faults_float, faults_fixed);
   CHECK(worst_output <= kOutputBudget);
-  CHECK(worst_command <= kCommandBudget);
-  CHECK(across_band <= ticks / 500);
+  CHECK(commands.max_same_side <= kCommandBudget);
+  CHECK(commands.across_band <= commands.ticks / 500);
   CHECK(worst_cost <= kCostBudget);
   CHECK(worst_cost_abs <= kCostAbsBudget);
   CHECK(faults_fixed == faults_float);

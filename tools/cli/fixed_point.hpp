@@ -41,4 +41,29 @@ std::array<double, Net::out> fixed_point_errors(const Net& net, const Quantised&
   return worst;
 }
 
+// Commands of two backends tick by tick. They are compared where both lie
+// on the same side of the dead band: near u = 0 the inverse jumps across
+// the band (b_l to b_r), so outputs a hair apart can command the band's
+// width apart; a tick where any input lands on opposite sides is counted
+// instead.
+struct CommandAgreement {
+  double max_same_side = 0.0;  // largest |a - b| over the inputs compared
+  int ticks = 0;
+  int across_band = 0;
+
+  template <class A, class B>
+  void add(const A& a, const B& b, int inputs) {
+    bool across = false;
+    for (int j = 0; j < inputs; ++j) {
+      const double va = a(j), vb = b(j);
+      if ((va > 0.0) == (vb > 0.0))
+        max_same_side = std::max(max_same_side, std::fabs(va - vb));
+      else
+        across = true;
+    }
+    ++ticks;
+    across_band += across ? 1 : 0;
+  }
+};
+
 }  // namespace adp::cli

@@ -334,33 +334,19 @@ json fixed_point_report(const Config& c, const std::vector<std::uint8_t>& bytes,
     out["model_max_error"] = model_max;
     out["model_max_error_share_of_residual_limit"] = model_share;
     // The closed loop from x0 with the fixed backend, against the float run.
-    // Commands are compared where both lie on the same side of the dead band:
-    // near u = 0 the inverse jumps across the band (b_l to b_r), so outputs a
-    // hair apart can command the band's width apart; those ticks are counted.
     const auto plant = sim::make_plant(c.plant);
     const auto with_fixed = sim::run_sil<S, FixedNetworks>(sil_setup(c, *plant, bytes, c.x0, c.steps));
-    double command = 0.0;
-    int across_band = 0;
-    for (std::size_t k = 0; k < with_fixed.trajectory.rows.size(); ++k) {
-      bool across = false;
-      for (int j = 0; j < m; ++j) {
-        const double vq = with_fixed.trajectory.rows[k].v(j);
-        const double vf = float_run.commands(j, static_cast<Eigen::Index>(k));
-        if ((vq > 0.0) == (vf > 0.0))
-          command = std::max(command, std::fabs(vq - vf));
-        else
-          across = true;
-      }
-      across_band += across;
-    }
-    out["sil_ticks"] = with_fixed.trajectory.rows.size();
+    CommandAgreement commands;
+    for (std::size_t k = 0; k < with_fixed.trajectory.rows.size(); ++k)
+      commands.add(with_fixed.trajectory.rows[k].v, float_run.commands.col(static_cast<Eigen::Index>(k)), m);
+    out["sil_ticks"] = commands.ticks;
     out["sil_cost_float"] = float_run.discounted_cost;
     out["sil_cost_fixed"] = with_fixed.discounted_cost;
     // Relative only against a positive cost (a start at the origin costs 0).
     out["sil_cost_relative_difference"] =
         float_run.discounted_cost > 0.0 ? json(with_fixed.discounted_cost / float_run.discounted_cost - 1.0) : json();
-    out["sil_max_command_difference_same_side"] = command;
-    out["sil_ticks_across_band"] = across_band;
+    out["sil_max_command_difference_same_side"] = commands.max_same_side;
+    out["sil_ticks_across_band"] = commands.across_band;
   });
   return out;
 }
