@@ -1,5 +1,5 @@
 // Compiles the controller templates for the paper's shapes (float and
-// fixed-point network backends) under the
+// fixed-point network backends, and the adaptive inverse) under the
 // firmware's strict flags (no exceptions, RTTI or double promotion), so a
 // violation anywhere on the tick path fails the firmware build itself, on the
 // host and on every target.
@@ -17,4 +17,5 @@ struct NullBackend {
 }  // namespace detail
 template class Controller<PaperShape, detail::NullBackend>;
 template class Controller<PaperShape, detail::NullBackend, FixedNetworks>;
+template class Controller<PaperShape, detail::NullBackend, FloatNetworks, DeadZoneAdaptation>;
 }  // namespace adp

@@ -36,6 +36,7 @@ const char* fault_name(FaultCode c) noexcept {
     case FaultCode::StuckSensor: return "stuck sensor";
     case FaultCode::ModelResidual: return "model residual";
     case FaultCode::DeadlineMiss: return "deadline miss";
+    case FaultCode::AdaptationLimit: return "dead-zone estimate at the edge of its range";
   }
   return "unknown";
 }

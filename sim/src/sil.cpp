@@ -39,6 +39,24 @@ void validate(const SilSetup& s, int n, int m) {
                                                     " entries, expected " + std::to_string(n));
   if (!s.x0.allFinite()) throw std::invalid_argument("initial state is not finite");
   if (s.steps < 0) throw std::invalid_argument("SIL steps must not be negative");
+  if (s.warmup < 0) throw std::invalid_argument("SIL warm-up ticks must not be negative");
+  if (s.warmup > 0) {
+    if (s.warmup_restart < 1) throw std::invalid_argument("SIL warm-up restarts need a period of at least one tick");
+    if (s.warmup_min.size() != n || s.warmup_max.size() != n || !s.warmup_min.allFinite() ||
+        !s.warmup_max.allFinite() || (s.warmup_min.array() > s.warmup_max.array()).any())
+      throw std::invalid_argument("SIL warm-up box must be " + std::to_string(n) + " finite [min, max] ranges");
+  }
+  if (s.warmup_ramp < 0 || s.warmup_ramp > s.warmup)
+    throw std::invalid_argument("SIL warm-up ramp must lie within the warm-up");
+  if (s.warmup_ramp > 0) {
+    if (s.warmup_ramp_from.size() != mm) throw std::invalid_argument("SIL warm-up ramp needs one dead-zone per input");
+    for (std::size_t j = 0; j < mm; ++j) {
+      const DeadZone& d = s.warmup_ramp_from[j];
+      if (!(s.v_min[j] <= d.b_l && d.b_r <= s.v_max[j]) || !d.monotone_on(s.v_min[j], s.v_max[j]))
+        throw std::invalid_argument(input_name(j) + ": the warm-up ramp's first dead-zone is not monotone on the "
+                                                    "command range or its band leaves it");
+    }
+  }
   if (!(s.gamma > 0.0 && s.gamma <= 1.0)) throw std::invalid_argument("gamma must lie in (0, 1]");
   if (s.Q.rows() != n || s.Q.cols() != n || !s.Q.allFinite())
     throw std::invalid_argument("Q must be a finite " + std::to_string(n) + " x " + std::to_string(n) + " matrix");

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "adp/adaptation.hpp"
 #include "adp/blob_layout.hpp"
 #include "adp/params.hpp"
 
@@ -38,13 +39,20 @@ std::vector<std::uint8_t> read_file(const std::string& path);
 // Writes to path + ".tmp" and renames, so a failure leaves no partial file.
 void write_file_atomic(const std::string& path, const std::vector<std::uint8_t>& bytes);
 
-// The sections of a compiled-shape parameter set (tests, header generation).
+// The sections of a compiled-shape parameter set and its adaptation
+// settings (tests, header generation); without them, adaptation off.
 template <class S>
-Sections sections_of(const Params<S>& p) {
+Sections sections_of(const Params<S>& p, const AdaptationSettings<S::m>& adaptation) {
   Sections out;
   Params<S> copy = p;
   copy.for_each_float([&](blob::Section s, int, float& v) { at(out, s).push_back(v); });
+  AdaptationSettings<S::m> a = adaptation;
+  a.for_each_float([&](int, float& v) { at(out, blob::Section::Adaptation).push_back(v); });
   return out;
+}
+template <class S>
+Sections sections_of(const Params<S>& p) {
+  return sections_of(p, adaptation_off<S::m>());
 }
 
 const char* section_name(blob::Section s);

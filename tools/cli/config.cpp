@@ -290,7 +290,30 @@ Config load_config(const std::string& path) {
     c.bias_window = t.get_int("bias_window", c.bias_window, 1, 1000000);
     c.bias_sigmas = t.get_number("bias_sigmas", c.bias_sigmas);
     if (!(c.bias_sigmas > 0.0)) fail(path, nullptr, "'monitor.bias_sigmas' must be positive");
-    c.report_only = t.get_strings("report_only", {"model_residual", "deadline_miss"});
+    c.report_only = t.get_strings("report_only", {"model_residual", "deadline_miss", "adaptation_limit"});
+    t.finish();
+  }
+  {
+    Table t = top.sub("adapt", false);
+    c.adapt = t.get_bool("enabled", c.adapt);
+    c.adapt_forgetting = t.get_number("forgetting", c.adapt_forgetting);
+    if (!(c.adapt_forgetting >= 0.5 && c.adapt_forgetting <= 1.0))
+      fail(path, t.find("forgetting"), "'adapt.forgetting' must be in [0.5, 1]");
+    c.adapt_covariance = t.get_number("covariance", c.adapt_covariance);
+    if (!(c.adapt_covariance > 0.0 && c.adapt_covariance <= 1e6))
+      fail(path, t.find("covariance"), "'adapt.covariance' must be in (0, 1e6]");
+    c.adapt_edge_ticks = t.get_int("edge_ticks", c.adapt_edge_ticks, 1, 10000000);
+    if (const toml::node* g = t.find("gain_range")) {
+      const Eigen::VectorXd r = t.vector("gain_range", g, 2);
+      if (!(r(0) > 0.0 && r(0) <= 1.0 && r(1) >= 1.0 && r(1) <= 16.0))
+        fail(path, g, "'adapt.gain_range' must be [min, max] with 0 < min <= 1 <= max <= 16");
+      c.adapt_gain_min = r(0);
+      c.adapt_gain_max = r(1);
+    }
+    c.adapt_breakpoint_range = t.get_number("breakpoint_range", c.adapt_breakpoint_range);
+    if (!(c.adapt_breakpoint_range >= 0.0 && c.adapt_breakpoint_range < 1.0))
+      fail(path, t.find("breakpoint_range"), "'adapt.breakpoint_range' must be in [0, 1)");
+    c.adapt_output_sensor = t.get_bool("output_sensor", c.adapt_output_sensor);
     t.finish();
   }
   top.finish();

@@ -165,6 +165,28 @@ void put_network(blobio::Sections& s, const trainer::Mlp& net, blob::Section w1,
 
 }  // namespace
 
+std::vector<float> adaptation_section(const Config& c, const Identified& id) {
+  std::vector<float> a(kAdaptSettingCount + kAdaptRangeCount * static_cast<std::size_t>(c.m));
+  a[kAdaptEnabled] = c.adapt ? 1.0f : 0.0f;
+  a[kAdaptForgetting] = static_cast<float>(c.adapt_forgetting);
+  a[kAdaptCovariance] = static_cast<float>(c.adapt_covariance);
+  a[kAdaptEdgeTicks] = static_cast<float>(c.adapt_edge_ticks);
+  for (int j = 0; j < c.m; ++j) {
+    float* r = a.data() + kAdaptSettingCount + kAdaptRangeCount * j;
+    const auto& model = id.id.dead_zone[static_cast<std::size_t>(j)].model;
+    const double b[2] = {model.b_l(), model.b_r()};
+    for (int s = 0; s < 2; ++s) {
+      r[kGainMin + 2 * s] = static_cast<float>(c.adapt_gain_min);
+      r[kGainMax + 2 * s] = static_cast<float>(c.adapt_gain_max);
+      // Rounded towards 0, so the range never leaves the share asked for.
+      const float reach = inward(VectorXd::Constant(1, c.adapt_breakpoint_range * std::abs(b[s])), false)[0];
+      r[kShiftMin + 2 * s] = -reach;
+      r[kShiftMax + 2 * s] = reach;
+    }
+  }
+  return a;
+}
+
 MonitorLimits monitor_limits(const Config& c, const VectorXd& holdout_rms, const VectorXd& max_increment) {
   const VectorXd floor = VectorXd::Constant(c.n, c.residual_floor);
   return MonitorLimits{c.residual_sigmas * holdout_rms + floor, 2.0 * max_increment + floor,
@@ -237,8 +259,11 @@ std::vector<std::uint8_t> export_blob(const Config& c, const Identified& id, con
                               static_cast<float>(c.bias_window)});
   std::uint32_t report_only = 0;
   for (const std::string& f : c.report_only)
-    report_only |= fault_bit(f == "model_residual" ? FaultCode::ModelResidual : FaultCode::DeadlineMiss);
+    report_only |= fault_bit(f == "model_residual"   ? FaultCode::ModelResidual
+                             : f == "deadline_miss" ? FaultCode::DeadlineMiss
+                                                    : FaultCode::AdaptationLimit);
   set(Section::FaultReportOnly, {static_cast<float>(report_only)});
+  set(Section::Adaptation, adaptation_section(c, id));
   std::vector<std::uint8_t> bytes = blobio::write(d, s);
   // Refuse to export what the firmware would refuse to arm with.
   bool checked = false;
@@ -246,7 +271,9 @@ std::vector<std::uint8_t> export_blob(const Config& c, const Identified& id, con
     with_shape(d, [&](auto shape) {
       using S = decltype(shape);
       auto p = std::make_unique<Params<S>>();
-      const blob::Status st = blob::load(bytes.data(), bytes.size(), *p);
+      blob::Status st = blob::load(bytes.data(), bytes.size(), *p);
+      AdaptationSettings<S::m> adaptation{};
+      if (st == blob::Status::Ok) st = blob::load_adaptation(bytes.data(), bytes.size(), *p, adaptation);
       if (st != blob::Status::Ok)
         throw std::runtime_error(std::string("exported blob would be refused by the firmware: ") + blob::status_name(st));
       checked = true;
@@ -354,7 +381,7 @@ json fixed_point_report(const Config& c, const std::vector<std::uint8_t>& bytes,
 // ---------------------------------------------------------------- sil
 
 sim::SilSetup sil_setup(const Config& c, const sim::Plant& plant, const std::vector<std::uint8_t>& bytes,
-                        const VectorXd& x0, int steps) {
+                        const VectorXd& x0, int steps, const WarmUp& warmup) {
   sim::SilSetup setup;
   setup.plant = &plant;
   setup.dead_zones = c.dead_zone;
@@ -367,22 +394,64 @@ sim::SilSetup sil_setup(const Config& c, const sim::Plant& plant, const std::vec
   setup.gamma = c.gamma;
   setup.Q = c.Q;
   setup.R = c.R;
+  setup.output_sensor = c.adapt_output_sensor;
+  setup.warmup = warmup.ticks;
+  setup.warmup_restart = warmup.restart;
+  setup.warmup_seed = warmup.seed;
+  setup.warmup_min = c.train_min;
+  setup.warmup_max = c.train_max;
+  setup.keep_warmup_telemetry = warmup.keep;
+  setup.warmup_ramp_from = warmup.ramp_from;
+  setup.warmup_ramp = warmup.ramp;
   return setup;
 }
 
-SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const VectorXd& x0, int steps) {
+namespace {
+
+template <int M>
+Estimates estimates_of(const std::vector<AdaptationRecord<M>>& records) {
+  Estimates e;
+  const auto ticks = static_cast<Eigen::Index>(records.size());
+  e.gain.resize(2 * M, ticks);
+  e.breakpoint.resize(2 * M, ticks);
+  e.moved.resize(M, ticks);
+  for (Eigen::Index k = 0; k < ticks; ++k) {
+    const auto& r = records[static_cast<std::size_t>(k)];
+    for (int j = 0; j < M; ++j) {
+      for (int s = 0; s < 2; ++s) {
+        e.gain(2 * j + s, k) = r.gain[j][s];
+        e.breakpoint(2 * j + s, k) = r.breakpoint[j][s];
+      }
+      e.moved(j, k) = r.moved[j];
+    }
+  }
+  return e;
+}
+
+}  // namespace
+
+SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const VectorXd& x0, int steps,
+                 const WarmUp& warmup) {
   const blobio::Decoded dec = blobio::read(bytes);
   if (dec.dims.n_states != c.n || dec.dims.m_inputs != c.m)
     throw std::runtime_error("parameter blob has " + dims_text(dec.dims) + ", the config's plant n=" +
                              std::to_string(c.n) + " m=" + std::to_string(c.m));
   const auto plant = sim::make_plant(c.plant);
-  const sim::SilSetup setup = sil_setup(c, *plant, bytes, x0, steps);
+  const sim::SilSetup setup = sil_setup(c, *plant, bytes, x0, steps, warmup);
   SilRun out;
   out.n = c.n;
   out.m = c.m;
-  with_shape(dec.dims, [&](auto shape) {
+  with_build(dec, [&](auto shape, auto adapt) {
     using S = decltype(shape);
-    const auto res = sim::run_sil<S>(setup);
+    using A = decltype(adapt);
+    const auto res = sim::run_sil<S, FloatNetworks, A>(setup);
+    out.adaptive = A::active;
+    out.warmup_held_ticks = res.warmup_held_ticks;
+    out.warmup_held_by_fault = res.warmup_held_by_fault;
+    if constexpr (A::active) {
+      out.estimates = estimates_of(res.adaptation);
+      out.warmup_estimates = estimates_of(res.warmup_adaptation);
+    }
     out.states.resize(c.n, steps + 1);
     out.commands.resize(c.m, steps);
     out.outputs.resize(c.m, steps);
@@ -399,6 +468,10 @@ SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const 
       for (int i = 0; i < S::n; ++i) x[i] = static_cast<float>(row.x(i));
       out.critic_value.push_back(static_cast<double>(p->value(x)));
       out.fault.push_back(res.telemetry[static_cast<std::size_t>(k)].fault);
+      out.held.push_back(sim::holding(res.telemetry[static_cast<std::size_t>(k)],
+                                      static_cast<std::uint32_t>(p->fault_report_only))
+                             ? 1u
+                             : 0u);
     }
     out.states.col(steps) = res.final_state;
     out.discounted_cost = res.discounted_cost;
@@ -422,9 +495,27 @@ json sil_summary(const Config& c, const SilRun& run) {
   for (const auto& z : c.dead_zone)
     dz.push_back(json{{"b_l", z.b_l}, {"b_r", z.b_r}, {"s_l", z.s_l}, {"a_l", z.a_l},
                       {"c_l", z.c_l}, {"s_r", z.s_r}, {"a_r", z.a_r}, {"c_r", z.c_r}});
-  unsigned faulted = 0;
+  unsigned faulted = 0, held = 0;
   for (unsigned f : run.fault) faulted += f != 0 ? 1u : 0u;
+  for (unsigned h : run.held) held += h;
+  json adaptation = nullptr;
+  if (run.adaptive) {
+    const Estimates& e = run.estimates;
+    json inputs = json::array();
+    for (int j = 0; j < c.m; ++j) {
+      const Eigen::Index last = e.gain.cols() - 1;
+      inputs.push_back(json{{"gain_l", last >= 0 ? e.gain(2 * j, last) : 1.0},
+                            {"gain_r", last >= 0 ? e.gain(2 * j + 1, last) : 1.0},
+                            {"b_l", last >= 0 ? json(e.breakpoint(2 * j, last)) : json(nullptr)},
+                            {"b_r", last >= 0 ? json(e.breakpoint(2 * j + 1, last)) : json(nullptr)},
+                            {"moved", last >= 0 ? e.moved(j, last) : 0.0}});
+    }
+    adaptation = json{{"final_estimates", inputs}, {"output_sensor", c.adapt_output_sensor}};
+  }
   return json{{"scenario", c.name},
+              {"adaptive", run.adaptive},
+              {"adaptation", adaptation},
+              {"held_ticks", held},
               {"plant", c.plant},
               {"dead_zone", dz},
               {"steps", run.commands.cols()},
@@ -454,7 +545,7 @@ std::string cost_text(const json& cost) {
 }
 
 json verify_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const std::vector<VectorXd>& x0s,
-                  bool grid) {
+                  bool grid, const WarmUp& warmup) {
   if (!(c.gamma < 1.0)) throw std::runtime_error("verify needs gamma < 1 (a finite horizon with gamma^N < 1e-12)");
   const auto plant = sim::make_plant(c.plant);
   const verify::Problem problem =
@@ -466,7 +557,7 @@ json verify_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const
   for (const VectorXd& x0 : x0s) {
     const verify::OptimalResult opt = verify::optimal_cost(*plant, problem, x0);
     const verify::Rollout zero = verify::policy_cost(*plant, problem, x0, [&](const VectorXd&) { return VectorXd::Zero(c.m); });
-    const SilRun run = sil_stage(c, bytes, x0, N);
+    const SilRun run = sil_stage(c, bytes, x0, N, warmup);
     const double jpi = verify::trajectory_cost(problem, run.states, run.outputs);
     // At the origin V* = Jpi = 0 and the gap is 0 by definition.
     const double gap = opt.cost > 0.0 ? jpi / opt.cost - 1.0 : 0.0;

@@ -51,10 +51,21 @@ struct MonitorLimits {
 };
 MonitorLimits monitor_limits(const Config& c, const Eigen::VectorXd& holdout_rms, const Eigen::VectorXd& max_increment);
 
+// The blob's Adaptation section from the config's [adapt] and the
+// identified breakpoints (each may move by adapt.breakpoint_range of itself).
+std::vector<float> adaptation_section(const Config& c, const Identified& id);
+
 // The firmware parameter blob, and the C++ header that bakes it into flash.
 std::vector<std::uint8_t> export_blob(const Config& c, const Identified& id, const hdp::Result& r);
 std::string export_header(const Config& c, const std::vector<std::uint8_t>& blob);
 std::string header_file_name(const Config& c);
+
+// The dead-zone estimates of an adaptive controller over a run: per tick k,
+// column k; rows 2j and 2j + 1 are input j's left and right side.
+struct Estimates {
+  Eigen::MatrixXd gain, breakpoint;
+  Eigen::MatrixXd moved;  // m x ticks (AdaptationRecord::moved)
+};
 
 struct SilRun {
   int n = 0, m = 0;
@@ -65,13 +76,36 @@ struct SilRun {
   double discounted_cost = 0;
   std::vector<double> critic_value;  // the blob's critic V(x_k), float
   std::vector<unsigned> fault;       // active fault per tick
+  std::vector<unsigned> held;        // per tick, 1 while a fault held the safe state
+  bool adaptive = false;             // the blob's Adaptation flag: the adaptive controller ran
+  Estimates estimates;               // adaptive: the recorded run's estimates
+  Estimates warmup_estimates;        // adaptive, with WarmUp::keep: the warm-up's
+  long long warmup_held_ticks = 0;   // warm-up ticks holding the safe state
+  std::vector<long long> warmup_held_by_fault;  // the same by FaultCode
+};
+
+// adp sil --warmup: ticks on the same plant before the recorded run, the
+// plant restarted from a seeded random state of the config's training box
+// every `restart` ticks (sim/include/adp/sim/sil.hpp). ramp_from: a
+// dead-zone that drifts from these to the config's over the first
+// `ramp` warm-up ticks.
+struct WarmUp {
+  int ticks = 0;
+  int restart = 200;
+  std::uint64_t seed = 1;
+  bool keep = false;  // keep the warm-up's estimates (SilRun::warmup_estimates)
+  std::vector<sim::DeadZone> ramp_from;
+  int ramp = 0;
 };
 
 // The SIL setup of config c for the blob on the plant (both must outlive it).
 sim::SilSetup sil_setup(const Config& c, const sim::Plant& plant, const std::vector<std::uint8_t>& blob,
-                        const Eigen::VectorXd& x0, int steps);
-// Runs the firmware controller on the blob in lockstep with the true plant.
-SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& blob, const Eigen::VectorXd& x0, int steps);
+                        const Eigen::VectorXd& x0, int steps, const WarmUp& warmup = {});
+// Runs the firmware controller on the blob in lockstep with the true plant:
+// the adaptive controller when the blob's Adaptation flag is set (an actuator
+// output sensor when the config's adapt.output_sensor), after the warm-up.
+SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& blob, const Eigen::VectorXd& x0, int steps,
+                 const WarmUp& warmup = {});
 void write_sil_csv(const std::string& path, const SilRun& run);
 json sil_summary(const Config& c, const SilRun& run);
 
@@ -88,9 +122,10 @@ json sil_summary(const Config& c, const SilRun& run);
 // difference and the largest command difference.
 json fixed_point_report(const Config& c, const std::vector<std::uint8_t>& blob, const SilRun& float_run, int probes);
 
-// Ground truth at the given initial states, plus eta over them when grid.
+// Ground truth at the given initial states, plus eta over them when grid;
+// the policy's cost from each after the warm-up, if any.
 json verify_stage(const Config& c, const std::vector<std::uint8_t>& blob, const std::vector<Eigen::VectorXd>& x0s,
-                  bool grid);
+                  bool grid, const WarmUp& warmup = {});
 std::vector<Eigen::VectorXd> grid_states(const Config& c, int g);
 // verify_stage at x0 and, for grid > 0, over a grid x grid set too (with eta).
 json verify_at(const Config& c, const std::vector<std::uint8_t>& blob, const Eigen::VectorXd& x0, int grid);

@@ -7,8 +7,10 @@
 #include <string>
 #include <tuple>
 
+#include "adp/adaptation.hpp"
 #include "adp/blob_layout.hpp"
 #include "adp/params.hpp"
+#include "blob_io.hpp"
 
 namespace adp::cli {
 
@@ -41,6 +43,25 @@ void with_shape(const blob::Dims& d, F&& f) {
     }
     with_shape<F, I + 1>(d, std::forward<F>(f));
   }
+}
+
+// Whether a blob asks for the adaptive controller: its Adaptation section's
+// flag (adaptation.hpp).
+inline bool adaptive(const blobio::Decoded& d) {
+  const auto& a = blobio::at(d.sections, blob::Section::Adaptation);
+  return !a.empty() && a[kAdaptEnabled] == 1.0f;
+}
+
+// Calls f(S{}, A{}) for the shipped shape S of the blob and the adaptation
+// A it asks for (NoAdaptation or DeadZoneAdaptation); throws for a shape
+// that is not shipped.
+template <class F>
+void with_build(const blobio::Decoded& d, F&& f) {
+  const bool adapt = adaptive(d);
+  with_shape(d.dims, [&](auto shape) {
+    if (adapt) f(shape, DeadZoneAdaptation{});
+    else f(shape, NoAdaptation{});
+  });
 }
 
 inline bool shipped(const blob::Dims& d) {

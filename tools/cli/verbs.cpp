@@ -24,7 +24,7 @@ constexpr int kMinLogRows = 100;
 
 struct Args {
   std::string config, out, log, identified, trained, params, header, csv, json_out, x0;
-  int samples = 0, steps = 0, grid = 0;
+  int samples = 0, steps = 0, grid = 0, warmup = 0;
   long long seed = -1;
 };
 
@@ -79,8 +79,18 @@ void verb_sil(const Args& a) {
   const auto bytes = blobio::read_file(a.params);
   const Eigen::VectorXd x0 = a.x0.empty() ? c.x0 : parse_vector(a.x0, c.n, "--x0");
   const int steps = a.steps > 0 ? a.steps : c.steps;
-  const SilRun run = sil_stage(c, bytes, x0, steps);
-  const json summary = sil_summary(c, run);
+  WarmUp warmup;
+  warmup.ticks = a.warmup;
+  warmup.seed = a.seed >= 0 ? static_cast<std::uint64_t>(a.seed) : c.seed;
+  const SilRun run = sil_stage(c, bytes, x0, steps, warmup);
+  json summary = sil_summary(c, run);
+  if (a.warmup > 0) {
+    json by = json::object();
+    for (std::size_t f = 1; f < run.warmup_held_by_fault.size(); ++f)
+      if (run.warmup_held_by_fault[f] > 0) by[fault_name(static_cast<FaultCode>(f))] = run.warmup_held_by_fault[f];
+    summary["warmup"] = json{{"ticks", a.warmup}, {"restart_ticks", warmup.restart}, {"seed", warmup.seed},
+                             {"held_ticks", run.warmup_held_ticks}, {"held_ticks_by_fault", by}};
+  }
   if (!a.csv.empty()) write_sil_csv(a.csv, run);
   if (!a.json_out.empty()) write_json(a.json_out, summary);
   fmt::print("sil: {} steps, discounted cost {:.10g}, final state {}\n", steps, run.discounted_cost,
@@ -157,6 +167,13 @@ void register_verbs(CLI::App& app) {
     s->add_option("--steps", a->steps, "Ticks to run (default: config run.steps)")->check(CLI::Range(1, 10000000));
     s->add_option("--csv", a->csv, "Trajectory CSV to write (k,x1..xn,v..,u..)");
     s->add_option("--json", a->json_out, "Summary JSON to write (discounted_cost, final_state, ...)");
+    s->add_option("--warmup", a->warmup,
+                  "First run N ticks on the same plant, restarting from seeded random states of the training box "
+                  "every 200 ticks, the controller's state (dead-zone estimates included) kept; then record the "
+                  "run from --x0 (default 0)")
+        ->check(CLI::Range(0, 100000000));
+    s->add_option("--seed", a->seed, "Seed of the warm-up's restart states (default: config seed)")
+        ->check(CLI::NonNegativeNumber);
     s->callback([a = a] { verb_sil(*a); });
   }
   {

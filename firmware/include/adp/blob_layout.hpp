@@ -18,7 +18,7 @@
 namespace adp::blob {
 
 constexpr std::uint32_t kMagic = 0x5A504441u;  // "ADPZ" read little-endian
-constexpr std::uint16_t kVersion = 2;  // 2: CriticOutOffset
+constexpr std::uint16_t kVersion = 3;  // 2: CriticOutOffset; 3: Adaptation (docs/blob-format.md)
 constexpr std::uint16_t kHeaderBytes = 24;
 constexpr std::size_t kCrcBytes = 4;
 
@@ -74,6 +74,10 @@ enum class Section : std::uint16_t {
   BiasLimit,        // [n]  limit on the filtered residual (persistent model mismatch)
   MonitorTicks,     // [5]  residual persistence, fault clear, stuck window, tick budget, bias window
   FaultReportOnly,  // [1]  fault_bit() mask of faults reported without holding the safe state
+  Adaptation,       // [4+8m] the online dead-zone estimator (adaptation.hpp): enabled (0 or 1),
+                    //      forgetting, covariance, edge ticks; then per input: gain min, max
+                    //      (left side), gain min, max (right side), shift min, max (left),
+                    //      shift min, max (right), the shifts in command units
   Count
 };
 
@@ -124,6 +128,7 @@ constexpr std::size_t section_size(Section s, const Dims& d) noexcept {
     case Section::LutWPos:
     case Section::LutWNeg: return m * L;
     case Section::MonitorTicks: return 5;
+    case Section::Adaptation: return 4 + 8 * m;
     case Section::Count: return 0;
   }
   return 0;
@@ -133,6 +138,13 @@ constexpr std::size_t payload_floats(const Dims& d) noexcept {
   std::size_t total = 0;
   for (std::size_t i = 0; i < kSectionCount; ++i) total += section_size(static_cast<Section>(i), d);
   return total;
+}
+
+// Where section s begins in a blob of dims d, in bytes from the start.
+constexpr std::size_t section_offset(Section s, const Dims& d) noexcept {
+  std::size_t floats = 0;
+  for (std::size_t i = 0; i < static_cast<std::size_t>(s); ++i) floats += section_size(static_cast<Section>(i), d);
+  return kHeaderBytes + 4 * floats;
 }
 
 constexpr std::size_t total_bytes(const Dims& d) noexcept {

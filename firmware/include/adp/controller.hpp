@@ -44,12 +44,24 @@
 //   void read_state(float* x);                n floats
 //   void write_command(const float* v);       m floats
 //   void record(const Telemetry<n, m>& t);    telemetry sink
+// and, used by an adaptive controller where present:
+//   void read_actuator_output(float* u);      m floats, the last command's output
+//
+// Adapt chooses at compile time whether the dead-zone inverse adapts online
+// (adaptation.hpp): NoAdaptation (the default) is the controller above;
+// DeadZoneAdaptation corrects each side of the band per input from what the
+// actuator produced, tests the residual left after that correction has
+// explained what it can (AdaptationLimit when an estimate keeps pushing
+// against its range), records AdaptiveTelemetry and reads the blob's
+// Adaptation section at init.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <type_traits>
 
+#include "adp/adaptation.hpp"
 #include "adp/blob_reader.hpp"
 #include "adp/fault.hpp"
 #include "adp/params.hpp"
@@ -62,22 +74,34 @@ namespace adp {
 // FloatNetworks (the default) calls the blob's float networks in params_;
 // FixedNetworks (fixed_networks.hpp) runs quantised integer copies made at
 // init. A backend's For<S> has load(params) (a blob::Status, Ok to arm),
-// action(params, x, y) and model(params, z, dx).
+// action(params, x, y) and model(params, z, dx), and for an adaptive
+// controller model(params, z, dx, dxdu): the same prediction and its
+// derivative with respect to the last m inputs (the actuator outputs),
+// dxdu[i * m + j] in the network's units, from the same forward pass.
 struct FloatNetworks {
   template <class S>
   struct For {
     static constexpr blob::Status load(const Params<S>&) noexcept { return blob::Status::Ok; }
     static void action(const Params<S>& p, const float* x, float* y) noexcept { p.action.forward(x, y); }
     static void model(const Params<S>& p, const float* z, float* y) noexcept { p.model.forward(z, y); }
+    static void model(const Params<S>& p, const float* z, float* y, float* dydu) noexcept {
+      float h[S::model_hidden];
+      p.model.forward(z, h, y);
+      input_gain<S::n, S::m>(p.model, h, dydu);
+    }
   };
 };
 
-template <class S, class Hal, class Nets = FloatNetworks>
+template <class S, class Hal, class Nets = FloatNetworks, class Adapt = NoAdaptation>
 class Controller {
  public:
   static constexpr int n = S::n;
   static constexpr int m = S::m;
-  using Record = Telemetry<n, m>;
+  static constexpr bool adaptive = Adapt::active;
+  // The HAL measures the actuator output: the estimator learns from it.
+  static constexpr bool measured_output = hal::has_actuator_output<Hal>::value;
+  using Estimator = typename Adapt::template For<S, measured_output>;
+  using Record = std::conditional_t<adaptive, AdaptiveTelemetry<n, m>, Telemetry<n, m>>;
   static_assert(hal::is_control_backend<Hal>, "Hal must provide now(), read_state() and write_command()");
 
   explicit Controller(Hal& hal) noexcept : hal_(hal), params_{} { disarm(blob::Status::NotLoaded); }
@@ -89,6 +113,9 @@ class Controller {
     params_ = Params<S>{};
     blob::Status s = blob::load(data, size, params_);
     if (s == blob::Status::Ok) s = nets_.load(params_);
+    // The estimates restart from the blob's dead-zone.
+    if constexpr (adaptive)
+      if (s == blob::Status::Ok) s = adapt_.load(data, size, params_);
     if (s != blob::Status::Ok) {
       params_ = Params<S>{};
       nets_ = typename Nets::template For<S>{};
@@ -158,23 +185,31 @@ class Controller {
     for (int j = 0; j < m; ++j)
       z[n + j] = (prev_u_[j] - params_.model_in_offset[n + j]) * params_.model_in_scale[n + j];
     float dx[n];
-    nets_.model(params_, z, dx);
     float ratio = 0.0f;  // largest |r_i| / limit_i
     bool biased = false;
     bool moving[n];
-    for (int i = 0; i < n; ++i) {
-      const float step = params_.model_out_offset[i] + params_.model_out_scale[i] * dx[i];
-      const float pred = prev_x_[i] + step;
-      float r = xs[i] - pred;
-      r = detail::select(compare, r, 0.0f);
-      r = detail::select(blob::is_finite(r), r, 0.0f);
-      rec.residual[i] = r;
-      const float ar = __builtin_fabsf(r) / params_.residual_limit[i];
-      ratio = detail::select(ar > ratio, ar, ratio);
-      bias_[i] = bias_decay_ * bias_[i] + r;
-      rec.residual_filtered[i] = bias_[i];
-      biased = biased | (__builtin_fabsf(bias_[i]) > params_.bias_limit[i]);
-      moving[i] = __builtin_fabsf(step) > 0.5f * params_.residual_limit[i];
+    if constexpr (adaptive) {
+      // The residual, then what the adapted dead-zone explains of it along
+      // the model's input direction J = d x'/d u taken out (adaptation.hpp).
+      float dxdu[n * m], gain[n * m], r[n], u_read[m];
+      nets_.model(params_, z, dx, dxdu);
+      for (int i = 0; i < n; ++i) {
+        const float step = params_.model_out_offset[i] + params_.model_out_scale[i] * dx[i];
+        r[i] = residual(xs[i], prev_x_[i] + step, compare);
+        moving[i] = __builtin_fabsf(step) > 0.5f * params_.residual_limit[i];
+        for (int j = 0; j < m; ++j)
+          gain[i * m + j] = params_.model_out_scale[i] * dxdu[i * m + j] * params_.model_in_scale[n + j];
+      }
+      if constexpr (measured_output) hal_.read_actuator_output(u_read);
+      adapt_.explain(gain, r, prev_u_, u_read, compare);
+      for (int i = 0; i < n; ++i) monitor_residual(i, r[i], rec, ratio, biased);
+    } else {
+      nets_.model(params_, z, dx);
+      for (int i = 0; i < n; ++i) {
+        const float step = params_.model_out_offset[i] + params_.model_out_scale[i] * dx[i];
+        monitor_residual(i, residual(xs[i], prev_x_[i] + step, compare), rec, ratio, biased);
+        moving[i] = __builtin_fabsf(step) > 0.5f * params_.residual_limit[i];
+      }
     }
 
     // Stuck: repeats are counted only while the model expects the state to
@@ -205,6 +240,7 @@ class Controller {
     raised |= static_cast<std::uint32_t>(stuck) * fault_bit(FaultCode::StuckSensor);
     raised |= static_cast<std::uint32_t>(residual) * fault_bit(FaultCode::ModelResidual);
     raised |= static_cast<std::uint32_t>(late) * fault_bit(FaultCode::DeadlineMiss);
+    if constexpr (adaptive) raised |= adapt_.raised();
 
     // Policy: action network on the normalised state.
     float xn[n];
@@ -220,22 +256,32 @@ class Controller {
     faults_.update(raised & ~report_only_, tick_, clear);
     reported_.update(raised & report_only_, tick_, clear);
     const bool ok = armed_ & !faults_.holding();
+    // A held fault freezes the estimates; a report-only one does not.
+    if constexpr (adaptive) adapt_.update(ok);
 
     float w_sum = 0.0f;
     for (int j = 0; j < m; ++j) {
       const float u = params_.action_out_offset[j] + params_.action_out_scale[j] * y[j];
-      const auto lk = params_.table[j].lookup(u);
-      float v = lk.v;
-      v = detail::clamp_nan_low(v, params_.command_min[j], params_.command_max[j]);
-      // The table clamps u to its range: report the output actually aimed for.
-      float uc = detail::clamp_nan_low(u, params_.table[j].u_min, params_.table[j].u_max);
+      float v, uc, w;
+      if constexpr (adaptive) {
+        const auto c = adapt_.command(j, params_, u, ok);
+        v = c.v;
+        uc = c.u;
+        w = c.w;
+      } else {
+        const auto lk = params_.table[j].lookup(u);
+        v = detail::clamp_nan_low(lk.v, params_.command_min[j], params_.command_max[j]);
+        // The table clamps u to its range: report the output actually aimed for.
+        uc = detail::clamp_nan_low(u, params_.table[j].u_min, params_.table[j].u_max);
+        w = lk.w;
+      }
       // Last line of defence: whatever the networks produced, the command
       // written is finite and inside the limits.
       v = detail::select(blob::is_finite(v), v, neutral_[j]);
       uc = detail::select(blob::is_finite(uc), uc, 0.0f);
       rec.v[j] = detail::select(ok, v, neutral_[j]);
       rec.u_pred[j] = detail::select(ok, uc, 0.0f);
-      w_sum += detail::select(ok, lk.w, 0.0f);
+      w_sum += detail::select(ok, w, 0.0f);
       prev_v_[j] = rec.v[j];
       prev_u_[j] = rec.u_pred[j];
     }
@@ -262,9 +308,22 @@ class Controller {
     rec.fault = FaultManager::pick(faults_.holding(), faults_.active, reported_.active);
     rec.fault_since = FaultManager::pick(faults_.holding(), faults_.since, reported_.since);
     rec.armed = static_cast<std::uint8_t>(armed_);
+    if constexpr (adaptive) adapt_.record(params_, rec.adaptation);
     hal_.record(rec);
     ++tick_;
     last_duration_ = hal_.now() - t0;
+  }
+
+  // As if re-armed at the next reading, with the same parameters: monitor
+  // history, fault latches and running cost start afresh (a jump of the
+  // state is no spike), the dead-zone estimates are kept. For restarting a
+  // plant at a new state (adp sil --warmup).
+  void restart() noexcept {
+    if (!armed_) return;
+    faults_ = FaultManager{};
+    reported_ = FaultManager{};
+    reset_monitors();
+    if constexpr (adaptive) adapt_.forget();
   }
 
   bool armed() const noexcept { return armed_; }
@@ -276,8 +335,28 @@ class Controller {
   const Params<S>& params() const noexcept { return params_; }
   // The network backend's state (FixedNetworks: the quantised networks).
   const typename Nets::template For<S>& networks() const noexcept { return nets_; }
+  // The dead-zone estimator (adaptive controllers).
+  const Estimator& adaptation() const noexcept { return adapt_; }
 
  private:
+  // Measured state minus prediction, 0 unless it compares two valid readings.
+  static float residual(float x, float pred, bool compare) noexcept {
+    float r = x - pred;
+    r = detail::select(compare, r, 0.0f);
+    return detail::select(blob::is_finite(r), r, 0.0f);
+  }
+
+  // State i's residual r into the one-tick ratio, the filtered residual and
+  // the record.
+  void monitor_residual(int i, float r, Record& rec, float& ratio, bool& biased) noexcept {
+    rec.residual[i] = r;
+    const float ar = __builtin_fabsf(r) / params_.residual_limit[i];
+    ratio = detail::select(ar > ratio, ar, ratio);
+    bias_[i] = bias_decay_ * bias_[i] + r;
+    rec.residual_filtered[i] = bias_[i];
+    biased = biased | (__builtin_fabsf(bias_[i]) > params_.bias_limit[i]);
+  }
+
   void disarm(blob::Status s) noexcept {
     status_ = s;
     armed_ = false;
@@ -338,6 +417,8 @@ class Controller {
   // The network backend's state (none for FloatNetworks: no bytes, last so
   // no other member moves).
   [[no_unique_address]] typename Nets::template For<S> nets_{};
+  // The dead-zone estimator (none for NoAdaptation: no bytes).
+  [[no_unique_address]] Estimator adapt_{};
 };
 
 }  // namespace adp

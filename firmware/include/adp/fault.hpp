@@ -20,6 +20,8 @@ enum class FaultCode : std::uint8_t {
   StuckSensor = 5,     // bit-identical readings while commanding
   ModelResidual = 6,   // measured state far from the model's prediction
   DeadlineMiss = 7,    // previous tick took longer than its budget
+  AdaptationLimit = 8,  // a dead-zone estimate kept pushing against the edge of its range
+                        // (adaptive controllers only, adaptation.hpp)
 };
 
 constexpr std::uint32_t fault_bit(FaultCode c) noexcept {

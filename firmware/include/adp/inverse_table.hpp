@@ -35,8 +35,32 @@ struct InverseTable {
     float w;  // W(u)
   };
 
+  // The lookup and the slope du/dv of the dead-zone (the inverse of the
+  // table's slope) in u's cell, > 0 on both sides of a validated table: the
+  // adaptive inverse (adaptation.hpp) needs it; lookup() does not compute it.
+  struct SlopedLookup {
+    float v;
+    float w;
+    float du_dv;
+  };
+
   // u is clamped to [u_min, u_max] (a NaN becomes u_min; callers flag it).
   Lookup lookup(float u) const noexcept {
+    const Cell c = cell<false>(u);
+    return Lookup{c.v, c.w};
+  }
+  SlopedLookup lookup_sloped(float u) const noexcept {
+    const Cell c = cell<true>(u);
+    return SlopedLookup{c.v, c.w, c.du_dv};
+  }
+
+ private:
+  struct Cell {
+    float v, w, du_dv;
+  };
+
+  template <bool Slope>
+  Cell cell(float u) const noexcept {
     using detail::clamp_nan_low;
     using detail::select;
     constexpr float kLast = static_cast<float>(L - 1);
@@ -62,10 +86,13 @@ struct InverseTable {
     // as the grid index grows, so the cell integral changes sign.
     const float scale = select(pos, 2.0f, -2.0f) * r_diag * step;
     const float w = wt[i] + scale * (t * v0 + 0.5f * t * t * dv);
-    return Lookup{select(zero, 0.0f, v), select(zero, 0.0f, w)};
+    float du_dv = 0.0f;
+    // v rises with the grid index on the positive side and falls on the
+    // negative one, where u falls too: du/dv = step / |dv| on both.
+    if constexpr (Slope) du_dv = step / select(pos, dv, -dv);
+    return Cell{select(zero, 0.0f, v), select(zero, 0.0f, w), du_dv};
   }
 
- private:
   static std::int32_t bits_of(float f) noexcept {
     return static_cast<std::int32_t>(detail::float_bits(f));
   }

@@ -130,10 +130,40 @@ struct Network<L, Next, Rest...> {
     layer.forward(x, h);
     rest.forward(h, y);
   }
+  // The same, handing back the first layer's outputs (L::out floats).
+  void forward(const float* x, float* h, float* y) const noexcept {
+    layer.forward(x, h);
+    rest.forward(h, y);
+  }
 };
 
 // The three-layer (one hidden layer) networks of the method.
 template <int In, int Hidden, int Out, class HiddenAct, class OutAct>
 using Mlp = Network<Dense<In, Hidden, HiddenAct>, Dense<Hidden, Out, OutAct>>;
+
+// The derivative of a tanh-hidden, identity-output network's outputs with
+// respect to its inputs First .. First + Count - 1, at the hidden activations
+// h of a forward pass (h = tanh(W1 x + b1), so dh/ds = 1 - h^2): no second
+// forward pass. g[o * Count + c] = sum_k W2[o][k] (1 - h_k^2) W1[k][First + c].
+// (h is fast_tanh's, so 1 - h^2 is the derivative of the exact tanh at the
+// same argument to within fast_tanh's error, 3.2e-7.)
+template <int First, int Count, int In, int Hidden, int Out>
+void input_gain(const Mlp<In, Hidden, Out, act::Tanh, act::Identity>& net, const float* h, float* g) noexcept {
+  static_assert(First >= 0 && Count > 0 && First + Count <= In, "input columns out of range");
+  const float* w1 = net.layer.w;
+  const float* w2 = net.rest.layer.w;
+  ADP_UNROLL
+  for (int i = 0; i < Out * Count; ++i) g[i] = 0.0f;
+  ADP_UNROLL
+  for (int k = 0; k < Hidden; ++k) {
+    const float slope = 1.0f - h[k] * h[k];
+    ADP_UNROLL
+    for (int c = 0; c < Count; ++c) {
+      const float t = slope * w1[k * In + First + c];
+      ADP_UNROLL
+      for (int o = 0; o < Out; ++o) g[o * Count + c] += w2[o * Hidden + k] * t;
+    }
+  }
+}
 
 }  // namespace adp

@@ -22,4 +22,23 @@ struct Telemetry {
   std::uint8_t armed;           // parameters valid and controller running
 };
 
+// What an adaptive controller (Controller<..., DeadZoneAdaptation>,
+// adaptation.hpp) adds to each record, per input j; side 0 is the left
+// (negative) side of the dead band, side 1 the right.
+template <int M>
+struct AdaptationRecord {
+  float gain[M][2];        // estimated gain k of each side (1: the blob's dead-zone)
+  float breakpoint[M][2];  // adapted breakpoints b + d, command units
+  float output_error[M];   // actuator output minus the output aimed for, previous command (inferred or measured)
+  float moved[M];          // distance from the blob's dead-zone: largest |k - 1| and |d| / (b_r - b_l)
+  std::uint32_t adapting;  // bit j set: input j's estimates were updated this tick
+};
+
+// The record of an adaptive controller: the same fields first, so a sink
+// that takes Telemetry<N, M> takes it too.
+template <int N, int M>
+struct AdaptiveTelemetry : Telemetry<N, M> {
+  AdaptationRecord<M> adaptation;
+};
+
 }  // namespace adp

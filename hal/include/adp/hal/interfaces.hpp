@@ -12,6 +12,11 @@
 //   Actuator         void B::write_command(const float* v); reads m floats
 //   Telemetry sink   void B::record(const adp::Telemetry<n, m>& t);
 //
+// optionally (an adaptive controller uses it where present, adaptation.hpp):
+//
+//   Actuator output  void B::read_actuator_output(float* u);  writes m floats:
+//                    the output the last command produced, as measured
+//
 // and, for boot, a parameter store:
 //
 //   ParamStore       adp::hal::ParamView B::params();  the blob's bytes
@@ -47,6 +52,12 @@ template <class B, class = void>
 struct has_actuator : std::false_type {};
 template <class B>
 struct has_actuator<B, std::void_t<decltype(std::declval<B&>().write_command(std::declval<const float*>()))>>
+    : std::true_type {};
+
+template <class B, class = void>
+struct has_actuator_output : std::false_type {};
+template <class B>
+struct has_actuator_output<B, std::void_t<decltype(std::declval<B&>().read_actuator_output(std::declval<float*>()))>>
     : std::true_type {};
 
 template <class B>

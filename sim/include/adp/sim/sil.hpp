@@ -13,10 +13,18 @@
 // Fault injection: the backend calls an injector at the sensor, the
 // actuator and the clock. The default NoFaults does nothing and compiles
 // away; a campaign passes its own type with the same three members.
+//
+// Warm-up (SilSetup::warmup): before the recorded run, that many ticks on the
+// same plant and actuator, the plant put at a seeded random state of the
+// warm-up box every warmup_restart ticks and the controller restarted there
+// (Controller::restart: monitor history and latches afresh, parameters and
+// dead-zone estimates kept); then the plant is put at x0, the controller
+// restarted once more, and the run is recorded as without warm-up.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -70,6 +78,23 @@ struct SilSetup {
   double gamma = 1.0;
   Mat Q, R;
   std::uint32_t clock_counts_per_reading = 1;
+  // Warm-up ticks before the recorded run (see the file comment), the ticks
+  // between restarts, the box the restart states are drawn from (uniform,
+  // splitmix64 from warmup_seed) and whether to keep its telemetry.
+  int warmup = 0;
+  int warmup_restart = 200;
+  Vec warmup_min, warmup_max;
+  std::uint64_t warmup_seed = 1;
+  bool keep_warmup_telemetry = false;
+  // A dead-zone that drifts during the warm-up: from warmup_ramp_from (one
+  // per input) to dead_zones, every parameter linearly over the first
+  // warmup_ramp warm-up ticks (0: dead_zones from the start).
+  std::vector<DeadZone> warmup_ramp_from;
+  int warmup_ramp = 0;
+  // The HAL measures the actuator output (read_actuator_output: the true
+  // output of the last command, as a float); an adaptive controller learns
+  // from it instead of the model residual.
+  bool output_sensor = false;
 };
 
 template <int N, int M>
@@ -78,6 +103,15 @@ struct SilResult {
   double discounted_cost = 0.0;
   Vec final_state;  // x_steps
   std::vector<Telemetry<N, M>> telemetry;
+  // An adaptive controller's estimates per tick (empty otherwise).
+  std::vector<AdaptationRecord<M>> adaptation;
+  // The warm-up's telemetry when SilSetup::keep_warmup_telemetry, and the
+  // warm-up ticks on which a fault held the safe state.
+  std::vector<Telemetry<N, M>> warmup_telemetry;
+  std::vector<AdaptationRecord<M>> warmup_adaptation;
+  long long warmup_held_ticks = 0;
+  // The same by the fault that held, index FaultCode.
+  std::vector<long long> warmup_held_by_fault = std::vector<long long>(16, 0);
 };
 
 // Throws std::invalid_argument naming the first inconsistency of the setup
@@ -149,11 +183,29 @@ class HostBackend {
     if (records_.size() < records_.capacity()) records_.push_back(t);
     else ++dropped_;
   }
+  // An adaptive controller's record: the estimates beside the rest.
+  void record(const AdaptiveTelemetry<N, M>& t) noexcept {
+    record(static_cast<const Telemetry<N, M>&>(t));
+    if (adaptation_.size() < adaptation_.capacity()) adaptation_.push_back(t.adaptation);
+  }
 
   hal::ParamView params() noexcept { return blob_; }
 
   // Simulation side.
-  void reserve_records(std::size_t count) { records_.reserve(count); }
+  void reserve_records(std::size_t count) {
+    records_.reserve(count);
+    adaptation_.reserve(count);
+  }
+  // Replaces the true dead-zones (a drifting actuator).
+  void set_dead_zones(std::vector<DeadZone> d) {
+    if (d.size() != static_cast<std::size_t>(M)) throw std::invalid_argument("expected one dead-zone per input");
+    dead_zones_ = std::move(d);
+  }
+  // Puts the plant at x (a restart; the command and output are kept).
+  void set_state(const Vec& x) {
+    if (x.size() != N) throw std::invalid_argument("state has the wrong size");
+    x_ = x;
+  }
 
   // x_{k+1} = f(x_k) + g(x_k) u_k with the output of the last command.
   void advance() {
@@ -170,8 +222,9 @@ class HostBackend {
   std::uint32_t clock_counts() const noexcept { return clock_; }
   std::size_t dropped_records() const noexcept { return dropped_; }
   std::vector<Telemetry<N, M>>& records() noexcept { return records_; }
+  std::vector<AdaptationRecord<M>>& adaptation_records() noexcept { return adaptation_; }
 
- private:
+ protected:
   const Plant& plant_;
   std::vector<DeadZone> dead_zones_;
   Vec x_;
@@ -183,38 +236,123 @@ class HostBackend {
   float v_[M] = {};
   double u_[M] = {};
   std::vector<Telemetry<N, M>> records_;
+  std::vector<AdaptationRecord<M>> adaptation_;
   std::size_t dropped_ = 0;
 };
 
-// Boots Controller<S, HostBackend> from setup.blob and runs setup.steps
-// lockstep ticks. Throws std::invalid_argument for an inconsistent setup,
-// std::runtime_error if the controller refuses the blob (with the firmware's
-// reason) or W_true cannot be evaluated for an output (e.g. one an injector
-// pushed outside the monotone range).
-// Nets: the controller's network backend (FloatNetworks, FixedNetworks).
-template <class S, class Nets = FloatNetworks, class Faults>
-SilResult<S::n, S::m> run_sil(const SilSetup& setup, Faults& faults) {
+// The same backend with an actuator output sensor: read_actuator_output
+// hands the controller the output the last command produced (after the true
+// dead-zone and any injected actuator fault), cast to float.
+template <int N, int M, class Faults = NoFaults>
+class HostBackendWithOutputSensor : public HostBackend<N, M, Faults> {
+ public:
+  using HostBackend<N, M, Faults>::HostBackend;
+  void read_actuator_output(float* u) noexcept {
+    for (int j = 0; j < M; ++j) u[j] = static_cast<float>(this->u_[j]);
+  }
+};
+
+// The record's fault held the safe state: the record names the held fault
+// while one holds, else the report-only one (report_only: the blob's mask).
+template <int N, int M>
+bool holding(const Telemetry<N, M>& t, std::uint32_t report_only) noexcept {
+  return t.fault != 0u && (fault_bit(static_cast<FaultCode>(t.fault)) & report_only) == 0u;
+}
+
+namespace detail {
+
+// The dead-zones a fraction t of the way from warmup_ramp_from to dead_zones.
+inline std::vector<DeadZone> ramped(const SilSetup& s, double t) {
+  std::vector<DeadZone> out = s.dead_zones;
+  for (std::size_t j = 0; j < out.size(); ++j) {
+    const DeadZone &a = s.warmup_ramp_from[j], &b = s.dead_zones[j];
+    auto mix = [t](double x, double y) { return x + t * (y - x); };
+    out[j].b_l = mix(a.b_l, b.b_l);
+    out[j].b_r = mix(a.b_r, b.b_r);
+    out[j].s_l = mix(a.s_l, b.s_l);
+    out[j].a_l = mix(a.a_l, b.a_l);
+    out[j].c_l = mix(a.c_l, b.c_l);
+    out[j].s_r = mix(a.s_r, b.s_r);
+    out[j].a_r = mix(a.a_r, b.a_r);
+    out[j].c_r = mix(a.c_r, b.c_r);
+  }
+  return out;
+}
+
+// Uniform in [lo, hi] per entry from a splitmix64 stream: the same on every
+// platform.
+class WarmupStates {
+ public:
+  explicit WarmupStates(std::uint64_t seed) : s_(seed) {}
+  Vec draw(const Vec& lo, const Vec& hi) {
+    Vec x(lo.size());
+    for (Eigen::Index i = 0; i < lo.size(); ++i) {
+      std::uint64_t z = (s_ += 0x9E3779B97F4A7C15ull);
+      z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+      z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+      z ^= z >> 31;
+      const double t = static_cast<double>(z >> 11) * 0x1.0p-53;
+      x(i) = lo(i) + t * (hi(i) - lo(i));
+    }
+    return x;
+  }
+
+ private:
+  std::uint64_t s_;
+};
+
+template <class S, class Nets, class Adapt, class Backend, class Faults>
+SilResult<S::n, S::m> run_sil_on(const SilSetup& setup, Faults& faults) {
   constexpr int n = S::n, m = S::m;
-  validate(setup, n, m);
-  using Backend = HostBackend<n, m, Faults>;
-  Backend world(*setup.plant, setup.dead_zones, setup.x0, hal::ParamView{setup.blob, setup.blob_size}, faults,
-                setup.clock_counts_per_reading);
-  world.reserve_records(static_cast<std::size_t>(setup.steps));
-  Controller<S, Backend, Nets> controller(world);
+  WarmupStates draws(setup.warmup_seed);
+  const bool warm = setup.warmup > 0;
+  Backend world(*setup.plant, setup.warmup_ramp > 0 ? setup.warmup_ramp_from : setup.dead_zones,
+                warm ? draws.draw(setup.warmup_min, setup.warmup_max) : setup.x0,
+                hal::ParamView{setup.blob, setup.blob_size}, faults, setup.clock_counts_per_reading);
+  world.reserve_records(static_cast<std::size_t>(setup.steps) + static_cast<std::size_t>(setup.warmup));
+  auto controller = std::make_unique<Controller<S, Backend, Nets, Adapt>>(world);
   const hal::ParamView store = world.params();
-  const blob::Status status = controller.init(store.data, store.size);
+  const blob::Status status = controller->init(store.data, store.size);
   if (status != blob::Status::Ok)
     throw std::runtime_error(std::string("controller refused the parameter blob: ") + blob::status_name(status));
   for (int j = 0; j < m; ++j)
-    check_command_limits(setup, j, controller.params().command_min[j], controller.params().command_max[j]);
+    check_command_limits(setup, j, controller->params().command_min[j], controller->params().command_max[j]);
 
   SilResult<n, m> result;
+  const auto report_only = static_cast<std::uint32_t>(controller->params().fault_report_only);
+  for (int k = 0; k < setup.warmup; ++k) {
+    if (k < setup.warmup_ramp) world.set_dead_zones(ramped(setup, (k + 1.0) / setup.warmup_ramp));
+    if (k > 0 && k % setup.warmup_restart == 0) {
+      world.set_state(draws.draw(setup.warmup_min, setup.warmup_max));
+      controller->restart();
+    }
+    controller->tick();
+    const auto& last = world.records().back();
+    if (holding(last, report_only)) {
+      ++result.warmup_held_ticks;
+      ++result.warmup_held_by_fault[last.fault & 15u];
+    }
+    world.advance();
+  }
+  if (warm) {
+    auto& rec = world.records();
+    auto& ad = world.adaptation_records();
+    if (setup.keep_warmup_telemetry) {
+      result.warmup_telemetry.assign(rec.begin(), rec.end());
+      result.warmup_adaptation.assign(ad.begin(), ad.end());
+    }
+    rec.clear();
+    ad.clear();
+    world.set_state(setup.x0);
+    controller->restart();
+  }
+
   result.trajectory.n = n;
   result.trajectory.m = m;
   result.trajectory.rows.reserve(static_cast<std::size_t>(setup.steps));
   double discount = 1.0;
   for (int k = 0; k < setup.steps; ++k) {
-    controller.tick();
+    controller->tick();
     TrajectoryRow row{static_cast<std::uint32_t>(k), world.state(), Vec(m), Vec(m)};
     for (int j = 0; j < m; ++j) {
       row.v(j) = static_cast<double>(world.command()[j]);
@@ -233,13 +371,32 @@ SilResult<S::n, S::m> run_sil(const SilSetup& setup, Faults& faults) {
   }
   result.final_state = world.state();
   result.telemetry = std::move(world.records());
+  result.adaptation = std::move(world.adaptation_records());
   return result;
 }
 
-template <class S, class Nets = FloatNetworks>
+}  // namespace detail
+
+// Boots Controller<S, HostBackend, Nets, Adapt> from setup.blob (the
+// backend with an output sensor when setup.output_sensor), runs the warm-up
+// if any, then setup.steps lockstep ticks. Throws std::invalid_argument for
+// an inconsistent setup, std::runtime_error if the controller refuses the
+// blob (with the firmware's reason) or W_true cannot be evaluated for an
+// output (e.g. one an injector pushed outside the monotone range).
+// Nets: the controller's network backend (FloatNetworks, FixedNetworks);
+// Adapt: NoAdaptation or DeadZoneAdaptation (adaptation.hpp).
+template <class S, class Nets = FloatNetworks, class Adapt = NoAdaptation, class Faults>
+SilResult<S::n, S::m> run_sil(const SilSetup& setup, Faults& faults) {
+  validate(setup, S::n, S::m);
+  if (setup.output_sensor)
+    return detail::run_sil_on<S, Nets, Adapt, HostBackendWithOutputSensor<S::n, S::m, Faults>>(setup, faults);
+  return detail::run_sil_on<S, Nets, Adapt, HostBackend<S::n, S::m, Faults>>(setup, faults);
+}
+
+template <class S, class Nets = FloatNetworks, class Adapt = NoAdaptation>
 SilResult<S::n, S::m> run_sil(const SilSetup& setup) {
   NoFaults none;
-  return run_sil<S, Nets>(setup, none);
+  return run_sil<S, Nets, Adapt>(setup, none);
 }
 
 }  // namespace adp::sim
