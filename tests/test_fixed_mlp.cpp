@@ -117,7 +117,7 @@ TEST_CASE("Integer tanh and logistic against std::tanh, std::exp and fast_tanh",
   CHECK(fx::logistic_q16_of_half(0) == 32768);
 }
 
-TEST_CASE("The tanh table is what tools/fx_tanh_table.py describes", "[fixed]") {
+TEST_CASE("The tanh table is what tools/python/fx_tanh_table.py describes", "[fixed]") {
   const double h = 1.0 / 64.0;
   for (int i = 0; i < fx::tanh_table::points; ++i) {
     const double t = std::tanh(i * h), second = -2.0 * t * (1.0 - t * t);

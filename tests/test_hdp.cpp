@@ -7,7 +7,7 @@
 //
 // with V^i(x) = x'P_i x, greedy control u^i = -K_i x, K_i = g (R + g B'P_i B)^-1 B'P_i A,
 // and the fixed point P of the discounted DARE. adp::hdp::train only sees
-// the plant through the Identified functions, exactly as it sees the
+// the plant through the IdentifiedPlant functions, exactly as it sees the
 // identified networks in the pipeline.
 //
 // How close HDP gets is set by the critic's output layer. The paper's
@@ -75,8 +75,8 @@ Mat dare(const Linear& p) {
   return P;
 }
 
-adp::hdp::Identified linear_identified(const Linear& p) {
-  adp::hdp::Identified id;
+adp::hdp::IdentifiedPlant linear_identified(const Linear& p) {
+  adp::hdp::IdentifiedPlant id;
   id.n = 2;
   id.m = 1;
   id.model = [p](const Vec& x, const Vec& u, Mat* dfdu) -> Vec {
@@ -113,7 +113,7 @@ adp::hdp::Options linear_options(const Linear& p, int iterations) {
   o.n_star = 1000;
   o.critic_hidden = 16;
   o.action_hidden = 8;
-  o.optimizer = "lm";
+  o.optimizer = adp::hdp::Optimizer::LevenbergMarquardt;
   o.iterations = iterations;
   o.seed = 3;
   o.state_offset = Vec::Zero(2);
@@ -132,7 +132,7 @@ double quad(const Vec& x, const Mat& P) { return x.dot(P * x); }
 // One HDP run shared by the tests below (it is the expensive part).
 struct Trained {
   Linear p;
-  adp::hdp::Identified id = linear_identified(p);
+  adp::hdp::IdentifiedPlant id = linear_identified(p);
   adp::hdp::Options o = linear_options(p, 30);
   Vec x0 = vec2(0.6, -0.5);
   adp::hdp::Result r = adp::hdp::train(id, o, uniform_states(400, 11), uniform_states(100, 12), x0);

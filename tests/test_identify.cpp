@@ -141,7 +141,7 @@ void check_identification(const Case& c, const Log& log) {
     x << x1, 0.5;
     u << 0.3;
     const MatrixXd G = plant->g(x);
-    CHECK((id.model.model.jacobian_u(x, u) - G).norm() < 0.02 * G.norm());
+    CHECK((id.model.net.jacobian_u(x, u) - G).norm() < 0.02 * G.norm());
   }
 }
 
@@ -201,8 +201,8 @@ TEST_CASE("identification is bit-identical on rerun", "[identify]") {
   opt.dead_zone.lm.max_iterations = 30;
   const trainer::Identification a = trainer::identify(log.X, log.V, log.U, log.Xnext, opt);
   const trainer::Identification b = trainer::identify(log.X, log.V, log.U, log.Xnext, opt);
-  CHECK(a.model.model.network().params() == b.model.model.network().params());
-  CHECK(a.model.model.in_scale() == b.model.model.in_scale());
+  CHECK(a.model.net.network().params() == b.model.net.network().params());
+  CHECK(a.model.net.in_scale() == b.model.net.in_scale());
   CHECK(a.model.holdout_rms_total == b.model.holdout_rms_total);
   const auto &ta = a.dead_zone[0].table, &tb = b.dead_zone[0].table;
   CHECK(a.dead_zone[0].model.gain_network().params() == b.dead_zone[0].model.gain_network().params());
@@ -378,7 +378,7 @@ TEST_CASE("the monotonicity check takes each side's slope at its breakpoint", "[
   // 0; the check must evaluate the breakpoint itself, by the side's formula.
   const double v_min = -2.15, b_l = -0.15, b_r = 0.2, v_max = 2.2;
   REQUIRE(v_min + (b_l - v_min) * 2000 / 2000 > b_l);
-  trainer::Mlp flat(1, 12, 1, trainer::Activation::Identity);  // gain 1 + 0.5 * 0
+  trainer::Network flat(1, 12, 1, trainer::Activation::Identity);  // gain 1 + 0.5 * 0
   const trainer::DeadZoneModel dz(flat, 0.0, 1.0, 1.0, 0.5, b_l, b_r, v_min, v_max);
   CHECK(dz.derivative(b_l) == 1.0);
   CHECK(dz.derivative(b_r) == 1.0);
@@ -390,7 +390,7 @@ TEST_CASE("the monotonicity check takes each side's slope at its breakpoint", "[
   // 3 + 3 tanh(K (z - z_mid)) + 10 tanh(-0.1 z): the step is exactly 0 left
   // of the band and 6 right of it, the last unit exactly 0 at z = 0; the
   // right side rises throughout.
-  trainer::Mlp valley(1, 2, 1, trainer::Activation::Identity);
+  trainer::Network valley(1, 2, 1, trainer::Activation::Identity);
   const double z_mid = 0.5 * (b_r - b_l), K = 20 / z_mid;
   VectorXd p(valley.parameter_count());
   p << K, -0.1, -K * z_mid, 0.0, 3.0, 10.0, 3.0;  // W1 | b1 | W2 | b2

@@ -14,10 +14,10 @@
 #include "adp/mlp.hpp"
 #include "adp/trainer/dead_zone.hpp"
 #include "adp/trainer/identify.hpp"
-#include "adp/trainer/mlp.hpp"
+#include "adp/trainer/network.hpp"
 
 using adp::trainer::Activation;
-using adp::trainer::Mlp;
+using adp::trainer::Network;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
@@ -50,8 +50,8 @@ double relative_error(const MatrixXd& analytic, const MatrixXd& numeric) {
   return (analytic - numeric).norm() / std::max(analytic.norm(), 1e-300);
 }
 
-Mlp network(int in, int hidden, int out, Activation a, std::uint64_t seed) {
-  Mlp net(in, hidden, out, a);
+Network network(int in, int hidden, int out, Activation a, std::uint64_t seed) {
+  Network net(in, hidden, out, a);
   net.init_uniform(seed);
   return net;
 }
@@ -59,7 +59,7 @@ Mlp network(int in, int hidden, int out, Activation a, std::uint64_t seed) {
 }  // namespace
 
 TEST_CASE("parameter layout is the firmware's Dense order", "[networks]") {
-  Mlp net(3, 4, 2, Activation::Identity);
+  Network net(3, 4, 2, Activation::Identity);
   REQUIRE(net.parameter_count() == 4 * 3 + 4 + 2 * 4 + 2);
   CHECK(net.w1_offset() == 0);
   CHECK(net.b1_offset() == 12);
@@ -98,13 +98,13 @@ TEST_CASE("parameter layout is the firmware's Dense order", "[networks]") {
 }
 
 TEST_CASE("logistic output is the firmware's 0.5 + 0.5 tanh(z / 2)", "[networks]") {
-  Mlp net(1, 1, 1, Activation::Logistic);
+  Network net(1, 1, 1, Activation::Logistic);
   net.set_params((VectorXd(4) << 0.0, 0.0, 0.0, 0.7).finished());  // y = logistic(0.7)
   CHECK(net.forward(VectorXd::Zero(1))(0) == Approx(1.0 / (1.0 + std::exp(-0.7))).epsilon(1e-14));
 }
 
 TEST_CASE("seeded initialisation is uniform in [-1, 1] and repeatable", "[networks]") {
-  Mlp a(2, 200, 3, Activation::Tanh), b(2, 200, 3, Activation::Tanh), c(2, 200, 3, Activation::Tanh);
+  Network a(2, 200, 3, Activation::Tanh), b(2, 200, 3, Activation::Tanh), c(2, 200, 3, Activation::Tanh);
   a.init_uniform(42);
   b.init_uniform(42);
   c.init_uniform(43);
@@ -124,7 +124,7 @@ TEST_CASE("seeded initialisation is uniform in [-1, 1] and repeatable", "[networ
 TEST_CASE("weight gradient matches finite differences", "[networks]") {
   for (const Activation act : kAll) {
     INFO("output activation " << adp::trainer::to_string(act));
-    const Mlp net = network(3, 5, 2, act, 101);
+    const Network net = network(3, 5, 2, act, 101);
     const MatrixXd X = inputs(3, 9, 1);
     const MatrixXd T = 0.4 * inputs(2, 9, 2).array().sin().matrix();
     VectorXd w(9);
@@ -135,7 +135,7 @@ TEST_CASE("weight gradient matches finite differences", "[networks]") {
       VectorXd grad;
       const double cost = net.cost_gradient(X, T, grad, sw);
       auto cost_of = [&](const VectorXd& p) {
-        Mlp m = net;
+        Network m = net;
         m.set_params(p);
         VectorXd g;
         return VectorXd::Constant(1, m.cost_gradient(X, T, g, sw));
@@ -150,7 +150,7 @@ TEST_CASE("weight gradient matches finite differences", "[networks]") {
 TEST_CASE("weight Jacobian matches finite differences and the batch form", "[networks]") {
   for (const Activation act : kAll) {
     INFO("output activation " << adp::trainer::to_string(act));
-    const Mlp net = network(2, 6, 3, act, 7);
+    const Network net = network(2, 6, 3, act, 7);
     const MatrixXd X = inputs(2, 4, 3);
     MatrixXd Y;
     const MatrixXd Jb = net.weight_jacobian_batch(X, &Y);
@@ -161,7 +161,7 @@ TEST_CASE("weight Jacobian matches finite differences and the batch form", "[net
       const VectorXd x = X.col(k);
       const MatrixXd J = net.weight_jacobian(x);
       auto out_of = [&](const VectorXd& p) {
-        Mlp m = net;
+        Network m = net;
         m.set_params(p);
         return m.forward(x);
       };
@@ -178,7 +178,7 @@ TEST_CASE("weight Jacobian matches finite differences and the batch form", "[net
 TEST_CASE("input Jacobian matches finite differences", "[networks]") {
   for (const Activation act : kAll) {
     INFO("output activation " << adp::trainer::to_string(act));
-    const Mlp net = network(3, 8, 2, act, 99);
+    const Network net = network(3, 8, 2, act, 99);
     const MatrixXd X = inputs(3, 5, 5);
     for (int k = 0; k < 5; ++k) {
       const VectorXd x = X.col(k);
@@ -189,7 +189,7 @@ TEST_CASE("input Jacobian matches finite differences", "[networks]") {
 }
 
 TEST_CASE("model network Jacobians include the identity path and the normalisation", "[networks]") {
-  Mlp net = network(3, 12, 2, Activation::Identity, 3);
+  Network net = network(3, 12, 2, Activation::Identity, 3);
   const adp::trainer::ModelNet model(net, 1, (VectorXd(3) << 0.1, -0.2, 0.05).finished(),
                                      (VectorXd(3) << 0.8, 1.7, 0.6).finished(), (VectorXd(2) << 0.01, -0.02).finished(),
                                      (VectorXd(2) << 0.05, 0.2).finished());
@@ -208,7 +208,7 @@ TEST_CASE("model network Jacobians include the identity path and the normalisati
 }
 
 TEST_CASE("dead-zone model derivative matches finite differences on both sides", "[networks]") {
-  Mlp gain = network(1, 12, 1, Activation::Identity, 17);
+  Network gain = network(1, 12, 1, Activation::Identity, 17);
   gain.set_params(0.2 * gain.params());
   const adp::trainer::DeadZoneModel dz(gain, 0.1, 0.6, 0.9, 0.1, -0.2, 0.2, -2.3, 2.5);
   for (const double v : {-2.0, -1.0, -0.25, 0.3, 1.1, 2.4}) {
@@ -230,8 +230,8 @@ TEST_CASE("dead-zone model derivative matches finite differences on both sides",
 }
 
 TEST_CASE("networks refuse wrong shapes and non-finite weights", "[networks]") {
-  CHECK_THROWS_AS(Mlp(0, 3, 1, Activation::Tanh), std::invalid_argument);
-  Mlp net(2, 3, 1, Activation::Tanh);
+  CHECK_THROWS_AS(Network(0, 3, 1, Activation::Tanh), std::invalid_argument);
+  Network net(2, 3, 1, Activation::Tanh);
   CHECK_THROWS_AS(net.forward(VectorXd::Zero(3)), std::invalid_argument);
   CHECK_THROWS_AS(net.forward_batch(MatrixXd::Zero(1, 4)), std::invalid_argument);
   CHECK_THROWS_AS(net.set_params(VectorXd::Zero(5)), std::invalid_argument);

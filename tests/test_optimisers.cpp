@@ -8,7 +8,7 @@
 #include <random>
 #include <stdexcept>
 
-#include "adp/trainer/mlp.hpp"
+#include "adp/trainer/network.hpp"
 #include "adp/trainer/optimise.hpp"
 
 using namespace adp::trainer;
@@ -32,8 +32,8 @@ Samples sine(int count) {
   return s;
 }
 
-Mlp fresh(int hidden, Activation out = Activation::Identity, std::uint64_t seed = 3) {
-  Mlp net(1, hidden, 1, out);
+Network fresh(int hidden, Activation out = Activation::Identity, std::uint64_t seed = 3) {
+  Network net(1, hidden, 1, out);
   net.init_uniform(seed);
   return net;
 }
@@ -51,7 +51,7 @@ VectorXd noise(Eigen::Index n, double a, std::uint64_t seed) {
 TEST_CASE("gradient descent (the paper's rule, lr 0.05) lowers the cost", "[optimisers]") {
   const Samples data = sine(60);
   SECTION("online, per sample") {
-    Mlp net = fresh(8);
+    Network net = fresh(8);
     GradientDescentOptions opt;  // learning rate 0.05, online
     opt.epochs = 300;
     const FitReport r = fit_gradient_descent(net, data, opt);
@@ -62,7 +62,7 @@ TEST_CASE("gradient descent (the paper's rule, lr 0.05) lowers the cost", "[opti
     CHECK(r.train_rms < 0.08);
   }
   SECTION("full batch") {
-    Mlp net = fresh(8);
+    Network net = fresh(8);
     GradientDescentOptions opt;
     opt.online = false;
     opt.learning_rate = 0.2;
@@ -76,7 +76,7 @@ TEST_CASE("Adam lowers the cost, full batch and mini-batch", "[optimisers]") {
   const Samples data = sine(80);
   for (const int batch : {0, 16}) {
     INFO("batch size " << batch);
-    Mlp net = fresh(8);
+    Network net = fresh(8);
     AdamOptions opt;
     opt.batch_size = batch;
     opt.epochs = batch == 0 ? 1500 : 300;
@@ -88,7 +88,7 @@ TEST_CASE("Adam lowers the cost, full batch and mini-batch", "[optimisers]") {
 
 TEST_CASE("Levenberg-Marquardt reaches a tight fit", "[optimisers]") {
   const Samples data = sine(100);
-  Mlp net = fresh(8);
+  Network net = fresh(8);
   LevenbergMarquardtOptions opt;
   opt.max_iterations = 300;
   const FitReport r = fit_levenberg_marquardt(net, data, opt);
@@ -105,7 +105,7 @@ TEST_CASE("Levenberg-Marquardt fits a logistic-output network", "[optimisers]") 
   // A critic-like target in (0, 1).
   Samples data = sine(80);
   data.targets = (0.5 + 0.3 * data.targets.array().cos()).matrix();
-  Mlp net = fresh(8, Activation::Logistic, 21);
+  Network net = fresh(8, Activation::Logistic, 21);
   const FitReport r = fit_levenberg_marquardt(net, data, LevenbergMarquardtOptions{});
   INFO("iterations " << r.iterations << ", stop " << to_string(r.stop));
   CHECK(r.train_rms < 1e-3);
@@ -119,7 +119,7 @@ TEST_CASE("zero-weight samples do not pull the fit", "[optimisers]") {
     data.targets(0, k) += 5.0;  // corrupted, and ignored
     data.weights(k) = 0.0;
   }
-  Mlp net = fresh(8);
+  Network net = fresh(8);
   const FitReport r = fit_levenberg_marquardt(net, data, LevenbergMarquardtOptions{});
   CHECK(r.train_rms < 1e-4);  // weighted RMS: only the clean samples count
   for (int k = 0; k < 120; k += 3)
@@ -133,7 +133,7 @@ TEST_CASE("zero-weight samples do not pull the fit", "[optimisers]") {
   dup.targets(0, 30) = dup.targets(0, 7);
   twice.weights = VectorXd::Ones(30);
   twice.weights(7) = 2.0;
-  Mlp a = fresh(4), b = fresh(4);
+  Network a = fresh(4), b = fresh(4);
   VectorXd ga, gb;
   const double ca = a.cost_gradient(dup.inputs, dup.targets, ga);
   const double cb = b.cost_gradient(twice.inputs, twice.targets, gb, twice.weights);
@@ -148,7 +148,7 @@ TEST_CASE("early stopping returns the best held-out weights", "[optimisers]") {
   train.targets.row(0) += noise(25, 0.3, 5).transpose();
   hold.targets.row(0) += noise(200, 0.3, 6).transpose();
 
-  Mlp stopped = fresh(30, Activation::Identity, 9), overfit = stopped;
+  Network stopped = fresh(30, Activation::Identity, 9), overfit = stopped;
   LevenbergMarquardtOptions opt;
   opt.max_iterations = 300;
   opt.early_stopping.patience = 5;
@@ -165,7 +165,7 @@ TEST_CASE("early stopping returns the best held-out weights", "[optimisers]") {
   CHECK(o.train_rms < r.train_rms);
 
   // The same mechanism for the first-order optimisers.
-  Mlp gd = fresh(30, Activation::Identity, 9);
+  Network gd = fresh(30, Activation::Identity, 9);
   GradientDescentOptions g;
   g.epochs = 3000;
   g.early_stopping.patience = 20;
@@ -176,7 +176,7 @@ TEST_CASE("early stopping returns the best held-out weights", "[optimisers]") {
 
 TEST_CASE("every optimiser is bit-identical on rerun", "[optimisers]") {
   const Samples data = sine(50);
-  Mlp a = fresh(6), b = fresh(6);
+  Network a = fresh(6), b = fresh(6);
   GradientDescentOptions g;
   g.epochs = 20;
   fit_gradient_descent(a, data, g);
@@ -190,7 +190,7 @@ TEST_CASE("every optimiser is bit-identical on rerun", "[optimisers]") {
   fit_adam(a, data, ad);
   fit_adam(b, data, ad);
   CHECK(a.params() == b.params());
-  Mlp c = fresh(6);
+  Network c = fresh(6);
   ad.shuffle_seed = 2;
   fit_adam(c, data, ad);
   CHECK(c.params() != a.params());
@@ -206,7 +206,7 @@ TEST_CASE("every optimiser is bit-identical on rerun", "[optimisers]") {
 }
 
 TEST_CASE("optimisers refuse bad samples and options", "[optimisers]") {
-  Mlp net = fresh(4);
+  Network net = fresh(4);
   Samples s = sine(10);
   Samples bad = s;
   bad.targets(0, 3) = std::nan("");

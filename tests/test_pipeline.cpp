@@ -166,7 +166,7 @@ TEST_CASE("pipeline: adp run on example1 meets the paper's numbers and reruns bi
       100.0 * worst_drop / v_last);
 
   // Every promised figure, a PNG.
-  const auto figures = promised_figures(src / "tools" / "plot.py");
+  const auto figures = promised_figures(src / "tools" / "python" / "plot.py");
   CHECK(figures.size() >= 7);
   for (const auto& f : figures) {
     INFO("figure " << f);

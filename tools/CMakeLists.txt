@@ -1,4 +1,5 @@
-# Host tools: libraries of the trainer and the adp CLI.
+# Host tools: the host libraries (tools/lib), the adp CLI (tools/cli) and
+# the Python scripts it runs (tools/python).
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)
@@ -9,8 +10,18 @@ pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 add_library(adp_test_deps INTERFACE)
 target_link_libraries(adp_test_deps INTERFACE adp_firmware adp_sim Eigen3::Eigen)
 
-foreach(lib blob trainer verify hdp cli)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/CMakeLists.txt)
-    add_subdirectory(${lib})
-  endif()
+# Host libraries (tools/lib), then the CLI that links them.
+foreach(lib blob trainer verify hdp)
+  add_subdirectory(lib/${lib})
 endforeach()
+add_subdirectory(cli)
+
+# The Python scripts the CLI runs (figures), copied into the build tree
+# beside the adp executable (build/<preset>/tools/python), where it finds
+# them; an install puts them in share/adp/python.
+foreach(script plot.py)
+  configure_file(python/${script} ${PROJECT_BINARY_DIR}/tools/python/${script} COPYONLY)
+endforeach()
+
+install(TARGETS adp RUNTIME DESTINATION bin)
+install(FILES python/plot.py DESTINATION share/adp/python)

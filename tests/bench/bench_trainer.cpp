@@ -16,7 +16,7 @@
 // The plant needs no simulator: a lightly damped chain of n/2 unit masses
 // between two walls (springs 1.5, dampers 0.5, 0.1 s semi-implicit Euler
 // steps, the force on the first mass the input), as x' = A x + B u with the
-// identity as dead-zone, given to HDP through the Identified functions as
+// identity as dead-zone, given to HDP through the IdentifiedPlant functions as
 // tests/test_hdp.cpp does for n = 2. The work per iteration does not depend
 // on what the plant is, only on n, the widths and the sample counts.
 //
@@ -92,8 +92,8 @@ Chain chain(int n) {
 
 double spectral_radius(const Mat& A) { return Eigen::EigenSolver<Mat>(A, false).eigenvalues().cwiseAbs().maxCoeff(); }
 
-adp::hdp::Identified identified(const Chain& c) {
-  adp::hdp::Identified id;
+adp::hdp::IdentifiedPlant identified(const Chain& c) {
+  adp::hdp::IdentifiedPlant id;
   id.n = static_cast<int>(c.A.rows());
   id.m = 1;
   id.model = [c](const Vec& x, const Vec& u, Mat* dfdu) -> Vec {
@@ -129,7 +129,7 @@ adp::hdp::Options options(int n, int hidden, int iterations) {
   o.n_star = 1000;
   o.critic_hidden = hidden;
   o.action_hidden = hidden;
-  o.optimizer = "lm";
+  o.optimizer = adp::hdp::Optimizer::LevenbergMarquardt;
   o.iterations = iterations;
   o.seed = 3;
   o.state_offset = Vec::Zero(n);
@@ -181,7 +181,7 @@ nlohmann::json run_case(int n, int hidden) {
   int model_weights = 0, model_steps = 0;
   const Timing tm = best_of([&] {
     const auto mi = adp::trainer::identify_model(X, U, Xnext, mo);
-    model_weights = static_cast<int>(mi.model.network().parameter_count());
+    model_weights = static_cast<int>(mi.net.network().parameter_count());
     model_steps = mi.fit.iterations;
   });
 

@@ -11,7 +11,7 @@ foreach(lib adp_trainer adp_verify adp_hdp)
   endif()
 endforeach()
 target_compile_options(adp_cli PRIVATE -Wall -Wextra -Werror)
-target_compile_definitions(adp_cli PRIVATE ADP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(adp_cli PRIVATE ADP_BUILD_SCRIPT_DIR="${PROJECT_BINARY_DIR}/tools/python")
 
 add_executable(adp main.cpp)
 target_link_libraries(adp PRIVATE adp_cli CLI11::CLI11)

@@ -50,7 +50,7 @@ trainer::InverseTableData table_from(const json& j) {
 
 }  // namespace
 
-json to_json(const trainer::Mlp& net) {
+json to_json(const trainer::Network& net) {
   return json{{"in", net.in()},
               {"hidden", net.hidden()},
               {"out", net.out()},
@@ -58,8 +58,8 @@ json to_json(const trainer::Mlp& net) {
               {"params", vec(net.params())}};
 }
 
-trainer::Mlp mlp_from_json(const json& j) {
-  trainer::Mlp net(j.at("in").get<int>(), j.at("hidden").get<int>(), j.at("out").get<int>(),
+trainer::Network mlp_from_json(const json& j) {
+  trainer::Network net(j.at("in").get<int>(), j.at("hidden").get<int>(), j.at("out").get<int>(),
                    trainer::parse_activation(j.at("output_activation").get<std::string>()));
   net.set_params(vec_from(j.at("params")));
   return net;
@@ -90,7 +90,7 @@ json identification_to_json(const trainer::Identification& id) {
                       {"table", table_json(d.table)}});
   }
   const auto& mi = id.model;
-  const auto& mn = mi.model;
+  const auto& mn = mi.net;
   json model{{"network", to_json(mn.network())},
              {"m", mn.m()},
              {"in_offset", vec(mn.in_offset())},
@@ -205,9 +205,9 @@ json read_json(const std::string& path) {
 
 void write_json(const std::string& path, const json& j) { write_text_atomic(path, j.dump(2) + "\n"); }
 
-hdp::Identified hdp_problem(const trainer::Identification& id) {
-  hdp::Identified p;
-  const auto& model = id.model.model;
+hdp::IdentifiedPlant hdp_problem(const trainer::Identification& id) {
+  hdp::IdentifiedPlant p;
+  const auto& model = id.model.net;
   p.n = model.n();
   p.m = model.m();
   // Shared copies keep the functions valid after `id` goes away.

@@ -13,8 +13,8 @@ namespace adp::cli {
 
 using nlohmann::json;
 
-json to_json(const trainer::Mlp& net);
-trainer::Mlp mlp_from_json(const json& j);
+json to_json(const trainer::Network& net);
+trainer::Network mlp_from_json(const json& j);
 
 json identification_to_json(const trainer::Identification& id);
 trainer::Identification identification_from_json(const json& j);
@@ -27,6 +27,6 @@ void write_json(const std::string& path, const json& j);
 
 // The HDP view of an identification: model, dead-zone and inverse as
 // functions (the inverse is the identified table, as in the firmware).
-hdp::Identified hdp_problem(const trainer::Identification& id);
+hdp::IdentifiedPlant hdp_problem(const trainer::Identification& id);
 
 }  // namespace adp::cli

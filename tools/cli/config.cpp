@@ -259,7 +259,7 @@ Config load_config(const std::string& path) {
   const std::set<std::string> optimisers{"lm", "adam", "backprop"};
   {
     Table t = top.sub("train", false);
-    c.train_optimizer = t.get_string("optimizer", c.train_optimizer, optimisers);
+    c.train_optimizer = hdp::parse_optimizer(t.get_string("optimizer", hdp::to_string(c.train_optimizer), optimisers));
     c.critic_learning_rate = t.get_number("critic_learning_rate", c.critic_learning_rate);
     c.action_learning_rate = t.get_number("action_learning_rate", c.action_learning_rate);
     c.iterations = t.get_int("iterations", c.iterations, 1, 100000);

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "adp/hdp/hdp.hpp"
 #include "adp/sim/plant.hpp"
 
 namespace adp::cli {
@@ -36,10 +37,10 @@ struct Config {
   int model_hidden = 12, dead_zone_hidden = 12, critic_hidden = 8, action_hidden = 8;
   int lut_points = 97;  // the firmware's default (adp::Shape)
 
-  // Identification always fits by Levenberg-Marquardt (tools/trainer): the
+  // Identification always fits by Levenberg-Marquardt (tools/lib/trainer): the
   // paper's l_m = 0.05 backprop is offered for HDP only (train.optimizer).
 
-  std::string train_optimizer = "lm";
+  hdp::Optimizer train_optimizer = hdp::Optimizer::LevenbergMarquardt;
   double critic_learning_rate = 0.05, action_learning_rate = 0.05;
   int iterations = 50;           // HDP iterations (minimum when until_converged)
   bool until_converged = false;  // go on until the Bellman residual stops falling

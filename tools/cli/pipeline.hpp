@@ -26,21 +26,21 @@ using nlohmann::json;
 
 // Identification plus what the monitors need from the data: the largest
 // one-tick state change seen in the log.
-struct Identified {
-  trainer::Identification id;
+struct IdentifyResult {
+  trainer::Identification identification;
   Eigen::VectorXd max_increment;
 };
 
-Identified identify_stage(const Config& c, const DataLog& log);
-json identify_report(const Identified& id);
-json identified_to_json(const Identified& id);
-Identified identified_from_json(const json& j, const Config& c);
+IdentifyResult identify_stage(const Config& c, const DataLog& log);
+json identify_report(const IdentifyResult& id);
+json identified_to_json(const IdentifyResult& id);
+IdentifyResult identified_from_json(const json& j, const Config& c);
 
 // HDP options from the config; the network input normalisation maps the
 // training envelope onto [-1, 1].
 hdp::Options hdp_options(const Config& c);
 // Training and held-out states are the log's own states.
-hdp::Result train_stage(const Config& c, const Identified& id, const DataLog& log);
+hdp::Result train_stage(const Config& c, const IdentifyResult& id, const DataLog& log);
 
 // The monitors' limits per state, from the model's held-out one-step RMS
 // error and the largest one-tick change in the log: residual = sigmas * rms
@@ -52,7 +52,7 @@ struct MonitorLimits {
 MonitorLimits monitor_limits(const Config& c, const Eigen::VectorXd& holdout_rms, const Eigen::VectorXd& max_increment);
 
 // The firmware parameter blob, and the C++ header that bakes it into flash.
-std::vector<std::uint8_t> export_blob(const Config& c, const Identified& id, const hdp::Result& r);
+std::vector<std::uint8_t> export_blob(const Config& c, const IdentifyResult& id, const hdp::Result& r);
 std::string export_header(const Config& c, const std::vector<std::uint8_t>& blob);
 std::string header_file_name(const Config& c);
 
@@ -99,5 +99,11 @@ std::string cost_text(const json& cost);
 
 // `adp run`: every stage, files under out_dir; prints a summary table.
 void run_all(const Config& c, const std::string& out_dir);
+// adp run's report.json (identification, HDP history, SIL, fixed point,
+// verify at x0 and the grid's eta); the caller adds "timings".
+json run_report(const Config& c, const IdentifyResult& id, const hdp::Result& trained, const json& sil,
+                const json& fixed_point, const json& verify);
+// The summary table adp run prints, from its report.
+void print_run_summary(const Config& c, const json& report, const std::string& out_dir, double figure_seconds);
 
 }  // namespace adp::cli

@@ -140,15 +140,15 @@ json retrain_study(const Config& c, int cases, std::uint64_t seed) {
     const double kb_l = draw(0.7, 1.3), kb_r = draw(0.7, 1.3), ks_l = draw(0.7, 1.3), ks_r = draw(0.7, 1.3);
     const Config d = with_dead_zone_scaled(c, kb_l, kb_r, ks_l, ks_r);
     const DataLog log = collect(d, d.collect_samples, d.seed + 1000u * static_cast<unsigned>(r + 1));
-    const Identified id = identify_stage(d, log);
+    const IdentifyResult id = identify_stage(d, log);
     const hdp::Result trained = train_stage(d, id, log);
     const auto blob = export_blob(d, id, trained);
     const json v = verify_at(d, blob, d.x0, d.grid > 1 ? d.grid : 0);
     const json& p0 = v["points"][0];
     json ident = json::array();
     double breakpoint_error = 0.0;
-    for (std::size_t j = 0; j < id.id.dead_zone.size(); ++j) {
-      const auto& est = id.id.dead_zone[j].model;
+    for (std::size_t j = 0; j < id.identification.dead_zone.size(); ++j) {
+      const auto& est = id.identification.dead_zone[j].model;
       const auto& truth = d.dead_zone[j];
       breakpoint_error = std::max({breakpoint_error, std::abs(est.b_l() - truth.b_l), std::abs(est.b_r() - truth.b_r)});
       ident.push_back(json{{"b_l", est.b_l()}, {"b_r", est.b_r()}, {"true_b_l", truth.b_l}, {"true_b_r", truth.b_r}});

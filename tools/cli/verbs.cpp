@@ -44,7 +44,7 @@ void verb_collect(const Args& a) {
 void verb_identify(const Args& a) {
   const Config c = load_config(a.config);
   const DataLog log = read_datalog(a.log, c.n, c.m, kMinLogRows);
-  const Identified id = identify_stage(c, log);
+  const IdentifyResult id = identify_stage(c, log);
   write_json(a.out, identified_to_json(id));
   fmt::print("identify: {}\n", identify_report(id).dump());
 }
@@ -52,7 +52,7 @@ void verb_identify(const Args& a) {
 void verb_train(const Args& a) {
   const Config c = load_config(a.config);
   const DataLog log = read_datalog(a.log, c.n, c.m, kMinLogRows);
-  const Identified id = identified_from_json(read_json(a.identified), c);
+  const IdentifyResult id = identified_from_json(read_json(a.identified), c);
   const hdp::Result r = train_stage(c, id, log);
   write_json(a.out, hdp_to_json(r));
   const auto& last = r.history.back();
@@ -62,7 +62,7 @@ void verb_train(const Args& a) {
 
 void verb_export(const Args& a) {
   const Config c = load_config(a.config);
-  const Identified id = identified_from_json(read_json(a.identified), c);
+  const IdentifyResult id = identified_from_json(read_json(a.identified), c);
   const hdp::Result r = hdp_from_json(read_json(a.trained));
   const auto bytes = export_blob(c, id, r);
   const std::string header = a.header.empty()

@@ -286,7 +286,7 @@ struct Dense {
 
 // The fixed-point network of adp::Mlp<In, Hidden, Out, HiddenAct, OutAct>.
 template <int In, int Hidden, int Out, class HiddenAct, class OutAct>
-struct Mlp {
+struct QuantisedMlp {
   static constexpr int in = In;
   static constexpr int out = Out;
   std::int32_t input_exp_bias;  // 150 - input fraction bits (detail::to_fixed)
@@ -309,7 +309,7 @@ template <class FloatNet>
 struct Quantised;
 template <int In, int Hidden, int Out, class HiddenAct, class OutAct>
 struct Quantised<adp::Mlp<In, Hidden, Out, HiddenAct, OutAct>> {
-  using type = Mlp<In, Hidden, Out, HiddenAct, OutAct>;
+  using type = QuantisedMlp<In, Hidden, Out, HiddenAct, OutAct>;
 };
 template <class FloatNet>
 using QuantisedT = typename Quantised<FloatNet>::type;
@@ -394,8 +394,8 @@ bool quantise_layer(const adp::Dense<In, Out, Act>& f, int in_frac, Dense<In, Ou
 // 3.9e-4 at bound 5 and 2.2e-3 at bound 100.
 template <int In, int Hidden, int Out, class HiddenAct, class OutAct>
 bool quantise(const adp::Mlp<In, Hidden, Out, HiddenAct, OutAct>& net, float input_bound,
-              Mlp<In, Hidden, Out, HiddenAct, OutAct>& out) noexcept {
-  out = Mlp<In, Hidden, Out, HiddenAct, OutAct>{};
+              QuantisedMlp<In, Hidden, Out, HiddenAct, OutAct>& out) noexcept {
+  out = QuantisedMlp<In, Hidden, Out, HiddenAct, OutAct>{};
   const std::uint32_t u = detail::bits_of(input_bound);
   const auto e = static_cast<int>((u >> 23) & 0xFFu);
   if ((u >> 31) != 0u || e == 0 || e == 0xFF) return false;  // negative, zero, subnormal, Inf, NaN
@@ -406,7 +406,7 @@ bool quantise(const adp::Mlp<In, Hidden, Out, HiddenAct, OutAct>& net, float inp
   out.input_exp_bias = 150 - in_frac;
   const bool ok = detail::quantise_layer(net.layer, in_frac, out.hidden) &&
                   detail::quantise_layer(net.rest.layer, kActivationFrac, out.output);
-  if (!ok) out = Mlp<In, Hidden, Out, HiddenAct, OutAct>{};
+  if (!ok) out = QuantisedMlp<In, Hidden, Out, HiddenAct, OutAct>{};
   return ok;
 }
 

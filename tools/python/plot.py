@@ -1,8 +1,8 @@
 #!/usr/bin/python3
 """Figures of one `adp run` result folder.
 
-Usage: /usr/bin/python3 tools/plot.py DIR
-       /usr/bin/python3 tools/plot.py --scale SCALE_JSON [TRAINER_JSON] OUT.png
+Usage: /usr/bin/python3 tools/python/plot.py DIR
+       /usr/bin/python3 tools/python/plot.py --scale SCALE_JSON [TRAINER_JSON] OUT.png
 
 DIR is the folder `adp run` writes: report.json (required), verify.json,
 sil.json, trajectory.csv, identified.json, trained.json, params.bin. Each

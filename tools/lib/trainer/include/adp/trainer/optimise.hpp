@@ -1,4 +1,4 @@
-// Least-squares fits of an Mlp to (inputs, targets): minimise
+// Least-squares fits of an Network to (inputs, targets): minimise
 //
 //   C(p) = 0.5 * sum_k w_k ||net_p(x_k) - t_k||^2
 //
@@ -14,7 +14,7 @@
 #include <cstdint>
 #include <string>
 
-#include "adp/trainer/mlp.hpp"
+#include "adp/trainer/network.hpp"
 
 namespace adp::trainer {
 
@@ -30,10 +30,10 @@ struct Samples {
 
 // Throws std::invalid_argument on mismatched shapes, non-finite entries,
 // negative or all-zero weights, or no samples.
-void check_samples(const Mlp& net, const Samples& s, const std::string& what);
+void check_samples(const Network& net, const Samples& s, const std::string& what);
 
 // RMS of one output element over the samples (see above).
-double rms_error(const Mlp& net, const Samples& s);
+double rms_error(const Network& net, const Samples& s);
 
 enum class StopReason {
   MaxIterations,   // the epoch / iteration budget ran out
@@ -108,10 +108,10 @@ struct LevenbergMarquardtOptions {
 // Each updates net's parameters in place and returns the report. holdout
 // may be null (no early stopping). Throws std::invalid_argument on bad
 // samples or options, std::runtime_error if the cost becomes non-finite.
-FitReport fit_gradient_descent(Mlp& net, const Samples& train, const GradientDescentOptions& opt,
+FitReport fit_gradient_descent(Network& net, const Samples& train, const GradientDescentOptions& opt,
                                const Samples* holdout = nullptr);
-FitReport fit_adam(Mlp& net, const Samples& train, const AdamOptions& opt, const Samples* holdout = nullptr);
-FitReport fit_levenberg_marquardt(Mlp& net, const Samples& train, const LevenbergMarquardtOptions& opt,
+FitReport fit_adam(Network& net, const Samples& train, const AdamOptions& opt, const Samples* holdout = nullptr);
+FitReport fit_levenberg_marquardt(Network& net, const Samples& train, const LevenbergMarquardtOptions& opt,
                                   const Samples* holdout = nullptr);
 
 }  // namespace adp::trainer

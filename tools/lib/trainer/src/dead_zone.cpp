@@ -90,8 +90,8 @@ double extrapolate_to_zero(const std::vector<std::pair<double, double>>& pts, do
 // `seed`. The output weights and bias then start at the weighted least-
 // squares fit this hidden layer allows, so the optimiser refines a good fit
 // instead of searching from random output weights.
-Mlp initial_gain_network(const Samples& train, int hidden, double z_mid, double z_half, std::uint64_t seed) {
-  Mlp net(1, hidden, 1, Activation::Identity);
+Network initial_gain_network(const Samples& train, int hidden, double z_mid, double z_half, std::uint64_t seed) {
+  Network net(1, hidden, 1, Activation::Identity);
   Eigen::VectorXd p = Eigen::VectorXd::Zero(net.parameter_count());
   const int first = (hidden >= 2 && z_half > 0) ? 1 : 0;
   if (first == 1) {
@@ -141,7 +141,7 @@ double riemann_utility(const std::function<double(double)>& inverse, double u, d
   return 2.0 * r * sum * du;
 }
 
-DeadZoneModel::DeadZoneModel(Mlp gain, double v_offset, double v_scale, double g_offset, double g_scale, double b_l,
+DeadZoneModel::DeadZoneModel(Network gain, double v_offset, double v_scale, double g_offset, double g_scale, double b_l,
                              double b_r, double command_min, double command_max)
     : gain_(std::move(gain)),
       v_offset_(v_offset),
@@ -414,7 +414,7 @@ DeadZoneIdentification identify_dead_zone(const Eigen::VectorXd& v, const Eigen:
   train.inputs = ((V.array() - v_mean) * v_scale).matrix().transpose();
   train.targets = ((Gn.array() - g_mean) / g_scale).matrix().transpose();
   train.weights = Wt / (wsum / static_cast<double>(G));  // mean weight 1
-  Mlp net = initial_gain_network(train, opt.hidden, (0.5 * (b_l + b_r) - v_mean) * v_scale,
+  Network net = initial_gain_network(train, opt.hidden, (0.5 * (b_l + b_r) - v_mean) * v_scale,
                                  0.5 * (b_r - b_l) * v_scale, opt.init_seed);
   const FitReport fit = fit_levenberg_marquardt(net, train, opt.lm);
 

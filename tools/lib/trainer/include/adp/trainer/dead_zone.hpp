@@ -26,7 +26,7 @@
 #include <functional>
 #include <vector>
 
-#include "adp/trainer/mlp.hpp"
+#include "adp/trainer/network.hpp"
 #include "adp/trainer/optimise.hpp"
 
 namespace adp::trainer {
@@ -46,7 +46,7 @@ class DeadZoneModel {
   // g(v) = g_offset + g_scale * gain(...). Throws std::invalid_argument
   // unless command_min < b_l <= b_r < command_max and the scales are finite
   // and non-zero.
-  DeadZoneModel(Mlp gain, double v_offset, double v_scale, double g_offset, double g_scale, double b_l, double b_r,
+  DeadZoneModel(Network gain, double v_offset, double v_scale, double g_offset, double g_scale, double b_l, double b_r,
                 double command_min, double command_max);
 
   double b_l() const noexcept { return b_l_; }
@@ -57,7 +57,7 @@ class DeadZoneModel {
   double output_min() const noexcept { return u_min_; }
   double output_max() const noexcept { return u_max_; }
 
-  const Mlp& gain_network() const noexcept { return gain_; }
+  const Network& gain_network() const noexcept { return gain_; }
   double v_offset() const noexcept { return v_offset_; }
   double v_scale() const noexcept { return v_scale_; }
   double g_offset() const noexcept { return g_offset_; }
@@ -89,7 +89,7 @@ class DeadZoneModel {
   // d/dv of g_hat(v) (v - b), whichever side v lies on.
   double side_derivative(double v, double b) const;
 
-  Mlp gain_;
+  Network gain_;
   std::vector<double> w1_, b1_, w2_;
   double b2_;
   double v_offset_, v_scale_, g_offset_, g_scale_;

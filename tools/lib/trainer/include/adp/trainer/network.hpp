@@ -24,10 +24,10 @@ enum class Activation { Tanh, Logistic, Identity };
 std::string to_string(Activation a);
 Activation parse_activation(const std::string& name);
 
-class Mlp {
+class Network {
  public:
   // Throws std::invalid_argument unless in, hidden, out > 0. Weights start at 0.
-  Mlp(int in, int hidden, int out, Activation output_activation);
+  Network(int in, int hidden, int out, Activation output_activation);
 
   int in() const noexcept { return in_; }
   int hidden() const noexcept { return hidden_; }

@@ -3,7 +3,7 @@
 # model from an input/output log. Learns from data alone: nothing here may
 # depend on sim/.
 add_library(adp_trainer STATIC
-  src/mlp.cpp
+  src/network.cpp
   src/optimise.cpp
   src/dead_zone.cpp
   src/identify.cpp)

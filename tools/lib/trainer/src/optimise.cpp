@@ -37,7 +37,7 @@ void check_cost(double c, const char* who) {
 // Held-out bookkeeping shared by the optimisers.
 class Stopper {
  public:
-  Stopper(const Mlp& net, const Samples* holdout, const EarlyStopping& es)
+  Stopper(const Network& net, const Samples* holdout, const EarlyStopping& es)
       : holdout_(holdout), es_(es), best_params_(net.params()) {
     if (es.check_every <= 0) throw std::invalid_argument("early stopping: check_every must be positive");
     if (holdout_) best_rms_ = reference_rms_ = rms_error(net, *holdout_);
@@ -45,7 +45,7 @@ class Stopper {
   bool active() const { return holdout_ != nullptr && es_.patience > 0; }
 
   // Call after update number `count`; returns true when the fit should stop.
-  bool check(const Mlp& net, int count) {
+  bool check(const Network& net, int count) {
     if (!active() || count % es_.check_every != 0) return false;
     const double rms = rms_error(net, *holdout_);
     if (rms < best_rms_) {
@@ -62,7 +62,7 @@ class Stopper {
   }
 
   // Fills the report's RMS figures, restoring the best held-out weights first.
-  void finish(Mlp& net, const Samples& train, FitReport& r) const {
+  void finish(Network& net, const Samples& train, FitReport& r) const {
     if (active()) {
       const double now = rms_error(net, *holdout_);
       if (best_rms_ < now) net.set_params(best_params_);
@@ -83,7 +83,7 @@ class Stopper {
 // allocating: p -= step * d(0.5||y - t||^2)/dp.
 class OnlineStep {
  public:
-  explicit OnlineStep(const Mlp& net)
+  explicit OnlineStep(const Network& net)
       : in_(net.in()), hid_(net.hidden()), out_(net.out()), act_(net.output_activation()),
         w1_(net.w1_offset()), b1_(net.b1_offset()), w2_(net.w2_offset()), b2_(net.b2_offset()),
         h_(hid_), d1_(hid_), d2_(out_) {}
@@ -141,7 +141,7 @@ std::string to_string(StopReason r) {
   return "unknown";
 }
 
-void check_samples(const Mlp& net, const Samples& s, const std::string& what) {
+void check_samples(const Network& net, const Samples& s, const std::string& what) {
   if (s.size() == 0) throw std::invalid_argument(what + ": no samples");
   if (s.inputs.rows() != net.in())
     throw std::invalid_argument(what + ": inputs have " + std::to_string(s.inputs.rows()) + " rows, network takes " +
@@ -159,14 +159,14 @@ void check_samples(const Mlp& net, const Samples& s, const std::string& what) {
   }
 }
 
-double rms_error(const Mlp& net, const Samples& s) {
+double rms_error(const Network& net, const Samples& s) {
   const Eigen::MatrixXd E = net.forward_batch(s.inputs) - s.targets;
   const Eigen::VectorXd se = E.colwise().squaredNorm().transpose();
   const double sum = s.weights.size() == 0 ? se.sum() : se.dot(s.weights);
   return std::sqrt(sum / (static_cast<double>(net.out()) * total_weight(s)));
 }
 
-FitReport fit_gradient_descent(Mlp& net, const Samples& train, const GradientDescentOptions& opt,
+FitReport fit_gradient_descent(Network& net, const Samples& train, const GradientDescentOptions& opt,
                                const Samples* holdout) {
   check_samples(net, train, "gradient descent training set");
   if (holdout) check_samples(net, *holdout, "gradient descent held-out set");
@@ -209,7 +209,7 @@ FitReport fit_gradient_descent(Mlp& net, const Samples& train, const GradientDes
   return r;
 }
 
-FitReport fit_adam(Mlp& net, const Samples& train, const AdamOptions& opt, const Samples* holdout) {
+FitReport fit_adam(Network& net, const Samples& train, const AdamOptions& opt, const Samples* holdout) {
   check_samples(net, train, "Adam training set");
   if (holdout) check_samples(net, *holdout, "Adam held-out set");
   if (!(opt.learning_rate > 0) || opt.epochs < 0 || opt.batch_size < 0 || !(opt.beta1 >= 0 && opt.beta1 < 1) ||
@@ -283,7 +283,7 @@ FitReport fit_adam(Mlp& net, const Samples& train, const AdamOptions& opt, const
   return r;
 }
 
-FitReport fit_levenberg_marquardt(Mlp& net, const Samples& train, const LevenbergMarquardtOptions& opt,
+FitReport fit_levenberg_marquardt(Network& net, const Samples& train, const LevenbergMarquardtOptions& opt,
                                   const Samples* holdout) {
   check_samples(net, train, "Levenberg-Marquardt training set");
   if (holdout) check_samples(net, *holdout, "Levenberg-Marquardt held-out set");
@@ -311,7 +311,7 @@ FitReport fit_levenberg_marquardt(Mlp& net, const Samples& train, const Levenber
     if (weighted) e.array() *= row_scale.array();
     return e;
   };
-  auto cost_at = [&](const Mlp& m) { return 0.5 * residual(m.forward_batch(train.inputs)).squaredNorm(); };
+  auto cost_at = [&](const Network& m) { return 0.5 * residual(m.forward_batch(train.inputs)).squaredNorm(); };
 
   Eigen::MatrixXd A(P, P);
   Eigen::VectorXd g(P);
@@ -332,7 +332,7 @@ FitReport fit_levenberg_marquardt(Mlp& net, const Samples& train, const Levenber
   check_cost(cost, "Levenberg-Marquardt");
   double mu = opt.mu_initial;
   int accepted = 0;
-  Mlp trial = net;
+  Network trial = net;
   Eigen::LDLT<Eigen::MatrixXd> ldlt(P);
 
   while (true) {

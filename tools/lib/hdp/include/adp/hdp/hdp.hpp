@@ -15,10 +15,11 @@
 
 #include <Eigen/Dense>
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
-#include "adp/trainer/mlp.hpp"
+#include "adp/trainer/network.hpp"
 #include "adp/trainer/optimise.hpp"
 
 namespace adp::hdp {
@@ -27,7 +28,7 @@ using Vec = Eigen::VectorXd;
 using Mat = Eigen::MatrixXd;
 
 // What HDP knows about the plant: only identified models.
-struct Identified {
+struct IdentifiedPlant {
   int n = 0, m = 0;
   // x_next = F(x, u); if dfdu is not null it receives dF/du (n x m).
   std::function<Vec(const Vec& x, const Vec& u, Mat* dfdu)> model;
@@ -39,6 +40,26 @@ struct Identified {
   Vec output_min, output_max;    // u range: Phi_hat(command_min), Phi_hat(command_max)
 };
 
+// How each HDP iteration refits the critic and action networks.
+enum class Optimizer { LevenbergMarquardt, Adam, Backprop };
+
+// The names configs and reports use: "lm", "adam", "backprop"; parse
+// throws std::invalid_argument naming the known ones.
+inline std::string to_string(Optimizer o) {
+  switch (o) {
+    case Optimizer::LevenbergMarquardt: return "lm";
+    case Optimizer::Adam: return "adam";
+    case Optimizer::Backprop: return "backprop";
+  }
+  return "?";
+}
+
+inline Optimizer parse_optimizer(const std::string& name) {
+  for (Optimizer o : {Optimizer::LevenbergMarquardt, Optimizer::Adam, Optimizer::Backprop})
+    if (to_string(o) == name) return o;
+  throw std::invalid_argument("unknown optimizer '" + name + "' (lm, adam, backprop)");
+}
+
 struct Options {
   double gamma = 0.35;
   Mat Q;
@@ -46,7 +67,7 @@ struct Options {
   int n_star = 1000;
   int critic_hidden = 8, action_hidden = 8;
   double critic_output_floor = 0.2;  // the logistic's value at V = 0
-  std::string optimizer = "lm";  // lm | adam | backprop
+  Optimizer optimizer = Optimizer::LevenbergMarquardt;
   double critic_learning_rate = 0.05, action_learning_rate = 0.05;
   int iterations = 50;
   bool until_converged = false;
@@ -73,10 +94,10 @@ struct Iteration {
 };
 
 struct Result {
-  trainer::Mlp critic{1, 1, 1, trainer::Activation::Logistic};
+  trainer::Network critic{1, 1, 1, trainer::Activation::Logistic};
   double critic_scale = 1;
   double critic_offset = 0;  // V = critic_scale * (critic(x) - critic_offset)
-  trainer::Mlp action{1, 1, 1, trainer::Activation::Tanh};
+  trainer::Network action{1, 1, 1, trainer::Activation::Tanh};
   Vec action_out_offset, action_out_scale;
   std::vector<Iteration> history;
   int iterations = 0;
@@ -87,14 +108,14 @@ struct Result {
 };
 
 // W(u) = sum_j riemann_utility(inverse_j, u_j, R_jj, n_star).
-double utility_w(const Identified& id, const Vec& u, const Vec& r_diag, int n_star);
+double utility_w(const IdentifiedPlant& id, const Vec& u, const Vec& r_diag, int n_star);
 
 // Greedy control of (28) for a critic V(x) with gradient gradV(x), solved as
 // a fixed point from u_start. Returns u; steps receives the count used.
-Vec greedy_control(const Identified& id, const Options& o, const std::function<Vec(const Vec&)>& gradV,
+Vec greedy_control(const IdentifiedPlant& id, const Options& o, const std::function<Vec(const Vec&)>& gradV,
                    const Vec& x, const Vec& u_start, int* steps = nullptr);
 
-Result train(const Identified& id, const Options& o, const Mat& train_states, const Mat& holdout_states,
+Result train(const IdentifiedPlant& id, const Options& o, const Mat& train_states, const Mat& holdout_states,
              const Vec& x0);
 
 }  // namespace adp::hdp

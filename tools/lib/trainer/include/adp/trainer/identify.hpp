@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "adp/trainer/dead_zone.hpp"
-#include "adp/trainer/mlp.hpp"
+#include "adp/trainer/network.hpp"
 #include "adp/trainer/optimise.hpp"
 
 namespace adp::trainer {
@@ -24,12 +24,12 @@ class ModelNet {
  public:
   // net: (n+m)-h-n. Throws std::invalid_argument on inconsistent sizes,
   // non-finite entries or zero scales.
-  ModelNet(Mlp net, int m, Eigen::VectorXd in_offset, Eigen::VectorXd in_scale, Eigen::VectorXd out_offset,
+  ModelNet(Network net, int m, Eigen::VectorXd in_offset, Eigen::VectorXd in_scale, Eigen::VectorXd out_offset,
            Eigen::VectorXd out_scale);
 
   int n() const noexcept { return n_; }
   int m() const noexcept { return m_; }
-  const Mlp& network() const noexcept { return net_; }
+  const Network& network() const noexcept { return net_; }
   const Eigen::VectorXd& in_offset() const noexcept { return in_offset_; }
   const Eigen::VectorXd& in_scale() const noexcept { return in_scale_; }
   const Eigen::VectorXd& out_offset() const noexcept { return out_offset_; }
@@ -43,7 +43,7 @@ class ModelNet {
  private:
   Eigen::MatrixXd jacobian(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const;  // n x (n+m)
 
-  Mlp net_;
+  Network net_;
   int n_, m_;
   Eigen::VectorXd in_offset_, in_scale_, out_offset_, out_scale_;
 };
@@ -57,7 +57,7 @@ struct ModelIdentifyOptions {
 };
 
 struct ModelIdentification {
-  ModelNet model;
+  ModelNet net;
   FitReport fit;  // in normalised units
   Eigen::Index train_samples, holdout_samples;
   // Over the held-out samples, per state and over all states:

@@ -1,4 +1,4 @@
-#include "adp/trainer/mlp.hpp"
+#include "adp/trainer/network.hpp"
 
 #include <cmath>
 #include <random>
@@ -51,7 +51,7 @@ Activation parse_activation(const std::string& name) {
   throw std::invalid_argument("unknown activation '" + name + "' (expected tanh, logistic or identity)");
 }
 
-Mlp::Mlp(int in, int hidden, int out, Activation output_activation)
+Network::Network(int in, int hidden, int out, Activation output_activation)
     : in_(in), hidden_(hidden), out_(out), act_(output_activation) {
   if (in <= 0 || hidden <= 0 || out <= 0)
     throw std::invalid_argument("network sizes must be positive, got " + std::to_string(in) + "-" +
@@ -59,7 +59,7 @@ Mlp::Mlp(int in, int hidden, int out, Activation output_activation)
   params_ = Eigen::VectorXd::Zero(parameter_count());
 }
 
-void Mlp::set_params(const Eigen::VectorXd& p) {
+void Network::set_params(const Eigen::VectorXd& p) {
   if (p.size() != parameter_count())
     throw std::invalid_argument("parameter vector has " + std::to_string(p.size()) + " entries, network needs " +
                                 std::to_string(parameter_count()));
@@ -67,7 +67,7 @@ void Mlp::set_params(const Eigen::VectorXd& p) {
   params_ = p;
 }
 
-void Mlp::init_uniform(std::uint64_t seed, double scale) {
+void Network::init_uniform(std::uint64_t seed, double scale) {
   std::mt19937_64 rng(seed);
   constexpr double kTwoPowMinus53 = 1.0 / 9007199254740992.0;
   for (Eigen::Index i = 0; i < params_.size(); ++i) {
@@ -76,17 +76,17 @@ void Mlp::init_uniform(std::uint64_t seed, double scale) {
   }
 }
 
-void Mlp::check_batch(const Eigen::MatrixXd& X) const {
+void Network::check_batch(const Eigen::MatrixXd& X) const {
   if (X.rows() != in_)
     throw std::invalid_argument("network input has " + std::to_string(X.rows()) + " rows, expected " +
                                 std::to_string(in_));
 }
 
-Eigen::VectorXd Mlp::forward(const Eigen::VectorXd& x) const {
+Eigen::VectorXd Network::forward(const Eigen::VectorXd& x) const {
   return forward_batch(Eigen::MatrixXd(x));
 }
 
-Eigen::MatrixXd Mlp::forward_batch(const Eigen::MatrixXd& X) const {
+Eigen::MatrixXd Network::forward_batch(const Eigen::MatrixXd& X) const {
   check_batch(X);
   const ConstRowMap W1(params_.data() + w1_offset(), hidden_, in_);
   const ConstRowMap W2(params_.data() + w2_offset(), out_, hidden_);
@@ -97,7 +97,7 @@ Eigen::MatrixXd Mlp::forward_batch(const Eigen::MatrixXd& X) const {
   return activate(act_, Z).matrix();
 }
 
-Eigen::VectorXd Mlp::backprop(const Eigen::MatrixXd& X, const Eigen::MatrixXd& G) const {
+Eigen::VectorXd Network::backprop(const Eigen::MatrixXd& X, const Eigen::MatrixXd& G) const {
   check_batch(X);
   if (G.rows() != out_ || G.cols() != X.cols())
     throw std::invalid_argument("output sensitivity must be " + std::to_string(out_) + " x " +
@@ -119,7 +119,7 @@ Eigen::VectorXd Mlp::backprop(const Eigen::MatrixXd& X, const Eigen::MatrixXd& G
   return grad;
 }
 
-double Mlp::cost_gradient(const Eigen::MatrixXd& X, const Eigen::MatrixXd& T, Eigen::VectorXd& grad,
+double Network::cost_gradient(const Eigen::MatrixXd& X, const Eigen::MatrixXd& T, Eigen::VectorXd& grad,
                           const Eigen::VectorXd& w) const {
   check_batch(X);
   if (T.rows() != out_ || T.cols() != X.cols())
@@ -138,11 +138,11 @@ double Mlp::cost_gradient(const Eigen::MatrixXd& X, const Eigen::MatrixXd& T, Ei
   return cost;
 }
 
-Eigen::MatrixXd Mlp::weight_jacobian(const Eigen::VectorXd& x) const {
+Eigen::MatrixXd Network::weight_jacobian(const Eigen::VectorXd& x) const {
   return weight_jacobian_batch(Eigen::MatrixXd(x));
 }
 
-Eigen::MatrixXd Mlp::weight_jacobian_batch(const Eigen::MatrixXd& X, Eigen::MatrixXd* Y_out) const {
+Eigen::MatrixXd Network::weight_jacobian_batch(const Eigen::MatrixXd& X, Eigen::MatrixXd* Y_out) const {
   check_batch(X);
   const Eigen::Index N = X.cols();
   const ConstRowMap W1(params_.data() + w1_offset(), hidden_, in_);
@@ -176,7 +176,7 @@ Eigen::MatrixXd Mlp::weight_jacobian_batch(const Eigen::MatrixXd& X, Eigen::Matr
   return J;
 }
 
-Eigen::MatrixXd Mlp::input_jacobian(const Eigen::VectorXd& x) const {
+Eigen::MatrixXd Network::input_jacobian(const Eigen::VectorXd& x) const {
   if (x.size() != in_)
     throw std::invalid_argument("network input has " + std::to_string(x.size()) + " entries, expected " +
                                 std::to_string(in_));

@@ -21,44 +21,46 @@ Mat normalise_batch(const Mat& X, const Options& o) {
 Vec clamp(const Vec& x, const Vec& lo, const Vec& hi) { return x.cwiseMax(lo).cwiseMin(hi); }
 
 // The fit the options ask for, warm-started from the net's current weights.
-trainer::FitReport fit(trainer::Mlp& net, const trainer::Samples& s, const Options& o, double learning_rate,
+trainer::FitReport fit(trainer::Network& net, const trainer::Samples& s, const Options& o, double learning_rate,
                        bool first) {
-  if (o.optimizer == "lm") {
-    trainer::LevenbergMarquardtOptions lm;
-    lm.max_iterations = first ? 60 : 20;
-    lm.early_stopping.patience = 0;
-    lm.cost_tolerance = 1e-10;
-    return trainer::fit_levenberg_marquardt(net, s, lm);
+  switch (o.optimizer) {
+    case Optimizer::LevenbergMarquardt: {
+      trainer::LevenbergMarquardtOptions lm;
+      lm.max_iterations = first ? 60 : 20;
+      lm.early_stopping.patience = 0;
+      lm.cost_tolerance = 1e-10;
+      return trainer::fit_levenberg_marquardt(net, s, lm);
+    }
+    case Optimizer::Adam: {
+      trainer::AdamOptions ad;
+      ad.learning_rate = learning_rate;
+      ad.epochs = first ? 400 : 100;
+      ad.early_stopping.patience = 0;
+      return trainer::fit_adam(net, s, ad);
+    }
+    case Optimizer::Backprop: {
+      trainer::GradientDescentOptions gd;
+      gd.learning_rate = learning_rate;
+      gd.epochs = first ? 40 : 10;
+      gd.early_stopping.patience = 0;
+      return trainer::fit_gradient_descent(net, s, gd);
+    }
   }
-  if (o.optimizer == "adam") {
-    trainer::AdamOptions ad;
-    ad.learning_rate = learning_rate;
-    ad.epochs = first ? 400 : 100;
-    ad.early_stopping.patience = 0;
-    return trainer::fit_adam(net, s, ad);
-  }
-  if (o.optimizer == "backprop") {
-    trainer::GradientDescentOptions gd;
-    gd.learning_rate = learning_rate;
-    gd.epochs = first ? 40 : 10;
-    gd.early_stopping.patience = 0;
-    return trainer::fit_gradient_descent(net, s, gd);
-  }
-  throw std::invalid_argument("unknown optimizer '" + o.optimizer + "' (lm, adam, backprop)");
+  throw std::invalid_argument("unknown optimizer");
 }
 
 double quadratic(const Vec& x, const Mat& Q) { return x.dot(Q * x); }
 
 }  // namespace
 
-double utility_w(const Identified& id, const Vec& u, const Vec& r_diag, int n_star) {
+double utility_w(const IdentifiedPlant& id, const Vec& u, const Vec& r_diag, int n_star) {
   double w = 0.0;
   for (int j = 0; j < id.m; ++j)
     w += trainer::riemann_utility(id.inverse[static_cast<std::size_t>(j)], u(j), r_diag(j), n_star);
   return w;
 }
 
-Vec greedy_control(const Identified& id, const Options& o, const std::function<Vec(const Vec&)>& gradV,
+Vec greedy_control(const IdentifiedPlant& id, const Options& o, const std::function<Vec(const Vec&)>& gradV,
                    const Vec& x, const Vec& u_start, int* steps) {
   Vec u = clamp(u_start, id.output_min, id.output_max);
   Mat dfdu(id.n, id.m);
@@ -90,7 +92,7 @@ Vec Result::policy(const Vec& x, const Options& o) const {
   return action_out_offset + action_out_scale.cwiseProduct(action.forward(normalise(x, o)));
 }
 
-Result train(const Identified& id, const Options& o, const Mat& train_states, const Mat& holdout_states,
+Result train(const IdentifiedPlant& id, const Options& o, const Mat& train_states, const Mat& holdout_states,
              const Vec& x0) {
   const int n = id.n, m = id.m;
   if (train_states.rows() != n || holdout_states.rows() != n || x0.size() != n)
@@ -101,9 +103,9 @@ Result train(const Identified& id, const Options& o, const Mat& train_states, co
   const Eigen::Index N = train_states.cols(), H = holdout_states.cols();
 
   Result r;
-  r.critic = trainer::Mlp(n, o.critic_hidden, 1, trainer::Activation::Logistic);
+  r.critic = trainer::Network(n, o.critic_hidden, 1, trainer::Activation::Logistic);
   r.critic.init_uniform(o.seed);
-  r.action = trainer::Mlp(n, o.action_hidden, m, trainer::Activation::Tanh);
+  r.action = trainer::Network(n, o.action_hidden, m, trainer::Activation::Tanh);
   r.action.init_uniform(o.seed + 1);
   r.action_out_offset = Vec::Zero(m);
   r.action_out_scale = Vec(m);

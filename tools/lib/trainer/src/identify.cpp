@@ -46,7 +46,7 @@ Eigen::VectorXd row_rms(const Eigen::MatrixXd& M) {
 
 }  // namespace
 
-ModelNet::ModelNet(Mlp net, int m, Eigen::VectorXd in_offset, Eigen::VectorXd in_scale, Eigen::VectorXd out_offset,
+ModelNet::ModelNet(Network net, int m, Eigen::VectorXd in_offset, Eigen::VectorXd in_scale, Eigen::VectorXd out_offset,
                    Eigen::VectorXd out_scale)
     : net_(std::move(net)),
       n_(net_.out()),
@@ -144,7 +144,7 @@ ModelIdentification identify_model(const Eigen::MatrixXd& X, const Eigen::Matrix
   };
   const Samples train = normalise(Z_train, D_train), hold = normalise(Z_hold, D_hold);
 
-  Mlp net(n + m, opt.hidden, n, Activation::Identity);
+  Network net(n + m, opt.hidden, n, Activation::Identity);
   net.init_uniform(opt.init_seed);
   const FitReport fit = fit_levenberg_marquardt(net, train, opt.lm, &hold);
 

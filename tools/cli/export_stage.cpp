@@ -1,0 +1,181 @@
+// export: the firmware parameter blob and the constexpr header that bakes it
+// into flash.
+#include "pipeline.hpp"
+
+#include <fmt/core.h>
+
+#include <cctype>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include "adp/blob_reader.hpp"
+#include "blob_io.hpp"
+#include "shapes.hpp"
+
+namespace adp::cli {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+namespace {
+
+std::vector<float> floats(const VectorXd& v) {
+  std::vector<float> f(static_cast<std::size_t>(v.size()));
+  for (Eigen::Index i = 0; i < v.size(); ++i) f[static_cast<std::size_t>(i)] = static_cast<float>(v(i));
+  return f;
+}
+
+// Limits rounded to float towards the inside of [lo, hi], so the firmware's
+// float limits never leave a range the double config guarantees.
+std::vector<float> inward(const VectorXd& v, bool lower) {
+  std::vector<float> f = floats(v);
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    const double want = v(static_cast<Eigen::Index>(i));
+    if (lower && static_cast<double>(f[i]) < want) f[i] = std::nextafter(f[i], std::numeric_limits<float>::infinity());
+    if (!lower && static_cast<double>(f[i]) > want) f[i] = std::nextafter(f[i], -std::numeric_limits<float>::infinity());
+  }
+  return f;
+}
+
+std::vector<float> floats(const MatrixXd& M) {  // row-major
+  std::vector<float> f;
+  for (Eigen::Index r = 0; r < M.rows(); ++r)
+    for (Eigen::Index k = 0; k < M.cols(); ++k) f.push_back(static_cast<float>(M(r, k)));
+  return f;
+}
+
+// The four blocks of a trainer network, in the firmware's Dense order.
+void put_network(blobio::Sections& s, const trainer::Network& net, blob::Section w1, blob::Section b1, blob::Section w2,
+                 blob::Section b2) {
+  const VectorXd& p = net.params();
+  blobio::at(s, w1) = floats(VectorXd(p.segment(net.w1_offset(), net.b1_offset() - net.w1_offset())));
+  blobio::at(s, b1) = floats(VectorXd(p.segment(net.b1_offset(), net.w2_offset() - net.b1_offset())));
+  blobio::at(s, w2) = floats(VectorXd(p.segment(net.w2_offset(), net.b2_offset() - net.w2_offset())));
+  blobio::at(s, b2) = floats(VectorXd(p.segment(net.b2_offset(), net.parameter_count() - net.b2_offset())));
+}
+
+}  // namespace
+
+MonitorLimits monitor_limits(const Config& c, const VectorXd& holdout_rms, const VectorXd& max_increment) {
+  const VectorXd floor = VectorXd::Constant(c.n, c.residual_floor);
+  return MonitorLimits{c.residual_sigmas * holdout_rms + floor, 2.0 * max_increment + floor,
+                       c.bias_window * c.bias_sigmas * holdout_rms + floor};
+}
+
+std::vector<std::uint8_t> export_blob(const Config& c, const IdentifyResult& id, const hdp::Result& r) {
+  using blob::Section;
+  const hdp::Options o = hdp_options(c);
+  const auto& model = id.identification.model.net;
+  blob::Dims d{static_cast<std::uint16_t>(c.n),
+               static_cast<std::uint16_t>(c.m),
+               static_cast<std::uint16_t>(r.action.hidden()),
+               static_cast<std::uint16_t>(r.critic.hidden()),
+               static_cast<std::uint16_t>(model.network().hidden()),
+               static_cast<std::uint16_t>(c.lut_points)};
+  blobio::Sections s;
+  auto set = [&](Section id_, std::vector<float> v) { blobio::at(s, id_) = std::move(v); };
+  set(Section::StateOffset, floats(o.state_offset));
+  set(Section::StateScale, floats(o.state_scale));
+  set(Section::EnvelopeMin, floats(c.fault_min));
+  set(Section::EnvelopeMax, floats(c.fault_max));
+  VectorXd umin(c.m), umax(c.m), neutral(c.m);
+  std::vector<float> vpos, vneg, wpos, wneg;
+  for (int j = 0; j < c.m; ++j) {
+    const auto& dz = id.identification.dead_zone[static_cast<std::size_t>(j)];
+    const auto& t = dz.table;
+    if (t.points() != c.lut_points)
+      throw std::runtime_error("identified table has " + std::to_string(t.points()) + " points, the config " +
+                               std::to_string(c.lut_points));
+    umin(j) = t.u_min;
+    umax(j) = t.u_max;
+    // The neutral command: the middle of the identified dead band.
+    neutral(j) = 0.5 * (dz.model.b_l() + dz.model.b_r());
+    const auto a = floats(t.v_pos), b = floats(t.v_neg), cw = floats(t.w_pos), dw = floats(t.w_neg);
+    vpos.insert(vpos.end(), a.begin(), a.end());
+    vneg.insert(vneg.end(), b.begin(), b.end());
+    wpos.insert(wpos.end(), cw.begin(), cw.end());
+    wneg.insert(wneg.end(), dw.begin(), dw.end());
+  }
+  set(Section::OutputMin, floats(umin));
+  set(Section::OutputMax, floats(umax));
+  set(Section::ActionOutOffset, floats(r.action_out_offset));
+  set(Section::ActionOutScale, floats(r.action_out_scale));
+  set(Section::CommandMin, inward(c.command_min, true));
+  set(Section::CommandMax, inward(c.command_max, false));
+  set(Section::CommandNeutral, floats(neutral));
+  set(Section::Gamma, {static_cast<float>(c.gamma)});
+  set(Section::Q, floats(c.Q));
+  set(Section::R, floats(c.R));
+  put_network(s, r.action, Section::ActionW1, Section::ActionB1, Section::ActionW2, Section::ActionB2);
+  put_network(s, r.critic, Section::CriticW1, Section::CriticB1, Section::CriticW2, Section::CriticB2);
+  set(Section::CriticOutScale, {static_cast<float>(r.critic_scale)});
+  set(Section::CriticOutOffset, {static_cast<float>(r.critic_offset)});
+  set(Section::ModelInOffset, floats(model.in_offset()));
+  set(Section::ModelInScale, floats(model.in_scale()));
+  put_network(s, model.network(), Section::ModelW1, Section::ModelB1, Section::ModelW2, Section::ModelB2);
+  set(Section::ModelOutOffset, floats(model.out_offset()));
+  set(Section::ModelOutScale, floats(model.out_scale()));
+  set(Section::LutVPos, vpos);
+  set(Section::LutVNeg, vneg);
+  set(Section::LutWPos, wpos);
+  set(Section::LutWNeg, wneg);
+  const MonitorLimits lim = monitor_limits(c, id.identification.model.holdout_rms, id.max_increment);
+  set(Section::ResidualLimit, floats(lim.residual));
+  set(Section::SpikeLimit, floats(lim.spike));
+  set(Section::BiasLimit, floats(lim.bias));
+  set(Section::MonitorTicks, {static_cast<float>(c.residual_persist), static_cast<float>(c.fault_clear),
+                              static_cast<float>(c.stuck_window), static_cast<float>(c.tick_budget),
+                              static_cast<float>(c.bias_window)});
+  std::uint32_t report_only = 0;
+  for (const std::string& f : c.report_only)
+    report_only |= fault_bit(f == "model_residual" ? FaultCode::ModelResidual : FaultCode::DeadlineMiss);
+  set(Section::FaultReportOnly, {static_cast<float>(report_only)});
+  std::vector<std::uint8_t> bytes = blobio::write(d, s);
+  // Refuse to export what the firmware would refuse to arm with.
+  bool checked = false;
+  if (shipped(d)) {
+    with_shape(d, [&](auto shape) {
+      using S = decltype(shape);
+      auto p = std::make_unique<Params<S>>();
+      const blob::Status st = blob::load(bytes.data(), bytes.size(), *p);
+      if (st != blob::Status::Ok)
+        throw std::runtime_error(std::string("exported blob would be refused by the firmware: ") + blob::status_name(st));
+      checked = true;
+    });
+  }
+  if (!checked) blobio::read(bytes);  // header, length and CRC at least
+  return bytes;
+}
+
+std::string header_file_name(const Config& c) { return "params_" + c.name + ".hpp"; }
+
+std::string export_header(const Config& c, const std::vector<std::uint8_t>& bytes) {
+  const blobio::Decoded dec = blobio::read(bytes);
+  const blob::Dims& d = dec.dims;
+  std::string ns;
+  for (char ch : c.name) ns += std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
+  if (!ns.empty() && std::isdigit(static_cast<unsigned char>(ns[0]))) ns = "s" + ns;
+  std::ostringstream os;
+  os << "// Generated by `adp export` from the scenario '" << c.name << "'. Do not edit: regenerate.\n"
+     << "// The controller's parameter blob as constant data, for baking into flash.\n"
+     << "// Load it with adp::Controller<ParamsShape, Hal>::init(kParams, sizeof kParams).\n"
+     << "#pragma once\n\n#include <cstdint>\n\n#include \"adp/params.hpp\"\n\n"
+     << "namespace adp::baked::" << ns << " {\n\n"
+     << "using ParamsShape = adp::Shape<" << d.n_states << ", " << d.m_inputs << ", " << d.action_hidden << ", "
+     << d.critic_hidden << ", " << d.model_hidden << ", " << d.lut_points << ">;\n"
+     << "inline constexpr std::uint32_t kParamsCrc = 0x" << std::hex
+     << blob::read_u32(bytes.data() + bytes.size() - 4) << std::dec << "u;\n"
+     << "alignas(4) inline constexpr std::uint8_t kParams[" << bytes.size() << "] = {";
+  for (std::size_t i = 0; i < bytes.size(); ++i) {
+    if (i % 16 == 0) os << "\n   ";
+    os << " 0x" << std::hex << (bytes[i] < 16 ? "0" : "") << static_cast<unsigned>(bytes[i]) << std::dec << ",";
+  }
+  os << "\n};\n\n}  // namespace adp::baked::" << ns << "\n";
+  return os.str();
+}
+
+}  // namespace adp::cli

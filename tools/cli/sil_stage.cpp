@@ -1,0 +1,101 @@
+// sil: the firmware controller on a blob in lockstep with the true plant.
+#include "pipeline.hpp"
+
+#include <fmt/core.h>
+
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "adp/blob_reader.hpp"
+#include "adp/sim/sil.hpp"
+#include "blob_io.hpp"
+#include "shapes.hpp"
+
+namespace adp::cli {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+sim::SilSetup sil_setup(const Config& c, const sim::Plant& plant, const std::vector<std::uint8_t>& bytes,
+                        const VectorXd& x0, int steps) {
+  sim::SilSetup setup;
+  setup.plant = &plant;
+  setup.dead_zones = c.dead_zone;
+  setup.v_min.assign(c.command_min.data(), c.command_min.data() + c.m);
+  setup.v_max.assign(c.command_max.data(), c.command_max.data() + c.m);
+  setup.blob = bytes.data();
+  setup.blob_size = bytes.size();
+  setup.x0 = x0;
+  setup.steps = steps;
+  setup.gamma = c.gamma;
+  setup.Q = c.Q;
+  setup.R = c.R;
+  return setup;
+}
+
+SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const VectorXd& x0, int steps) {
+  const blobio::Decoded dec = blobio::read(bytes);
+  if (dec.dims.n_states != c.n || dec.dims.m_inputs != c.m)
+    throw std::runtime_error("parameter blob has " + dims_text(dec.dims) + ", the config's plant n=" +
+                             std::to_string(c.n) + " m=" + std::to_string(c.m));
+  const auto plant = sim::make_plant(c.plant);
+  const sim::SilSetup setup = sil_setup(c, *plant, bytes, x0, steps);
+  SilRun out;
+  out.n = c.n;
+  out.m = c.m;
+  with_shape(dec.dims, [&](auto shape) {
+    using S = decltype(shape);
+    const auto res = sim::run_sil<S>(setup);
+    out.states.resize(c.n, steps + 1);
+    out.commands.resize(c.m, steps);
+    out.outputs.resize(c.m, steps);
+    out.utility.resize(steps);
+    auto p = std::make_unique<Params<S>>();
+    blob::load(bytes.data(), bytes.size(), *p);
+    for (int k = 0; k < steps; ++k) {
+      const auto& row = res.trajectory.rows[static_cast<std::size_t>(k)];
+      out.states.col(k) = row.x;
+      out.commands.col(k) = row.v;
+      out.outputs.col(k) = row.u;
+      out.utility(k) = sim::stage_cost(setup, row.x, row.u);
+      float x[S::n];
+      for (int i = 0; i < S::n; ++i) x[i] = static_cast<float>(row.x(i));
+      out.critic_value.push_back(static_cast<double>(p->value(x)));
+      out.fault.push_back(res.telemetry[static_cast<std::size_t>(k)].fault);
+    }
+    out.states.col(steps) = res.final_state;
+    out.discounted_cost = res.discounted_cost;
+  });
+  return out;
+}
+
+void write_sil_csv(const std::string& path, const SilRun& run) {
+  sim::Trajectory t;
+  t.n = run.n;
+  t.m = run.m;
+  for (Eigen::Index k = 0; k < run.commands.cols(); ++k)
+    t.rows.push_back(sim::TrajectoryRow{static_cast<std::uint32_t>(k), run.states.col(k), run.commands.col(k),
+                                        run.outputs.col(k)});
+  sim::write_trajectory_csv(path, t);
+}
+
+json sil_summary(const Config& c, const SilRun& run) {
+  const VectorXd xf = run.states.col(run.states.cols() - 1);
+  json dz = json::array();
+  for (const auto& z : c.dead_zone)
+    dz.push_back(json{{"b_l", z.b_l}, {"b_r", z.b_r}, {"s_l", z.s_l}, {"a_l", z.a_l},
+                      {"c_l", z.c_l}, {"s_r", z.s_r}, {"a_r", z.a_r}, {"c_r", z.c_r}});
+  unsigned faulted = 0;
+  for (unsigned f : run.fault) faulted += f != 0 ? 1u : 0u;
+  return json{{"scenario", c.name},
+              {"plant", c.plant},
+              {"dead_zone", dz},
+              {"steps", run.commands.cols()},
+              {"gamma", c.gamma},
+              {"discounted_cost", run.discounted_cost},
+              {"final_state", std::vector<double>(xf.data(), xf.data() + xf.size())},
+              {"faulted_ticks", faulted}};
+}
+
+}  // namespace adp::cli

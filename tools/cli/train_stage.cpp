@@ -1,0 +1,48 @@
+// train: iterative HDP on the identified model over the log's own states.
+#include "pipeline.hpp"
+
+#include <fmt/core.h>
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
+#include "artifacts.hpp"
+
+namespace adp::cli {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+hdp::Options hdp_options(const Config& c) {
+  hdp::Options o;
+  o.gamma = c.gamma;
+  o.Q = c.Q;
+  o.r_diag = c.R.diagonal();
+  o.n_star = c.n_star;
+  o.critic_hidden = c.critic_hidden;
+  o.action_hidden = c.action_hidden;
+  o.optimizer = c.train_optimizer;
+  o.critic_learning_rate = c.critic_learning_rate;
+  o.action_learning_rate = c.action_learning_rate;
+  o.iterations = c.iterations;
+  o.until_converged = c.until_converged;
+  o.max_iterations = c.max_iterations;
+  o.seed = c.seed + 40;
+  o.state_offset = 0.5 * (c.train_min + c.train_max);
+  o.state_scale = (2.0 * VectorXd::Ones(c.n)).cwiseQuotient(c.train_max - c.train_min);
+  return o;
+}
+
+hdp::Result train_stage(const Config& c, const IdentifyResult& id, const DataLog& log) {
+  const Eigen::Index holdout = std::max<Eigen::Index>(50, c.train_samples / 5);
+  if (log.size() < c.train_samples + holdout)
+    throw std::runtime_error("data log has " + std::to_string(log.size()) + " rows; training needs " +
+                             std::to_string(c.train_samples + holdout) + " (train.samples plus a fifth held out)");
+  // The log's rows are independent draws: the first rows train, the last are held out.
+  const MatrixXd train = log.X.leftCols(c.train_samples);
+  const MatrixXd hold = log.X.rightCols(holdout);
+  return hdp::train(hdp_problem(id.identification), hdp_options(c), train, hold, c.x0);
+}
+
+}  // namespace adp::cli
