@@ -16,6 +16,3 @@ add_library(adp_firmware STATIC
 target_include_directories(adp_firmware PUBLIC include)
 target_link_libraries(adp_firmware PUBLIC adp_hal_interface PRIVATE adp_firmware_strict)
 target_compile_features(adp_firmware PUBLIC cxx_std_17)
-if(NOT ADP_TARGET STREQUAL "host")
-  target_compile_definitions(adp_firmware PUBLIC EIGEN_NO_MALLOC)
-endif()

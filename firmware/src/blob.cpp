@@ -21,7 +21,7 @@ bool read_floats(const std::uint8_t* p, float* dst, int count) noexcept {
   for (int i = 0; i < count; ++i, p += 4) {
     const std::uint32_t bits = read_u32(p);
     std::memcpy(&dst[i], &bits, sizeof(float));
-    finite = finite && is_finite(dst[i]);
+    finite = finite && detail::is_finite(dst[i]);
   }
   return finite;
 }

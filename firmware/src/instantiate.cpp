@@ -2,9 +2,9 @@
 // fixed-point network backends) under the
 // firmware's strict flags (no exceptions, RTTI or double promotion), so a
 // violation anywhere on the tick path fails the firmware build itself, on the
-// host and on every target.
-#include "adp/controller.hpp"
-#include "adp/fixed_networks.hpp"
+// host and on every target. It includes the umbrella header, so every
+// firmware header compiles there too.
+#include "adp/adp.hpp"
 
 namespace adp {
 namespace detail {

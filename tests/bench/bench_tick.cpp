@@ -182,7 +182,7 @@ void firmware_policy(const Params& p, bool armed, Backend& hal) noexcept {
   bool ok = armed;
   for (int i = 0; i < n; ++i) {
     const float xi = x[i];
-    const bool fi = adp::blob::is_finite(xi);
+    const bool fi = adp::detail::is_finite(xi);
     const float xc = clamp_nan_low(xi, p.envelope_min[i], p.envelope_max[i]);
     ok = ok & fi & (xc == xi);
     xn[i] = (select(fi, xc, 0.0f) - p.state_offset[i]) * p.state_scale[i];

@@ -15,7 +15,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     // An accepted blob is exactly the shape's size and passes the checks again.
     if (size != adp::blob::total_bytes(adp::PaperShape::dims())) std::abort();
     bool finite = true;
-    p.for_each_float([&](adp::blob::Section, int, float& v) { finite = finite && adp::blob::is_finite(v); });
+    p.for_each_float([&](adp::blob::Section, int, float& v) { finite = finite && adp::detail::is_finite(v); });
     if (!finite || adp::blob::check_values(p) != adp::blob::Status::Ok) std::abort();
   }
   return 0;

@@ -60,7 +60,7 @@ inline void fixed_policy_path() noexcept {
   bool ok = c.armed();
   for (int i = 0; i < n; ++i) {
     const float xi = x[i];
-    const bool fi = blob::is_finite(xi);
+    const bool fi = detail::is_finite(xi);
     const float xc = clamp_nan_low(xi, p.envelope_min[i], p.envelope_max[i]);
     ok = ok & fi & (xc == xi);  // finite and inside the envelope
     xn[i] = (select(fi, xc, 0.0f) - p.state_offset[i]) * p.state_scale[i];

@@ -106,7 +106,7 @@ __attribute__((noinline)) void policy_call() noexcept {
   bool ok = g_controller.armed();
   for (int i = 0; i < n; ++i) {
     const float xi = x[i];
-    const bool fi = adp::blob::is_finite(xi);
+    const bool fi = adp::detail::is_finite(xi);
     const float xc = clamp_nan_low(xi, p.envelope_min[i], p.envelope_max[i]);
     ok = ok & fi & (xc == xi);  // finite and inside the envelope
     xn[i] = (select(fi, xc, 0.0f) - p.state_offset[i]) * p.state_scale[i];
@@ -190,7 +190,7 @@ int measure() {
     for (int k = 0; k < n; ++k) {
       const float xi = g_backend.x[k];
       const float xc = xi >= p.envelope_min[k] ? (xi <= p.envelope_max[k] ? xi : p.envelope_max[k]) : p.envelope_min[k];
-      g_xn[k] = ((adp::blob::is_finite(xi) ? xc : 0.0f) - p.state_offset[k]) * p.state_scale[k];
+      g_xn[k] = ((adp::detail::is_finite(xi) ? xc : 0.0f) - p.state_offset[k]) * p.state_scale[k];
     }
     network.add(count(network_call), i);
     policy.add(count(policy_call), i);

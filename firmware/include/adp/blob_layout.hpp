@@ -1,5 +1,6 @@
 // The parameter blob's binary layout, shared by the firmware reader and the
-// host writer (tools/export) so there is one definition of the format.
+// host writer (adp export, tools/lib/blob) so there is one definition of
+// the format.
 //
 //   offset 0   header (24 bytes, little-endian):
 //              u32 magic "ADPZ", u16 version, u16 header_bytes,

@@ -8,6 +8,7 @@
 #include <cstring>
 
 #include "adp/blob_layout.hpp"
+#include "adp/branchless.hpp"
 #include "adp/fault.hpp"
 #include "adp/params.hpp"
 
@@ -20,8 +21,6 @@ inline std::uint32_t read_u32(const std::uint8_t* p) noexcept {
   return static_cast<std::uint32_t>(p[0]) | (static_cast<std::uint32_t>(p[1]) << 8) |
          (static_cast<std::uint32_t>(p[2]) << 16) | (static_cast<std::uint32_t>(p[3]) << 24);
 }
-
-inline bool is_finite(float x) noexcept { return (x - x) == 0.0f; }
 
 // Copies `count` little-endian floats from p to dst; false if any is not
 // finite. Out of line: the reader calls it once per section, which keeps the

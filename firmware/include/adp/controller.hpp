@@ -51,6 +51,7 @@
 #include <cstring>
 
 #include "adp/blob_reader.hpp"
+#include "adp/branchless.hpp"
 #include "adp/fault.hpp"
 #include "adp/params.hpp"
 #include "adp/hal/interfaces.hpp"
@@ -78,7 +79,9 @@ class Controller {
   static constexpr int n = S::n;
   static constexpr int m = S::m;
   using Record = Telemetry<n, m>;
-  static_assert(hal::is_control_backend<Hal>, "Hal must provide now(), read_state() and write_command()");
+  static_assert(hal::is_control_backend<Hal, Record>,
+                "Hal must provide noexcept now(), read_state(float*), write_command(const float*) and "
+                "record(const Telemetry<n, m>&)");
 
   explicit Controller(Hal& hal) noexcept : hal_(hal), params_{} { disarm(blob::Status::NotLoaded); }
 
@@ -126,7 +129,7 @@ class Controller {
     bool same[n];
     for (int i = 0; i < n; ++i) {
       const float xi = rec.x[i];
-      const bool fi = blob::is_finite(xi);
+      const bool fi = detail::is_finite(xi);
       const bool lo = xi >= params_.envelope_min[i], hi = xi <= params_.envelope_max[i];
       finite = finite & fi;
       inside = inside & lo & hi;
@@ -167,7 +170,7 @@ class Controller {
       const float pred = prev_x_[i] + step;
       float r = xs[i] - pred;
       r = detail::select(compare, r, 0.0f);
-      r = detail::select(blob::is_finite(r), r, 0.0f);
+      r = detail::select(detail::is_finite(r), r, 0.0f);
       rec.residual[i] = r;
       const float ar = __builtin_fabsf(r) / params_.residual_limit[i];
       ratio = detail::select(ar > ratio, ar, ratio);
@@ -231,12 +234,11 @@ class Controller {
       float uc = detail::clamp_nan_low(u, params_.table[j].u_min, params_.table[j].u_max);
       // Last line of defence: whatever the networks produced, the command
       // written is finite and inside the limits.
-      v = detail::select(blob::is_finite(v), v, neutral_[j]);
-      uc = detail::select(blob::is_finite(uc), uc, 0.0f);
+      v = detail::select(detail::is_finite(v), v, neutral_[j]);
+      uc = detail::select(detail::is_finite(uc), uc, 0.0f);
       rec.v[j] = detail::select(ok, v, neutral_[j]);
       rec.u_pred[j] = detail::select(ok, uc, 0.0f);
       w_sum += detail::select(ok, lk.w, 0.0f);
-      prev_v_[j] = rec.v[j];
       prev_u_[j] = rec.u_pred[j];
     }
     hal_.write_command(rec.v);
@@ -302,10 +304,7 @@ class Controller {
       stuck_count_[i] = 0u;
       bias_[i] = 0.0f;
     }
-    for (int j = 0; j < m; ++j) {
-      prev_v_[j] = neutral_[j];
-      prev_u_[j] = 0.0f;
-    }
+    for (int j = 0; j < m; ++j) prev_u_[j] = 0.0f;
     have_prev_ = false;
     prev_valid_ = false;
     residual_score_ = 0.0f;
@@ -322,11 +321,10 @@ class Controller {
   float discount_ = 1.0f;
   float running_cost_ = 0.0f;
   std::uint32_t last_duration_ = 0;
-  // Monitor history: the previous tick's sanitised state, raw reading bits,
-  // command and predicted actuator output.
+  // Monitor history: the previous tick's sanitised state, raw reading bits
+  // and predicted actuator output.
   float prev_x_[n] = {};
   std::uint32_t prev_bits_[n] = {};
-  float prev_v_[m] = {};
   float prev_u_[m] = {};
   bool have_prev_ = false;
   bool prev_valid_ = false;

@@ -61,14 +61,13 @@
 #include <cstdint>
 #include <cstring>
 
-#include "adp/activation.hpp"
+#include "adp/branchless.hpp"
 #include "adp/mlp.hpp"
 
 namespace adp::fx {
 
 constexpr int kActivationFrac = 16;        // hidden activations and tanh arguments: Q16
 constexpr std::int32_t kInputLimit = 65535;  // |layer input| after saturation
-constexpr std::int32_t kWeightLimit = 32767;
 constexpr std::int32_t kAccumulatorLimit = 0x7FFFFFFF;
 
 namespace tanh_table {

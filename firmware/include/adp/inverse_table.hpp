@@ -15,7 +15,7 @@
 
 #include <cstdint>
 
-#include "adp/activation.hpp"
+#include "adp/branchless.hpp"
 
 namespace adp {
 

@@ -21,26 +21,7 @@
 #include <cstring>
 
 #include "adp/activation.hpp"
-
-// Full unrolling of the fixed-size loops (GCC 8+, Clang); other compilers
-// ignore it.
-#if defined(__GNUC__)
-#define ADP_PRAGMA(x) _Pragma(#x)
-#if defined(__clang__)
-#define ADP_UNROLL ADP_PRAGMA(unroll)
-#else
-#define ADP_UNROLL ADP_PRAGMA(GCC unroll 128)
-#endif
-#else
-#define ADP_UNROLL
-#endif
-
-// __builtin_shufflevector: Clang, and GCC from 12.
-#if defined(ADP_SIMD) && defined(__has_builtin)
-#if __has_builtin(__builtin_shufflevector)
-#define ADP_SHUFFLE 1
-#endif
-#endif
+#include "adp/config.hpp"
 
 namespace adp {
 

@@ -16,7 +16,8 @@
 //
 //   ParamStore       adp::hal::ParamView B::params();  the blob's bytes
 //
-// The concept checks below turn a missing member into one readable error.
+// is_control_backend below turns a missing or throwing member into one
+// readable error (the controller static_asserts it).
 #pragma once
 
 #include <cstddef>
@@ -31,25 +32,40 @@ struct ParamView {
   std::size_t size;
 };
 
+// Each check is true when B has the member with the signature above and it
+// is declared noexcept.
 template <class B, class = void>
 struct has_clock : std::false_type {};
 template <class B>
 struct has_clock<B, std::void_t<decltype(std::declval<B&>().now())>>
-    : std::is_same<decltype(std::declval<B&>().now()), std::uint32_t> {};
+    : std::bool_constant<std::is_same_v<decltype(std::declval<B&>().now()), std::uint32_t> &&
+                         noexcept(std::declval<B&>().now())> {};
 
 template <class B, class = void>
 struct has_sensor : std::false_type {};
 template <class B>
 struct has_sensor<B, std::void_t<decltype(std::declval<B&>().read_state(std::declval<float*>()))>>
-    : std::true_type {};
+    : std::bool_constant<noexcept(std::declval<B&>().read_state(std::declval<float*>()))> {};
 
 template <class B, class = void>
 struct has_actuator : std::false_type {};
 template <class B>
 struct has_actuator<B, std::void_t<decltype(std::declval<B&>().write_command(std::declval<const float*>()))>>
-    : std::true_type {};
+    : std::bool_constant<noexcept(std::declval<B&>().write_command(std::declval<const float*>()))> {};
 
-template <class B>
-constexpr bool is_control_backend = has_clock<B>::value && has_sensor<B>::value && has_actuator<B>::value;
+// Record is the controller's telemetry record (adp::Telemetry<n, m>).
+template <class B, class Record, class = void>
+struct has_telemetry_sink : std::false_type {};
+template <class B, class Record>
+struct has_telemetry_sink<B, Record, std::void_t<decltype(std::declval<B&>().record(std::declval<const Record&>()))>>
+    : std::bool_constant<noexcept(std::declval<B&>().record(std::declval<const Record&>()))> {};
+
+// What the controller calls on its backend every tick: the clock, the state
+// sensor, the actuator and the telemetry sink for Record. The parameter
+// store is the boot code's (it hands the blob to Controller::init) and is
+// not checked here.
+template <class B, class Record>
+constexpr bool is_control_backend =
+    has_clock<B>::value && has_sensor<B>::value && has_actuator<B>::value && has_telemetry_sink<B, Record>::value;
 
 }  // namespace adp::hal

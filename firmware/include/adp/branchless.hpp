@@ -1,0 +1,111 @@
+// Branch-free primitives of the tick: the bit pattern of a float, a float
+// select, the two clamps (how each treats a NaN) and the finiteness test.
+// The controller, the inverse table and the fixed-point networks use them so
+// that the same instructions run whatever the operands.
+//
+// On an Arm FPU core (ADP_ARM_FP_ASM, config.hpp) GCC compiles plain float
+// ternaries into branches (VSEL, their branch-free form, is ARMv8 only), so
+// there they are written out as VCMP, VMRS and a VMOV in an IT block. The
+// blocks that compare clobber "vfpcc", the FPSCR flags: without it GCC keeps
+// its own VCMP result there across the block and reads the block's flags
+// instead (seen as a finite state reported non-finite on the Cortex-M4
+// self-test). Elsewhere the ternaries are the definition.
+#pragma once
+
+#include <cstdint>
+#include <cstring>
+
+#include "adp/config.hpp"
+
+#ifdef __SSE2__
+#include <xmmintrin.h>
+#endif
+
+namespace adp {
+
+namespace detail {
+
+
+// The bit pattern of f: one VMOV (GCC 12 compiles memcpy of a float argument
+// to a store and a load through the stack).
+inline std::uint32_t float_bits(float f) noexcept {
+  std::uint32_t u;
+#ifdef ADP_ARM_FP_ASM
+  asm("vmov %0, %1" : "=r"(u) : "t"(f));
+#else
+  std::memcpy(&u, &f, sizeof u);
+#endif
+  return u;
+}
+
+// c ? a : b
+inline float select(bool c, float a, float b) noexcept {
+#ifdef ADP_ARM_FP_ASM
+  asm("cmp %1, #0\n\t"
+      "it ne\n\t"
+      "vmovne.f32 %0, %2"
+      : "+t"(b)
+      : "r"(c), "t"(a)
+      : "cc");
+  return b;
+#else
+  return c ? a : b;
+#endif
+}
+
+// min(max(x, lo), hi); a NaN compares false both times and goes through.
+// (MI is "less than" only; LT would also take an unordered compare.)
+inline float clamp_nan_through(float x, float lo, float hi) noexcept {
+#ifdef ADP_ARM_FP_ASM
+  asm("vcmp.f32 %0, %2\n\t"
+      "vmrs APSR_nzcv, fpscr\n\t"
+      "it gt\n\t"
+      "vmovgt.f32 %0, %2\n\t"
+      "vcmp.f32 %0, %1\n\t"
+      "vmrs APSR_nzcv, fpscr\n\t"
+      "it mi\n\t"
+      "vmovmi.f32 %0, %1"
+      : "+t"(x)
+      : "t"(lo), "t"(hi)
+      : "cc", "vfpcc");
+  return x;
+#else
+  x = x > hi ? hi : x;
+  return x < lo ? lo : x;
+#endif
+}
+
+// x > lo ? (x < hi ? x : hi) : lo; a NaN becomes lo. (LE is "less than,
+// equal or unordered".) At a bound the bound itself is returned, so this
+// differs from x >= lo ? (x <= hi ? x : hi) : lo only in the sign of a zero
+// that equals a bound; it is the form SSE computes in two instructions
+// (MAXSS(a, b) is a > b ? a : b, MINSS(a, b) a < b ? a : b).
+inline float clamp_nan_low(float x, float lo, float hi) noexcept {
+#ifdef ADP_ARM_FP_ASM
+  asm("vcmp.f32 %0, %1\n\t"
+      "vmrs APSR_nzcv, fpscr\n\t"
+      "it le\n\t"
+      "vmovle.f32 %0, %1\n\t"
+      "vcmp.f32 %0, %2\n\t"
+      "vmrs APSR_nzcv, fpscr\n\t"
+      "it ge\n\t"
+      "vmovge.f32 %0, %2"
+      : "+t"(x)
+      : "t"(lo), "t"(hi)
+      : "cc", "vfpcc");
+  return x;
+#elif defined(__SSE2__)
+  return _mm_cvtss_f32(_mm_min_ss(_mm_max_ss(_mm_set_ss(x), _mm_set_ss(lo)), _mm_set_ss(hi)));
+#else
+  x = x > lo ? x : lo;
+  return x < hi ? x : hi;
+#endif
+}
+
+// Finite (neither NaN nor infinite): x - x is 0 exactly for finite x and NaN
+// otherwise. No libm, no branch.
+inline bool is_finite(float x) noexcept { return (x - x) == 0.0f; }
+
+}  // namespace detail
+
+}  // namespace adp
