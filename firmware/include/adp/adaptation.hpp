@@ -82,9 +82,9 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "adp/activation.hpp"
 #include "adp/blob_layout.hpp"
 #include "adp/blob_reader.hpp"
+#include "adp/branchless.hpp"
 #include "adp/fault.hpp"
 #include "adp/mlp.hpp"
 #include "adp/params.hpp"
@@ -264,7 +264,7 @@ struct DeadZoneAdaptation {
         (void)r;
         for (int j = 0; j < m; ++j) {
           const float d = u_read[j] - u_aimed[j];
-          e[j] = select(valid & blob::is_finite(d), d, 0.0f);
+          e[j] = select(valid & detail::is_finite(d), d, 0.0f);
         }
       } else {
         (void)u_aimed;
@@ -281,7 +281,7 @@ struct DeadZoneAdaptation {
           }
         }
         solve(a, b);
-        for (int j = 0; j < m; ++j) e[j] = select(blob::is_finite(b[j]), b[j], 0.0f);
+        for (int j = 0; j < m; ++j) e[j] = select(detail::is_finite(b[j]), b[j], 0.0f);
       }
       float taken[m];
       for (int j = 0; j < m; ++j) {

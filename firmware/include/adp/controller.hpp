@@ -63,6 +63,7 @@
 
 #include "adp/adaptation.hpp"
 #include "adp/blob_reader.hpp"
+#include "adp/branchless.hpp"
 #include "adp/fault.hpp"
 #include "adp/params.hpp"
 #include "adp/hal/interfaces.hpp"
@@ -102,7 +103,9 @@ class Controller {
   static constexpr bool measured_output = hal::has_actuator_output<Hal>::value;
   using Estimator = typename Adapt::template For<S, measured_output>;
   using Record = std::conditional_t<adaptive, AdaptiveTelemetry<n, m>, Telemetry<n, m>>;
-  static_assert(hal::is_control_backend<Hal>, "Hal must provide now(), read_state() and write_command()");
+  static_assert(hal::is_control_backend<Hal, Record>,
+                "Hal must provide noexcept now(), read_state(float*), write_command(const float*) and "
+                "record(const Telemetry<n, m>&)");
 
   explicit Controller(Hal& hal) noexcept : hal_(hal), params_{} { disarm(blob::Status::NotLoaded); }
 
@@ -153,7 +156,7 @@ class Controller {
     bool same[n];
     for (int i = 0; i < n; ++i) {
       const float xi = rec.x[i];
-      const bool fi = blob::is_finite(xi);
+      const bool fi = detail::is_finite(xi);
       const bool lo = xi >= params_.envelope_min[i], hi = xi <= params_.envelope_max[i];
       finite = finite & fi;
       inside = inside & lo & hi;
@@ -277,12 +280,11 @@ class Controller {
       }
       // Last line of defence: whatever the networks produced, the command
       // written is finite and inside the limits.
-      v = detail::select(blob::is_finite(v), v, neutral_[j]);
-      uc = detail::select(blob::is_finite(uc), uc, 0.0f);
+      v = detail::select(detail::is_finite(v), v, neutral_[j]);
+      uc = detail::select(detail::is_finite(uc), uc, 0.0f);
       rec.v[j] = detail::select(ok, v, neutral_[j]);
       rec.u_pred[j] = detail::select(ok, uc, 0.0f);
       w_sum += detail::select(ok, w, 0.0f);
-      prev_v_[j] = rec.v[j];
       prev_u_[j] = rec.u_pred[j];
     }
     hal_.write_command(rec.v);
@@ -343,7 +345,7 @@ class Controller {
   static float residual(float x, float pred, bool compare) noexcept {
     float r = x - pred;
     r = detail::select(compare, r, 0.0f);
-    return detail::select(blob::is_finite(r), r, 0.0f);
+    return detail::select(detail::is_finite(r), r, 0.0f);
   }
 
   // State i's residual r into the one-tick ratio, the filtered residual and
@@ -381,10 +383,7 @@ class Controller {
       stuck_count_[i] = 0u;
       bias_[i] = 0.0f;
     }
-    for (int j = 0; j < m; ++j) {
-      prev_v_[j] = neutral_[j];
-      prev_u_[j] = 0.0f;
-    }
+    for (int j = 0; j < m; ++j) prev_u_[j] = 0.0f;
     have_prev_ = false;
     prev_valid_ = false;
     residual_score_ = 0.0f;
@@ -401,11 +400,10 @@ class Controller {
   float discount_ = 1.0f;
   float running_cost_ = 0.0f;
   std::uint32_t last_duration_ = 0;
-  // Monitor history: the previous tick's sanitised state, raw reading bits,
-  // command and predicted actuator output.
+  // Monitor history: the previous tick's sanitised state, raw reading bits
+  // and predicted actuator output.
   float prev_x_[n] = {};
   std::uint32_t prev_bits_[n] = {};
-  float prev_v_[m] = {};
   float prev_u_[m] = {};
   bool have_prev_ = false;
   bool prev_valid_ = false;
