@@ -65,14 +65,14 @@ Status load_adaptive(const Bytes& b) {
 template <class S>
 adp::AdaptationSettings<S::m> adaptation_on(const Params<S>& p) {
   auto a = adp::adaptation_off<S::m>();
-  a.setting[adp::kAdaptEnabled] = 1.0f;
+  a.setting(adp::kAdaptEnabled) = 1.0f;
   for (int j = 0; j < S::m; ++j) {
     const float b[2] = {p.table[j].v_neg[0], p.table[j].v_pos[0]};
     for (int s = 0; s < 2; ++s) {
-      a.range[j][adp::kGainMin + 2 * s] = 0.5f;
-      a.range[j][adp::kGainMax + 2 * s] = 1.5f;
-      a.range[j][adp::kShiftMin + 2 * s] = -0.5f * std::abs(b[s]);
-      a.range[j][adp::kShiftMax + 2 * s] = 0.5f * std::abs(b[s]);
+      a.range(j)[adp::kGainMin + 2 * s] = 0.5f;
+      a.range(j)[adp::kGainMax + 2 * s] = 1.5f;
+      a.range(j)[adp::kShiftMin + 2 * s] = -0.5f * std::abs(b[s]);
+      a.range(j)[adp::kShiftMax + 2 * s] = 0.5f * std::abs(b[s]);
     }
   }
   return a;
@@ -399,36 +399,36 @@ TEST_CASE("Adaptation settings: every range and setting checked against the para
     return load_adaptive<MultiShape>(adp::blobio::write(MultiShape::dims(), adp::blobio::sections_of(p, a)));
   };
   using namespace adp;
-  CHECK(refused_as([](A& a) { a.setting[kAdaptEnabled] = 0.5f; }) == Status::BadRange);
-  CHECK(refused_as([](A& a) { a.setting[kAdaptEnabled] = 2.0f; }) == Status::BadRange);
-  CHECK(refused_as([](A& a) { a.setting[kAdaptForgetting] = 0.4f; }) == Status::BadRange);
-  CHECK(refused_as([](A& a) { a.setting[kAdaptForgetting] = 1.01f; }) == Status::BadRange);
-  CHECK(refused_as([](A& a) { a.setting[kAdaptCovariance] = 0.0f; }) == Status::BadRange);
-  CHECK(refused_as([](A& a) { a.setting[kAdaptCovariance] = 2.0e6f; }) == Status::BadRange);
-  CHECK(refused_as([](A& a) { a.setting[kAdaptEdgeTicks] = 0.0f; }) == Status::BadRange);
-  CHECK(refused_as([](A& a) { a.setting[kAdaptEdgeTicks] = 2.5f; }) == Status::BadRange);
+  CHECK(refused_as([](A& a) { a.setting(kAdaptEnabled) = 0.5f; }) == Status::BadRange);
+  CHECK(refused_as([](A& a) { a.setting(kAdaptEnabled) = 2.0f; }) == Status::BadRange);
+  CHECK(refused_as([](A& a) { a.setting(kAdaptForgetting) = 0.4f; }) == Status::BadRange);
+  CHECK(refused_as([](A& a) { a.setting(kAdaptForgetting) = 1.01f; }) == Status::BadRange);
+  CHECK(refused_as([](A& a) { a.setting(kAdaptCovariance) = 0.0f; }) == Status::BadRange);
+  CHECK(refused_as([](A& a) { a.setting(kAdaptCovariance) = 2.0e6f; }) == Status::BadRange);
+  CHECK(refused_as([](A& a) { a.setting(kAdaptEdgeTicks) = 0.0f; }) == Status::BadRange);
+  CHECK(refused_as([](A& a) { a.setting(kAdaptEdgeTicks) = 2.5f; }) == Status::BadRange);
   for (int j = 0; j < MultiShape::m; ++j)
     for (int s = 0; s < 2; ++s) {
       INFO("input " << j << " side " << s);
-      CHECK(refused_as([=](A& a) { a.range[j][kGainMin + 2 * s] = 0.0f; }) == Status::BadRange);
-      CHECK(refused_as([=](A& a) { a.range[j][kGainMin + 2 * s] = 1.1f; }) == Status::BadRange);
-      CHECK(refused_as([=](A& a) { a.range[j][kGainMax + 2 * s] = 0.9f; }) == Status::BadRange);
-      CHECK(refused_as([=](A& a) { a.range[j][kGainMax + 2 * s] = 17.0f; }) == Status::BadRange);
-      CHECK(refused_as([=](A& a) { a.range[j][kShiftMin + 2 * s] = 0.01f; }) == Status::BadRange);
-      CHECK(refused_as([=](A& a) { a.range[j][kShiftMax + 2 * s] = -0.01f; }) == Status::BadRange);
+      CHECK(refused_as([=](A& a) { a.range(j)[kGainMin + 2 * s] = 0.0f; }) == Status::BadRange);
+      CHECK(refused_as([=](A& a) { a.range(j)[kGainMin + 2 * s] = 1.1f; }) == Status::BadRange);
+      CHECK(refused_as([=](A& a) { a.range(j)[kGainMax + 2 * s] = 0.9f; }) == Status::BadRange);
+      CHECK(refused_as([=](A& a) { a.range(j)[kGainMax + 2 * s] = 17.0f; }) == Status::BadRange);
+      CHECK(refused_as([=](A& a) { a.range(j)[kShiftMin + 2 * s] = 0.01f; }) == Status::BadRange);
+      CHECK(refused_as([=](A& a) { a.range(j)[kShiftMax + 2 * s] = -0.01f; }) == Status::BadRange);
     }
   // An adapted band that loses the neutral command or leaves the limits.
-  CHECK(refused_as([&](A& a) { a.range[0][kShiftMax] = -p.table[0].v_neg[0] + 0.01f; }) == Status::BadRange);
-  CHECK(refused_as([&](A& a) { a.range[1][kShiftMin + 2] = -p.table[1].v_pos[0] - 0.01f; }) == Status::BadRange);
-  CHECK(refused_as([&](A& a) { a.range[0][kShiftMin] = p.command_min[0] - p.table[0].v_neg[0] - 0.01f; }) ==
+  CHECK(refused_as([&](A& a) { a.range(0)[kShiftMax] = -p.table[0].v_neg[0] + 0.01f; }) == Status::BadRange);
+  CHECK(refused_as([&](A& a) { a.range(1)[kShiftMin + 2] = -p.table[1].v_pos[0] - 0.01f; }) == Status::BadRange);
+  CHECK(refused_as([&](A& a) { a.range(0)[kShiftMin] = p.command_min[0] - p.table[0].v_neg[0] - 0.01f; }) ==
         Status::BadRange);
-  CHECK(refused_as([&](A& a) { a.range[1][kShiftMax + 2] = p.command_max[1] - p.table[1].v_pos[0] + 0.01f; }) ==
+  CHECK(refused_as([&](A& a) { a.range(1)[kShiftMax + 2] = p.command_max[1] - p.table[1].v_pos[0] + 0.01f; }) ==
         Status::BadRange);
   SECTION("boundary values still load") {
-    CHECK(refused_as([](A& a) { a.setting[kAdaptForgetting] = 1.0f; }) == Status::Ok);
-    CHECK(refused_as([](A& a) { a.setting[kAdaptForgetting] = 0.5f; }) == Status::Ok);
-    CHECK(refused_as([](A& a) { a.setting[kAdaptEdgeTicks] = 1.0f; }) == Status::Ok);
-    CHECK(refused_as([](A& a) { a.range[0][kGainMin] = a.range[0][kGainMax] = 1.0f; }) == Status::Ok);
-    CHECK(refused_as([&](A& a) { a.range[0][kShiftMax] = -p.table[0].v_neg[0]; }) == Status::Ok);  // b_l + d up to neutral 0
+    CHECK(refused_as([](A& a) { a.setting(kAdaptForgetting) = 1.0f; }) == Status::Ok);
+    CHECK(refused_as([](A& a) { a.setting(kAdaptForgetting) = 0.5f; }) == Status::Ok);
+    CHECK(refused_as([](A& a) { a.setting(kAdaptEdgeTicks) = 1.0f; }) == Status::Ok);
+    CHECK(refused_as([](A& a) { a.range(0)[kGainMin] = a.range(0)[kGainMax] = 1.0f; }) == Status::Ok);
+    CHECK(refused_as([&](A& a) { a.range(0)[kShiftMax] = -p.table[0].v_neg[0]; }) == Status::Ok);  // b_l + d up to neutral 0
   }
 }

@@ -18,4 +18,5 @@ struct NullBackend {
 template class Controller<PaperShape, detail::NullBackend>;
 template class Controller<PaperShape, detail::NullBackend, FixedNetworks>;
 template class Controller<PaperShape, detail::NullBackend, FloatNetworks, DeadZoneAdaptation>;
+template class Controller<PaperShape, detail::NullBackend, FixedNetworks, DeadZoneAdaptation>;
 }  // namespace adp

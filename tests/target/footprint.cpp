@@ -5,7 +5,9 @@
 // refused the blob (1), so the image is checked to work, not only to link.
 //
 // With ADP_FOOTPRINT_FIXED (target_footprint_fixed) the controller runs the
-// fixed-point network backend.
+// fixed-point network backend; with ADP_FOOTPRINT_ADAPTIVE
+// (target_footprint_adaptive, target_footprint_adaptive_fixed) it adapts its
+// dead-zone inverse online (adaptation.hpp).
 //
 // The blob comes from footprint_blob.inc, generated at build time by the
 // timing image (`target_timing blob`), so no host tool is needed.
@@ -43,9 +45,14 @@ struct Backend {
 
 Backend g_backend;
 #if ADP_FOOTPRINT_FIXED
-adp::Controller<Shape, Backend, adp::FixedNetworks> g_controller{g_backend};  // target_footprint_fixed
+using Nets = adp::FixedNetworks;  // target_footprint_fixed, target_footprint_adaptive_fixed
 #else
-adp::Controller<Shape, Backend> g_controller{g_backend};
+using Nets = adp::FloatNetworks;
+#endif
+#if ADP_FOOTPRINT_ADAPTIVE
+adp::Controller<Shape, Backend, Nets, adp::DeadZoneAdaptation> g_controller{g_backend};
+#else
+adp::Controller<Shape, Backend, Nets> g_controller{g_backend};
 #endif
 
 }  // namespace

@@ -12,6 +12,11 @@
 #   target_footprint_fixed   (Armv6-M only) the same with the fixed-point
 #                      network backend: reports/footprint_fixed.json, held
 #                      to the fixed_* budgets
+#   target_footprint_adaptive   the adaptive controller (adaptation.hpp):
+#                      reports/footprint_adaptive.json, adaptive_* budgets;
+#                      on Armv6-M target_footprint_adaptive_fixed with the
+#                      fixed-point networks (footprint_adaptive_fixed.json,
+#                      adaptive_fixed_* budgets)
 #   target_image_symbol_checks   no heap, exceptions, double or libm in the
 #                      linked timing and footprint images (label unit)
 
@@ -19,8 +24,14 @@ set(ADP_PERF_REPORT_DIR ${PROJECT_BINARY_DIR}/reports)
 set(ADP_PERF_BUDGETS ${CMAKE_CURRENT_SOURCE_DIR}/budgets.json)
 set(ADP_PERF_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/perf_report.py)
 
-adp_add_target_image(target_timing RUNTIME minimal SOURCES timing.cpp)
+adp_add_target_image(target_timing RUNTIME minimal SOURCES timing.cpp timing_adaptive.cpp)
 target_link_libraries(target_timing PRIVATE adp_firmware adp_firmware_strict)
+# The adaptive controller (adaptive_* figures in timing.json,
+# footprint_adaptive*.json) on every target: with the float networks on the
+# FPU parts, with the fixed-point ones on Armv6-M.
+if(ADP_ARMV6M)
+  target_compile_definitions(target_timing PRIVATE ADP_TIMING_ADAPTIVE_FIXED=1)
+endif()
 # A part without an FPU also measures the fixed-point network backend
 # (fixed_* figures in timing.json, footprint_fixed.json); the FPU parts'
 # images stay as they are.
@@ -42,6 +53,7 @@ adp_perf_qemu_command(timing_run target_timing)
 adp_perf_qemu_command(timing_blob target_timing blob)
 adp_perf_qemu_command(timing_sizes target_timing sizes)
 adp_perf_qemu_command(timing_sizes_fixed target_timing sizes fixed)
+adp_perf_qemu_command(timing_sizes_adaptive target_timing sizes adaptive)
 
 if(ADP_QEMU AND ADP_PYTHON3)
   add_test(NAME target_timing
@@ -95,7 +107,14 @@ adp_footprint_image(target_footprint footprint.json "${timing_sizes}" "")
 set(footprint_images $<TARGET_FILE:target_footprint>)
 if(ADP_ARMV6M)
   adp_footprint_image(target_footprint_fixed footprint_fixed.json "${timing_sizes_fixed}" fixed_ ADP_FOOTPRINT_FIXED=1)
-  list(APPEND footprint_images $<TARGET_FILE:target_footprint_fixed>)
+  # The adaptive build of a part without an FPU: fixed-point networks.
+  adp_footprint_image(target_footprint_adaptive_fixed footprint_adaptive_fixed.json "${timing_sizes_adaptive}"
+    adaptive_fixed_ ADP_FOOTPRINT_FIXED=1 ADP_FOOTPRINT_ADAPTIVE=1)
+  list(APPEND footprint_images $<TARGET_FILE:target_footprint_fixed> $<TARGET_FILE:target_footprint_adaptive_fixed>)
+else()
+  adp_footprint_image(target_footprint_adaptive footprint_adaptive.json "${timing_sizes_adaptive}" adaptive_
+    ADP_FOOTPRINT_ADAPTIVE=1)
+  list(APPEND footprint_images $<TARGET_FILE:target_footprint_adaptive>)
 endif()
 
 if(ADP_QEMU AND ADP_PYTHON3)

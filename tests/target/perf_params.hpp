@@ -1,15 +1,17 @@
 // A valid parameter set and its blob for the timing and footprint images,
 // built on the target without the host tools: deterministic weights from a
 // fixed seed, identity-like scalings, and the inverse table of the paper's
-// linear dead-zone (b = +-0.1, unit slope) over |u| <= 2. The blob follows
-// blob_layout.hpp through Params::for_each_float, and the images refuse to
-// run unless blob::load accepts it.
+// linear dead-zone (b = +-0.1, unit slope) over |u| <= 2, adaptation on.
+// The blob follows blob_layout.hpp through Params::for_each_float and
+// AdaptationSettings::for_each_float, and the images refuse to run unless
+// blob::load (and the adaptive controller's init) accepts it.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
 
+#include "adp/adaptation.hpp"
 #include "adp/blob_layout.hpp"
 #include "adp/params.hpp"
 
@@ -87,9 +89,26 @@ inline void put_le(std::uint8_t* p, std::uint32_t v, int bytes) noexcept {
   for (int k = 0; k < bytes; ++k) p[k] = static_cast<std::uint8_t>((v >> (8 * k)) & 0xFFu);
 }
 
-// Writes the blob of `params` to out[blob::total_bytes(S::dims())].
+// Adaptation on for the parameters above (the adaptive images): gains in
+// [0.5, 1.5], each breakpoint free to move by half of itself.
+template <int M>
+AdaptationSettings<M> make_adaptation() noexcept {
+  AdaptationSettings<M> a = adaptation_off<M>();
+  a.setting(kAdaptEnabled) = 1.0f;
+  for (int j = 0; j < M; ++j)
+    for (int s = 0; s < 2; ++s) {
+      float* r = a.range(j);
+      r[kGainMin + 2 * s] = 0.5f;
+      r[kGainMax + 2 * s] = 1.5f;
+      r[kShiftMin + 2 * s] = -0.05f;
+      r[kShiftMax + 2 * s] = 0.05f;
+    }
+  return a;
+}
+
+// Writes the blob of `params` and `adaptation` to out[blob::total_bytes(S::dims())].
 template <class S>
-void serialise(Params<S> params, std::uint8_t* out) noexcept {
+void serialise(Params<S> params, AdaptationSettings<S::m> adaptation, std::uint8_t* out) noexcept {
   const blob::Dims d = S::dims();
   const std::size_t total = blob::total_bytes(d);
   put_le(out, blob::kMagic, 4);
@@ -99,12 +118,14 @@ void serialise(Params<S> params, std::uint8_t* out) noexcept {
   const std::uint16_t dims[6] = {d.n_states, d.m_inputs, d.action_hidden, d.critic_hidden, d.model_hidden, d.lut_points};
   for (int i = 0; i < 6; ++i) put_le(out + 12 + 2 * i, dims[i], 2);
   std::uint8_t* p = out + blob::kHeaderBytes;
-  params.for_each_float([&](blob::Section, int, float& v) {
+  auto put = [&](float& v) {
     std::uint32_t bits;
     std::memcpy(&bits, &v, sizeof bits);
     put_le(p, bits, 4);
     p += 4;
-  });
+  };
+  params.for_each_float([&](blob::Section, int, float& v) { put(v); });
+  adaptation.for_each_float([&](int, float& v) { put(v); });
   put_le(out + total - blob::kCrcBytes, blob::crc32(out, total - blob::kCrcBytes), 4);
 }
 

@@ -71,7 +71,8 @@ def cmd_capture(args):
     return 0
 
 
-FIXED_TIMING_KEYS = ("fixed_network_instructions", "fixed_policy_tick_instructions", "fixed_full_tick_instructions")
+BUILD_TIMING_KEYS = ("fixed_network_instructions", "fixed_policy_tick_instructions", "fixed_full_tick_instructions",
+                     "adaptive_full_tick_instructions", "adaptive_fixed_full_tick_instructions")
 
 
 def cmd_timing(args):
@@ -129,21 +130,21 @@ def cmd_timing(args):
             "resolution_instructions": 1,
         },
         "budgets": {k: budgets[k] for k in ("policy_tick_instructions", "full_tick_instructions",
-                                            "network_over_lower_bound", "constant_time") + FIXED_TIMING_KEYS
+                                            "network_over_lower_bound", "constant_time") + BUILD_TIMING_KEYS
                     if k in budgets},
     }
-    # The fixed-point network backend, where the image measures it (Armv6-M).
-    for key in FIXED_TIMING_KEYS:
+    # The fixed-point network backend (Armv6-M) and the adaptive controller, where the image measures them.
+    for key in BUILD_TIMING_KEYS:
         line = key[:-len("_instructions")]
         if line in lines:
             report[key] = rng(line)
     write_json(args.out, report)
     print(f"timing: wrote {args.out}")
     over = []
-    for key in FIXED_TIMING_KEYS:
+    for key in BUILD_TIMING_KEYS:
         if key in budgets and key not in report:
             over.append(f"{key}: budgeted but not measured by the image")
-    for key in ("policy_tick_instructions", "full_tick_instructions") + FIXED_TIMING_KEYS:
+    for key in ("policy_tick_instructions", "full_tick_instructions") + BUILD_TIMING_KEYS:
         if key not in report:
             continue
         if key in budgets and report[key]["max"] > budgets[key]:
@@ -419,9 +420,10 @@ def map_components(map_path, app_object):
 
 
 def cmd_footprint(args):
-    # --budget-prefix fixed_: the fixed-point image's own budgets (fixed_core_flash_bytes, ...)
+    # --budget-prefix fixed_, adaptive_, adaptive_fixed_: those images' own budgets (fixed_core_flash_bytes, ...)
     budgets = {k[len(args.budget_prefix):]: v for k, v in load_budgets(args.budgets, args.target).items()
-               if k.startswith(args.budget_prefix) and (args.budget_prefix or not k.startswith("fixed_"))}
+               if k.startswith(args.budget_prefix) and
+               (args.budget_prefix or not k.startswith(("fixed_", "adaptive_")))}
     code, out, err = run(args.run_command.split("|"), timeout=60, merge=True)
     if code != 0:
         raise Failure(f"the footprint image exited {code} (blob refused or fault): {err.strip() or out.strip()}")

@@ -89,4 +89,14 @@ void tick_call() noexcept;
 std::size_t controller_bytes() noexcept;
 }  // namespace timing_fixed
 
+// The adaptive controller's measurement (timing_adaptive.cpp): booted from
+// the same blob, its state set as the float controller's, the full tick.
+namespace timing_adaptive {
+blob::Status init(const std::uint8_t* blob, std::size_t size) noexcept;
+void set_state(const float* x) noexcept;
+void tick_call() noexcept;
+std::size_t controller_bytes() noexcept;
+std::size_t params_bytes() noexcept;
+}  // namespace timing_adaptive
+
 }  // namespace adp::perf

@@ -94,7 +94,8 @@ void reseal(std::uint8_t* blob, std::size_t size) {
   put_u32(blob + size - adp::blob::kCrcBytes, adp::blob::crc32(blob, size - adp::blob::kCrcBytes));
 }
 
-// The blob layout of blob_layout.hpp: header, floats in section order, CRC.
+// The blob layout of blob_layout.hpp: header, floats in section order
+// (adaptation on, perf_params.hpp), CRC.
 void serialise(const Params& params, std::uint8_t* out) {
   const adp::blob::Dims d = Shape::dims();
   put_u32(out, adp::blob::kMagic);
@@ -104,13 +105,16 @@ void serialise(const Params& params, std::uint8_t* out) {
   const std::uint16_t dims[6] = {d.n_states, d.m_inputs, d.action_hidden, d.critic_hidden, d.model_hidden, d.lut_points};
   for (int i = 0; i < 6; ++i) put_u16(out + 12 + 2 * i, dims[i]);
   Params copy = params;
+  auto adaptation = adp::perf::make_adaptation<Shape::m>();
   std::uint8_t* p = out + kHeader;
-  copy.for_each_float([&](adp::blob::Section, int, float& v) {
+  auto put = [&](float& v) {
     std::uint32_t bits;
     std::memcpy(&bits, &v, sizeof bits);
     put_u32(p, bits);
     p += 4;
-  });
+  };
+  copy.for_each_float([&](adp::blob::Section, int, float& v) { put(v); });
+  adaptation.for_each_float([&](int, float& v) { put(v); });
   reseal(out, kBlobBytes);
 }
 

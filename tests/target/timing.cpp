@@ -46,9 +46,15 @@
 // controller with the fixed-point network backend (fixed_networks.hpp,
 // measured in timing_fixed.cpp) on the same blob and states.
 //
+// And adaptive_full_tick (adaptive_fixed_full_tick on the Cortex-M0+, with
+// the fixed-point networks): Controller::tick() of the adaptive controller
+// (adaptation.hpp, measured in timing_adaptive.cpp) on the same blob, its
+// Adaptation section on, and states.
+//
 // Arguments: none (measure), `blob` (print the blob of the parameter set as
 // C initialiser lines, for the footprint image) or `sizes` (the byte sizes
-// of the parameters and of the controller object).
+// of the parameters and of the controller object; `sizes fixed`, `sizes
+// adaptive`: those of the fixed-point or the adaptive controller).
 #include <cstdint>
 #include <cstring>
 
@@ -177,7 +183,7 @@ int measure() {
       .put(" activations=").put_uint(kActivations).put(" activation_instructions=").put_uint(tanh_count - 1u)
       .put('\n');
 
-  Range network, policy, tick, tick_class[4];
+  Range network, policy, tick, tick_class[4], adaptive_tick;
 #if ADP_TIMING_FIXED
   Range fixed_network, fixed_policy, fixed_tick;
 #endif
@@ -199,6 +205,8 @@ int measure() {
     differing += t != first_tick;
     tick.add(t, i);
     tick_class[i % 4u].add(t, i);
+    adp::perf::timing_adaptive::set_state(g_backend.x);
+    adaptive_tick.add(count(adp::perf::timing_adaptive::tick_call), i);
 #if ADP_TIMING_FIXED
     adp::perf::timing_fixed::set_state(g_backend.x, g_xn);
     fixed_network.add(count(adp::perf::timing_fixed::network_call), i);
@@ -212,6 +220,11 @@ int measure() {
   put_range("network", network, nullptr);
   put_range("policy_tick", policy, nullptr);
   put_range("full_tick", tick, nullptr);
+#if ADP_TIMING_ADAPTIVE_FIXED
+  put_range("adaptive_fixed_full_tick", adaptive_tick, nullptr);
+#else
+  put_range("adaptive_full_tick", adaptive_tick, nullptr);
+#endif
 #if ADP_TIMING_FIXED
   put_range("fixed_network", fixed_network, nullptr);
   put_range("fixed_policy_tick", fixed_policy, nullptr);
@@ -239,29 +252,40 @@ void print_blob() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  adp::perf::serialise<Shape>(adp::perf::make_params<Shape>(kSeed), g_blob);
+  adp::perf::serialise<Shape>(adp::perf::make_params<Shape>(kSeed), adp::perf::make_adaptation<m>(), g_blob);
   if (argc > 1 && std::strcmp(argv[1], "blob") == 0) {
     print_blob();
     return 0;
   }
   if (argc > 1 && std::strcmp(argv[1], "sizes") == 0) {
-    std::size_t controller_bytes = sizeof(g_controller);
+    std::size_t controller_bytes = sizeof(g_controller), params_bytes = sizeof(Params);
+    // `sizes adaptive`: the adaptive controller (target_footprint_adaptive), whose parameters include
+    // the blob's Adaptation section
+    if (argc > 2 && std::strcmp(argv[2], "adaptive") == 0) {
+      controller_bytes = adp::perf::timing_adaptive::controller_bytes();
+      params_bytes = adp::perf::timing_adaptive::params_bytes();
+    }
 #if ADP_TIMING_FIXED
     // `sizes fixed`: the controller with the fixed-point backend (target_footprint_fixed)
     if (argc > 2 && std::strcmp(argv[2], "fixed") == 0) controller_bytes = adp::perf::timing_fixed::controller_bytes();
 #endif
-    g_out.put("sizes params_bytes=").put_uint(sizeof(Params)).put(" controller_bytes=")
+    g_out.put("sizes params_bytes=").put_uint(params_bytes).put(" controller_bytes=")
         .put_uint(controller_bytes).put(" blob_bytes=").put_uint(kBlobBytes).put('\n');
     g_out.flush();
     return 0;
   }
   if (argc > 1) {
-    g_out.put("timing: unknown argument '").put(argv[1]).put("' (none, blob or sizes [fixed])\n");
+    g_out.put("timing: unknown argument '").put(argv[1]).put("' (none, blob or sizes [fixed|adaptive])\n");
     return 2;
   }
   const adp::blob::Status s = g_controller.init(g_blob, kBlobBytes);
   if (s != adp::blob::Status::Ok) {
     g_out.put("timing: blob refused: ").put(adp::blob::status_name(s)).put('\n');
+    return 1;
+  }
+  const adp::blob::Status sa = adp::perf::timing_adaptive::init(g_blob, kBlobBytes);
+  if (sa != adp::blob::Status::Ok) {
+    g_out.put("timing: blob refused by the adaptive controller: ").put(adp::blob::status_name(sa)).put('\n');
     return 1;
   }
 #if ADP_TIMING_FIXED

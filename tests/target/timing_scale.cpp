@@ -46,7 +46,7 @@ struct Case {
   __attribute__((noinline)) static void tick() noexcept { controller.tick(); }
 
   static bool run() noexcept {
-    adp::perf::serialise<S>(adp::perf::make_params<S>(20240607u), blob);
+    adp::perf::serialise<S>(adp::perf::make_params<S>(20240607u), adp::perf::make_adaptation<S::m>(), blob);
     if (controller.init(blob, kBlobBytes) != adp::blob::Status::Ok) {
       g_out.put("scale: blob refused for n=").put_uint(n).put('\n');
       return false;

@@ -27,13 +27,16 @@ json fixed_point_report(const Config& c, const std::vector<std::uint8_t>& bytes,
                         int probes) {
   json out;
   const blobio::Decoded dec = blobio::read(bytes);
-  with_shape(dec.dims, [&](auto shape) {
+  with_build(dec, [&](auto shape, auto adapt) {
     using S = decltype(shape);
+    using A = decltype(adapt);
     constexpr int n = S::n, m = S::m;
     auto p = std::make_unique<Params<S>>();
     if (blob::load(bytes.data(), bytes.size(), *p) != blob::Status::Ok)
       throw std::runtime_error("fixed point: the blob does not load");
-    auto nets = std::make_unique<typename FixedNetworks::template For<S>>();
+    // As the controller loads them (with the model's input gain when the
+    // blob asks for the adaptive controller).
+    auto nets = std::make_unique<typename FixedNetworks::template For<S, A::active>>();
     const blob::Status status = nets->load(*p);
     out["status"] = blob::status_name(status);
     out["probes"] = probes;
@@ -71,9 +74,10 @@ json fixed_point_report(const Config& c, const std::vector<std::uint8_t>& bytes,
     out["action_max_error_output_units"] = action_output;
     out["model_max_error"] = model_max;
     out["model_max_error_share_of_residual_limit"] = model_share;
-    // The closed loop from x0 with the fixed backend, against the float run.
+    // The closed loop from x0 with the fixed backend, against the float run
+    // (the same controller otherwise: adaptive if the blob asks for it).
     const auto plant = sim::make_plant(c.plant);
-    const auto with_fixed = sim::run_sil<S, FixedNetworks>(sil_setup(c, *plant, bytes, c.x0, c.steps));
+    const auto with_fixed = sim::run_sil<S, FixedNetworks, A>(sil_setup(c, *plant, bytes, c.x0, c.steps));
     CommandAgreement commands;
     for (std::size_t k = 0; k < with_fixed.trajectory.rows.size(); ++k)
       commands.add(with_fixed.trajectory.rows[k].v, float_run.commands.col(static_cast<Eigen::Index>(k)), m);

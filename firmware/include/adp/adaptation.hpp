@@ -32,10 +32,11 @@
 // nothing), psi~ = (a w_k, -k du/dv w_d), with the side's covariance P
 // (2 x 2) and the forgetting factor lambda:
 //   K = P psi~ / (lambda + psi~' P psi~),  (k, d) += (w_k K_1, w_d K_2) e,
-//   P = (P - K psi~' P) / lambda, scaled down to trace <= 2 p0,
+//   P = (P - K psi~' P) / lambda  while trace P <= 2 p0, else without the
+//   1 / lambda (the forgetting pauses there),
 // then each estimate is clamped to its range (the blob's Adaptation
-// section). P starts at p0 I. The trace bound keeps P from winding up while
-// a side is not excited (a loop at rest commands outputs near 0, which say
+// section). P starts at p0 I. The ceiling keeps P from winding up while a
+// side is not excited (a loop at rest commands outputs near 0, which say
 // little about the gain). A gradient step (NLMS) was tried first: with the
 // shift's regressor near 1 and the gain's as small as the output, it let the
 // shift take up a gain change and run to its edge (Example 1, breakpoints
@@ -45,8 +46,8 @@
 // Faults and adaptation kept apart:
 //   - What the estimator can explain. For the command it was given, the output
 //     error any dead-zone inside the ranges could produce lies in a box
-//     [e_lo, e_hi] (the corners of the parameter box, linearised as above,
-//     and no output of the wrong sign). The model-residual monitor tests the
+//     [e_lo, e_hi] (the corners of the parameter box, linearised as above).
+//     The model-residual monitor tests the
 //     residual left after the part of e inside that box has been taken out
 //     along J: a residual off the input direction, or beyond what the
 //     ranges allow, is tested as before.
@@ -58,13 +59,12 @@
 //     magnitude) counts as explained; the rest is put back into that tick's
 //     tested residual (a sensor fault along J is caught one tick later, not
 //     missed), and only the confirmed part is learnt from, one tick late.
-//   - The edge of a range. An update that would carry an estimate past its
-//     range adds to a score (an update that does not takes one off); each
-//     such push with the score at the blob's edge ticks or above raises
+//   - The edge of a range. Updates that would carry an estimate past its
+//     range, the blob's edge ticks of them in a row, raise
 //     FaultCode::AdaptationLimit on the next tick: the actuator is outside
 //     what the ranges allow. (A held fault freezes the estimates, so the
 //     pushes stop and the latch can clear; they resume with the first
-//     update after it.)
+//     updates after it.)
 //   - A held fault freezes the estimates (the controller passes ok = false);
 //     a report-only one does not.
 //   - init() (and a new blob through load()) restarts the estimates from the
@@ -85,6 +85,7 @@
 #include "adp/blob_layout.hpp"
 #include "adp/blob_reader.hpp"
 #include "adp/branchless.hpp"
+#include "adp/config.hpp"
 #include "adp/fault.hpp"
 #include "adp/mlp.hpp"
 #include "adp/params.hpp"
@@ -103,16 +104,18 @@ constexpr int kAdaptRangeCount = 8;
 template <int M>
 struct AdaptationSettings {
   static constexpr int floats = kAdaptSettingCount + M * kAdaptRangeCount;
-  float setting[kAdaptSettingCount];
-  float range[M][kAdaptRangeCount];
+  float value[floats];  // the section's floats in blob order
+
+  constexpr float& setting(int k) noexcept { return value[k]; }
+  constexpr float setting(int k) const noexcept { return value[k]; }
+  // Input j's ranges, kAdaptRangeCount floats.
+  constexpr float* range(int j) noexcept { return value + kAdaptSettingCount + kAdaptRangeCount * j; }
+  constexpr const float* range(int j) const noexcept { return value + kAdaptSettingCount + kAdaptRangeCount * j; }
 
   // f(index in section, float&) in blob order.
   template <class F>
   void for_each_float(F&& f) noexcept {
-    int k = 0;
-    for (float& v : setting) f(k++, v);
-    for (auto& row : range)
-      for (float& v : row) f(k++, v);
+    for (int k = 0; k < floats; ++k) f(k, value[k]);
   }
 };
 
@@ -121,12 +124,13 @@ struct AdaptationSettings {
 template <int M>
 constexpr AdaptationSettings<M> adaptation_off() noexcept {
   AdaptationSettings<M> a{};
-  a.setting[kAdaptEnabled] = 0.0f;
-  a.setting[kAdaptForgetting] = 0.995f;
-  a.setting[kAdaptCovariance] = 1.0f;
-  a.setting[kAdaptEdgeTicks] = 3.0f;
-  for (auto& r : a.range)
+  a.setting(kAdaptEnabled) = 0.0f;
+  a.setting(kAdaptForgetting) = 0.995f;
+  a.setting(kAdaptCovariance) = 1.0f;
+  a.setting(kAdaptEdgeTicks) = 3.0f;
+  for (int j = 0; j < M; ++j)
     for (int s = 0; s < 2; ++s) {
+      float* r = a.range(j);
       r[kGainMin + 2 * s] = r[kGainMax + 2 * s] = 1.0f;
       r[kShiftMin + 2 * s] = r[kShiftMax + 2 * s] = 0.0f;
     }
@@ -143,42 +147,50 @@ namespace blob {
 // limits and around the neutral command (b_l + its largest shift <= neutral
 // <= b_r + its smallest), so the safe command is inside the band of every
 // dead-zone the ranges allow.
+// The closed ranges of the settings and of each input's range entries, in
+// section order (0 < x is written as x >= the smallest normal float).
+struct AdaptationBound {
+  float lo, hi;
+};
+constexpr float kTiny = 1.17549435e-38f;
+constexpr float kHuge = 3.40282347e+38f;
+// Settings first, then the entries of one input's ranges.
+constexpr AdaptationBound kAdaptBounds[kAdaptSettingCount + kAdaptRangeCount] = {
+    {0.0f, 1.0f},   {0.5f, 1.0f},  {kTiny, 1.0e6f}, {1.0f, 1.0e7f},                                    // settings
+    {kTiny, 1.0f},  {1.0f, 16.0f}, {kTiny, 1.0f},   {1.0f, 16.0f},                                     // gains
+    {-kHuge, 0.0f}, {0.0f, kHuge}, {-kHuge, 0.0f},  {0.0f, kHuge}};                                    // shifts
+
 template <class S>
-Status check_adaptation(const Params<S>& p, const AdaptationSettings<S::m>& a) noexcept {
-  const float enabled = a.setting[kAdaptEnabled];
-  if (!(enabled == 0.0f || enabled == 1.0f)) return Status::BadRange;
-  const float lambda = a.setting[kAdaptForgetting], p0 = a.setting[kAdaptCovariance];
-  if (!(lambda >= 0.5f && lambda <= 1.0f) || !(p0 > 0.0f && p0 <= 1.0e6f)) return Status::BadRange;
-  const float edge = a.setting[kAdaptEdgeTicks];
-  if (!(edge >= 1.0f && edge <= 1.0e7f) || static_cast<float>(static_cast<std::int32_t>(edge)) != edge)
-    return Status::BadRange;
-  for (int j = 0; j < S::m; ++j) {
-    const float* r = a.range[j];
-    for (int s = 0; s < 2; ++s) {
-      if (!(r[kGainMin + 2 * s] > 0.0f && r[kGainMin + 2 * s] <= 1.0f)) return Status::BadRange;
-      if (!(r[kGainMax + 2 * s] >= 1.0f && r[kGainMax + 2 * s] <= 16.0f)) return Status::BadRange;
-      if (!(r[kShiftMin + 2 * s] <= 0.0f && r[kShiftMax + 2 * s] >= 0.0f)) return Status::BadRange;
-    }
-    const float b_l = p.table[j].v_neg[0], b_r = p.table[j].v_pos[0];
-    const float neutral = p.command_neutral[j];
-    if (!(b_l + r[kShiftMax] <= neutral && neutral <= b_r + r[kShiftMin + 2])) return Status::BadRange;
-    if (!(b_l + r[kShiftMin] >= p.command_min[j] && b_r + r[kShiftMax + 2] <= p.command_max[j]))
-      return Status::BadRange;
+ADP_BOOT Status check_adaptation(const Params<S>& p, const AdaptationSettings<S::m>& a) noexcept {
+  bool ok = true;
+  const float* f = a.value;
+  for (int k = 0; k < AdaptationSettings<S::m>::floats; ++k) {
+    const int b = k < kAdaptSettingCount ? k : kAdaptSettingCount + (k - kAdaptSettingCount) % kAdaptRangeCount;
+    ok = ok && f[k] >= kAdaptBounds[b].lo && f[k] <= kAdaptBounds[b].hi;
   }
-  return Status::Ok;
+  // The flag and the edge ticks are integers.
+  for (int k : {kAdaptEnabled, kAdaptEdgeTicks})
+    ok = ok && static_cast<float>(static_cast<std::int32_t>(a.setting(k))) == a.setting(k);
+  for (int j = 0; j < S::m && ok; ++j) {
+    const float* r = a.range(j);
+    const float b_l = p.table[j].v_neg[0], b_r = p.table[j].v_pos[0], neutral = p.command_neutral[j];
+    ok = ok && b_l + r[kShiftMax] <= neutral && neutral <= b_r + r[kShiftMin + 2];
+    ok = ok && b_l + r[kShiftMin] >= p.command_min[j] && b_r + r[kShiftMax + 2] <= p.command_max[j];
+  }
+  return ok ? Status::Ok : Status::BadRange;
 }
 
 // Reads the Adaptation section of a blob that blob::load has accepted into p
 // (header, size and CRC checked there), then checks it.
 template <class S>
-Status load_adaptation(const std::uint8_t* data, std::size_t size, const Params<S>& p,
+ADP_BOOT Status load_adaptation(const std::uint8_t* data, std::size_t size, const Params<S>& p,
                        AdaptationSettings<S::m>& out) noexcept {
   constexpr std::size_t at = section_offset(Section::Adaptation, S::dims());
   constexpr int count = AdaptationSettings<S::m>::floats;
   static_assert(static_cast<std::size_t>(count) == section_size(Section::Adaptation, S::dims()),
                 "AdaptationSettings must be the Adaptation section");
   if (data == nullptr || size < at + 4 * static_cast<std::size_t>(count)) return Status::TooShort;
-  if (!read_floats(data + at, out.setting, count)) return Status::NonFinite;
+  if (!read_floats(data + at, out.value, count)) return Status::NonFinite;
   return check_adaptation(p, out);
 }
 
@@ -203,53 +215,39 @@ struct DeadZoneAdaptation {
     // Reads and checks the blob's Adaptation section (the blob as accepted
     // by blob::load into p), then restarts the estimates from the blob's
     // dead-zone. This is the one call a new parameter set needs.
-    blob::Status load(const std::uint8_t* data, std::size_t size, const Params<S>& p) noexcept {
+    __attribute__((noinline)) ADP_BOOT blob::Status load(const std::uint8_t* data, std::size_t size,
+                                                         const Params<S>& p) noexcept {
       const blob::Status s = blob::load_adaptation(data, size, p, settings_);
-      if (s != blob::Status::Ok) {
-        settings_ = AdaptationSettings<m>{};
-        reset();
-        return s;
-      }
-      enabled_ = settings_.setting[kAdaptEnabled] == 1.0f;
-      edge_ticks_ = static_cast<std::uint32_t>(settings_.setting[kAdaptEdgeTicks]);
-      for (int j = 0; j < m; ++j) {
-        const float width = p.table[j].v_pos[0] - p.table[j].v_neg[0];
-        inv_width_[j] = width > 0.0f ? 1.0f / width : 0.0f;
-      }
+      if (s != blob::Status::Ok) settings_ = AdaptationSettings<m>{};
+      const float* set = settings_.value;
+      enabled_ = s == blob::Status::Ok && set[kAdaptEnabled] == 1.0f;
+      edge_ticks_ = s == blob::Status::Ok ? static_cast<std::uint32_t>(set[kAdaptEdgeTicks]) : 1u;
+      lambda_ = set[kAdaptForgetting];
+      inv_lambda_ = s == blob::Status::Ok ? 1.0f / lambda_ : 1.0f;
+      trace_max_ = 2.0f * set[kAdaptCovariance];
+      for (int j = 0; j < m; ++j)
+        for (int q = 0; q < 2; ++q) {
+          const float* r = settings_.range(j);
+          half_[j][q][0] = 0.5f * (r[kGainMax + 2 * q] - r[kGainMin + 2 * q]);
+          half_[j][q][1] = 0.5f * (r[kShiftMax + 2 * q] - r[kShiftMin + 2 * q]);
+        }
       reset();
       return s;
     }
 
-    // The estimates back to the blob's dead-zone (k = 1, d = 0), nothing
-    // pending, the edge score cleared.
-    void reset() noexcept {
-      const float p0 = settings_.setting[kAdaptCovariance];
-      for (auto& c : ch_) {
-        c = Channel{};
-        for (int s = 0; s < 2; ++s) {
-          c.p_kk[s] = c.p_dd[s] = p0;
-          c.p_kd[s] = 0.0f;
-        }
-      }
+    // The estimates back to the blob's dead-zone (k = 1, d = 0), their
+    // covariance to p0 I, nothing pending, the edge score cleared.
+    ADP_BOOT void reset() noexcept {
+      const float p0 = settings_.setting(kAdaptCovariance);
+      for (auto& side : ch_)
+        for (auto& q : side) q = Side{1.0f, 0.0f, p0, 0.0f, p0};
       forget();
     }
 
     // Drops what is pending (the last commands' observation models, an
     // unconfirmed error) and the edge score, keeping the estimates: for a
     // restart of the monitors at a new state.
-    void forget() noexcept {
-      for (auto& c : ch_) {
-        for (int q = 0; q < 2; ++q) c.psi_last[q] = c.psi_prev[q] = 0.0f;
-        c.learn_last = c.learn_prev = false;
-        c.box_lo = c.box_hi = 0.0f;
-        c.candidate = 0.0f;
-        c.side_last = c.side_prev = 0u;
-      }
-      for (int j = 0; j < m; ++j) confirmed_[j] = error_[j] = 0.0f;
-      edge_score_ = 0u;
-      pushed_ = false;
-      adapting_ = 0u;
-    }
+    ADP_BOOT void forget() noexcept { now_ = Pending{}; }
 
     // Explains what it can of the model residual r (n floats, in place: on
     // return r is the residual the monitor tests). gain: J = d x'/d u, n x m
@@ -257,11 +255,13 @@ struct DeadZoneAdaptation {
     // was the safe one); u_read: the measured outputs (Measured only);
     // valid: r compares two valid readings (r is 0 otherwise).
     void explain(const float* gain, float* r, const float* u_aimed, const float* u_read, bool valid) noexcept {
+#ifdef ADP_EXP_A
+      return;
+#endif
       using detail::clamp_nan_low;
       using detail::select;
       float e[m];
       if constexpr (Measured) {
-        (void)r;
         for (int j = 0; j < m; ++j) {
           const float d = u_read[j] - u_aimed[j];
           e[j] = select(valid & detail::is_finite(d), d, 0.0f);
@@ -269,6 +269,7 @@ struct DeadZoneAdaptation {
       } else {
         (void)u_aimed;
         (void)u_read;
+        (void)valid;
         // (J'J) e = J'r, with J'J made definite by a floor far below any
         // input's effect (an input without effect explains nothing).
         float a[m * m], b[m];
@@ -280,23 +281,25 @@ struct DeadZoneAdaptation {
             for (int k = 0; k < m; ++k) a[j * m + k] += gain[i * m + j] * gain[i * m + k];
           }
         }
+        // Finite: r is (checked by the controller), J is (a finite network's
+        // derivative) and J'J is at least the floor; a NaN would be clamped
+        // to the box's edge, and the box is finite.
         solve(a, b);
-        for (int j = 0; j < m; ++j) e[j] = select(detail::is_finite(b[j]), b[j], 0.0f);
+        for (int j = 0; j < m; ++j) e[j] = b[j];
       }
       float taken[m];
       for (int j = 0; j < m; ++j) {
-        Channel& c = ch_[j];
-        error_[j] = e[j];
-        const float inside = clamp_nan_low(e[j], c.box_lo, c.box_hi);
+        now_.error[j] = e[j];
+        const float inside = clamp_nan_low(e[j], -now_.last[j].box, now_.last[j].box);
         if constexpr (Measured) {
-          confirmed_[j] = inside;
+          now_.confirmed[j] = inside;
           taken[j] = inside;
         } else {
-          const float conf = confirm(c.candidate, inside);
-          confirmed_[j] = conf;
+          const float conf = confirm(now_.candidate[j], inside);
+          now_.confirmed[j] = conf;
           // This tick's candidate out; the last one's unconfirmed part back in.
-          taken[j] = inside - (c.candidate - conf);
-          c.candidate = inside;
+          taken[j] = inside - (now_.candidate[j] - conf);
+          now_.candidate[j] = inside;
         }
       }
       for (int i = 0; i < n; ++i) {
@@ -306,64 +309,50 @@ struct DeadZoneAdaptation {
       }
     }
 
-    // FaultCode::AdaptationLimit's bit when the last update pushed past an
-    // edge with the edge score at the blob's edge ticks.
+    // FaultCode::AdaptationLimit's bit once the blob's edge ticks of updates
+    // in a row have pushed an estimate past an edge.
     std::uint32_t raised() const noexcept {
-      return static_cast<std::uint32_t>(pushed_ & (edge_score_ >= edge_ticks_)) * fault_bit(FaultCode::AdaptationLimit);
+      return static_cast<std::uint32_t>(now_.edge_score >= edge_ticks_) * fault_bit(FaultCode::AdaptationLimit);
     }
 
     // Learns from the confirmed error (ok: no held fault; false freezes the
     // estimates).
-    void update(bool ok) noexcept {
+    ADP_OUT_OF_TICK void update(bool ok) noexcept {
+#ifdef ADP_EXP_B
+      return;
+#endif
       using detail::clamp_nan_low;
       using detail::select;
-      const float lambda = settings_.setting[kAdaptForgetting];
-      const float inv_lambda = 1.0f / lambda;
-      const float trace_max = 2.0f * settings_.setting[kAdaptCovariance];
-      bool pushed = false, stepped = false;
+      bool pushed = false;
       std::uint32_t adapting = 0u;
+      const float on = select(ok, 1.0f, 0.0f);
       for (int j = 0; j < m; ++j) {
-        Channel& c = ch_[j];
-        const float* psi = Measured ? c.psi_last : c.psi_prev;
-        const std::uint32_t s = Measured ? c.side_last : c.side_prev;
-        const bool learn = ok & (Measured ? c.learn_last : c.learn_prev);
-        const float e = confirmed_[j];
-        const float* r = settings_.range[j];
-        // psi holds psi~, in units of the ranges' half-widths.
-        const float pk = c.p_kk[s] * psi[0] + c.p_kd[s] * psi[1];
-        const float pd = c.p_kd[s] * psi[0] + c.p_dd[s] * psi[1];
-        const float den = lambda + psi[0] * pk + psi[1] * pd;
-        const float kk = pk / den, kd = pd / den;
-        const float wk = 0.5f * (r[kGainMax + 2 * s] - r[kGainMin + 2 * s]);
-        const float wd = 0.5f * (r[kShiftMax + 2 * s] - r[kShiftMin + 2 * s]);
-        const float dk = select(learn, wk * kk * e, 0.0f), dd = select(learn, wd * kd * e, 0.0f);
-        // P = (P - K (P psi)') / lambda, the trace held to 2 p0.
-        float qkk = (c.p_kk[s] - kk * pk) * inv_lambda;
-        float qkd = (c.p_kd[s] - kk * pd) * inv_lambda;
-        float qdd = (c.p_dd[s] - kd * pd) * inv_lambda;
-        const float trace = qkk + qdd;
-        const float shrink = select(trace > trace_max, trace_max / trace, 1.0f);
-        qkk *= shrink;
-        qkd *= shrink;
-        qdd *= shrink;
-        c.p_kk[s] = select(learn, qkk, c.p_kk[s]);
-        c.p_kd[s] = select(learn, qkd, c.p_kd[s]);
-        c.p_dd[s] = select(learn, qdd, c.p_dd[s]);
-        const float k1 = c.gain[s] + dk, d1 = c.shift[s] + dd;
-        const float k2 = clamp_nan_low(k1, r[kGainMin + 2 * s], r[kGainMax + 2 * s]);
-        const float d2 = clamp_nan_low(d1, r[kShiftMin + 2 * s], r[kShiftMax + 2 * s]);
-        pushed = pushed | (k2 != k1) | (d2 != d1);
-        const bool moved = (dk != 0.0f) | (dd != 0.0f);
-        stepped = stepped | moved;
-        adapting |= static_cast<std::uint32_t>(moved) << j;
-        c.gain[s] = k2;
-        c.shift[s] = d2;
+        const Step& o = Measured ? static_cast<const Step&>(now_.last[j]) : now_.prev[j];
+        const std::uint32_t s = o.side;
+        Side& q = ch_[j][s];
+        const float* r = settings_.range(j);
+        // psi~ of that command: zero when it teaches nothing or a fault holds.
+        const float psi_k = on * o.psi_k, psi_d = on * o.psi_d;
+        const float pk = q.p_kk * psi_k + q.p_kd * psi_d;
+        const float pd = q.p_kd * psi_k + q.p_dd * psi_d;
+        const float inv_den = 1.0f / (lambda_ + psi_k * pk + psi_d * pd);
+        // P = (P - K (P psi)') / lambda, the forgetting paused at the ceiling.
+        const float f = select(q.p_kk + q.p_dd <= trace_max_, inv_lambda_, 1.0f);
+        const float gk = pk * inv_den, gd = pd * inv_den;
+        q.p_kk = (q.p_kk - gk * pk) * f;
+        q.p_kd = (q.p_kd - gk * pd) * f;
+        q.p_dd = (q.p_dd - gd * pd) * f;
+        const float e = now_.confirmed[j];
+        const float k1 = q.gain + half_[j][s][0] * gk * e;
+        const float d1 = q.shift + half_[j][s][1] * gd * e;
+        q.gain = clamp_nan_low(k1, r[kGainMin + 2 * s], r[kGainMax + 2 * s]);
+        q.shift = clamp_nan_low(d1, r[kShiftMin + 2 * s], r[kShiftMax + 2 * s]);
+        pushed = pushed | (q.gain != k1) | (q.shift != d1);
+        adapting |= (o.learn & static_cast<std::uint32_t>(ok)) << j;
       }
-      // +1 on a push past an edge, -1 (not below 0) on an update inside.
-      const std::uint32_t down = static_cast<std::uint32_t>(stepped & !pushed & (edge_score_ > 0u));
-      edge_score_ = edge_score_ + static_cast<std::uint32_t>(pushed) - down;
-      pushed_ = pushed;
-      adapting_ = adapting;
+      // Pushes in a row; any other update, or none, starts the count again.
+      now_.edge_score = (now_.edge_score + 1u) * static_cast<std::uint32_t>(pushed);
+      now_.adapting = adapting;
     }
 
     struct Command {
@@ -378,89 +367,80 @@ struct DeadZoneAdaptation {
     Command command(int j, const Params<S>& p, float u, bool ok) noexcept {
       using detail::clamp_nan_low;
       using detail::select;
-      Channel& c = ch_[j];
+#ifdef ADP_EXP_C
+      (void)ok;
+      const auto lk0 = p.table[j].lookup(u);
+      return Command{clamp_nan_low(lk0.v, p.command_min[j], p.command_max[j]), clamp_nan_low(u, p.table[j].u_min, p.table[j].u_max), lk0.w};
+#endif
       const auto& t = p.table[j];
       // The side as the table decides it: u > 0 is the right side.
       const auto s = static_cast<std::uint32_t>(static_cast<std::int32_t>(detail::float_bits(u)) > 0);
-      const float k = c.gain[s], d = c.shift[s];
-      const float a = clamp_nan_low(u / k, t.u_min, t.u_max);
-      const auto lk = t.lookup_sloped(a);
-      const bool zero = (detail::float_bits(a) & 0x7fffffffu) == 0u;
-      const float v_raw = lk.v + select(zero, 0.0f, d);
+      const Side& q = ch_[j][s];
+      const float k = q.gain, d = q.shift;
+      const auto lk = t.lookup_sloped(u / k);
+      const float v_raw = lk.v + d;
       const float v = clamp_nan_low(v_raw, p.command_min[j], p.command_max[j]);
       // Clamped by the command limits, the command gives less: back along
       // the cell's slope to the table argument it does reach.
-      const float a_eff = a - (v_raw - v) * lk.du_dv;
-      const float u_out = k * a_eff;
+      const float a = lk.u - (v_raw - v) * lk.du_dv;
+      const float u_out = k * a;
       const float w = k * lk.w + 2.0f * t.r_diag * d * u_out;
 
-      // e ~ psi_k dk + psi_d dd around (k, d).
-      const float psi_k = a_eff, psi_d = -k * lk.du_dv;
+      // e ~ psi_k dk + psi_d dd around (k, d), psi_d = -k du/dv: the output
+      // errors the ranges allow for this command, bounded by the corners of
+      // the parameter box (each estimate's largest distance to an edge).
+      const float mag_d = k * lk.du_dv;
       const bool learn = ok & enabled_;
-      // The output errors the ranges allow for this command: the corners of
-      // the parameter box, and on the right side no negative output (on the
-      // left no positive one).
-      const float* r = settings_.range[j];
-      const float pk1 = psi_k * (r[kGainMax + 2 * s] - k), pk2 = psi_k * (r[kGainMin + 2 * s] - k);
-      const float pd1 = psi_d * (r[kShiftMax + 2 * s] - d), pd2 = psi_d * (r[kShiftMin + 2 * s] - d);
-      float lo = smaller(pk1, pk2) + smaller(pd1, pd2);
-      float hi = larger(pk1, pk2) + larger(pd1, pd2);
-      const bool right = s != 0u;
-      lo = select(right, larger(lo, -u_out), lo);
-      hi = select(right, hi, smaller(hi, -u_out));
-      if constexpr (!Measured) {
-        c.psi_prev[0] = c.psi_last[0];
-        c.psi_prev[1] = c.psi_last[1];
-        c.side_prev = c.side_last;
-        c.learn_prev = c.learn_last;
-      }
-      c.psi_last[0] = psi_k * 0.5f * (r[kGainMax + 2 * s] - r[kGainMin + 2 * s]);
-      c.psi_last[1] = psi_d * 0.5f * (r[kShiftMax + 2 * s] - r[kShiftMin + 2 * s]);
-      c.side_last = s;
-      c.learn_last = learn;
-      c.box_lo = select(learn, lo, 0.0f);
-      c.box_hi = select(learn, hi, 0.0f);
+      const float on = select(learn, 1.0f, 0.0f);
+      const float* r = settings_.range(j);
+      // The largest distance to an edge: the half-width plus the distance
+      // from the range's middle.
+      const float half_k = half_[j][s][0], half_d = half_[j][s][1];
+      const float span_k = half_k + __builtin_fabsf(k - (r[kGainMin + 2 * s] + half_k));
+      const float span_d = half_d + __builtin_fabsf(d - (r[kShiftMin + 2 * s] + half_d));
+      if constexpr (!Measured) now_.prev[j] = now_.last[j];
+      Observation& o = now_.last[j];
+      o.psi_k = on * a * half_k;
+      o.psi_d = -on * mag_d * half_d;
+      o.box = on * (__builtin_fabsf(a) * span_k + mag_d * span_d);
+      o.side = s;
+      o.learn = static_cast<std::uint32_t>(learn);
       return Command{v, u_out, w};
     }
 
-    // The estimates for the telemetry record.
-    void record(const Params<S>& p, AdaptationRecord<m>& out) const noexcept {
+    // The estimates for the telemetry record (every field written).
+    void record(AdaptationRecord<m>& out) const noexcept {
       for (int j = 0; j < m; ++j) {
-        const Channel& c = ch_[j];
-        const float b[2] = {p.table[j].v_neg[0], p.table[j].v_pos[0]};
-        float moved = 0.0f;
         for (int s = 0; s < 2; ++s) {
-          out.gain[j][s] = c.gain[s];
-          out.breakpoint[j][s] = b[s] + c.shift[s];
-          moved = larger(moved, __builtin_fabsf(c.gain[s] - 1.0f));
-          moved = larger(moved, __builtin_fabsf(c.shift[s]) * inv_width_[j]);
+          out.gain[j][s] = ch_[j][s].gain;
+          out.shift[j][s] = ch_[j][s].shift;
         }
-        out.output_error[j] = error_[j];
-        out.moved[j] = moved;
+        out.output_error[j] = now_.error[j];
       }
-      out.adapting = adapting_;
+      out.adapting = now_.adapting;
     }
 
     // Estimates of input j, side s (0 left, 1 right).
-    float gain(int j, int s) const noexcept { return ch_[j].gain[s]; }
-    float shift(int j, int s) const noexcept { return ch_[j].shift[s]; }
+    float gain(int j, int s) const noexcept { return ch_[j][s].gain; }
+    float shift(int j, int s) const noexcept { return ch_[j][s].shift; }
     const AdaptationSettings<m>& settings() const noexcept { return settings_; }
 
    private:
-    struct Channel {
-      float gain[2] = {1.0f, 1.0f};   // k per side
-      float shift[2] = {0.0f, 0.0f};  // d per side, command units
-      float p_kk[2] = {}, p_kd[2] = {}, p_dd[2] = {};  // each side's covariance of (k, d)
-      // The last command's observation model: its regressor, side and
-      // whether it teaches anything, the box of output errors the ranges
-      // allow; and the command's before it (no output sensor: its error is
-      // learnt from once confirmed, a tick later).
-      float psi_last[2] = {0.0f, 0.0f};
-      float psi_prev[2] = {0.0f, 0.0f};
-      float box_lo = 0.0f, box_hi = 0.0f;
-      std::uint32_t side_last = 0u, side_prev = 0u;
-      bool learn_last = false, learn_prev = false;
-      float candidate = 0.0f;  // no output sensor: last tick's error inside the box, unconfirmed
+    // One side of one input: its estimates and their covariance (in units
+    // of the ranges' half-widths).
+    struct Side {
+      float gain, shift;
+      float p_kk, p_kd, p_dd;
+    };
+    // What a command teaches: its regressor psi~ (zero when nothing), its
+    // side, whether it teaches, and the largest output error the ranges
+    // allow for it.
+    struct Step {
+      float psi_k, psi_d;
+      std::uint32_t side, learn;
+    };
+    struct Observation : Step {
+      float box;
     };
 
     static float smaller(float a, float b) noexcept { return detail::select(a < b, a, b); }
@@ -492,16 +472,28 @@ struct DeadZoneAdaptation {
       }
     }
 
+    // Zero until load() (a disarmed controller never learns), so a
+    // controller in static storage needs no initialising code for them.
+    // What the ticks carry from one to the next besides the estimates.
+    struct Pending {
+      Observation last[m];   // the last command's
+      Step prev[m];          // no output sensor: the one before, learnt from once confirmed
+      float candidate[m];    // no output sensor: last tick's error inside the box, unconfirmed
+      float confirmed[m];    // this tick's error, the part to learn from
+      float error[m];        // this tick's output error (telemetry)
+      std::uint32_t edge_score;  // updates in a row that pushed past an edge
+      std::uint32_t adapting;
+    };
+
+    // Zero until load() (a disarmed controller never learns), so a
+    // controller in static storage needs no initialising code for them.
     AdaptationSettings<m> settings_{};
-    Channel ch_[m];
-    float confirmed_[m] = {};  // this tick's error, the part to learn from
-    float error_[m] = {};      // this tick's output error (telemetry)
-    float inv_width_[m] = {};  // 1 / (b_r - b_l), for the telemetry's distance
-    std::uint32_t edge_score_ = 0u;
-    std::uint32_t edge_ticks_ = 1u;
-    std::uint32_t adapting_ = 0u;
-    bool pushed_ = false;  // the last update pushed an estimate past an edge
-    bool enabled_ = false;
+    Side ch_[m][2]{};
+    Pending now_{};
+    float half_[m][2][2]{};    // half-widths of each side's gain and shift ranges
+    float lambda_{}, inv_lambda_{}, trace_max_{};
+    std::uint32_t edge_ticks_{};
+    bool enabled_{};
   };
 };
 

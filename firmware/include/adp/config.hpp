@@ -13,6 +13,14 @@
 //                   and IT blocks (branchless.hpp).
 //   ADP_UNROLL      full unrolling of the fixed-size loops (GCC 8+, Clang);
 //                   empty elsewhere.
+//   ADP_BOOT        code that runs at init or a restart, never in the tick
+//                   (the adaptive estimator's loading): cold, compiled for
+//                   size (GCC, Clang).
+//   ADP_OUT_OF_TICK code called from the tick but kept out of it and
+//                   compiled for size (the adaptive estimator's update):
+//                   measured on the Cortex-M4, inlined it cost the adaptive
+//                   tick 78 instructions of register pressure, and -Os saves
+//                   4 more and 20 bytes.
 #pragma once
 
 #if defined(__GNUC__) && (defined(__SSE2__) || defined(__ARM_NEON)) && !defined(ADP_NO_SIMD)
@@ -38,4 +46,15 @@
 #endif
 #else
 #define ADP_UNROLL
+#endif
+
+#if defined(__GNUC__) && !defined(__clang__)
+#define ADP_BOOT __attribute__((cold, optimize("Os")))
+#define ADP_OUT_OF_TICK __attribute__((noinline, optimize("Os")))
+#elif defined(__GNUC__)
+#define ADP_BOOT __attribute__((cold, minsize))
+#define ADP_OUT_OF_TICK __attribute__((noinline, minsize))
+#else
+#define ADP_BOOT
+#define ADP_OUT_OF_TICK
 #endif

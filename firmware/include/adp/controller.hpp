@@ -80,7 +80,7 @@ namespace adp {
 // derivative with respect to the last m inputs (the actuator outputs),
 // dxdu[i * m + j] in the network's units, from the same forward pass.
 struct FloatNetworks {
-  template <class S>
+  template <class S, bool Gain = false>
   struct For {
     static constexpr blob::Status load(const Params<S>&) noexcept { return blob::Status::Ok; }
     static void action(const Params<S>& p, const float* x, float* y) noexcept { p.action.forward(x, y); }
@@ -102,6 +102,9 @@ class Controller {
   // The HAL measures the actuator output: the estimator learns from it.
   static constexpr bool measured_output = hal::has_actuator_output<Hal>::value;
   using Estimator = typename Adapt::template For<S, measured_output>;
+  // The network backend's state; an adaptive controller asks it for the
+  // model's input gain too.
+  using Networks = typename Nets::template For<S, adaptive>;
   using Record = std::conditional_t<adaptive, AdaptiveTelemetry<n, m>, Telemetry<n, m>>;
   static_assert(hal::is_control_backend<Hal, Record>,
                 "Hal must provide noexcept now(), read_state(float*), write_command(const float*) and "
@@ -121,7 +124,7 @@ class Controller {
       if (s == blob::Status::Ok) s = adapt_.load(data, size, params_);
     if (s != blob::Status::Ok) {
       params_ = Params<S>{};
-      nets_ = typename Nets::template For<S>{};
+      nets_ = Networks{};
       disarm(s);
       return s;
     }
@@ -141,7 +144,11 @@ class Controller {
   // instructions whatever the readings are (tests/target/timing.cpp).
   void tick() noexcept {
     const std::uint32_t t0 = hal_.now();
-    Record rec{};
+    // An adaptive record: the base fields value-initialised as in the
+    // default build, the estimates written in full by the estimator (which
+    // spares the tick a memset call).
+    Record rec;
+    static_cast<Telemetry<n, m>&>(rec) = Telemetry<n, m>{};
     hal_.read_state(rec.x);
 
     // Monitors on the reading itself.
@@ -210,7 +217,19 @@ class Controller {
       nets_.model(params_, z, dx);
       for (int i = 0; i < n; ++i) {
         const float step = params_.model_out_offset[i] + params_.model_out_scale[i] * dx[i];
-        monitor_residual(i, residual(xs[i], prev_x_[i] + step, compare), rec, ratio, biased);
+        const float pred = prev_x_[i] + step;
+        float r = xs[i] - pred;
+        r = detail::select(compare, r, 0.0f);
+        r = detail::select(detail::is_finite(r), r, 0.0f);
+        // monitor_residual(i, r, ...) written out: called here it costs the
+        // Cortex-M4 full tick 2 instructions of scheduling (1310 -> 1308),
+        // and the default build's counts are held as they are.
+        rec.residual[i] = r;
+        const float ar = __builtin_fabsf(r) / params_.residual_limit[i];
+        ratio = detail::select(ar > ratio, ar, ratio);
+        bias_[i] = bias_decay_ * bias_[i] + r;
+        rec.residual_filtered[i] = bias_[i];
+        biased = biased | (__builtin_fabsf(bias_[i]) > params_.bias_limit[i]);
         moving[i] = __builtin_fabsf(step) > 0.5f * params_.residual_limit[i];
       }
     }
@@ -310,7 +329,7 @@ class Controller {
     rec.fault = FaultManager::pick(faults_.holding(), faults_.active, reported_.active);
     rec.fault_since = FaultManager::pick(faults_.holding(), faults_.since, reported_.since);
     rec.armed = static_cast<std::uint8_t>(armed_);
-    if constexpr (adaptive) adapt_.record(params_, rec.adaptation);
+    if constexpr (adaptive) adapt_.record(rec.adaptation);
     hal_.record(rec);
     ++tick_;
     last_duration_ = hal_.now() - t0;
@@ -336,20 +355,19 @@ class Controller {
   }
   const Params<S>& params() const noexcept { return params_; }
   // The network backend's state (FixedNetworks: the quantised networks).
-  const typename Nets::template For<S>& networks() const noexcept { return nets_; }
+  const Networks& networks() const noexcept { return nets_; }
   // The dead-zone estimator (adaptive controllers).
   const Estimator& adaptation() const noexcept { return adapt_; }
 
  private:
   // Measured state minus prediction, 0 unless it compares two valid readings.
   static float residual(float x, float pred, bool compare) noexcept {
-    float r = x - pred;
-    r = detail::select(compare, r, 0.0f);
+    const float r = detail::select(compare, x - pred, 0.0f);
     return detail::select(detail::is_finite(r), r, 0.0f);
   }
 
   // State i's residual r into the one-tick ratio, the filtered residual and
-  // the record.
+  // the record (the adaptive tick; the default one has the same lines inline).
   void monitor_residual(int i, float r, Record& rec, float& ratio, bool& biased) noexcept {
     rec.residual[i] = r;
     const float ar = __builtin_fabsf(r) / params_.residual_limit[i];
@@ -414,7 +432,7 @@ class Controller {
   std::uint32_t report_only_ = 0u;  // fault_bit() mask of faults that do not hold the safe state
   // The network backend's state (none for FloatNetworks: no bytes, last so
   // no other member moves).
-  [[no_unique_address]] typename Nets::template For<S> nets_{};
+  [[no_unique_address]] Networks nets_{};
   // The dead-zone estimator (none for NoAdaptation: no bytes).
   [[no_unique_address]] Estimator adapt_{};
 };

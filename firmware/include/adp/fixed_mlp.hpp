@@ -294,12 +294,107 @@ struct QuantisedMlp {
 
   // One conversion per input and per output, integer arithmetic between.
   void forward(const float* x, float* y) const noexcept {
+    std::int32_t h[Hidden];
+    forward(x, h, y);
+  }
+  // The same, handing back the hidden activations (Q16).
+  void forward(const float* x, std::int32_t* h, float* y) const noexcept {
     std::int32_t xq[In];
     ADP_UNROLL
     for (int i = 0; i < In; ++i) xq[i] = detail::to_fixed(x[i], input_exp_bias);
-    std::int32_t h[Hidden];
     hidden.forward(xq, h);
     output.forward(h, y);
+  }
+};
+
+// The derivative of a quantised tanh-hidden, identity-output network with
+// respect to its inputs First .. First + Count - 1, from the Q16 hidden
+// activations h of a forward pass and the network's own integer weights (the
+// fixed-point counterpart of adp::input_gain, mlp.hpp; no second pass, no
+// copy of the weights): g[o * Count + c] = sum_k W2[o][k] (1 - h_k^2) W1[k][c].
+//   1 - h^2   tau_k in Q16 from |h_k|^2 in 32 unsigned bits, saturated to
+//             kInputLimit (1 - 2^-16 at h = 0: an error of 1.5e-5)
+//   W1 tau    the hidden row's two weight halves times tau, as the layer's
+//             accumulator forms a product: w tau at the row's own scale,
+//             then shifted by (row shift - smallest row shift + extra[c]) to
+//             one scale for every row, |x_k| <= kInputLimit (extra[c] is the
+//             smallest shift that guarantees it for this column's weights)
+//   W2 x      the output layer's accumulator without its bias, converted to
+//             float at frac[c] + the row's output shift
+// prepare() computes the shifts and refuses (false) a network whose
+// column would need a conversion outside to_float's range. Precision: the
+// column's largest weight keeps 15 bits; a weight 2^-b of it keeps 15 - b.
+// That is plenty for a direction (the estimator needs J to about 1%).
+template <int First, int Count, int In, int Hidden, int Out>
+struct QuantisedInputGain {
+  static_assert(First >= 0 && Count > 0 && First + Count <= In, "input columns out of range");
+  using Net = QuantisedMlp<In, Hidden, Out, adp::act::Tanh, adp::act::Identity>;
+  std::uint8_t extra[Count];  // per column: extra right shift to bring every row under kInputLimit
+  std::int8_t frac[Count];    // per column: to_float fraction bits less the output row's shift
+  std::uint8_t min_shift;     // smallest hidden-row activation shift
+
+  bool prepare(const Net& net) noexcept {
+    constexpr int p1 = Dense<In, Hidden, adp::act::Tanh>::kProductShift;
+    constexpr auto limit = static_cast<std::uint32_t>(kInputLimit);
+    int lowest = 255, highest = 0;
+    for (int k = 0; k < Hidden; ++k) {
+      lowest = net.hidden.shift[k] < lowest ? net.hidden.shift[k] : lowest;
+      highest = net.hidden.shift[k] > highest ? net.hidden.shift[k] : highest;
+    }
+    min_shift = static_cast<std::uint8_t>(lowest);
+    const int in_frac = 150 - net.input_exp_bias;
+    for (int c = 0; c < Count; ++c) {
+      int e = 0;
+      for (; e <= 31; ++e) {
+        bool fits = true;
+        for (int k = 0; k < Hidden; ++k) {
+          const int idx = k * In + First + c;
+          const auto hi = static_cast<std::uint32_t>(net.hidden.w_hi[idx] < 0 ? -net.hidden.w_hi[idx] : net.hidden.w_hi[idx]);
+          const std::uint32_t bound = ((hi * limit) >> p1) + 1u + ((net.hidden.w_lo[idx] * limit) >> (15 + p1)) + 1u;
+          const int sh = net.hidden.shift[k] - lowest + e;
+          fits = fits && (sh > 31 ? 0u : bound >> sh) <= limit;
+        }
+        if (fits) break;
+      }
+      if (e > 31) return false;
+      extra[c] = static_cast<std::uint8_t>(e);
+      const int f = 16 - in_frac + lowest - e;
+      if (f < -128 || f > 127) return false;
+      frac[c] = static_cast<std::int8_t>(f);
+      for (int o = 0; o < Out; ++o) {
+        const int total = net.output.shift[o] + f;
+        if (total < 0 || total > 120) return false;
+      }
+      if (highest - lowest + e > 255) return false;
+    }
+    return true;
+  }
+
+  void apply(const Net& net, const std::int32_t* h, float* g) const noexcept {
+    constexpr int p1 = Dense<In, Hidden, adp::act::Tanh>::kProductShift;
+    std::int32_t tau[Hidden];
+    ADP_UNROLL
+    for (int k = 0; k < Hidden; ++k) {
+      const std::int32_t sign = detail::sign_mask(h[k]);
+      const auto a = static_cast<std::uint32_t>((h[k] ^ sign) - sign);
+      tau[k] = detail::min_of(65536 - static_cast<std::int32_t>((a * a) >> 16), kInputLimit);
+    }
+    ADP_UNROLL
+    for (int c = 0; c < Count; ++c) {
+      std::int32_t x[Hidden];
+      ADP_UNROLL
+      for (int k = 0; k < Hidden; ++k) {
+        const int idx = k * In + First + c;
+        const std::int32_t q = ((static_cast<std::int32_t>(net.hidden.w_hi[idx]) * tau[k]) >> p1) +
+                               ((static_cast<std::int32_t>(net.hidden.w_lo[idx]) * tau[k]) >> (15 + p1));
+        const int sh = net.hidden.shift[k] - min_shift + extra[c];
+        const std::int32_t v = q >> (sh < 31 ? sh : 31);
+        x[k] = detail::max_of(detail::min_of(v, kInputLimit), -kInputLimit);
+      }
+      ADP_UNROLL
+      for (int o = 0; o < Out; ++o)
+        g[o * Count + c] = detail::to_float(net.output.accumulate(x, o) - net.output.b[o], net.output.shift[o] + frac[c]);
+    }
   }
 };
 

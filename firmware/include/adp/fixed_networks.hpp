@@ -16,6 +16,9 @@
 // disarmed.
 #pragma once
 
+#include <cstdint>
+#include <type_traits>
+
 #include "adp/blob_layout.hpp"
 #include "adp/fixed_mlp.hpp"
 #include "adp/params.hpp"
@@ -23,12 +26,17 @@
 namespace adp {
 
 struct FixedNetworks {
-  template <class S>
+  // Gain: the controller also needs the model's derivative with respect to
+  // the actuator outputs (an adaptive controller, adaptation.hpp), taken
+  // from the quantised model itself (fx::QuantisedInputGain); the other
+  // builds carry none of it.
+  template <class S, bool Gain = false>
   class For {
    public:
     static constexpr int n = S::n, m = S::m;
     using Action = fx::QuantisedT<typename Params<S>::Action>;
     using Model = fx::QuantisedT<typename Params<S>::Model>;
+    using InputGain = fx::QuantisedInputGain<S::n, S::m, S::n + S::m, S::model_hidden, S::n>;
 
     blob::Status load(const Params<S>& p) noexcept {
       float action_bound = 0.0f, model_bound = 0.0f;
@@ -43,7 +51,8 @@ struct FixedNetworks {
         const float ends[3] = {p.table[j].u_min, p.table[j].u_max, 0.0f};
         for (float u : ends) model_bound = larger(model_bound, (u - p.model_in_offset[n + j]) * p.model_in_scale[n + j]);
       }
-      const bool ok = fx::quantise(p.action, action_bound, action_) && fx::quantise(p.model, model_bound, model_);
+      bool ok = fx::quantise(p.action, action_bound, action_) && fx::quantise(p.model, model_bound, model_);
+      if constexpr (Gain) ok = ok && gain_.prepare(model_);
       if (!ok) {
         action_ = Action{};
         model_ = Model{};
@@ -53,6 +62,12 @@ struct FixedNetworks {
     }
     void action(const Params<S>&, const float* x, float* y) const noexcept { action_.forward(x, y); }
     void model(const Params<S>&, const float* z, float* y) const noexcept { model_.forward(z, y); }
+    void model(const Params<S>&, const float* z, float* y, float* dydu) const noexcept {
+      static_assert(Gain, "the model's input gain needs For<S, true>");
+      std::int32_t h[S::model_hidden];
+      model_.forward(z, h, y);
+      gain_.apply(model_, h, dydu);
+    }
     const Action& action_network() const noexcept { return action_; }
     const Model& model_network() const noexcept { return model_; }
 
@@ -61,8 +76,10 @@ struct FixedNetworks {
       const float a = v < 0.0f ? -v : v;
       return a > bound ? a : bound;
     }
+    struct NoGain {};
     Action action_{};
     Model model_{};
+    [[no_unique_address]] std::conditional_t<Gain, InputGain, NoGain> gain_{};
   };
 };
 

@@ -42,6 +42,7 @@ struct InverseTable {
     float v;
     float w;
     float du_dv;
+    float u;  // u as clamped to [u_min, u_max] (a NaN as u_min)
   };
 
   // u is clamped to [u_min, u_max] (a NaN becomes u_min; callers flag it).
@@ -51,12 +52,12 @@ struct InverseTable {
   }
   SlopedLookup lookup_sloped(float u) const noexcept {
     const Cell c = cell<true>(u);
-    return SlopedLookup{c.v, c.w, c.du_dv};
+    return SlopedLookup{c.v, c.w, c.du_dv, c.u};
   }
 
  private:
   struct Cell {
-    float v, w, du_dv;
+    float v, w, du_dv, u;
   };
 
   template <bool Slope>
@@ -89,8 +90,8 @@ struct InverseTable {
     float du_dv = 0.0f;
     // v rises with the grid index on the positive side and falls on the
     // negative one, where u falls too: du/dv = step / |dv| on both.
-    if constexpr (Slope) du_dv = step / select(pos, dv, -dv);
-    return Cell{select(zero, 0.0f, v), select(zero, 0.0f, w), du_dv};
+    if constexpr (Slope) du_dv = step / __builtin_fabsf(dv);
+    return Cell{select(zero, 0.0f, v), select(zero, 0.0f, w), du_dv, u};
   }
 
   static std::int32_t bits_of(float f) noexcept {

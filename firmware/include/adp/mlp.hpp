@@ -129,22 +129,25 @@ using Mlp = Network<Dense<In, Hidden, HiddenAct>, Dense<Hidden, Out, OutAct>>;
 // (h is fast_tanh's, so 1 - h^2 is the derivative of the exact tanh at the
 // same argument to within fast_tanh's error, 3.2e-7.)
 template <int First, int Count, int In, int Hidden, int Out>
-void input_gain(const Mlp<In, Hidden, Out, act::Tanh, act::Identity>& net, const float* h, float* g) noexcept {
+__attribute__((always_inline)) inline void input_gain(const Mlp<In, Hidden, Out, act::Tanh, act::Identity>& net, const float* h, float* g) noexcept {
   static_assert(First >= 0 && Count > 0 && First + Count <= In, "input columns out of range");
   const float* w1 = net.layer.w;
   const float* w2 = net.rest.layer.w;
-  ADP_UNROLL
-  for (int i = 0; i < Out * Count; ++i) g[i] = 0.0f;
+  // Sums in locals (g may alias the weights, which would force a store per
+  // term), and w (1 - h^2) as w - (w h) h: no copy of the constant 1.
+  float sum[Out * Count] = {};
   ADP_UNROLL
   for (int k = 0; k < Hidden; ++k) {
-    const float slope = 1.0f - h[k] * h[k];
     ADP_UNROLL
     for (int c = 0; c < Count; ++c) {
-      const float t = slope * w1[k * In + First + c];
+      const float w = w1[k * In + First + c];
+      const float t = w - (w * h[k]) * h[k];
       ADP_UNROLL
-      for (int o = 0; o < Out; ++o) g[o * Count + c] += w2[o * Hidden + k] * t;
+      for (int o = 0; o < Out; ++o) sum[o * Count + c] += w2[o * Hidden + k] * t;
     }
   }
+  ADP_UNROLL
+  for (int i = 0; i < Out * Count; ++i) g[i] = sum[i];
 }
 
 }  // namespace adp

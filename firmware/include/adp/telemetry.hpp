@@ -28,9 +28,8 @@ struct Telemetry {
 template <int M>
 struct AdaptationRecord {
   float gain[M][2];        // estimated gain k of each side (1: the blob's dead-zone)
-  float breakpoint[M][2];  // adapted breakpoints b + d, command units
+  float shift[M][2];       // how far each breakpoint has moved, d (command units; the adapted one is b + d)
   float output_error[M];   // actuator output minus the output aimed for, previous command (inferred or measured)
-  float moved[M];          // distance from the blob's dead-zone: largest |k - 1| and |d| / (b_r - b_l)
   std::uint32_t adapting;  // bit j set: input j's estimates were updated this tick
 };
 
