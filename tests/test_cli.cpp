@@ -256,6 +256,28 @@ TEST_CASE("cli: R that is not positive definite is refused") {
   }
 }
 
+TEST_CASE("cli: a non-finite number where a finite one is meant is refused and named") {
+  struct Case {
+    const char* from;
+    const char* to;
+    const char* says;
+  };
+  const Case cases[] = {
+      {"\ngamma = 0.35\n", "\ngamma = inf\n", "'cost.gamma' must be a finite number"},
+      {"report_only = [\"model_residual\"]", "report_only = [\"model_residual\"]\nresidual_floor = inf",
+       "'monitor.residual_floor' must be a finite number"},
+      {"dead_zone = [{ preset = \"paper-linear\" }]", "dead_zone = [{ preset = \"paper-linear\", b_r = nan }]",
+       "'actuator.dead_zone[0].b_r' must be a finite number"},
+      {"x0 = [1.0, -1.0]", "x0 = [1.0, -inf]", "'run.x0' entries must be finite numbers"},
+  };
+  for (const auto& k : cases) {
+    TempDir t("nonfinite");
+    const std::string text = edit(example1_text(), k.from, k.to);
+    config(t, text);
+    expect_refused(t, "collect --config bad.toml --out log.csv", {"bad.toml:", k.says});
+  }
+}
+
 TEST_CASE("cli: a wrong-size Q is refused") {
   TempDir t("q");
   config(t, edit(example1_text(), "Q = [[1.0, 0.0], [0.0, 1.0]]", "Q = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]"));

@@ -6,138 +6,15 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
-#include <toml++/toml.h>
+
+#include "toml_read.hpp"
 
 namespace adp::cli {
 
 namespace {
 
-[[noreturn]] void fail(const std::string& file, const toml::node* node, const std::string& msg) {
-  std::ostringstream os;
-  os << file;
-  if (node != nullptr && node->source().begin.line > 0) os << ":" << node->source().begin.line;
-  os << ": " << msg;
-  throw std::runtime_error(os.str());
-}
-
-// A table whose keys must all be consumed: anything left over is unknown.
-class Table {
- public:
-  Table(const std::string& file, const toml::table& t, std::string where)
-      : file_(file), t_(t), where_(std::move(where)) {}
-
-  const toml::node* find(const std::string& key) {
-    used_.insert(key);
-    return t_.get(key);
-  }
-  const toml::node* need(const std::string& key) {
-    const toml::node* n = find(key);
-    if (n == nullptr) fail(file_, &t_, "missing key '" + qualified(key) + "'");
-    return n;
-  }
-  std::string qualified(const std::string& key) const { return where_.empty() ? key : where_ + "." + key; }
-
-  double number(const std::string& key, const toml::node* n) const {
-    if (auto v = n->value<double>()) return *v;
-    fail(file_, n, "'" + qualified(key) + "' must be a number");
-  }
-  double get_number(const std::string& key, double fallback) {
-    const toml::node* n = find(key);
-    return n == nullptr ? fallback : number(key, n);
-  }
-  double need_number(const std::string& key) { return number(key, need(key)); }
-  int get_int(const std::string& key, int fallback, int lo, int hi) {
-    const toml::node* n = find(key);
-    if (n == nullptr) return fallback;
-    auto v = n->value_exact<std::int64_t>();
-    if (!v) fail(file_, n, "'" + qualified(key) + "' must be an integer");
-    if (*v < lo || *v > hi)
-      fail(file_, n, "'" + qualified(key) + "' = " + std::to_string(*v) + " is outside [" + std::to_string(lo) +
-                         ", " + std::to_string(hi) + "]");
-    return static_cast<int>(*v);
-  }
-  bool get_bool(const std::string& key, bool fallback) {
-    const toml::node* n = find(key);
-    if (n == nullptr) return fallback;
-    auto v = n->value_exact<bool>();
-    if (!v) fail(file_, n, "'" + qualified(key) + "' must be true or false");
-    return *v;
-  }
-  std::string get_string(const std::string& key, const std::string& fallback, const std::set<std::string>& allowed) {
-    const toml::node* n = find(key);
-    return n == nullptr ? fallback : string(key, n, allowed);
-  }
-  // An array of strings, each one of `allowed` (any if empty), no repeats.
-  std::vector<std::string> get_strings(const std::string& key, const std::set<std::string>& allowed) {
-    const toml::node* n = find(key);
-    if (n == nullptr) return {};
-    const toml::array* a = n->as_array();
-    if (a == nullptr) fail(file_, n, "'" + qualified(key) + "' must be an array of strings");
-    std::vector<std::string> out;
-    for (const auto& e : *a) {
-      std::string s = string(key, &e, allowed);
-      if (std::find(out.begin(), out.end(), s) != out.end())
-        fail(file_, &e, "'" + qualified(key) + "' lists '" + s + "' twice");
-      out.push_back(std::move(s));
-    }
-    return out;
-  }
-  std::string string(const std::string& key, const toml::node* n, const std::set<std::string>& allowed) const {
-    auto v = n->value_exact<std::string>();
-    if (!v) fail(file_, n, "'" + qualified(key) + "' must be a string");
-    if (!allowed.empty() && allowed.count(*v) == 0) {
-      std::string list;
-      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      fail(file_, n, "'" + qualified(key) + "' = '" + *v + "' is not one of: " + list);
-    }
-    return *v;
-  }
-  Eigen::VectorXd vector(const std::string& key, const toml::node* n, int expected) const {
-    const toml::array* a = n->as_array();
-    if (a == nullptr) fail(file_, n, "'" + qualified(key) + "' must be an array of numbers");
-    if (expected >= 0 && static_cast<int>(a->size()) != expected)
-      fail(file_, n, "'" + qualified(key) + "' has " + std::to_string(a->size()) + " entries, expected " +
-                         std::to_string(expected));
-    Eigen::VectorXd v(static_cast<Eigen::Index>(a->size()));
-    for (std::size_t i = 0; i < a->size(); ++i) {
-      auto x = (*a)[i].value<double>();
-      if (!x || !std::isfinite(*x)) fail(file_, &(*a)[i], "'" + qualified(key) + "' entries must be finite numbers");
-      v(static_cast<Eigen::Index>(i)) = *x;
-    }
-    return v;
-  }
-  Eigen::VectorXd need_vector(const std::string& key, int expected) { return vector(key, need(key), expected); }
-  Eigen::MatrixXd need_matrix(const std::string& key, int rows, int cols) {
-    const toml::node* n = need(key);
-    const toml::array* a = n->as_array();
-    if (a == nullptr || static_cast<int>(a->size()) != rows)
-      fail(file_, n, "'" + qualified(key) + "' must be a " + std::to_string(rows) + "x" + std::to_string(cols) +
-                         " array of arrays");
-    Eigen::MatrixXd M(rows, cols);
-    for (int r = 0; r < rows; ++r) M.row(r) = vector(key, &(*a)[static_cast<std::size_t>(r)], cols).transpose();
-    return M;
-  }
-  Table sub(const std::string& key, bool required) {
-    const toml::node* n = required ? need(key) : find(key);
-    static const toml::table empty;
-    if (n == nullptr) return Table(file_, empty, qualified(key));
-    const toml::table* t = n->as_table();
-    if (t == nullptr) fail(file_, n, "'" + qualified(key) + "' must be a table");
-    return Table(file_, *t, qualified(key));
-  }
-  void finish() const {
-    for (const auto& [k, v] : t_)
-      if (used_.count(std::string(k.str())) == 0) fail(file_, &v, "unknown key '" + qualified(std::string(k.str())) + "'");
-  }
-  const std::string& file() const { return file_; }
-  const toml::table& raw() const { return t_; }
-
- private:
-  std::string file_;
-  const toml::table& t_;
-  std::string where_;
-  std::set<std::string> used_;
-};
+using toml_read::fail;
+using toml_read::Table;
 
 sim::DeadZone read_dead_zone(const std::string& file, const toml::node& node, const std::string& where) {
   const toml::table* t = node.as_table();
@@ -163,14 +40,7 @@ sim::DeadZone read_dead_zone(const std::string& file, const toml::node& node, co
 
 Config load_config(const std::string& path) {
   if (!std::filesystem::is_regular_file(path)) throw std::runtime_error(path + ": no such config file");
-  toml::table root;
-  try {
-    root = toml::parse_file(path);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream os;
-    os << path << ":" << e.source().begin.line << ": malformed TOML: " << e.description();
-    throw std::runtime_error(os.str());
-  }
+  const toml::table root = toml_read::parse_file(path, "config");
   Config c;
   c.path = path;
   Table top(path, root, "");
