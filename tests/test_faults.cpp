@@ -236,6 +236,10 @@ TEST_CASE("Fault schedules: malformed, unknown or out-of-run entries are one-lin
       {"[campaign]\ninitial_states = [[9.0, 0.0]]\n[[fault]]\ntype = \"sensor_nan\"\n", "outside the firmware envelope"},
       {"[campaign]\nfault_free_runs = 0\n", "no runs"},
       {"[trials]\n", "unknown key 'trials'"},
+      // The same rules as the config reader: a non-finite number is refused, naming the key.
+      {"[campaign]\nloop_tolerance = inf\n", "'campaign.loop_tolerance' must be a finite number"},
+      {"[campaign]\nnoise_sigma = [nan, 0.0]\n", "'campaign.noise_sigma' entries must be finite numbers"},
+      {"[[fault]]\ntype = \"sensor_bias\"\nmagnitude = -inf\n", "'fault.magnitude' must be a finite number"},
   };
   for (const auto& b : bad) {
     INFO(b.text);

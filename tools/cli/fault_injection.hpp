@@ -1,0 +1,129 @@
+// The injectors of `adp faults`: the fault hooks (see adp/sim/sil.hpp) that
+// corrupt one run's sensor readings, actuator outputs, plant and clock as
+// its fault type says, on top of the campaign's sensor noise.
+#pragma once
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "adp/sim/plant.hpp"
+#include "fault_schedule.hpp"
+#include "fault_types.hpp"
+
+namespace adp::cli::faults {
+
+// splitmix64 and Box-Muller: the same noise on every platform.
+class Gauss {
+ public:
+  explicit Gauss(std::uint64_t seed) : s_(seed) {}
+  double uniform() {
+    std::uint64_t z = (s_ += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z ^= z >> 31;
+    return (static_cast<double>(z >> 11) + 0.5) * 0x1.0p-53;
+  }
+  double operator()() {
+    const double a = uniform(), b = uniform();
+    return std::sqrt(-2.0 * std::log(a)) * std::cos(6.283185307179586 * b);
+  }
+
+ private:
+  std::uint64_t s_;
+};
+
+// The true plant, replaced by a drifted one from a given tick on.
+class SwitchedPlant final : public sim::Plant {
+ public:
+  SwitchedPlant(const sim::Plant& nominal, const sim::Plant* drifted) : a_(nominal), b_(drifted) {}
+  bool drifted = false;
+  int n() const override { return a_.n(); }
+  int m() const override { return a_.m(); }
+  std::string name() const override { return a_.name(); }
+  sim::Vec f(const sim::Vec& x) const override { return cur().f(x); }
+  sim::Mat g(const sim::Vec& x) const override { return cur().g(x); }
+  sim::Mat df_dx(const sim::Vec& x) const override { return cur().df_dx(x); }
+  std::vector<sim::Mat> dg_dx(const sim::Vec& x) const override { return cur().dg_dx(x); }
+
+ private:
+  const sim::Plant& cur() const { return drifted && b_ != nullptr ? *b_ : a_; }
+  const sim::Plant& a_;
+  const sim::Plant* b_;
+};
+
+struct Injector {
+  const TypeInfo* type = nullptr;  // nullptr: fault-free
+  FaultSpec spec;
+  std::uint32_t onset = 0, end = 0;  // active on [onset, end)
+  std::vector<sim::DeadZone> dead_zones;
+  Eigen::VectorXd sigma;
+  Gauss noise{1};
+  Gauss burst{2};
+  float frozen = 0.0f;
+  std::uint32_t clock_offset = 0;
+  std::uint32_t clock_tick = ~0u;
+  int clock_calls = 0;
+
+  bool active(std::uint32_t k) const noexcept { return type != nullptr && k >= onset && k < end; }
+
+  void sensor(std::uint32_t k, float* x) noexcept {
+    for (Eigen::Index i = 0; i < sigma.size(); ++i)
+      x[i] = static_cast<float>(static_cast<double>(x[i]) + sigma(i) * noise());
+    const double b = burst();  // drawn every tick, so the stream does not depend on the fault
+    if (!active(k)) return;
+    float& xi = x[spec.channel];
+    switch (type->kind) {
+      case Kind::SensorNaN: xi = std::numeric_limits<float>::quiet_NaN(); break;
+      case Kind::SensorInf: xi = (spec.magnitude < 0 ? -1.0f : 1.0f) * std::numeric_limits<float>::infinity(); break;
+      case Kind::SensorBias: xi = static_cast<float>(static_cast<double>(xi) + spec.magnitude); break;
+      case Kind::SensorNoise: xi = static_cast<float>(static_cast<double>(xi) + spec.magnitude * b); break;
+      case Kind::SensorStuck:
+        if (k == onset) frozen = xi;
+        xi = frozen;
+        break;
+      case Kind::SensorDropout: xi = static_cast<float>(spec.magnitude); break;
+      default: break;
+    }
+  }
+
+  void actuator(std::uint32_t k, const float* v, double* u) noexcept {
+    if (!active(k) || !is_actuator(type->kind)) return;
+    const int j = spec.channel;
+    const double vj = static_cast<double>(v[j]);
+    switch (type->kind) {
+      case Kind::ActuatorStuck: u[j] = spec.magnitude; break;
+      case Kind::ActuatorGain: u[j] *= spec.magnitude; break;
+      case Kind::ActuatorDeadZone: {
+        const double w = spec.magnitude;
+        const double shifted = vj > 0.0 ? std::max(0.0, vj - w) : std::min(0.0, vj + w);
+        u[j] = dead_zones[static_cast<std::size_t>(j)].output(shifted);
+        break;
+      }
+      case Kind::ActuatorDrift: {
+        const double ramp = spec.duration > 0 ? std::min(1.0, (k - onset + 1.0) / spec.duration) : 1.0;
+        u[j] *= 1.0 + spec.magnitude * ramp;
+        break;
+      }
+      default: break;
+    }
+  }
+
+  void clock(std::uint32_t k, std::uint32_t& counts) noexcept {
+    if (k != clock_tick) {
+      clock_tick = k;
+      clock_calls = 0;
+    }
+    ++clock_calls;
+    // The overrun happens inside the onset tick: its second reading is late.
+    if (type != nullptr && type->kind == Kind::ClockOverrun && k >= onset && k < end && clock_calls == 2)
+      clock_offset += static_cast<std::uint32_t>(spec.magnitude);
+    counts += clock_offset;
+  }
+};
+
+}  // namespace adp::cli::faults

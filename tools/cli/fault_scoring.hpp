@@ -1,0 +1,89 @@
+// The scoring of `adp faults`: from what each run recorded, which faults
+// the monitors detected, how fast, what each did to the closed loop before
+// it was detected, and, for each one missed or late, why.
+#pragma once
+
+#include <Eigen/Dense>
+#include <cstdint>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "adp/sim/plant.hpp"
+#include "fault_schedule.hpp"
+#include "fault_types.hpp"
+
+namespace adp::cli::faults {
+
+// What one run recorded, per tick k.
+struct RunResult {
+  std::vector<sim::Vec> x;             // true state x_k
+  std::vector<std::uint32_t> raised;   // monitors raised
+  std::vector<std::uint32_t> fault;    // latched fault
+  std::vector<double> residual_ratio;  // max_i |residual_i| / limit_i
+  std::vector<double> bias_ratio;      // max_i |filtered residual_i| / bias limit_i
+  std::vector<double> step_ratio;      // max_i |x_k - x_{k-1}| (as read) / spike limit
+  long long out_of_bounds = 0, nonfinite = 0;  // commands
+  bool refused = false;                        // the controller refused the blob
+  std::string refused_reason;
+  int ticks = 0;
+};
+
+// The blob's limits the runs are measured against.
+struct Limits {
+  std::vector<double> command_min, command_max, residual, spike, bias;
+};
+
+// How one faulty run compares with its fault-free reference.
+struct Detection {
+  int latency = -1;            // ticks from onset to the first matching monitor in the window; -1: none
+  double effect = 0.0;         // largest |x - x_ref| from onset to detection (or the window's end)
+  double effect_target = 0.0;  // the same, up to the target latency
+  double residual_max = 0.0, bias_max = 0.0, step_max = 0.0;  // the monitors' ratios over the window
+  bool must_detect = false;    // unusable readings, a late tick, a bad blob: whatever their effect
+  bool changes = false;        // changes the closed loop (or must be detected anyway)
+};
+
+Detection detect(const TypeInfo& type, const Campaign& k, int onset, int target, const RunResult& run,
+                 const RunResult& reference);
+
+// The campaign's tallies, overall and per fault type.
+class Scoreboard {
+ public:
+  // stuck_window: the target latency of a stuck sensor; residual_persist:
+  // how many ticks in a row the residual must exceed its limit (both from the blob).
+  Scoreboard(const Campaign& k, int stuck_window, int residual_persist);
+
+  int target_latency(const TypeInfo& type) const;
+  // A fault-free run that counts: its ticks, commands and false positives.
+  void fault_free(const RunResult& run);
+  void crashed(const std::string& what);
+  // A faulty run is counted as injected before it runs (a crash still counts).
+  void injected(const TypeInfo& type);
+  void faulty(const TypeInfo& type, const FaultSpec& spec, const Eigen::VectorXd& x0, int onset,
+              const RunResult& run, const RunResult& reference);
+
+  // The contract's counts (runs, faults_injected, ...) and "per_fault".
+  nlohmann::json summary() const;
+
+ private:
+  struct TypeStats {
+    long long injected = 0, detected = 0, loop_changing = 0, loop_changing_detected = 0, within_target = 0;
+    long long violations = 0;  // changed the closed loop within the target latency, not detected within it
+    int max_latency = -1;
+    nlohmann::json undetected = nlohmann::json::array();
+    nlohmann::json late = nlohmann::json::array();
+  };
+  void tally(const RunResult& run);
+
+  const Campaign& k_;
+  int stuck_window_, residual_persist_;
+  long long runs_ = 0, ticks_ = 0, injected_ = 0, detected_ = 0, fp_ticks_ = 0, oob_ = 0, nonfinite_ = 0;
+  long long crashes_ = 0, violations_ = 0;
+  int max_latency_ = 0;
+  nlohmann::json crash_list_ = nlohmann::json::array();
+  std::map<std::string, TypeStats> stats_;
+};
+
+}  // namespace adp::cli::faults
