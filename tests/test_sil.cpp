@@ -239,7 +239,7 @@ namespace {
 
 // Corrupts the sensor with NaN on ticks [50, 60), delays the clock on tick
 // 100, and sticks the actuator at zero on ticks [150, 160).
-struct Faults {
+struct Faults : adp::sim::NoFaults {
   void sensor(std::uint32_t k, float* x) noexcept {
     if (k >= 50 && k < 60) x[0] = std::nanf("");
   }
@@ -290,6 +290,58 @@ TEST_CASE("fault hooks corrupt the sensor, the clock and the actuator per tick")
   const auto clean = adp::sim::run_sil<adp::PaperShape>(w.setup);
   for (int k = 50; k < 60; ++k) CHECK(clean.telemetry[k].fault == 0u);
   CHECK(clean.telemetry[101].tick_duration == 1u);
+}
+
+namespace {
+
+// Steps the plant with another one from tick 100 on (a drifted plant).
+struct PlantSwap : adp::sim::NoFaults {
+  const adp::sim::Plant* other = nullptr;
+  const adp::sim::Plant& plant(std::uint32_t k, const adp::sim::Plant& true_plant) noexcept {
+    return k >= 100 ? *other : true_plant;
+  }
+};
+
+}  // namespace
+
+TEST_CASE("the plant hook steps the state with the plant it names") {
+  const DeadZone dz = DeadZone::paper_linear();
+  World w = make_world<adp::PaperShape>("example1", dz, -2.0, 2.0, vec({1.0, -1.0}), 200);
+  const auto drifted = adp::sim::make_plant("example1", 0.5);
+  PlantSwap swap;
+  swap.other = drifted.get();
+  const auto r = adp::sim::run_sil<adp::PaperShape>(w.setup, swap);
+  const auto clean = adp::sim::run_sil<adp::PaperShape>(w.setup);
+  const auto& rows = r.trajectory.rows;
+  for (int k = 0; k <= 100; ++k) CHECK((rows[k].x.array() == clean.trajectory.rows[k].x.array()).all());
+  // x_101 = the drifted plant's step from x_100; x_100 the true plant's from x_99.
+  CHECK((rows[100].x.array() == w.plant->step(rows[99].x, rows[99].u).array()).all());
+  CHECK((rows[101].x.array() == drifted->step(rows[100].x, rows[100].u).array()).all());
+  CHECK((rows[101].x.array() != clean.trajectory.rows[101].x.array()).any());
+}
+
+TEST_CASE("boot_must_succeed off: a refused blob is a result, the disarmed controller runs every tick") {
+  const DeadZone dz = DeadZone::paper_linear();
+  World w = make_world<adp::PaperShape>("example1", dz, -2.0, 2.0, vec({1.0, -1.0}), 50);
+  w.blob[w.blob.size() / 2] ^= 0x5Au;  // the CRC no longer matches
+  CHECK_THROWS_WITH(adp::sim::run_sil<adp::PaperShape>(w.setup),
+                    Catch::Matchers::Contains("controller refused the parameter blob"));
+  w.setup.boot_must_succeed = false;
+  w.setup.true_cost = false;
+  const auto r = adp::sim::run_sil<adp::PaperShape>(w.setup);
+  CHECK(r.status == adp::blob::Status::BadCrc);
+  REQUIRE(r.trajectory.rows.size() == 50);
+  REQUIRE(r.telemetry.size() == 50);
+  for (int k = 0; k < 50; ++k) {
+    INFO("tick " << k);
+    CHECK(r.trajectory.rows[k].v(0) == 0.0);
+    CHECK(r.telemetry[k].fault == static_cast<std::uint32_t>(adp::FaultCode::BadParams));
+  }
+  CHECK(r.discounted_cost == 0.0);
+  // No blob at all is refused the same way.
+  w.setup.blob = nullptr;
+  w.setup.blob_size = 0;
+  CHECK(adp::sim::run_sil<adp::PaperShape>(w.setup).status == adp::blob::Status::TooShort);
 }
 
 TEST_CASE("SIL with two inputs and with three states") {

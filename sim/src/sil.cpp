@@ -34,7 +34,8 @@ void validate(const SilSetup& s, int n, int m) {
   if (s.dead_zones.size() != mm || s.v_min.size() != mm || s.v_max.size() != mm)
     throw std::invalid_argument("SIL setup needs one dead-zone and one command range per input (" +
                                 std::to_string(m) + ")");
-  if (s.blob == nullptr || s.blob_size == 0) throw std::invalid_argument("SIL setup has no parameter blob");
+  if (s.boot_must_succeed && (s.blob == nullptr || s.blob_size == 0))
+    throw std::invalid_argument("SIL setup has no parameter blob");
   if (s.x0.size() != n) throw std::invalid_argument("initial state has " + std::to_string(s.x0.size()) +
                                                     " entries, expected " + std::to_string(n));
   if (!s.x0.allFinite()) throw std::invalid_argument("initial state is not finite");

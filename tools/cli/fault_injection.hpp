@@ -1,6 +1,7 @@
-// The injectors of `adp faults`: the fault hooks (see adp/sim/sil.hpp) that
-// corrupt one run's sensor readings, actuator outputs, plant and clock as
-// its fault type says, on top of the campaign's sensor noise.
+// The injectors of `adp faults`: the fault hooks of sim::run_sil
+// (adp/sim/sil.hpp) that corrupt one run's sensor readings, actuator
+// outputs, plant and clock as its fault type says, on top of the campaign's
+// sensor noise.
 #pragma once
 
 #include <Eigen/Dense>
@@ -8,7 +9,6 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <string>
 #include <vector>
 
 #include "adp/sim/plant.hpp"
@@ -37,30 +37,13 @@ class Gauss {
   std::uint64_t s_;
 };
 
-// The true plant, replaced by a drifted one from a given tick on.
-class SwitchedPlant final : public sim::Plant {
- public:
-  SwitchedPlant(const sim::Plant& nominal, const sim::Plant* drifted) : a_(nominal), b_(drifted) {}
-  bool drifted = false;
-  int n() const override { return a_.n(); }
-  int m() const override { return a_.m(); }
-  std::string name() const override { return a_.name(); }
-  sim::Vec f(const sim::Vec& x) const override { return cur().f(x); }
-  sim::Mat g(const sim::Vec& x) const override { return cur().g(x); }
-  sim::Mat df_dx(const sim::Vec& x) const override { return cur().df_dx(x); }
-  std::vector<sim::Mat> dg_dx(const sim::Vec& x) const override { return cur().dg_dx(x); }
-
- private:
-  const sim::Plant& cur() const { return drifted && b_ != nullptr ? *b_ : a_; }
-  const sim::Plant& a_;
-  const sim::Plant* b_;
-};
-
+// The fault hooks of one run (adp/sim/sil.hpp's NoFaults names them).
 struct Injector {
   const TypeInfo* type = nullptr;  // nullptr: fault-free
   FaultSpec spec;
   std::uint32_t onset = 0, end = 0;  // active on [onset, end)
   std::vector<sim::DeadZone> dead_zones;
+  const sim::Plant* drifted = nullptr;  // plant_drift: the plant while active
   Eigen::VectorXd sigma;
   Gauss noise{1};
   Gauss burst{2};
@@ -123,6 +106,11 @@ struct Injector {
     if (type != nullptr && type->kind == Kind::ClockOverrun && k >= onset && k < end && clock_calls == 2)
       clock_offset += static_cast<std::uint32_t>(spec.magnitude);
     counts += clock_offset;
+  }
+
+  const sim::Plant& plant(std::uint32_t k, const sim::Plant& true_plant) const noexcept {
+    return type != nullptr && type->kind == Kind::PlantDrift && drifted != nullptr && active(k) ? *drifted
+                                                                                               : true_plant;
   }
 };
 

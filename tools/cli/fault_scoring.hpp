@@ -4,13 +4,20 @@
 #pragma once
 
 #include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "adp/blob_layout.hpp"
 #include "adp/sim/plant.hpp"
+#include "adp/sim/sil.hpp"
+#include "adp/telemetry.hpp"
 #include "fault_schedule.hpp"
 #include "fault_types.hpp"
 
@@ -34,6 +41,51 @@ struct RunResult {
 struct Limits {
   std::vector<double> command_min, command_max, residual, spike, bias;
 };
+
+// What the scoring reads from one SIL run (run with true_cost off and
+// boot_must_succeed off): the true states, the monitors' view per tick and
+// the commands against their limits (a disarmed controller's only
+// acceptable command is 0).
+template <int N, int M>
+RunResult record(sim::SilResult<N, M>&& sil, const Limits& lim) {
+  const std::size_t steps = sil.trajectory.rows.size();
+  if (sil.telemetry.size() != steps)
+    throw std::runtime_error("the run kept " + std::to_string(sil.telemetry.size()) + " telemetry records of " +
+                             std::to_string(steps) + " ticks");
+  RunResult r;
+  r.refused = sil.status != blob::Status::Ok;
+  r.refused_reason = blob::status_name(sil.status);
+  r.x.reserve(steps);
+  float prev_read[N] = {};
+  for (std::size_t k = 0; k < steps; ++k) {
+    sim::TrajectoryRow& row = sil.trajectory.rows[k];
+    const Telemetry<N, M>& t = sil.telemetry[k];
+    r.x.push_back(std::move(row.x));
+    r.raised.push_back(t.raised);
+    r.fault.push_back(t.fault);
+    double rr = 0.0, sr = 0.0, br = 0.0;
+    for (int i = 0; i < N; ++i) {
+      const auto ii = static_cast<std::size_t>(i);
+      rr = std::max(rr, std::abs(static_cast<double>(t.residual[i])) / lim.residual[ii]);
+      br = std::max(br, std::abs(static_cast<double>(t.residual_filtered[i])) / lim.bias[ii]);
+      const double d = static_cast<double>(t.x[i]) - static_cast<double>(prev_read[i]);
+      if (k > 0 && std::isfinite(d)) sr = std::max(sr, std::abs(d) / lim.spike[ii]);
+      prev_read[i] = t.x[i];
+    }
+    r.residual_ratio.push_back(rr);
+    r.bias_ratio.push_back(br);
+    r.step_ratio.push_back(sr);
+    for (int j = 0; j < M; ++j) {
+      const auto jj = static_cast<std::size_t>(j);
+      const double v = row.v(j);  // the float command, exactly
+      if (!std::isfinite(v)) ++r.nonfinite;
+      const bool within = r.refused ? v == 0.0 : (v >= lim.command_min[jj] && v <= lim.command_max[jj]);
+      if (!within) ++r.out_of_bounds;
+    }
+    ++r.ticks;
+  }
+  return r;
+}
 
 // How one faulty run compares with its fault-free reference.
 struct Detection {

@@ -9,14 +9,13 @@
 #include <fmt/core.h>
 
 #include "adp/blob_reader.hpp"
-#include "adp/controller.hpp"
-#include "adp/fault.hpp"
 #include "adp/sim/sil.hpp"
 #include "artifacts.hpp"
 #include "blob_io.hpp"
 #include "fault_injection.hpp"
 #include "fault_scoring.hpp"
 #include "fault_types.hpp"
+#include "pipeline.hpp"
 #include "shapes.hpp"
 
 namespace adp::cli {
@@ -27,54 +26,15 @@ namespace {
 
 using namespace faults;
 
+// One run: the firmware controller on the blob from x0, through the one
+// SIL loop with the injector's hooks.
 template <class S>
-RunResult run_one(const Config& c, const sim::Plant& nominal, const sim::Plant* drifted,
-                  const std::vector<std::uint8_t>& blob, const Eigen::VectorXd& x0, int steps, Injector& inj,
-                  const Limits& lim) {
-  constexpr int n = S::n, m = S::m;
-  SwitchedPlant plant(nominal, drifted);
-  using Backend = sim::HostBackend<n, m, Injector>;
-  Backend world(plant, c.dead_zone, x0, hal::ParamView{blob.data(), blob.size()}, inj, 1);
-  world.reserve_records(static_cast<std::size_t>(steps));
-  auto controller = std::make_unique<Controller<S, Backend>>(world);
-  const hal::ParamView store = world.params();
-  const blob::Status st = controller->init(store.data, store.size);
-  RunResult r;
-  r.refused = st != blob::Status::Ok;
-  r.refused_reason = blob::status_name(st);
-  r.x.reserve(static_cast<std::size_t>(steps));
-  float prev_read[n] = {};
-  for (int k = 0; k < steps; ++k) {
-    if (inj.type != nullptr && inj.type->kind == Kind::PlantDrift) plant.drifted = inj.active(static_cast<std::uint32_t>(k));
-    controller->tick();
-    const auto& t = world.records().back();
-    r.x.push_back(world.state());
-    r.raised.push_back(t.raised);
-    r.fault.push_back(t.fault);
-    double rr = 0.0, sr = 0.0, br = 0.0;
-    for (int i = 0; i < n; ++i) {
-      rr = std::max(rr, std::abs(static_cast<double>(t.residual[i])) / lim.residual[static_cast<std::size_t>(i)]);
-      br = std::max(br, std::abs(static_cast<double>(t.residual_filtered[i])) / lim.bias[static_cast<std::size_t>(i)]);
-      const double d = static_cast<double>(t.x[i]) - static_cast<double>(prev_read[i]);
-      if (k > 0 && std::isfinite(d)) sr = std::max(sr, std::abs(d) / lim.spike[static_cast<std::size_t>(i)]);
-      prev_read[i] = t.x[i];
-    }
-    r.residual_ratio.push_back(rr);
-    r.bias_ratio.push_back(br);
-    r.step_ratio.push_back(sr);
-    for (int j = 0; j < m; ++j) {
-      const float v = world.command()[j];
-      if (!std::isfinite(v)) ++r.nonfinite;
-      // Disarmed, the only acceptable command is 0.
-      const bool within = r.refused ? v == 0.0f
-                                    : (static_cast<double>(v) >= lim.command_min[static_cast<std::size_t>(j)] &&
-                                       static_cast<double>(v) <= lim.command_max[static_cast<std::size_t>(j)]);
-      if (!within) ++r.out_of_bounds;
-    }
-    world.advance();
-    ++r.ticks;
-  }
-  return r;
+RunResult run_one(const Config& c, const sim::Plant& plant, const std::vector<std::uint8_t>& blob,
+                  const Eigen::VectorXd& x0, int steps, Injector& inj, const Limits& lim) {
+  sim::SilSetup setup = sil_setup(c, plant, blob, x0, steps);
+  setup.boot_must_succeed = false;
+  setup.true_cost = false;
+  return record(sim::run_sil<S>(setup, inj), lim);
 }
 
 }  // namespace
@@ -124,7 +84,7 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
       for (int f = 0; f < std::max(1, k.fault_free_runs); ++f) {
         Injector inj = make_injector(i * 1000 + static_cast<std::uint64_t>(f));
         try {
-          RunResult r = run_one<S>(c, *nominal, nullptr, blob, k.initial_states[i], k.steps, inj, lim);
+          RunResult r = run_one<S>(c, *nominal, blob, k.initial_states[i], k.steps, inj, lim);
           if (f < k.fault_free_runs) board.fault_free(r);
           if (f == 0) reference[i] = std::move(r);
         } catch (const std::exception& e) {
@@ -150,6 +110,7 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
           Injector inj = make_injector(i * 1000);
           inj.type = &ti;
           inj.spec = spec;
+          inj.drifted = drifted.get();
           inj.onset = static_cast<std::uint32_t>(onset);
           const bool ramps = ti.kind == Kind::ActuatorDrift;
           inj.end = spec.duration == 0 || ramps ? static_cast<std::uint32_t>(k.steps)
@@ -157,7 +118,7 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
           board.injected(ti);
           RunResult r;
           try {
-            r = run_one<S>(c, *nominal, drifted.get(), bad, k.initial_states[i], k.steps, inj, lim);
+            r = run_one<S>(c, *nominal, bad, k.initial_states[i], k.steps, inj, lim);
           } catch (const std::exception& e) {
             board.crashed(spec.type + ": " + e.what());
             continue;

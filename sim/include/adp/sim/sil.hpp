@@ -10,9 +10,12 @@
 // The clock is a counter advanced by a fixed amount per reading, never the
 // wall clock, so a rerun is bit-identical.
 //
-// Fault injection: the backend calls an injector at the sensor, the
-// actuator and the clock. The default NoFaults does nothing and compiles
-// away; a campaign passes its own type with the same three members.
+// Fault hooks: the backend calls them at the sensor reading, the actuator
+// output, the plant step and the clock. The default NoFaults does nothing
+// and compiles away; a fault campaign (adp faults) passes its own type with
+// the same four members (deriving from NoFaults keeps the ones it does not
+// change). run_sil is the one lockstep loop: `adp sil`, `adp run` and
+// `adp faults` all run it.
 #pragma once
 
 #include <cstddef>
@@ -30,8 +33,8 @@
 
 namespace adp::sim {
 
-// An injector has these members; k is the tick index (0 for the first tick).
-// They run inside noexcept HAL calls, so they must not throw.
+// The fault hooks; k is the tick index (0 for the first tick). They run
+// inside noexcept HAL calls, so they must not throw.
 struct NoFaults {
   // The n floats the controller is about to read (the true state, cast).
   void sensor(std::uint32_t /*k*/, float* /*x*/) noexcept {}
@@ -39,6 +42,9 @@ struct NoFaults {
   void actuator(std::uint32_t /*k*/, const float* /*v*/, double* /*u*/) noexcept {}
   // One clock reading, in counts, about to be returned by now().
   void clock(std::uint32_t /*k*/, std::uint32_t& /*counts*/) noexcept {}
+  // The plant that steps x_k to x_{k+1}: the true one, or one put in its
+  // place (a drifted plant); it must have the true plant's n and m.
+  const Plant& plant(std::uint32_t /*k*/, const Plant& true_plant) noexcept { return true_plant; }
 };
 
 // What the world did at tick k: the true state, the command, the output.
@@ -70,14 +76,22 @@ struct SilSetup {
   double gamma = 1.0;
   Mat Q, R;
   std::uint32_t clock_counts_per_reading = 1;
+  // What a fault campaign turns off. boot_must_succeed = false: a blob the
+  // controller refuses (or none at all) is a result, not an error; the
+  // disarmed controller runs every tick and SilResult::status says why.
+  // true_cost = false: no discounted cost is summed (an injected output may
+  // lie outside the range on which W_true is defined).
+  bool boot_must_succeed = true;
+  bool true_cost = true;
 };
 
 template <int N, int M>
 struct SilResult {
   Trajectory trajectory;  // one row per tick, k = 0 .. steps - 1
-  double discounted_cost = 0.0;
+  double discounted_cost = 0.0;  // 0 unless setup.true_cost
   Vec final_state;  // x_steps
-  std::vector<Telemetry<N, M>> telemetry;
+  std::vector<Telemetry<N, M>> telemetry;  // one record per tick
+  blob::Status status = blob::Status::NotLoaded;  // the controller's init() result
 };
 
 // Throws std::invalid_argument naming the first inconsistency of the setup
@@ -155,11 +169,12 @@ class HostBackend {
   // Simulation side.
   void reserve_records(std::size_t count) { records_.reserve(count); }
 
-  // x_{k+1} = f(x_k) + g(x_k) u_k with the output of the last command.
+  // x_{k+1} = f(x_k) + g(x_k) u_k with the output of the last command,
+  // by the plant the fault hook names for this tick (the true one).
   void advance() {
     Vec u(M);
     for (int j = 0; j < M; ++j) u(j) = u_[j];
-    x_ = plant_.step(x_, u);
+    x_ = faults_.plant(tick_, plant_).step(x_, u);
     ++tick_;
   }
 
@@ -189,8 +204,9 @@ class HostBackend {
 // Boots Controller<S, HostBackend> from setup.blob and runs setup.steps
 // lockstep ticks. Throws std::invalid_argument for an inconsistent setup,
 // std::runtime_error if the controller refuses the blob (with the firmware's
-// reason) or W_true cannot be evaluated for an output (e.g. one an injector
-// pushed outside the monotone range).
+// reason; unless !setup.boot_must_succeed) or W_true cannot be evaluated for
+// an output (e.g. one an injector pushed outside the monotone range; unless
+// !setup.true_cost).
 // Nets: the controller's network backend (FloatNetworks, FixedNetworks).
 template <class S, class Nets = FloatNetworks, class Faults>
 SilResult<S::n, S::m> run_sil(const SilSetup& setup, Faults& faults) {
@@ -203,12 +219,14 @@ SilResult<S::n, S::m> run_sil(const SilSetup& setup, Faults& faults) {
   Controller<S, Backend, Nets> controller(world);
   const hal::ParamView store = world.params();
   const blob::Status status = controller.init(store.data, store.size);
-  if (status != blob::Status::Ok)
+  if (status != blob::Status::Ok && setup.boot_must_succeed)
     throw std::runtime_error(std::string("controller refused the parameter blob: ") + blob::status_name(status));
-  for (int j = 0; j < m; ++j)
-    check_command_limits(setup, j, controller.params().command_min[j], controller.params().command_max[j]);
+  if (status == blob::Status::Ok)
+    for (int j = 0; j < m; ++j)
+      check_command_limits(setup, j, controller.params().command_min[j], controller.params().command_max[j]);
 
   SilResult<n, m> result;
+  result.status = status;
   result.trajectory.n = n;
   result.trajectory.m = m;
   result.trajectory.rows.reserve(static_cast<std::size_t>(setup.steps));
@@ -220,14 +238,16 @@ SilResult<S::n, S::m> run_sil(const SilSetup& setup, Faults& faults) {
       row.v(j) = static_cast<double>(world.command()[j]);
       row.u(j) = world.output()[j];
     }
-    double cost = 0.0;
-    try {
-      cost = stage_cost(setup, row.x, row.u);
-    } catch (const std::domain_error& e) {
-      throw std::runtime_error("tick " + std::to_string(k) + ": " + e.what());
+    if (setup.true_cost) {
+      double cost = 0.0;
+      try {
+        cost = stage_cost(setup, row.x, row.u);
+      } catch (const std::domain_error& e) {
+        throw std::runtime_error("tick " + std::to_string(k) + ": " + e.what());
+      }
+      result.discounted_cost += discount * cost;
+      discount *= setup.gamma;
     }
-    result.discounted_cost += discount * cost;
-    discount *= setup.gamma;
     result.trajectory.rows.push_back(std::move(row));
     world.advance();
   }
