@@ -463,7 +463,19 @@ TEST_CASE("cli: bad options and verbs are refused") {
   expect_refused(t, "collect --out log.csv", {"--config", "required"});
   expect_refused(t, "sil --config " + cfg, {"--params", "required"});
   expect_refused(t, "identify --config " + cfg + " --log missing.csv --out identified.json", {"missing.csv"});
-  expect_refused(t, "collect --config " + cfg + " --out log.csv --samples 3", {"--samples"});
+  expect_refused(t, "collect --config " + cfg + " --out log.csv --samples 3", {"--samples: 3 is outside [50, 10000000]"});
+  // Integer options: the value and the bounds as numbers of normal length,
+  // nothing saturated or rounded.
+  for (const std::string& seed : {"-1", "99999999999999999999", "1e308", "1.5"}) {
+    const Run r = adp(t, "collect --config " + cfg + " --out log.csv --seed " + seed);
+    check_refused(r, {"--seed"});
+    CHECK(r.err.size() < 120);
+    CHECK(!fs::exists(t.dir() / "log.csv"));
+  }
+  expect_refused(t, "collect --config " + cfg + " --out log.csv --seed -1", {"--seed: -1 is outside [0, "});
+  expect_refused(t, "collect --config " + cfg + " --out log.csv --seed 99999999999999999999",
+                 {"--seed: 1e+20 is outside [0, "});
+  expect_refused(t, "collect --config " + cfg + " --out log.csv --seed 1.5", {"--seed: 1.5 is not a whole number"});
   expect_refused(t, "sil --config " + cfg + " --params " + params + " --x0 1,2,3 --csv t.csv --json s.json",
                  {"--x0", "expected 2 values, got 3"});
   expect_refused(t, "sil --config " + cfg + " --params " + params + " --x0 1 --csv t.csv", {"--x0", "expected 2"});

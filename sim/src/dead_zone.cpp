@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "adp/format.hpp"
 #include "adp/sim/plant.hpp"
 
 namespace adp::sim {
@@ -17,11 +18,8 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kInverseTolerance = 1e-13;
 
-std::string num(double x) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.9g", x);
-  return buf;
-}
+// Nine significant digits: enough to tell a bound from its float.
+std::string num(double x) { return number_text(x, 9); }
 
 void check_range(const DeadZone& d, double v_min, double v_max) {
   if (!(d.b_l <= d.b_r))

@@ -10,15 +10,14 @@
 #include <stdexcept>
 #include <string>
 
+#include "adp/format.hpp"
+
 namespace adp::sim {
 
 namespace {
 
-std::string num(double x) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.9g", x);
-  return buf;
-}
+// Nine significant digits: enough to tell a bound from its float.
+std::string num(double x) { return number_text(x, 9); }
 
 std::string input_name(std::size_t j) { return "input " + std::to_string(j + 1); }
 

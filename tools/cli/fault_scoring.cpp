@@ -3,7 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <sstream>
+
+#include "adp/format.hpp"
 
 namespace adp::cli::faults {
 
@@ -11,12 +12,8 @@ using nlohmann::json;
 
 namespace {
 
-std::string fmt_num(double x) {
-  std::ostringstream os;
-  os.precision(3);
-  os << x;
-  return os.str();
-}
+// Three significant digits: the reasons compare magnitudes.
+std::string num(double x) { return number_text(x, 3); }
 
 // Largest max-norm distance of the run's true state from the reference's on
 // ticks [from, to] (infinite once it is not finite); 0 without a reference.
@@ -118,22 +115,22 @@ void Scoreboard::faulty(const TypeInfo& type, const FaultSpec& spec, const Eigen
                          {"deviation_at_target_latency", d.effect_target},
                          {"reason", d.effect_target > k_.loop_tolerance
                                         ? std::string("late: the closed loop had already moved")
-                                        : "small at onset: the true state stayed within " + fmt_num(k_.loop_tolerance) +
+                                        : "small at onset: the true state stayed within " + num(k_.loop_tolerance) +
                                               " of the fault-free run for " + std::to_string(target) + " ticks (max " +
-                                              fmt_num(d.effect_target) + ")"}});
+                                              num(d.effect_target) + ")"}});
     ts.max_latency = std::max(ts.max_latency, d.latency);
     max_latency_ = std::max(max_latency_, d.latency);
   } else {
     std::string why;
     if (is_blob(type.kind)) why = "the controller accepted the damaged blob";
     else if (!d.changes)
-      why = "no effect on the closed loop: the true state stays within " + fmt_num(k_.loop_tolerance) +
-            " of the fault-free run (max " + fmt_num(d.effect) + ")";
+      why = "no effect on the closed loop: the true state stays within " + num(k_.loop_tolerance) +
+            " of the fault-free run (max " + num(d.effect) + ")";
     else
-      why = "below the monitors' thresholds: largest one-tick step " + fmt_num(d.step_max) +
-            " x spike limit, largest residual " + fmt_num(d.residual_max) + " x residual limit (needs " +
+      why = "below the monitors' thresholds: largest one-tick step " + num(d.step_max) +
+            " x spike limit, largest residual " + num(d.residual_max) + " x residual limit (needs " +
             std::to_string(residual_persist_) + " ticks in a row), largest filtered residual " +
-            fmt_num(d.bias_max) + " x its limit; closed-loop deviation " + fmt_num(d.effect);
+            num(d.bias_max) + " x its limit; closed-loop deviation " + num(d.effect);
     ts.undetected.push_back({{"x0", to_vector(x0)},
                              {"onset", onset},
                              {"channel", spec.channel},

@@ -11,6 +11,7 @@
 #include "artifacts.hpp"
 #include "blob_io.hpp"
 #include "collect.hpp"
+#include "options.hpp"
 #include "pipeline.hpp"
 #include "random.hpp"
 
@@ -186,11 +187,11 @@ void register_robustness_verb(CLI::App& app) {
       ->required()
       ->check(CLI::ExistingFile);
   s->add_option("--retrain", a->retrain, "Also collect, identify and train on N unseen dead-zones (default 0)")
-      ->check(CLI::Range(0, 1000));
+      ->check(integer_in(0, 1000));
   s->add_option("--seed", a->seed, "Seed of the unseen dead-zones (default: config seed)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(integer_in(0, std::numeric_limits<long long>::max()));
   s->add_option("--long-steps", a->long_steps, "Ticks of the stability run per drift case (default 2000)")
-      ->check(CLI::Range(1, 1000000));
+      ->check(integer_in(1, 1000000));
   s->add_option("--json", a->json_out, "Results JSON to write");
   s->callback([a] {
     const Config c = load_config(a->config);

@@ -3,6 +3,7 @@
 #include <fmt/core.h>
 
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -12,6 +13,7 @@
 #include "config.hpp"
 #include "datalog.hpp"
 #include "faults.hpp"
+#include "options.hpp"
 #include "pipeline.hpp"
 #include "robustness.hpp"
 
@@ -121,8 +123,8 @@ void register_verbs(CLI::App& app) {
     config_option(s, *a);
     s->add_option("--out", a->out, "Data log to write (x1..xn,v1..vm,u1..um,x1_next..xn_next)")->required();
     s->add_option("--samples", a->samples, "Number of transitions (default: config collect.samples)")
-        ->check(CLI::Range(50, 10000000));
-    s->add_option("--seed", a->seed, "Random seed (default: config seed)")->check(CLI::NonNegativeNumber);
+        ->check(integer_in(50, 10000000));
+    s->add_option("--seed", a->seed, "Random seed (default: config seed)")->check(integer_in(0, std::numeric_limits<long long>::max()));
     s->callback([a = a] { verb_collect(*a); });
   }
   {
@@ -154,7 +156,7 @@ void register_verbs(CLI::App& app) {
     config_option(s, *a);
     s->add_option("--params", a->params, "Parameter blob")->required()->check(CLI::ExistingFile);
     s->add_option("--x0", a->x0, "Initial state, comma-separated (default: config run.x0)");
-    s->add_option("--steps", a->steps, "Ticks to run (default: config run.steps)")->check(CLI::Range(1, 10000000));
+    s->add_option("--steps", a->steps, "Ticks to run (default: config run.steps)")->check(integer_in(1, 10000000));
     s->add_option("--csv", a->csv, "Trajectory CSV to write (k,x1..xn,v..,u..)");
     s->add_option("--json", a->json_out, "Summary JSON to write (discounted_cost, final_state, ...)");
     s->callback([a = a] { verb_sil(*a); });
@@ -165,7 +167,7 @@ void register_verbs(CLI::App& app) {
     s->add_option("--params", a->params, "Parameter blob")->required()->check(CLI::ExistingFile);
     s->add_option("--x0", a->x0, "Initial state, comma-separated (default: config run.x0)");
     s->add_option("--grid", a->grid, "Also a GxG grid of initial states on [-1.5, 1.5]^2, with eta")
-        ->check(CLI::Range(2, 101));
+        ->check(integer_in(2, 101));
     s->add_option("--json", a->json_out, "Results JSON to write");
     s->callback([a = a] { verb_verify(*a); });
   }

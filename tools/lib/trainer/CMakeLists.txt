@@ -8,6 +8,6 @@ add_library(adp_trainer STATIC
   src/dead_zone.cpp
   src/identify.cpp)
 target_include_directories(adp_trainer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(adp_trainer PUBLIC Eigen3::Eigen)
+target_link_libraries(adp_trainer PUBLIC Eigen3::Eigen PRIVATE adp_format)
 target_compile_options(adp_trainer PRIVATE -Wall -Wextra -Werror)
 target_link_libraries(adp_test_deps INTERFACE adp_trainer)

@@ -4,20 +4,14 @@
 #include <cmath>
 #include <limits>
 #include <random>
-#include <sstream>
 #include <stdexcept>
 #include <string>
+
+#include "adp/format.hpp"
 
 namespace adp::trainer {
 
 namespace {
-
-std::string num(double x) {
-  std::ostringstream s;
-  s.precision(6);
-  s << x;
-  return s.str();
-}
 
 // tanh(20) rounds to 1 in double: a unit with w (z - z_mid) = +-20 at the
 // band edges is an exact step on every sample.
@@ -159,7 +153,7 @@ DeadZoneModel::DeadZoneModel(Network gain, double v_offset, double v_scale, doub
   if (v_scale == 0 || g_scale == 0) throw std::invalid_argument("dead-zone model: zero normalisation scale");
   if (!(command_min < b_l && b_l <= b_r && b_r < command_max))
     throw std::invalid_argument("dead-zone model: need command_min < b_l <= b_r < command_max, got " +
-                                num(command_min) + ", " + num(b_l) + ", " + num(b_r) + ", " + num(command_max));
+                                number_text(command_min) + ", " + number_text(b_l) + ", " + number_text(b_r) + ", " + number_text(command_max));
   const Eigen::VectorXd& p = gain_.params();
   const int H = gain_.hidden();
   w1_.assign(p.data() + gain_.w1_offset(), p.data() + gain_.w1_offset() + H);
@@ -248,7 +242,7 @@ void DeadZoneModel::check_monotone(int grid, int channel) const {
       const double d = side_derivative(v, edge);
       if (!(d > 0))
         throw std::runtime_error("dead-zone data is not monotone: the identified " + channel_name(channel) +
-                                 " has slope " + num(d) + " at v = " + num(v) + " on its " + name +
+                                 " has slope " + number_text(d) + " at v = " + number_text(v) + " on its " + name +
                                  " side; keep the command limits inside the monotone range");
     }
   };
@@ -290,8 +284,8 @@ InverseTableData build_inverse_table(const DeadZoneModel& dz, double r_diag, int
   if (!(r_diag > 0) || !std::isfinite(r_diag)) throw std::invalid_argument("inverse table: R_jj must be positive");
   const double u_max = dz.output_max(), u_min = dz.output_min();
   if (!(u_max > 0) || !(u_min < 0))
-    throw std::runtime_error("dead-zone data is not monotone: identified output range [" + num(u_min) + ", " +
-                             num(u_max) + "] does not contain 0 in its interior");
+    throw std::runtime_error("dead-zone data is not monotone: identified output range [" + number_text(u_min) + ", " +
+                             number_text(u_max) + "] does not contain 0 in its interior");
   InverseTableData t;
   t.u_min = u_min;
   t.u_max = u_max;
@@ -367,9 +361,9 @@ DeadZoneIdentification identify_dead_zone(const Eigen::VectorXd& v, const Eigen:
   const double band_lo = band.empty() ? pos_lo : band.front().first;
   const double band_hi = band.empty() ? neg_hi : band.back().first;
   if (!(neg_hi < pos_lo) || (!band.empty() && !(neg_hi < band_lo && band_hi < pos_lo)))
-    throw std::runtime_error("dead-zone data is not monotone: " + who + " has u < 0 up to v = " + num(neg_hi) +
-                             ", u = 0 on [" + num(band_lo) + ", " + num(band_hi) + "], u > 0 from v = " +
-                             num(pos_lo));
+    throw std::runtime_error("dead-zone data is not monotone: " + who + " has u < 0 up to v = " + number_text(neg_hi) +
+                             ", u = 0 on [" + number_text(band_lo) + ", " + number_text(band_hi) + "], u > 0 from v = " +
+                             number_text(pos_lo));
   const double rb_lo = band.empty() ? neg_hi : band_hi, rb_hi = pos_lo;
   const double lb_lo = neg_hi, lb_hi = band.empty() ? pos_lo : band_lo;
 
@@ -382,8 +376,8 @@ DeadZoneIdentification identify_dead_zone(const Eigen::VectorXd& v, const Eigen:
   b_l = std::isfinite(b_l) ? std::clamp(b_l, lb_lo, lb_hi) : 0.5 * (lb_lo + lb_hi);
   if (b_l > b_r) b_l = b_r = 0.5 * (b_l + b_r);  // no band in the data
   if (!(command_min < b_l) || !(b_r < command_max))
-    throw std::invalid_argument(who + ": command limits [" + num(command_min) + ", " + num(command_max) +
-                                "] do not enclose the estimated band [" + num(b_l) + ", " + num(b_r) + "]");
+    throw std::invalid_argument(who + ": command limits [" + number_text(command_min) + ", " + number_text(command_max) +
+                                "] do not enclose the estimated band [" + number_text(b_l) + ", " + number_text(b_r) + "]");
 
   // Gain samples g = u / (v - b), weighted by (v - b)^2.
   std::vector<double> gv, gg, gw;

@@ -1,0 +1,42 @@
+#include "options.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <string>
+
+#include "adp/format.hpp"
+
+namespace adp::cli {
+
+namespace {
+
+// The option's text as typed, shortened if long.
+std::string shown(const std::string& text) {
+  constexpr std::size_t kMax = 32;
+  return "'" + (text.size() <= kMax ? text : text.substr(0, kMax) + "...") + "'";
+}
+
+}  // namespace
+
+CLI::Validator integer_in(long long lo, long long hi) {
+  const std::string range = "[" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+  return CLI::Validator(
+      [lo, hi, range](std::string& text) -> std::string {
+        char* end = nullptr;
+        errno = 0;
+        const long long v = std::strtoll(text.c_str(), &end, 10);
+        const bool whole = !text.empty() && end == text.c_str() + text.size();
+        const bool overflow = errno == ERANGE;
+        if (whole && !overflow && v >= lo && v <= hi) return {};
+        // Read as a number to say what it is.
+        const double d = std::strtod(text.c_str(), &end);
+        const bool number = !text.empty() && end == text.c_str() + text.size() && std::isfinite(d);
+        if (!number) return shown(text) + " is not a whole number";
+        if (!whole && d != std::floor(d)) return number_text(d) + " is not a whole number";
+        return (whole && !overflow ? std::to_string(v) : number_text(d)) + " is outside " + range;
+      },
+      "in " + range, "INTEGER_IN");
+}
+
+}  // namespace adp::cli
