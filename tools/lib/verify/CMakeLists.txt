@@ -6,6 +6,6 @@ add_library(adp_verify STATIC
   src/dead_zone_problem.cpp
 )
 target_include_directories(adp_verify PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(adp_verify PUBLIC adp_sim Eigen3::Eigen)
+target_link_libraries(adp_verify PUBLIC adp_sim Eigen3::Eigen PRIVATE adp_format)
 target_compile_options(adp_verify PRIVATE -Wall -Wextra -Werror)
 target_link_libraries(adp_test_deps INTERFACE adp_verify)

@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "adp/format.hpp"
+
 namespace adp::trainer {
 
 namespace {
@@ -175,10 +177,10 @@ Identification identify(const Eigen::MatrixXd& X, const Eigen::MatrixXd& V, cons
     const double vmin = opt.command_min.size() ? opt.command_min(j) : lo;
     const double vmax = opt.command_max.size() ? opt.command_max(j) : hi;
     if (vmin < lo - slack || vmax > hi + slack)
-      throw std::invalid_argument("identification: command limits [" + std::to_string(vmin) + ", " +
-                                  std::to_string(vmax) + "] of channel " + std::to_string(j) +
-                                  " reach beyond the logged commands [" + std::to_string(lo) + ", " +
-                                  std::to_string(hi) + "]");
+      throw std::invalid_argument("identification: command limits [" + number_text(vmin) + ", " +
+                                  number_text(vmax) + "] of channel " + std::to_string(j) +
+                                  " reach beyond the logged commands [" + number_text(lo) + ", " +
+                                  number_text(hi) + "]");
     dead_zone.push_back(
         identify_dead_zone(v, u, vmin, vmax, opt.r_diag(j), opt.dead_zone, static_cast<int>(j)));
   }

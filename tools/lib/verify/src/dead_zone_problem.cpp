@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "adp/format.hpp"
 #include "adp/sim/models.hpp"
 #include "adp/verify/optimal.hpp"
 
@@ -44,7 +45,7 @@ ChannelUtility dead_zone_utility(const sim::DeadZone& dead_zone, double r, doubl
     const double dphi = d.derivative(v);
     if (!(dphi > 0.0))
       throw std::runtime_error("dead-zone utility: Phi is not increasing at u = " +
-                               std::to_string(u));
+                               number_text(u));
     return UtilityPoint{d.utility(u, r, v_min, v_max), 2.0 * r * v, 2.0 * r / dphi};
   };
 }

@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "adp/format.hpp"
+
 namespace adp::verify {
 
 namespace {
@@ -579,7 +581,7 @@ OptimalResult optimise(const sim::Plant& plant, const Problem& problem, const Ve
 int horizon(double gamma) {
   if (!(gamma > 0.0 && gamma < 1.0))
     throw std::invalid_argument("verify: gamma must lie in (0, 1) for a finite horizon, got " +
-                                std::to_string(gamma));
+                                number_text(gamma));
   int N = 0;
   for (double p = 1.0; p >= kHorizonThreshold; p *= gamma) ++N;
   return N;
@@ -643,7 +645,7 @@ double trajectory_cost(const Problem& problem, const Mat& states, const Mat& con
     throw std::invalid_argument("verify: trajectory has the wrong number of states or inputs");
   if (states.cols() < N || controls.cols() < N)
     throw std::invalid_argument("verify: a trajectory needs at least N = " + std::to_string(N) +
-                                " stages for gamma = " + std::to_string(problem.gamma));
+                                " stages for gamma = " + number_text(problem.gamma));
   if (!states.leftCols(N).allFinite() || !controls.leftCols(N).allFinite()) return kInf;
   Sum J;
   double d = 1.0;

@@ -3,6 +3,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "adp/format.hpp"
 #include "adp/verify/optimal.hpp"
 
 namespace adp::verify {
@@ -10,7 +11,7 @@ namespace adp::verify {
 ChannelUtility quadratic_utility(double r) {
   if (!(r > 0.0) || !std::isfinite(r))
     throw std::invalid_argument("quadratic utility: r must be positive and finite, got " +
-                                std::to_string(r));
+                                number_text(r));
   return [r](double u, int) { return UtilityPoint{r * u * u, 2.0 * r * u, 2.0 * r}; };
 }
 
