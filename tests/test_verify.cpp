@@ -11,6 +11,8 @@
 #include <limits>
 #include <random>
 
+#include "adp/verify/costs.hpp"
+#include "adp/verify/grid.hpp"
 #include "adp/verify/optimal.hpp"
 
 namespace {

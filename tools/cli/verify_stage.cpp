@@ -10,6 +10,8 @@
 #include <string>
 
 #include "adp/sim/sil.hpp"
+#include "adp/verify/costs.hpp"
+#include "adp/verify/grid.hpp"
 #include "adp/verify/optimal.hpp"
 
 namespace adp::cli {

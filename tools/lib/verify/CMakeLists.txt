@@ -2,6 +2,8 @@
 # true simulated plant, policy and zero-control costs, grids and eta.
 add_library(adp_verify STATIC
   src/optimal.cpp
+  src/costs.cpp
+  src/grid.cpp
   src/utility.cpp
   src/dead_zone_problem.cpp
 )

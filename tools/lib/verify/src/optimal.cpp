@@ -9,8 +9,11 @@
 #include <string>
 
 #include "adp/format.hpp"
+#include "detail.hpp"
 
 namespace adp::verify {
+
+using detail::Sum;
 
 namespace {
 
@@ -23,42 +26,7 @@ constexpr int kStallIterations = 5;    // settled cost and no KKT progress for t
 constexpr int kSmall = 4;              // states / inputs up to this use stack-only matrices
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-void validate(const sim::Plant& plant, const Problem& p, const Vec& x0) {
-  const int n = plant.n(), m = plant.m();
-  if (n < 1 || m < 1) throw std::invalid_argument("verify: the plant needs states and inputs");
-  if (p.Q.rows() != n || p.Q.cols() != n)
-    throw std::invalid_argument("verify: Q must be " + std::to_string(n) + " x " + std::to_string(n));
-  if (!p.Q.allFinite()) throw std::invalid_argument("verify: Q is not finite");
-  if (static_cast<int>(p.utility.size()) != m)
-    throw std::invalid_argument("verify: need one utility per input (" + std::to_string(m) + ")");
-  for (const ChannelUtility& w : p.utility)
-    if (!w) throw std::invalid_argument("verify: empty utility");
-  if (p.u_min.size() != m || p.u_max.size() != m)
-    throw std::invalid_argument("verify: u_min and u_max must have " + std::to_string(m) + " entries");
-  for (int j = 0; j < m; ++j)
-    if (!(p.u_min(j) <= p.u_max(j)))
-      throw std::invalid_argument("verify: u_min must not exceed u_max on channel " +
-                                  std::to_string(j));
-  if (x0.size() != n)
-    throw std::invalid_argument("verify: x0 must have " + std::to_string(n) + " entries");
-  if (!x0.allFinite()) throw std::invalid_argument("verify: x0 is not finite");
-  horizon(p.gamma);
-}
 
-// Neumaier's compensated sum: the cost's rounding stays near one ulp, so the
-// line search can judge steps whose gain is a few ulps of J.
-class Sum {
- public:
-  void add(double v) {
-    const double t = s_ + v;
-    c_ += std::abs(s_) >= std::abs(v) ? (s_ - t) + v : (v - t) + s_;
-    s_ = t;
-  }
-  double value() const { return s_ + c_; }
-
- private:
-  double s_ = 0.0, c_ = 0.0;
-};
 
 // One side of a channel's model of W: value + slope (u - ref) +
 // curvature (u - ref)^2 / 2 for u in [lo, hi].
@@ -578,6 +546,32 @@ OptimalResult optimise(const sim::Plant& plant, const Problem& problem, const Ve
 
 }  // namespace
 
+namespace detail {
+
+void check_problem(const sim::Plant& plant, const Problem& p, const Vec& x0) {
+  const int n = plant.n(), m = plant.m();
+  if (n < 1 || m < 1) throw std::invalid_argument("verify: the plant needs states and inputs");
+  if (p.Q.rows() != n || p.Q.cols() != n)
+    throw std::invalid_argument("verify: Q must be " + std::to_string(n) + " x " + std::to_string(n));
+  if (!p.Q.allFinite()) throw std::invalid_argument("verify: Q is not finite");
+  if (static_cast<int>(p.utility.size()) != m)
+    throw std::invalid_argument("verify: need one utility per input (" + std::to_string(m) + ")");
+  for (const ChannelUtility& w : p.utility)
+    if (!w) throw std::invalid_argument("verify: empty utility");
+  if (p.u_min.size() != m || p.u_max.size() != m)
+    throw std::invalid_argument("verify: u_min and u_max must have " + std::to_string(m) + " entries");
+  for (int j = 0; j < m; ++j)
+    if (!(p.u_min(j) <= p.u_max(j)))
+      throw std::invalid_argument("verify: u_min must not exceed u_max on channel " +
+                                  std::to_string(j));
+  if (x0.size() != n)
+    throw std::invalid_argument("verify: x0 must have " + std::to_string(n) + " entries");
+  if (!x0.allFinite()) throw std::invalid_argument("verify: x0 is not finite");
+  horizon(p.gamma);
+}
+
+}  // namespace detail
+
 int horizon(double gamma) {
   if (!(gamma > 0.0 && gamma < 1.0))
     throw std::invalid_argument("verify: gamma must lie in (0, 1) for a finite horizon, got " +
@@ -589,7 +583,7 @@ int horizon(double gamma) {
 
 Evaluation evaluate(const sim::Plant& plant, const Problem& problem, const Vec& x0,
                     const Mat& controls) {
-  validate(plant, problem, x0);
+  detail::check_problem(plant, problem, x0);
   const int N = horizon(problem.gamma);
   if (controls.rows() != plant.m() || controls.cols() != N)
     throw std::invalid_argument("verify: controls must be m x N = " + std::to_string(plant.m()) +
@@ -600,7 +594,7 @@ Evaluation evaluate(const sim::Plant& plant, const Problem& problem, const Vec& 
 
 OptimalResult optimal_cost(const sim::Plant& plant, const Problem& problem, const Vec& x0,
                            const OptimalOptions& options) {
-  validate(plant, problem, x0);
+  detail::check_problem(plant, problem, x0);
   if (options.max_iterations < 1) throw std::invalid_argument("verify: max_iterations must be >= 1");
   for (double scale : options.lqr_start_r_scales)
     if (!(scale > 0.0) || !std::isfinite(scale))
@@ -609,32 +603,6 @@ OptimalResult optimal_cost(const sim::Plant& plant, const Problem& problem, cons
     throw std::invalid_argument("verify: tolerances must be non-negative");
   if (small(plant)) return optimise<kSmall>(plant, problem, x0, options);
   return optimise<Eigen::Dynamic>(plant, problem, x0, options);
-}
-
-Rollout policy_cost(const sim::Plant& plant, const Problem& problem, const Vec& x0,
-                    const Policy& policy) {
-  validate(plant, problem, x0);
-  if (!policy) throw std::invalid_argument("verify: empty policy");
-  const int n = plant.n(), m = plant.m(), N = horizon(problem.gamma);
-  Rollout r;
-  r.states = Mat::Constant(n, N + 1, std::numeric_limits<double>::quiet_NaN());
-  r.controls = Mat::Constant(m, N, std::numeric_limits<double>::quiet_NaN());
-  r.states.col(0) = x0;
-  for (int k = 0; k < N; ++k) {
-    const Vec x = r.states.col(k);
-    const Vec u = policy(x);
-    if (u.size() != m)
-      throw std::invalid_argument("verify: the policy returned " + std::to_string(u.size()) +
-                                  " inputs, the plant has " + std::to_string(m));
-    r.controls.col(k) = u;
-    r.states.col(k + 1) = plant.step(x, u);
-    if (!u.allFinite() || !r.states.col(k + 1).allFinite()) {
-      r.cost = kInf;  // the closed loop leaves the finite numbers
-      return r;
-    }
-  }
-  r.cost = trajectory_cost(problem, r.states, r.controls);
-  return r;
 }
 
 double trajectory_cost(const Problem& problem, const Mat& states, const Mat& controls) {
@@ -656,74 +624,6 @@ double trajectory_cost(const Problem& problem, const Mat& states, const Mat& con
   }
   const double v = J.value();
   return std::isnan(v) ? kInf : v;
-}
-
-double zero_control_cost(const sim::Plant& plant, const Problem& problem, const Vec& x0) {
-  const int m = plant.m();
-  return policy_cost(plant, problem, x0, [m](const Vec&) { return Vec::Zero(m).eval(); }).cost;
-}
-
-std::vector<Vec> grid_initial_states(int G, int n, double half_width) {
-  if (G < 1) throw std::invalid_argument("verify: grid size must be at least 1");
-  if (n < 1) throw std::invalid_argument("verify: need at least one state");
-  if (!(half_width >= 0.0) || !std::isfinite(half_width))
-    throw std::invalid_argument("verify: grid half-width must be finite and non-negative");
-  auto coord = [&](int i) { return G == 1 ? 0.0 : -half_width + 2.0 * half_width * i / (G - 1); };
-  std::vector<Vec> out;
-  if (n == 1) {
-    for (int i = 0; i < G; ++i) out.push_back(Vec::Constant(1, coord(i)));
-    return out;
-  }
-  for (int i = 0; i < G; ++i)
-    for (int l = 0; l < G; ++l) {
-      Vec x = Vec::Zero(n);
-      x(0) = coord(i);
-      x(1) = coord(l);
-      out.push_back(x);
-    }
-  return out;
-}
-
-double eta(const std::vector<double>& zero_control, const std::vector<double>& policy,
-           const std::vector<double>& optimal) {
-  if (zero_control.size() != policy.size() || policy.size() != optimal.size())
-    throw std::invalid_argument("verify: eta needs as many J0, J_pi and V* values");
-  Sum num, den;
-  for (std::size_t i = 0; i < optimal.size(); ++i) {
-    if (!std::isfinite(zero_control[i]) || !std::isfinite(optimal[i]))
-      throw std::invalid_argument("verify: eta needs finite J0 and V*");
-    if (std::isnan(policy[i])) throw std::invalid_argument("verify: J_pi is NaN");
-    if (std::isinf(policy[i])) return -kInf;  // the policy diverges from this state
-    num.add(zero_control[i] - policy[i]);
-    den.add(zero_control[i] - optimal[i]);
-  }
-  if (!(den.value() > 0.0))
-    throw std::invalid_argument("verify: eta is undefined: the optimal control gains nothing over u = 0");
-  return num.value() / den.value();
-}
-
-GridResult evaluate_grid(const sim::Plant& plant, const Problem& problem,
-                         const std::vector<Vec>& initial_states, const Policy& policy,
-                         const OptimalOptions& options) {
-  GridResult g;
-  std::vector<double> j0, jpi, vstar;
-  for (const Vec& x0 : initial_states) {
-    GridPoint pt;
-    pt.x0 = x0;
-    pt.optimal = optimal_cost(plant, problem, x0, options);
-    pt.zero_control_cost = zero_control_cost(plant, problem, x0);
-    pt.policy_cost = policy_cost(plant, problem, x0, policy).cost;
-    pt.policy_first_control = policy(x0);
-    if (std::isfinite(pt.zero_control_cost)) {
-      j0.push_back(pt.zero_control_cost);
-      jpi.push_back(pt.policy_cost);
-      vstar.push_back(pt.optimal.cost);
-    }
-    g.points.push_back(std::move(pt));
-  }
-  g.eta_points = static_cast<int>(j0.size());
-  g.eta = j0.empty() ? std::numeric_limits<double>::quiet_NaN() : eta(j0, jpi, vstar);
-  return g;
 }
 
 }  // namespace adp::verify

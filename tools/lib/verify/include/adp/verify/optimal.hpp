@@ -1,6 +1,7 @@
 // Ground truth for `adp verify`: the exact optimal discounted cost V*(x0) of
-// the TRUE plant, found by direct trajectory optimisation, and the costs a
-// learned policy is compared with (J_pi, the zero-control cost J0, eta).
+// the TRUE plant, found by direct trajectory optimisation. The costs a
+// learned policy is compared with (J_pi, the zero-control cost J0) are in
+// costs.hpp, grids of initial states and eta in grid.hpp.
 //
 // The problem. For a plant x_{k+1} = f(x_k) + g(x_k) u_k (adp::sim::Plant),
 // where u is the actuator OUTPUT (what the plant receives, after the true
@@ -155,61 +156,9 @@ struct OptimalResult {
 OptimalResult optimal_cost(const sim::Plant& plant, const Problem& problem, const Vec& x0,
                            const OptimalOptions& options = {});
 
-// A closed-loop policy: state -> actuator output u (what the plant receives).
-using Policy = std::function<Vec(const Vec& x)>;
-
-struct Rollout {
-  double cost = 0.0;
-  Mat states;    // n x (N+1)
-  Mat controls;  // m x N
-};
-
-// The discounted cost of running `policy` on the true plant for N =
-// horizon(gamma) steps; +inf if the closed loop leaves the finite numbers
-// (the trajectory then holds NaN from that step on).
-Rollout policy_cost(const sim::Plant& plant, const Problem& problem, const Vec& x0,
-                    const Policy& policy);
-
 // The discounted cost of a recorded trajectory: the first N = horizon(gamma)
 // stages of states (n x >= N) and controls (m x >= N). Throws if shorter;
 // +inf if any of those entries is not finite.
 double trajectory_cost(const Problem& problem, const Mat& states, const Mat& controls);
-
-// J0: the discounted cost of u = 0 for N steps (+inf if it diverges, as an
-// open-loop unstable or finite-escape plant can).
-double zero_control_cost(const sim::Plant& plant, const Problem& problem, const Vec& x0);
-
-// Initial states of a `--grid G` run: a G x G grid over the first two states
-// on [-half_width, half_width]^2 (x1 the slower index, x2 the faster), all
-// other states 0; for n = 1, G points on the one state. G = 1 is the origin.
-std::vector<Vec> grid_initial_states(int G, int n, double half_width = 1.5);
-
-// eta = sum(J0 - J_pi) / sum(J0 - V*): 1 for an optimal policy, 0 for one
-// no better than u = 0. -inf if some J_pi is +inf (the policy diverges).
-// Throws if sizes differ, a J0 or V* is not finite, or the denominator is
-// not positive.
-double eta(const std::vector<double>& zero_control, const std::vector<double>& policy,
-           const std::vector<double>& optimal);
-
-struct GridPoint {
-  Vec x0;
-  OptimalResult optimal;
-  double zero_control_cost = 0.0;
-  double policy_cost = 0.0;
-  Vec policy_first_control;
-};
-
-struct GridResult {
-  std::vector<GridPoint> points;
-  double eta = 0.0;     // over the points with a finite J0; NaN if there are none
-  int eta_points = 0;   // how many points entered eta
-};
-
-// V*, J0 and J_pi at each initial state, and eta over the states whose J0 is
-// finite (from a state where u = 0 diverges, J0 - V* is infinite and would
-// swamp the sum; such states still get V* and J_pi).
-GridResult evaluate_grid(const sim::Plant& plant, const Problem& problem,
-                         const std::vector<Vec>& initial_states, const Policy& policy,
-                         const OptimalOptions& options = {});
 
 }  // namespace adp::verify
