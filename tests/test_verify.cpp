@@ -501,6 +501,13 @@ TEST_CASE("grid of initial states and eta", "[verify]") {
   CHECK(verify::eta({10, 20}, {4, 12}, {2, 10}) == Approx(14.0 / 18.0));
   CHECK_THROWS_AS(verify::eta({1, 2}, {1}, {1, 2}), std::invalid_argument);
   CHECK_THROWS_AS(verify::eta({1}, {1}, {1}), std::invalid_argument);
+  // eta_defined says beforehand whether eta would refuse J0 and V*.
+  CHECK(verify::eta_defined({10, 20}, {2, 10}));
+  CHECK(!verify::eta_defined({1}, {1}));
+  CHECK(!verify::eta_defined({1, 1}, {1, 2}));
+  CHECK(!verify::eta_defined({}, {}));
+  CHECK(!verify::eta_defined({1, 2}, {1}));
+  CHECK(!verify::eta_defined({std::numeric_limits<double>::infinity()}, {0.5}));
 
   // Linear-quadratic: the LQR policy is optimal, so eta = 1; u = 0 gives 0.
   const LinearPlant plant(example_A(), example_B());

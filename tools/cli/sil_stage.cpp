@@ -52,7 +52,9 @@ SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const 
     out.outputs.resize(c.m, steps);
     out.utility.resize(steps);
     auto p = std::make_unique<Params<S>>();
-    blob::load(bytes.data(), bytes.size(), *p);
+    const blob::Status loaded = blob::load(bytes.data(), bytes.size(), *p);
+    if (loaded != blob::Status::Ok)  // the controller accepted it above: the same bytes cannot fail here
+      throw std::logic_error(std::string("the critic's copy of the blob did not load: ") + blob::status_name(loaded));
     for (int k = 0; k < steps; ++k) {
       const auto& row = res.trajectory.rows[static_cast<std::size_t>(k)];
       out.states.col(k) = row.x;

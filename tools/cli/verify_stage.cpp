@@ -26,6 +26,7 @@ json verify_at(const Config& c, const std::vector<std::uint8_t>& blob, const Vec
   if (grid > 0) {
     json g = verify_stage(c, blob, grid_states(c, grid), true);
     out["eta"] = g["eta"];
+    if (g.contains("eta_undefined")) out["eta_undefined"] = g["eta_undefined"];
     out["mean_gap"] = g["mean_gap"];
     out["grid"] = std::move(g);
   }
@@ -76,13 +77,18 @@ json verify_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const
   }
   json out{{"scenario", c.name}, {"gamma", c.gamma}, {"horizon", N}, {"points", points}};
   if (grid) {
-    // eta is undefined where the optimum gains nothing over zero control.
+    // eta is null, and the reason said, where it is undefined or the policy diverges.
     double eta = std::numeric_limits<double>::quiet_NaN();
-    try {
-      if (!eta_j0.empty()) eta = verify::eta(eta_j0, eta_jpi, eta_vstar);
-    } catch (const std::invalid_argument&) {
+    std::string undefined;
+    if (eta_j0.empty()) undefined = "no grid point has a finite zero-control cost";
+    else if (!verify::eta_defined(eta_j0, eta_vstar))
+      undefined = "the optimal control gains nothing over zero control at the grid points";
+    else {
+      eta = verify::eta(eta_j0, eta_jpi, eta_vstar);
+      if (!std::isfinite(eta)) undefined = "the policy diverges from a grid point";
     }
     out["eta"] = std::isfinite(eta) ? json(eta) : json(nullptr);
+    if (!undefined.empty()) out["eta_undefined"] = undefined;
     out["eta_points"] = eta_j0.size();
     out["mean_gap"] = sum_gap / static_cast<double>(x0s.size());
     out["grid_points"] = x0s.size();

@@ -39,6 +39,16 @@ std::vector<Vec> grid_initial_states(int G, int n, double half_width) {
   return out;
 }
 
+bool eta_defined(const std::vector<double>& zero_control, const std::vector<double>& optimal) {
+  if (zero_control.size() != optimal.size() || optimal.empty()) return false;
+  Sum den;
+  for (std::size_t i = 0; i < optimal.size(); ++i) {
+    if (!std::isfinite(zero_control[i]) || !std::isfinite(optimal[i])) return false;
+    den.add(zero_control[i] - optimal[i]);
+  }
+  return den.value() > 0.0;
+}
+
 double eta(const std::vector<double>& zero_control, const std::vector<double>& policy,
            const std::vector<double>& optimal) {
   if (zero_control.size() != policy.size() || policy.size() != optimal.size())

@@ -22,6 +22,10 @@ std::vector<Vec> grid_initial_states(int G, int n, double half_width = 1.5);
 double eta(const std::vector<double>& zero_control, const std::vector<double>& policy,
            const std::vector<double>& optimal);
 
+// Whether eta is defined for these J0 and V*: as many of each, at least one,
+// all finite, and sum(J0 - V*) > 0 (the optimum gains over u = 0).
+bool eta_defined(const std::vector<double>& zero_control, const std::vector<double>& optimal);
+
 struct GridPoint {
   Vec x0;
   OptimalResult optimal;
