@@ -23,3 +23,14 @@ foreach(src IN LISTS ADP_TEST_SOURCES)
     ENVIRONMENT "ADP_SOURCE_DIR=${PROJECT_SOURCE_DIR};ADP_BUILD_DIR=${PROJECT_BINARY_DIR}")
 endforeach()
 add_subdirectory(bench)
+
+# The shipped tanh coefficients are the ones tools/python/fit_tanh.py fits,
+# and they meet its float32 checks in the host and the Arm FPU builds.
+find_program(ADP_HOST_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT ADP_HOST_PYTHON3)
+  find_program(ADP_HOST_PYTHON3 python3 REQUIRED)
+endif()
+add_test(NAME fit_tanh_shipped
+  COMMAND ${ADP_HOST_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/python/fit_tanh.py --quick
+    --check ${PROJECT_SOURCE_DIR}/firmware/include/adp/activation.hpp)
+set_tests_properties(fit_tanh_shipped PROPERTIES LABELS unit)

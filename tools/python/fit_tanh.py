@@ -1,52 +1,47 @@
 #!/usr/bin/env python3
 """Fit and verify the firmware's float32 tanh (firmware/include/adp/activation.hpp).
 
-The approximation is one odd rational function on a clamped argument,
+The approximation is one odd rational function, its argument and its result
+clamped:
 
-    tanh(x) ~= x P(t) / Q(t),   t = x^2,   |x| <= c,   P monic of degree a, Q of degree b,
+    tanh(x) ~= clamp_1( xc P(t) / Q(t) ),   t = xc^2,   xc = x clamped to [-C, C],
 
-evaluated in two algebraically identical ways and selected without a branch:
+P monic of degree a in t, Q of degree b, fitted on [0, R] (R = 9, C = 16).
+Beyond R the quotient rises above 1 and the result clamp makes it exactly 1
+(1 - tanh(9) = 3.0e-8). The C++ evaluates P and Q by Estrin's scheme,
 
-    |x| <  s:  y = (x P(t)) / Q(t)                 P, Q by Horner in t
-    |x| >= s:  y = 1 - A(x) / Q(t),  A = Q - x P    A in factored form
+    t2 = t * t
+    p  = (p0 + p1 t) + t2 ((p2 + t2) + p3 t)
+    q  = (q0 + q1 t) + t2 ((q2 + q3 t) + q4 t2)
+    y  = (xc p) / q
 
-Near 1 the plain quotient carries the relative rounding error of P and Q into
-the result (a few ulp of 1.0, and it jitters up and down between neighbouring
-arguments). A = Q(x^2) - x P(x^2) is the numerator of 1 - tanh; for x >= 0 it
-is positive and tiny against Q, so it cannot be evaluated by Horner
-(cancellation), but its roots lie in the right half plane and the factored form
+1. Fit, in float64: linearised least squares (Sanathanan-Koerner: divide by
+   the previous Q) with Lawson's multiplicative weights, iterated towards the
+   minimax fit of the absolute error on [0, R]; the best iterate is kept. P is
+   scaled to be monic and P, Q are rounded to float32.
+2. Verify, emulating the C++ in numpy.float32 arithmetic, in two builds:
+   host    every a * b + c rounded twice (x86-64 without FMA) and the exact
+           clamps (a NaN goes through);
+   target  the seven a * b + c that GCC contracts to VFMA on a Cortex-M4F/M7
+           rounded once, and the clamps as the saturating fixed-point
+           conversions (VCVT: argument to multiples of 2^-27, result to
+           multiples of 2^-31, towards zero; a NaN gives 0).
+   Checked: every float32 in [2^-12, C] (--quick: a 4M-point grid), tiny
+   arguments, |x| >= C, the grids of tests/test_activation.cpp (error, oddness,
+   range, the largest drop between neighbouring points, monotone on [-1, 1],
+   exactly 1 on [10, 20]) and the logistic 0.5 + 0.5 tanh(x / 2); no pole of Q
+   on [0, C].
+3. Print the C++ block `namespace tanh_fit { ... }` as it stands in
+   activation.hpp; --check HEADER compares it with the header's and fails on
+   any difference.
 
-    A(x) = (rho - x) * prod_i ((x - alpha_i)^2 + beta_i^2)
+Degrees: (4, 4) fits to 1.85e-8 in float64, well below the float32 rounding;
+see --search for the other pairs.
 
-sums only positive terms: A / Q then has a small relative error, 1 - A / Q a
-small absolute error, and y is monotone on any grid much coarser than that
-error. The fit itself is done in float64:
-
-1. Linearised least squares (Sanathanan-Koerner: divide by the previous Q) with
-   Lawson's multiplicative weights, iterated towards the minimax fit of the
-   absolute error on [0, c]; the best iterate is kept.
-2. P is scaled to be monic and P, Q are rounded to float32. The roots of A are
-   taken from the float64 fit (Newton-polished): its error stays below
-   1 - tanh(c), so A > 0 on [0, c], which the float32 rounding of P and Q
-   alone need not preserve right at the clamp. The two branches then differ
-   by the coefficient rounding only (printed as the gap).
-3. The split s is chosen on a dense grid to minimise the float32 error.
-
-Degrees: (4, 4) is the smallest pair with a >= b (the factored form needs
-deg A = 2a + 1 odd with one real root) whose fit error sits well below the
-float32 rounding; see --search: (4, 3) and (3, 4) fit only to 5.0e-7 and
-3.4e-7. The clamp c = 9 leaves 1 - tanh(c) = 3.0e-8.
-
-Verification emulates the C++ evaluation order in numpy.float32 arithmetic,
-both with every `a * b + c` rounded twice (plain, e.g. x86-64 host) and fused
-into one rounding (as GCC contracts them to VFMA on a Cortex-M4F), on every
-float32 in [2^-12, c] (below that the result is x to within rounding, checked on
-samples), plus the tail |x| > c, the test grid of tests/test_activation.cpp
-(error, oddness, monotonicity) and the logistic 0.5 + 0.5 tanh(x / 2).
-
-Usage:  python3 tools/python/fit_tanh.py            fit (4, 4), verify, print C++ lines
+Usage:  python3 tools/python/fit_tanh.py            fit (4, 4), verify every float, print the C++ block
+        python3 tools/python/fit_tanh.py --quick    verify on grids only
+        python3 tools/python/fit_tanh.py --quick --check firmware/include/adp/activation.hpp
         python3 tools/python/fit_tanh.py --search   float64 fit error per degree pair
-        python3 tools/python/fit_tanh.py --quick    verify on a 4M-point grid only
 """
 
 import argparse
@@ -55,6 +50,9 @@ import sys
 import numpy as np
 
 F32 = np.float32
+
+BLOCK_BEGIN = "namespace tanh_fit {"
+BLOCK_END = "}  // namespace tanh_fit"
 
 
 # --------------------------------------------------------------------------
@@ -87,11 +85,11 @@ def fit_rational(a, b, c, nodes=8000, iterations=300):
         err = x * np.polynomial.polynomial.polyval(s, ps) / qv - f
         emax = np.abs(err).max()
         if best is None or emax < best[0]:
-            best = (emax, ps.copy(), qs.copy(), err.copy(), x)
+            best = (emax, ps.copy(), qs.copy(), err.copy())
         q_prev = qv
         weight = weight * np.abs(err)
         weight = np.maximum(weight / weight.sum(), 1e-15)
-    emax, ps, qs, err, xs = best
+    emax, ps, qs, err = best
     scale_t = c ** (-2.0 * np.arange(max(a, b) + 1))
     return emax, ps * scale_t[:a + 1], qs * scale_t[:b + 1], alternations(err)
 
@@ -112,30 +110,6 @@ def alternations(err, frac=0.95):
     return count
 
 
-def factor_numerator_of_one_minus(p, q, c):
-    """Roots of A(x) = Q(x^2) - x P(x^2) (P monic, deg 2a+1 > 2b): (rho, alpha[], beta2[])."""
-    a, b = p.size - 1, q.size - 1
-    if 2 * a + 1 <= 2 * b:
-        raise RuntimeError(f"degrees ({a}, {b}): the factored form needs deg P >= deg Q")
-    coef = np.zeros(2 * a + 2)
-    coef[0:2 * b + 1:2] += q
-    coef[1:2 * a + 2:2] -= p
-    roots = np.roots(coef[::-1]).astype(complex)
-    poly = np.polynomial.Polynomial(coef)
-    dpoly = poly.deriv()
-    for _ in range(8):
-        roots = roots - poly(roots) / dpoly(roots)
-    real = roots[np.abs(roots.imag) <= 1e-9 * np.abs(roots)].real
-    upper = roots[roots.imag > 1e-9 * np.abs(roots)]
-    if real.size != 1 or upper.size != a:
-        raise RuntimeError(f"A = Q - xP has {real.size} real roots; the factored form needs exactly one")
-    rho = real[0]
-    if not rho > c:
-        raise RuntimeError(f"A = Q - xP has a real root {rho:.6g} inside [0, c = {c}]: 1 - y changes sign")
-    order = np.argsort(upper.real)
-    return rho, upper.real[order], upper.imag[order] ** 2
-
-
 # --------------------------------------------------------------------------
 # float32 emulation of the C++ evaluation
 # --------------------------------------------------------------------------
@@ -154,51 +128,56 @@ def fma32(u, v, w):
     return s.astype(F32)
 
 
+def clamp_exact(x, lo, hi):
+    """x > hi ? hi : x, then x < lo ? lo : x (branchless.hpp's clamp_nan_through off the Arm FPU)."""
+    x = np.where(x > hi, hi, x)
+    return np.where(x < lo, lo, x).astype(F32)
+
+
+def clamp_fixed(x, fraction_bits):
+    """VCVT.S32.F32 #n then VCVT.F32.S32 #n: towards zero to a multiple of 2^-n, saturating; NaN -> 0."""
+    scale = float(2 ** fraction_bits)
+    v = np.trunc(np.asarray(x, np.float64) * scale)
+    v = np.where(np.isnan(v), 0.0, np.clip(v, -2.0 ** 31, 2.0 ** 31 - 1.0))
+    return (v / scale + 0.0).astype(F32)  # + 0.0: the integer 0 converts to +0
+
+
 class Approximation:
     """The float32 constants and the emulated evaluation of adp::fast_tanh."""
 
-    def __init__(self, p, q, rho, alpha, beta2, clamp, split):
+    BUILDS = ("host", "target")
+
+    def __init__(self, p, q, fit_range, clamp):
         self.p = np.asarray(p, F32)
         self.q = np.asarray(q, F32)
-        self.rho = F32(rho)
-        self.alpha = np.asarray(alpha, F32)
-        self.beta2 = np.asarray(beta2, F32)
+        self.fit_range = F32(fit_range)
         self.clamp = F32(clamp)
-        self.split = F32(split)
+        if self.p.size != 5 or self.q.size != 5:
+            raise RuntimeError("the firmware's Estrin evaluation is written for degrees (4, 4)")
         if self.p[-1] != F32(1.0):
             raise RuntimeError("P must be monic")
 
-    def branches(self, x, fused):
-        """(ax, direct, complement) for float32 x: y = direct below the split, else complement."""
-        def madd(u, v, w):
+    def quotient(self, xc, fused):
+        """(xc P(t)) / Q(t) in activation.hpp's order; fused: the seven a * b + c rounded once."""
+        def madd(u, v, w):  # u * v + w
             return fma32(u, v, w) if fused else (u * v + w).astype(F32)
-        ax = np.minimum(np.abs(np.asarray(x, F32)), self.clamp)  # integer min on the bits in C++
-        t = ax * ax
-        pv = t + self.p[-2]  # monic: innermost step is an add
-        for ck in self.p[-3::-1]:
-            pv = madd(t, pv, ck)
-        qv = madd(t, np.full_like(t, self.q[-1]), self.q[-2])
-        for ck in self.q[-3::-1]:
-            qv = madd(t, qv, ck)
-        odd = ax * pv
-        av = self.rho - ax
-        for al, b2 in zip(self.alpha, self.beta2):
-            d = ax - al
-            av = av * madd(d, d, b2)
-        direct = odd / qv
-        complement = F32(1.0) - av / qv
-        return ax, direct, complement
+        p0, p1, p2, p3, _ = self.p
+        q0, q1, q2, q3, q4 = self.q
+        t = (xc * xc).astype(F32)
+        t2 = (t * t).astype(F32)
+        pv = madd(t2, madd(p3, t, (p2 + t2).astype(F32)), madd(p1, t, p0))
+        qv = madd(t2, madd(q4, t2, madd(q3, t, q2)), madd(q1, t, q0))
+        return ((xc * pv).astype(F32) / qv).astype(F32)
 
-    def tanh(self, x, fused):
+    def tanh(self, x, build):
         x = np.asarray(x, F32)
-        ax, direct, complement = self.branches(x, fused)
-        y = np.where(ax < self.split, direct, complement)
-        y = np.copysign(y, x)
-        return np.where(np.isnan(x), np.float32(np.nan), y).astype(F32)
+        if build == "host":
+            return clamp_exact(self.quotient(clamp_exact(x, -self.clamp, self.clamp), False), F32(-1.0), F32(1.0))
+        return clamp_fixed(self.quotient(clamp_fixed(x, 27), True), 31)
 
-    def logistic(self, x, fused):
+    def logistic(self, x, build):
         x = np.asarray(x, F32)
-        h = self.tanh(F32(0.5) * x, fused)
+        h = self.tanh((F32(0.5) * x).astype(F32), build)
         return (F32(0.5) + F32(0.5) * h).astype(F32)  # 0.5 * h is exact: fused == plain
 
 
@@ -217,61 +196,57 @@ def test_grid(lo, hi, n):
     return (lo + (hi - lo) * i / (n - 1)).astype(F32)
 
 
-def choose_split(approx, lo=0.25, hi=3.0, n=400_001):
-    """Split minimising max(direct error below, complement error above) over both roundings."""
-    x = np.linspace(lo, hi, n).astype(F32)
-    ref = np.tanh(x.astype(np.float64))
-    ed = np.zeros(n)
-    ec = np.zeros(n)
-    for fused in (False, True):
-        _, d, cpl = approx.branches(x, fused)
-        ed = np.maximum(ed, np.abs(d - ref))
-        ec = np.maximum(ec, np.abs(cpl - ref))
-    left = np.maximum.accumulate(ed)
-    right = np.maximum.accumulate(ec[::-1])[::-1]
-    cost = np.maximum(np.concatenate([[0.0], left[:-1]]), right)
-    return float(x[int(np.argmin(cost))])
-
-
 def verify(approx, quick):
-    """Measured errors; returns a dict of results per rounding mode."""
+    """Measured figures per build."""
     out = {}
-    for fused in (False, True):
-        mode = "fused" if fused else "plain"
-        r = {"max_err": 0.0, "argmax": 0.0, "max_y": -1.0, "min_y": 2.0, "points": 0}
+    for build in Approximation.BUILDS:
+        r = {"max_err": 0.0, "argmax": 0.0, "max_y": -1.0, "points": 0}
         chunks = [np.linspace(2.0 ** -12, float(approx.clamp), 4_000_001).astype(F32)] if quick \
             else float_range(2.0 ** -12, approx.clamp)
         for x in chunks:
-            y = approx.tanh(x, fused)
+            y = approx.tanh(x, build)
             e = np.abs(y.astype(np.float64) - np.tanh(x.astype(np.float64)))
             i = int(np.argmax(e))
             if e[i] > r["max_err"]:
                 r["max_err"], r["argmax"] = float(e[i]), float(x[i])
             r["max_y"] = max(r["max_y"], float(y.max()))
-            r["min_y"] = min(r["min_y"], float(y.min()))
             r["points"] += x.size
-        # below 2^-12: relative error against tanh (the quotient keeps relative accuracy)
+        # below 2^-12: the host keeps relative accuracy, the target's argument
+        # conversion absolute accuracy (2^-27)
         rng = np.random.default_rng(20240607)
-        tiny = np.concatenate([2.0 ** np.arange(-126, -11), np.exp(rng.uniform(np.log(2.0 ** -126), np.log(2.0 ** -12), 200_000))]).astype(F32)
-        yt = approx.tanh(tiny, fused).astype(np.float64)
+        tiny = np.concatenate([2.0 ** np.arange(-126, -11),
+                               np.exp(rng.uniform(np.log(2.0 ** -126), np.log(2.0 ** -12), 200_000))]).astype(F32)
+        yt = approx.tanh(tiny, build).astype(np.float64)
         rt = np.tanh(tiny.astype(np.float64))
         r["tiny_rel_err"] = float(np.max(np.abs(yt - rt) / rt))
         r["tiny_abs_err"] = float(np.max(np.abs(yt - rt)))
-        # tail: for |x| >= c the result is y(c); tanh runs from tanh(c) to 1
-        yc = float(approx.tanh(np.array([approx.clamp]), fused)[0])
-        r["y_clamp"] = yc
-        r["tail_err"] = max(abs(yc - np.tanh(float(approx.clamp))), 1.0 - yc)
-        # the test grid
+        # |x| >= C: the result is y(C); tanh runs from tanh(C) to 1
+        beyond = np.array([approx.clamp, np.nextafter(approx.clamp, F32(np.inf)), 87.5, 1e30,
+                           np.finfo(F32).max, np.inf], F32)
+        yb = approx.tanh(beyond, build)
+        r["y_clamp"] = float(yb[0])
+        r["tail_same"] = bool(np.all(yb == yb[0]) and np.all(approx.tanh(-beyond, build) == -yb[0]))
+        r["tail_err"] = max(abs(float(yb[0]) - np.tanh(float(approx.clamp))), 1.0 - float(yb[0]))
+        # the grids of tests/test_activation.cpp
         xg = test_grid(-10.0, 10.0, 2_000_001)
-        yg = approx.tanh(xg, fused)
-        r["grid_err"] = float(np.max(np.abs(yg.astype(np.float64) - np.tanh(xg.astype(np.float64)))))
-        r["grid_descents"] = int(np.count_nonzero(np.diff(yg.astype(np.float64)) < 0.0))
-        r["grid_odd"] = bool(np.all(approx.tanh(-xg, fused) == -yg))
+        yg = approx.tanh(xg, build)
+        yg64 = yg.astype(np.float64)
+        r["grid_err"] = float(np.max(np.abs(yg64 - np.tanh(xg.astype(np.float64)))))
+        r["grid_drop_ulp"] = float(max(0.0, -np.min(np.diff(yg64)))) / 2.0 ** -23
+        r["grid_odd"] = bool(np.all(approx.tanh(-xg, build) == -yg))
+        r["grid_in_range"] = bool(np.all(np.abs(yg64) <= 1.0))
+        xm = (-1.0 + 2.0 * np.arange(200_001) / 200_000.0).astype(F32)
+        r["descents_on_unit"] = int(np.count_nonzero(np.diff(approx.tanh(xm, build).astype(np.float64)) < 0.0))
+        xo = (10.0 + 10.0 * np.arange(100_001) / 100_000.0).astype(F32)
+        r["not_one_beyond_10"] = int(np.count_nonzero(approx.tanh(xo, build) != F32(1.0)) +
+                                     np.count_nonzero(approx.tanh(-xo, build) != F32(-1.0)))
         xl = test_grid(-20.0, 20.0, 2_000_001)
-        yl = approx.logistic(xl, fused).astype(np.float64)
+        yl = approx.logistic(xl, build).astype(np.float64)
         r["logistic_err"] = float(np.max(np.abs(yl - 1.0 / (1.0 + np.exp(-xl.astype(np.float64))))))
-        r["logistic_descents"] = int(np.count_nonzero(np.diff(yl) < 0.0))
-        out[mode] = r
+        r["logistic_drop_ulp"] = float(max(0.0, -np.min(np.diff(yl)))) / 2.0 ** -23
+        nan = approx.tanh(np.array([np.nan], F32), build)[0]
+        r["nan"] = "NaN" if np.isnan(nan) else repr(float(nan))
+        out[build] = r
     return out
 
 
@@ -286,105 +261,125 @@ def cxx_float(v):
     return text + "f"
 
 
-def print_cxx(approx):
-    print("  // generated by tools/python/fit_tanh.py")
-    print(f"  constexpr float clamp = {cxx_float(approx.clamp)};")
-    print(f"  constexpr float split = {cxx_float(approx.split)};")
-    for k, v in enumerate(approx.p[:-1]):
-        print(f"  constexpr float p{k} = {cxx_float(v)};")
-    print(f"  // p{approx.p.size - 1} = 1 (P is monic)")
-    for k, v in enumerate(approx.q):
-        print(f"  constexpr float q{k} = {cxx_float(v)};")
-    print(f"  constexpr float rho = {cxx_float(approx.rho)};")
-    for k, (al, b2) in enumerate(zip(approx.alpha, approx.beta2), start=1):
-        print(f"  constexpr float alpha{k} = {cxx_float(al)};")
-        print(f"  constexpr float beta2_{k} = {cxx_float(b2)};")
+def cxx_block(approx):
+    """The lines of activation.hpp's namespace tanh_fit, as they stand there."""
+    lines = [BLOCK_BEGIN,
+             "// generated by tools/python/fit_tanh.py",
+             f"constexpr float fit_range = {cxx_float(approx.fit_range)};  // the fit's interval is [0, fit_range]",
+             f"constexpr float clamp = {cxx_float(approx.clamp)};     // argument clamp (see fast_tanh)"]
+    lines += [f"constexpr float p{k} = {cxx_float(v)};" for k, v in enumerate(approx.p[:-1])]
+    lines.append(f"// p{approx.p.size - 1} = 1 (P is monic)")
+    lines += [f"constexpr float q{k} = {cxx_float(v)};" for k, v in enumerate(approx.q)]
+    lines.append(BLOCK_END)
+    return lines
+
+
+def header_block(path):
+    with open(path, encoding="utf-8") as f:
+        text = f.read().splitlines()
+    try:
+        begin = text.index(BLOCK_BEGIN)
+        end = text.index(BLOCK_END, begin)
+    except ValueError:
+        raise RuntimeError(f"{path}: no '{BLOCK_BEGIN}' ... '{BLOCK_END}' block") from None
+    return text[begin:end + 1]
 
 
 def search(c, max_total):
     print(f"float64 minimax error of x P(x^2)/Q(x^2) on [0, {c}] (a = deg P, b = deg Q in x^2)")
-    print("the firmware's factored complement needs a >= b; it adds one multiply-add per root pair")
-    print(" a  b  Horner steps (a + b)  error      alternations")
+    print(" a  b  error      alternations")
     for total in range(2, max_total + 1):
         for a in range(1, total):
             b = total - a
             emax, _, _, alt = fit_rational(a, b, c, nodes=4000, iterations=150)
-            print(f"{a:2d} {b:2d}  {a + b:20d}  {emax:.3e}  {alt} (minimax: {a + b + 2})")
+            print(f"{a:2d} {b:2d}  {emax:.3e}  {alt} (minimax: {a + b + 2})")
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--num-degree", type=int, default=4, help="degree of P in x^2 (default 4)")
     ap.add_argument("--den-degree", type=int, default=4, help="degree of Q in x^2 (default 4)")
-    ap.add_argument("--clamp", type=float, default=9.0, help="argument clamp c (default 9)")
-    ap.add_argument("--budget", type=float, default=5e-7, help="max abs error allowed (default 5e-7)")
-    ap.add_argument("--target", type=float, default=3e-7, help="max abs error aimed at (default 3e-7)")
+    ap.add_argument("--fit-range", type=float, default=9.0, help="fit interval [0, R] (default 9)")
+    ap.add_argument("--clamp", type=float, default=16.0, help="argument clamp C (default 16)")
+    ap.add_argument("--budget", type=float, default=5e-7,
+                    help="max abs error allowed (default 5e-7, as tests/test_activation.cpp)")
     ap.add_argument("--search", action="store_true", help="list the float64 fit error per degree pair")
     ap.add_argument("--quick", action="store_true", help="verify on a dense grid instead of every float")
+    ap.add_argument("--check", metavar="HEADER", help="fail unless HEADER's tanh_fit block is the one printed")
     args = ap.parse_args()
 
-    c = args.clamp
+    R, C = args.fit_range, args.clamp
     if args.search:
-        search(c, 10)
+        search(R, 10)
         return 0
+    if not 0.0 < R <= C:
+        raise RuntimeError(f"need 0 < fit range ({R}) <= clamp ({C})")
 
     a, b = args.num_degree, args.den_degree
-    emax, p, q, alt = fit_rational(a, b, c)
-    print(f"fit: degrees ({a}, {b}) in x^2, clamp {c}, 1 - tanh(c) = {1.0 - np.tanh(c):.3e}")
+    emax, p, q, alt = fit_rational(a, b, R)
+    print(f"fit: degrees ({a}, {b}) in x^2 on [0, {R:g}], 1 - tanh({R:g}) = {1.0 - np.tanh(R):.3e}")
     print(f"fit: float64 max abs error {emax:.3e}, {alt} alternations (minimax: {a + b + 2})")
-    if not emax < 1.0 - np.tanh(c):
-        raise RuntimeError(f"fit error {emax:.3e} is not below 1 - tanh(c): y would reach 1 inside [0, c]")
     q = q / p[-1]
     p = p / p[-1]
-    p32 = p.astype(F32).astype(np.float64)
-    q32 = q.astype(F32).astype(np.float64)
-    # A from the float64 fit, whose error (below 1 - tanh(c)) keeps 1 - y > 0 on [0, c];
-    # the float32 rounding of P and Q alone can move that root inside [0, c].
-    rho, alpha, beta2 = factor_numerator_of_one_minus(p, q, c)
+    approx = Approximation(p.astype(F32), q.astype(F32), R, C)
 
-    # consistency of the factored A with Q - xP (extended precision reference)
-    xs = np.linspace(0.0, c, 20001).astype(np.longdouble)
+    # The float32 coefficients in float64: no pole on [0, C], and how far the
+    # quotient rises above 1 beyond the fit range (the result clamp removes it).
+    xs = np.linspace(0.0, C, 160_001)
     ts = xs * xs
-    a_direct = np.polynomial.polynomial.polyval(ts, q32.astype(np.longdouble)) \
-        - xs * np.polynomial.polynomial.polyval(ts, p32.astype(np.longdouble))
-    a_fact = (F32(rho).astype(np.longdouble) - xs)
-    for al, b2 in zip(alpha.astype(F32), beta2.astype(F32)):
-        a_fact = a_fact * ((xs - np.longdouble(al)) ** 2 + np.longdouble(b2))
-    q_ext = np.polynomial.polynomial.polyval(ts, q32.astype(np.longdouble))
-    gap = float(np.max(np.abs((a_fact - a_direct) / q_ext)))
-    if not F32(rho) > F32(c):
-        raise RuntimeError(f"the real root of A, {rho:.9g}, does not round above the clamp {c}")
-    print(f"factors: rho = {rho:.6f} (> clamp {c}); gap between the branches' rationals "
-          f"max |(A_factored - (Q - xP)) / Q| = {gap:.2e}")
-
-    approx = Approximation(p32, q32, rho, alpha, beta2, c, 1.0)
-    split = float(f"{choose_split(approx):.3g}")
-    approx = Approximation(p32, q32, rho, alpha, beta2, c, split)
-    print(f"split: |x| < {split}: x P / Q, else 1 - A / Q")
+    qq = np.polynomial.polynomial.polyval(ts, approx.q.astype(np.float64))
+    if not np.all(qq > 0.0):
+        raise RuntimeError("Q has a zero on [0, clamp]")
+    def excess(x):
+        t = x * x
+        return x * np.polynomial.polynomial.polyval(t, approx.p.astype(np.float64)) \
+            / np.polynomial.polynomial.polyval(t, approx.q.astype(np.float64)) - 1.0
+    print(f"float32 coefficients: Q > 0 on [0, {C:g}] (min {qq.min():.3e}); the quotient exceeds 1 "
+          f"by {excess(R):.2e} at {R:g}, {excess(10.0):.2e} at 10, {excess(C):.2e} at {C:g}")
 
     res = verify(approx, args.quick)
-    scope = "4M-point grid" if args.quick else "every float32"
+    scope = "a 4000001-point grid" if args.quick else "every float32"
     worst = 0.0
-    for mode, r in res.items():
-        print(f"float32 {mode:5s} (a*b+c rounded {'once' if mode == 'fused' else 'twice'}):")
-        print(f"  {scope} in [2^-12, c] ({r['points']} points): max abs error {r['max_err']:.3e} at x = {r['argmax']:.7g}")
-        print(f"  max y {r['max_y']:.9f}, min y {r['min_y']:.3e}")
-        print(f"  |x| < 2^-12: max rel error {r['tiny_rel_err']:.2e}, max abs error {r['tiny_abs_err']:.2e}")
-        print(f"  |x| >= c: y(c) = {r['y_clamp']:.9f}, max abs error {r['tail_err']:.3e}")
-        print(f"  test grid (2000001 points on [-10, 10]): max abs error {r['grid_err']:.3e}, "
-              f"descents {r['grid_descents']}, odd {r['grid_odd']}")
+    failures = []
+    for build, r in res.items():
+        how = ("a * b + c rounded twice, exact clamps" if build == "host"
+               else "7 a * b + c fused (VFMA), VCVT fixed-point clamps")
+        print(f"{build} ({how}):")
+        print(f"  {scope} in [2^-12, {C:g}] ({r['points']} points): max abs error {r['max_err']:.3e} "
+              f"at x = {r['argmax']:.7g}; max y {r['max_y']:.9f}")
+        print(f"  |x| < 2^-12: max abs error {r['tiny_abs_err']:.2e}, max rel error {r['tiny_rel_err']:.2e}")
+        print(f"  |x| >= {C:g}: y = {r['y_clamp']:.9f} (the same beyond: {r['tail_same']}), "
+              f"max abs error {r['tail_err']:.3e}; tanh(NaN) = {r['nan']}")
+        print(f"  test grid (2000001 points on [-10, 10]): max abs error {r['grid_err']:.3e}, largest drop "
+              f"{r['grid_drop_ulp']:.2g} ulp of 1, odd {r['grid_odd']}, |y| <= 1 {r['grid_in_range']}")
+        print(f"  descents on [-1, 1] (200001 points): {r['descents_on_unit']}; "
+              f"not +-1 on +-[10, 20] (100001 points): {r['not_one_beyond_10']}")
         print(f"  logistic test grid (2000001 points on [-20, 20]): max abs error {r['logistic_err']:.3e}, "
-              f"descents {r['logistic_descents']}")
+              f"largest drop {r['logistic_drop_ulp']:.2g} ulp of 1")
         worst = max(worst, r["max_err"], r["tail_err"], r["tiny_abs_err"], r["grid_err"], r["logistic_err"])
-        if r["max_y"] > 1.0 or r["grid_descents"] or not r["grid_odd"] or r["logistic_descents"]:
-            raise RuntimeError(f"{mode}: |y| <= 1, oddness or monotonicity violated")
-    print(f"max abs error over all checks: {worst:.3e} (target {args.target:.1e}, budget {args.budget:.1e})")
-    print()
-    print_cxx(approx)
+        if r["max_y"] > 1.0 or not r["grid_in_range"] or not r["grid_odd"] or not r["tail_same"]:
+            failures.append(f"{build}: |y| <= 1, oddness or the tail violated")
+        if r["descents_on_unit"] or r["not_one_beyond_10"]:
+            failures.append(f"{build}: not monotone on [-1, 1] or not exactly 1 beyond 10")
+        if r["grid_drop_ulp"] > 8.0 or r["logistic_drop_ulp"] > 8.0:
+            failures.append(f"{build}: a drop of more than 8 ulp of 1 between neighbouring grid points")
+    print(f"max abs error over all checks: {worst:.3e} (budget {args.budget:.1e})")
     if worst > args.budget:
-        raise RuntimeError(f"max abs error {worst:.3e} exceeds the budget {args.budget:.1e}")
-    if worst > args.target:
-        print(f"warning: max abs error {worst:.3e} is above the target {args.target:.1e}", file=sys.stderr)
+        failures.append(f"max abs error {worst:.3e} exceeds the budget {args.budget:.1e}")
+    print()
+    block = cxx_block(approx)
+    print("\n".join(block))
+    if args.check:
+        shipped = header_block(args.check)
+        if shipped != block:
+            diff = [f"{args.check} has '{s}', the fit gives '{g}'" for s, g in zip(shipped, block) if s != g]
+            if len(shipped) != len(block):
+                diff.append(f"{args.check}'s block has {len(shipped)} lines, the fit's {len(block)}")
+            failures.append("; ".join(diff))
+        else:
+            print(f"check: {args.check} carries exactly this block")
+    if failures:
+        raise RuntimeError("; ".join(failures))
     return 0
 
 
