@@ -211,16 +211,23 @@ fs::path config(const TempDir& t, const std::string& text) {
   return p;
 }
 
+// Example 1's config with `from` replaced by `to` is refused by collect with
+// one line naming bad.toml, the line on which `at` starts, and `says`.
+void expect_edit_refused_at(const std::string& from, const std::string& to, const std::string& at,
+                            const std::string& says) {
+  TempDir t("edit");
+  const std::string text = edit(example1_text(), from, to);
+  config(t, text);
+  expect_refused(t, "collect --config bad.toml --out log.csv",
+                 {"bad.toml:" + std::to_string(line_starting(text, at)) + ":", says});
+}
+
 }  // namespace
 
 // ------------------------------------------------------------------ configs
 
 TEST_CASE("cli: malformed TOML is refused with its line") {
-  TempDir t("toml");
-  const std::string text = edit(example1_text(), "\ngamma = 0.35\n", "\ngamma = = 0.35\n");
-  config(t, text);
-  expect_refused(t, "collect --config bad.toml --out log.csv",
-                 {"bad.toml:" + std::to_string(line_starting(text, "gamma = = 0.35")) + ":", "malformed TOML"});
+  expect_edit_refused_at("\ngamma = 0.35\n", "\ngamma = = 0.35\n", "gamma = = 0.35", "malformed TOML");
 }
 
 TEST_CASE("cli: a missing key is refused and named") {
@@ -230,22 +237,14 @@ TEST_CASE("cli: a missing key is refused and named") {
 }
 
 TEST_CASE("cli: an unknown key is refused, named, with its line") {
-  TempDir t("unknown");
-  const std::string text = edit(example1_text(), "n_star = 1000\n", "n_star = 1000\nbogus_key = 2\n");
-  config(t, text);
-  expect_refused(t, "collect --config bad.toml --out log.csv",
-                 {"bad.toml:" + std::to_string(line_starting(text, "bogus_key")) + ":", "unknown key 'cost.bogus_key'"});
+  expect_edit_refused_at("n_star = 1000\n", "n_star = 1000\nbogus_key = 2\n", "bogus_key",
+                         "unknown key 'cost.bogus_key'");
 }
 
 TEST_CASE("cli: gamma outside (0, 1] is refused") {
-  for (const std::string g : {"0", "0.0", "1.5", "-0.35"}) {
-    TempDir t("gamma");
-    const std::string text = edit(example1_text(), "\ngamma = 0.35\n", "\ngamma = " + g + "\n");
-    config(t, text);
-    expect_refused(t, "collect --config bad.toml --out log.csv",
-                   {"bad.toml:" + std::to_string(line_starting(text, "gamma = " + g + "\n")) + ":",
-                    "'cost.gamma' must be in (0, 1]"});
-  }
+  for (const std::string g : {"0", "0.0", "1.5", "-0.35"})
+    expect_edit_refused_at("\ngamma = 0.35\n", "\ngamma = " + g + "\n", "gamma = " + g + "\n",
+                           "'cost.gamma' must be in (0, 1]");
 }
 
 TEST_CASE("cli: R that is not positive definite is refused") {
@@ -257,25 +256,14 @@ TEST_CASE("cli: R that is not positive definite is refused") {
 }
 
 TEST_CASE("cli: a non-finite number where a finite one is meant is refused and named") {
-  struct Case {
-    const char* from;
-    const char* to;
-    const char* says;
-  };
-  const Case cases[] = {
-      {"\ngamma = 0.35\n", "\ngamma = inf\n", "'cost.gamma' must be a finite number"},
-      {"report_only = [\"model_residual\"]", "report_only = [\"model_residual\"]\nresidual_floor = inf",
-       "'monitor.residual_floor' must be a finite number"},
-      {"dead_zone = [{ preset = \"paper-linear\" }]", "dead_zone = [{ preset = \"paper-linear\", b_r = nan }]",
-       "'actuator.dead_zone[0].b_r' must be a finite number"},
-      {"x0 = [1.0, -1.0]", "x0 = [1.0, -inf]", "'run.x0' entries must be finite numbers"},
-  };
-  for (const auto& k : cases) {
-    TempDir t("nonfinite");
-    const std::string text = edit(example1_text(), k.from, k.to);
-    config(t, text);
-    expect_refused(t, "collect --config bad.toml --out log.csv", {"bad.toml:", k.says});
-  }
+  expect_edit_refused_at("\ngamma = 0.35\n", "\ngamma = inf\n", "gamma = inf", "'cost.gamma' must be a finite number");
+  expect_edit_refused_at("report_only = [\"model_residual\"]", "report_only = [\"model_residual\"]\nresidual_floor = inf",
+                         "residual_floor", "'monitor.residual_floor' must be a finite number");
+  expect_edit_refused_at("dead_zone = [{ preset = \"paper-linear\" }]",
+                         "dead_zone = [{ preset = \"paper-linear\", b_r = nan }]", "dead_zone = [{",
+                         "'actuator.dead_zone[0].b_r' must be a finite number");
+  expect_edit_refused_at("x0 = [1.0, -1.0]", "x0 = [1.0, -inf]", "x0 = [1.0, -inf]",
+                         "'run.x0' entries must be finite numbers");
 }
 
 TEST_CASE("cli: a wrong-size Q is refused") {

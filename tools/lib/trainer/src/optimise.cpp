@@ -44,7 +44,25 @@ class Stopper {
   }
   bool active() const { return holdout_ != nullptr && es_.patience > 0; }
 
-  // Call after update number `count`; returns true when the fit should stop.
+  // Call after update number `count`; true when the fit should stop, and
+  // then the report says so (StopReason::EarlyStopping).
+  bool stops(const Network& net, int count, FitReport& r) {
+    if (!check(net, count)) return false;
+    r.stop = StopReason::EarlyStopping;
+    return true;
+  }
+
+  // Fills the report's RMS figures, restoring the best held-out weights first.
+  void finish(Network& net, const Samples& train, FitReport& r) const {
+    if (active()) {
+      const double now = rms_error(net, *holdout_);
+      if (best_rms_ < now) net.set_params(best_params_);
+    }
+    r.train_rms = rms_error(net, train);
+    r.holdout_rms = holdout_ ? rms_error(net, *holdout_) : -1.0;
+  }
+
+ private:
   bool check(const Network& net, int count) {
     if (!active() || count % es_.check_every != 0) return false;
     const double rms = rms_error(net, *holdout_);
@@ -61,17 +79,6 @@ class Stopper {
     return bad_checks_ >= es_.patience;
   }
 
-  // Fills the report's RMS figures, restoring the best held-out weights first.
-  void finish(Network& net, const Samples& train, FitReport& r) const {
-    if (active()) {
-      const double now = rms_error(net, *holdout_);
-      if (best_rms_ < now) net.set_params(best_params_);
-    }
-    r.train_rms = rms_error(net, train);
-    r.holdout_rms = holdout_ ? rms_error(net, *holdout_) : -1.0;
-  }
-
- private:
   const Samples* holdout_;
   EarlyStopping es_;
   Eigen::VectorXd best_params_;
@@ -200,10 +207,7 @@ FitReport fit_gradient_descent(Network& net, const Samples& train, const Gradien
       net.set_params(p);
     }
     r.iterations = epoch;
-    if (stopper.check(net, epoch)) {
-      r.stop = StopReason::EarlyStopping;
-      break;
-    }
+    if (stopper.stops(net, epoch, r)) break;
   }
   stopper.finish(net, train, r);
   return r;
@@ -274,10 +278,7 @@ FitReport fit_adam(Network& net, const Samples& train, const AdamOptions& opt, c
       break;
     }
     r.iterations = epoch;
-    if (stopper.check(net, epoch)) {
-      r.stop = StopReason::EarlyStopping;
-      break;
-    }
+    if (stopper.stops(net, epoch, r)) break;
   }
   stopper.finish(net, train, r);
   return r;
@@ -363,10 +364,7 @@ FitReport fit_levenberg_marquardt(Network& net, const Samples& train, const Leve
       mu = std::max(mu / opt.mu_decrease, 1e-20);
       linearise();
       ++accepted;
-      if (stopper.check(net, accepted)) {
-        r.stop = StopReason::EarlyStopping;
-        break;
-      }
+      if (stopper.stops(net, accepted, r)) break;
       if (relative < opt.cost_tolerance) {
         r.stop = StopReason::CostChange;
         break;
