@@ -55,6 +55,8 @@ RunResult record(sim::SilResult<N, M>&& sil, const Limits& lim) {
   RunResult r;
   r.refused = sil.status != blob::Status::Ok;
   r.refused_reason = blob::status_name(sil.status);
+  for (auto* v : {&r.raised, &r.fault}) v->reserve(steps);
+  for (auto* v : {&r.residual_ratio, &r.bias_ratio, &r.step_ratio}) v->reserve(steps);
   r.x.reserve(steps);
   float prev_read[N] = {};
   for (std::size_t k = 0; k < steps; ++k) {
