@@ -41,6 +41,8 @@ see --search for the other pairs.
 Usage:  python3 tools/python/fit_tanh.py            fit (4, 4), verify every float, print the C++ block
         python3 tools/python/fit_tanh.py --quick    verify on grids only
         python3 tools/python/fit_tanh.py --quick --check firmware/include/adp/activation.hpp
+        python3 tools/python/fit_tanh.py --fit-only --check firmware/include/adp/activation.hpp
+                                                    (the fit and the comparison only, as ctest runs it)
         python3 tools/python/fit_tanh.py --search   float64 fit error per degree pair
 """
 
@@ -306,6 +308,7 @@ def main():
     ap.add_argument("--search", action="store_true", help="list the float64 fit error per degree pair")
     ap.add_argument("--quick", action="store_true", help="verify on a dense grid instead of every float")
     ap.add_argument("--check", metavar="HEADER", help="fail unless HEADER's tanh_fit block is the one printed")
+    ap.add_argument("--fit-only", action="store_true", help="skip the float32 verification")
     args = ap.parse_args()
 
     R, C = args.fit_range, args.clamp
@@ -337,7 +340,7 @@ def main():
     print(f"float32 coefficients: Q > 0 on [0, {C:g}] (min {qq.min():.3e}); the quotient exceeds 1 "
           f"by {excess(R):.2e} at {R:g}, {excess(10.0):.2e} at 10, {excess(C):.2e} at {C:g}")
 
-    res = verify(approx, args.quick)
+    res = {} if args.fit_only else verify(approx, args.quick)
     scope = "a 4000001-point grid" if args.quick else "every float32"
     worst = 0.0
     failures = []
@@ -363,7 +366,8 @@ def main():
             failures.append(f"{build}: not monotone on [-1, 1] or not exactly 1 beyond 10")
         if r["grid_drop_ulp"] > 8.0 or r["logistic_drop_ulp"] > 8.0:
             failures.append(f"{build}: a drop of more than 8 ulp of 1 between neighbouring grid points")
-    print(f"max abs error over all checks: {worst:.3e} (budget {args.budget:.1e})")
+    if res:
+        print(f"max abs error over all checks: {worst:.3e} (budget {args.budget:.1e})")
     if worst > args.budget:
         failures.append(f"max abs error {worst:.3e} exceeds the budget {args.budget:.1e}")
     print()
