@@ -10,15 +10,14 @@
 #include <stdexcept>
 #include <string>
 
+#include "adp/format.hpp"
+
 namespace adp::sim {
 
 namespace {
 
-std::string num(double x) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.9g", x);
-  return buf;
-}
+// Nine significant digits: enough to tell a bound from its float.
+std::string num(double x) { return number_text(x, 9); }
 
 std::string input_name(std::size_t j) { return "input " + std::to_string(j + 1); }
 
@@ -34,7 +33,8 @@ void validate(const SilSetup& s, int n, int m) {
   if (s.dead_zones.size() != mm || s.v_min.size() != mm || s.v_max.size() != mm)
     throw std::invalid_argument("SIL setup needs one dead-zone and one command range per input (" +
                                 std::to_string(m) + ")");
-  if (s.blob == nullptr || s.blob_size == 0) throw std::invalid_argument("SIL setup has no parameter blob");
+  if (s.boot_must_succeed && (s.blob == nullptr || s.blob_size == 0))
+    throw std::invalid_argument("SIL setup has no parameter blob");
   if (s.x0.size() != n) throw std::invalid_argument("initial state has " + std::to_string(s.x0.size()) +
                                                     " entries, expected " + std::to_string(n));
   if (!s.x0.allFinite()) throw std::invalid_argument("initial state is not finite");
