@@ -71,7 +71,7 @@ const std::vector<float>& states() {
 
 std::vector<std::uint8_t> make_blob() {
   std::vector<std::uint8_t> b(adp::blob::total_bytes(Shape::dims()));
-  adp::perf::serialise<Shape>(adp::perf::make_params<Shape>(kSeed), b.data());
+  adp::perf::serialise<Shape>(adp::perf::make_params<Shape>(kSeed), adp::perf::make_adaptation<Shape::m>(), b.data());
   return b;
 }
 

@@ -61,10 +61,10 @@ std::string export_header(const Config& c, const std::vector<std::uint8_t>& blob
 std::string header_file_name(const Config& c);
 
 // The dead-zone estimates of an adaptive controller over a run: per tick k,
-// column k; rows 2j and 2j + 1 are input j's left and right side.
+// column k; rows 2j and 2j + 1 are input j's left and right side (the
+// adapted breakpoints b + d, command units).
 struct Estimates {
   Eigen::MatrixXd gain, breakpoint;
-  Eigen::MatrixXd moved;  // m x ticks (AdaptationRecord::moved)
 };
 
 struct SilRun {

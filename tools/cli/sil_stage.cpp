@@ -45,22 +45,20 @@ sim::SilSetup sil_setup(const Config& c, const sim::Plant& plant, const std::vec
 
 namespace {
 
+// b[2 j + s]: the blob's breakpoints (left, right) of input j.
 template <int M>
-Estimates estimates_of(const std::vector<AdaptationRecord<M>>& records) {
+Estimates estimates_of(const std::vector<AdaptationRecord<M>>& records, const std::vector<double>& b) {
   Estimates e;
   const auto ticks = static_cast<Eigen::Index>(records.size());
   e.gain.resize(2 * M, ticks);
   e.breakpoint.resize(2 * M, ticks);
-  e.moved.resize(M, ticks);
   for (Eigen::Index k = 0; k < ticks; ++k) {
     const auto& r = records[static_cast<std::size_t>(k)];
-    for (int j = 0; j < M; ++j) {
+    for (int j = 0; j < M; ++j)
       for (int s = 0; s < 2; ++s) {
         e.gain(2 * j + s, k) = r.gain[j][s];
-        e.breakpoint(2 * j + s, k) = r.breakpoint[j][s];
+        e.breakpoint(2 * j + s, k) = b[static_cast<std::size_t>(2 * j + s)] + r.shift[j][s];
       }
-      e.moved(j, k) = r.moved[j];
-    }
   }
   return e;
 }
@@ -86,15 +84,24 @@ SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const 
     out.warmup_held_ticks = res.warmup_held_ticks;
     out.warmup_held_by_fault = res.warmup_held_by_fault;
     if constexpr (A::active) {
-      out.estimates = estimates_of(res.adaptation);
-      out.warmup_estimates = estimates_of(res.warmup_adaptation);
+      auto q = std::make_unique<Params<S>>();
+      blob::load(bytes.data(), bytes.size(), *q);
+      std::vector<double> b;
+      for (int j = 0; j < S::m; ++j) {
+        b.push_back(q->table[j].v_neg[0]);
+        b.push_back(q->table[j].v_pos[0]);
+      }
+      out.estimates = estimates_of(res.adaptation, b);
+      out.warmup_estimates = estimates_of(res.warmup_adaptation, b);
     }
     out.states.resize(c.n, steps + 1);
     out.commands.resize(c.m, steps);
     out.outputs.resize(c.m, steps);
     out.utility.resize(steps);
     auto p = std::make_unique<Params<S>>();
-    blob::load(bytes.data(), bytes.size(), *p);
+    const blob::Status loaded = blob::load(bytes.data(), bytes.size(), *p);
+    if (loaded != blob::Status::Ok)  // the controller accepted it above: the same bytes cannot fail here
+      throw std::logic_error(std::string("the critic's copy of the blob did not load: ") + blob::status_name(loaded));
     for (int k = 0; k < steps; ++k) {
       const auto& row = res.trajectory.rows[static_cast<std::size_t>(k)];
       out.states.col(k) = row.x;
@@ -144,8 +151,7 @@ json sil_summary(const Config& c, const SilRun& run) {
       inputs.push_back(json{{"gain_l", last >= 0 ? e.gain(2 * j, last) : 1.0},
                             {"gain_r", last >= 0 ? e.gain(2 * j + 1, last) : 1.0},
                             {"b_l", last >= 0 ? json(e.breakpoint(2 * j, last)) : json(nullptr)},
-                            {"b_r", last >= 0 ? json(e.breakpoint(2 * j + 1, last)) : json(nullptr)},
-                            {"moved", last >= 0 ? e.moved(j, last) : 0.0}});
+                            {"b_r", last >= 0 ? json(e.breakpoint(2 * j + 1, last)) : json(nullptr)}});
     }
     adaptation = json{{"final_estimates", inputs}, {"output_sensor", c.adapt_output_sensor}};
   }

@@ -10,16 +10,20 @@
 // The clock is a counter advanced by a fixed amount per reading, never the
 // wall clock, so a rerun is bit-identical.
 //
-// Fault injection: the backend calls an injector at the sensor, the
-// actuator and the clock. The default NoFaults does nothing and compiles
-// away; a campaign passes its own type with the same three members.
+// Fault hooks: the backend calls them at the sensor reading, the actuator
+// output, the plant step and the clock. The default NoFaults does nothing
+// and compiles away; a fault campaign (adp faults) passes its own type with
+// the same four members (deriving from NoFaults keeps the ones it does not
+// change). run_sil is the one lockstep loop: `adp sil`, `adp run` and
+// `adp faults` all run it.
 //
 // Warm-up (SilSetup::warmup): before the recorded run, that many ticks on the
 // same plant and actuator, the plant put at a seeded random state of the
 // warm-up box every warmup_restart ticks and the controller restarted there
 // (Controller::restart: monitor history and latches afresh, parameters and
 // dead-zone estimates kept); then the plant is put at x0, the controller
-// restarted once more, and the run is recorded as without warm-up.
+// restarted once more, and the run is recorded as without warm-up. The
+// dead-zone may drift during the warm-up (warmup_ramp).
 #pragma once
 
 #include <cstddef>
@@ -38,8 +42,8 @@
 
 namespace adp::sim {
 
-// An injector has these members; k is the tick index (0 for the first tick).
-// They run inside noexcept HAL calls, so they must not throw.
+// The fault hooks; k is the tick index (0 for the first tick). They run
+// inside noexcept HAL calls, so they must not throw.
 struct NoFaults {
   // The n floats the controller is about to read (the true state, cast).
   void sensor(std::uint32_t /*k*/, float* /*x*/) noexcept {}
@@ -47,6 +51,9 @@ struct NoFaults {
   void actuator(std::uint32_t /*k*/, const float* /*v*/, double* /*u*/) noexcept {}
   // One clock reading, in counts, about to be returned by now().
   void clock(std::uint32_t /*k*/, std::uint32_t& /*counts*/) noexcept {}
+  // The plant that steps x_k to x_{k+1}: the true one, or one put in its
+  // place (a drifted plant); it must have the true plant's n and m.
+  const Plant& plant(std::uint32_t /*k*/, const Plant& true_plant) noexcept { return true_plant; }
 };
 
 // What the world did at tick k: the true state, the command, the output.
@@ -78,6 +85,13 @@ struct SilSetup {
   double gamma = 1.0;
   Mat Q, R;
   std::uint32_t clock_counts_per_reading = 1;
+  // What a fault campaign turns off. boot_must_succeed = false: a blob the
+  // controller refuses (or none at all) is a result, not an error; the
+  // disarmed controller runs every tick and SilResult::status says why.
+  // true_cost = false: no discounted cost is summed (an injected output may
+  // lie outside the range on which W_true is defined).
+  bool boot_must_succeed = true;
+  bool true_cost = true;
   // Warm-up ticks before the recorded run (see the file comment), the ticks
   // between restarts, the box the restart states are drawn from (uniform,
   // splitmix64 from warmup_seed) and whether to keep its telemetry.
@@ -91,26 +105,27 @@ struct SilSetup {
   // warmup_ramp warm-up ticks (0: dead_zones from the start).
   std::vector<DeadZone> warmup_ramp_from;
   int warmup_ramp = 0;
-  // The HAL measures the actuator output (read_actuator_output: the true
-  // output of the last command, as a float); an adaptive controller learns
-  // from it instead of the model residual.
+  // The HAL measures the actuator output (read_actuator_output: the output
+  // of the last command, after any injected actuator fault, as a float); an
+  // adaptive controller learns from it instead of the model residual.
   bool output_sensor = false;
 };
 
 template <int N, int M>
 struct SilResult {
   Trajectory trajectory;  // one row per tick, k = 0 .. steps - 1
-  double discounted_cost = 0.0;
+  double discounted_cost = 0.0;  // 0 unless setup.true_cost
   Vec final_state;  // x_steps
-  std::vector<Telemetry<N, M>> telemetry;
+  std::vector<Telemetry<N, M>> telemetry;  // one record per tick
+  blob::Status status = blob::Status::NotLoaded;  // the controller's init() result
   // An adaptive controller's estimates per tick (empty otherwise).
   std::vector<AdaptationRecord<M>> adaptation;
-  // The warm-up's telemetry when SilSetup::keep_warmup_telemetry, and the
-  // warm-up ticks on which a fault held the safe state.
+  // The warm-up's telemetry when SilSetup::keep_warmup_telemetry, the
+  // warm-up ticks on which a fault held the safe state, and the same by the
+  // fault that held (index FaultCode).
   std::vector<Telemetry<N, M>> warmup_telemetry;
   std::vector<AdaptationRecord<M>> warmup_adaptation;
   long long warmup_held_ticks = 0;
-  // The same by the fault that held, index FaultCode.
   std::vector<long long> warmup_held_by_fault = std::vector<long long>(16, 0);
 };
 
@@ -207,11 +222,12 @@ class HostBackend {
     x_ = x;
   }
 
-  // x_{k+1} = f(x_k) + g(x_k) u_k with the output of the last command.
+  // x_{k+1} = f(x_k) + g(x_k) u_k with the output of the last command,
+  // by the plant the fault hook names for this tick (the true one).
   void advance() {
     Vec u(M);
     for (int j = 0; j < M; ++j) u(j) = u_[j];
-    x_ = plant_.step(x_, u);
+    x_ = faults_.plant(tick_, plant_).step(x_, u);
     ++tick_;
   }
 
@@ -313,12 +329,14 @@ SilResult<S::n, S::m> run_sil_on(const SilSetup& setup, Faults& faults) {
   auto controller = std::make_unique<Controller<S, Backend, Nets, Adapt>>(world);
   const hal::ParamView store = world.params();
   const blob::Status status = controller->init(store.data, store.size);
-  if (status != blob::Status::Ok)
+  if (status != blob::Status::Ok && setup.boot_must_succeed)
     throw std::runtime_error(std::string("controller refused the parameter blob: ") + blob::status_name(status));
-  for (int j = 0; j < m; ++j)
-    check_command_limits(setup, j, controller->params().command_min[j], controller->params().command_max[j]);
+  if (status == blob::Status::Ok)
+    for (int j = 0; j < m; ++j)
+      check_command_limits(setup, j, controller->params().command_min[j], controller->params().command_max[j]);
 
   SilResult<n, m> result;
+  result.status = status;
   const auto report_only = static_cast<std::uint32_t>(controller->params().fault_report_only);
   for (int k = 0; k < setup.warmup; ++k) {
     if (k < setup.warmup_ramp) world.set_dead_zones(ramped(setup, (k + 1.0) / setup.warmup_ramp));
@@ -358,14 +376,16 @@ SilResult<S::n, S::m> run_sil_on(const SilSetup& setup, Faults& faults) {
       row.v(j) = static_cast<double>(world.command()[j]);
       row.u(j) = world.output()[j];
     }
-    double cost = 0.0;
-    try {
-      cost = stage_cost(setup, row.x, row.u);
-    } catch (const std::domain_error& e) {
-      throw std::runtime_error("tick " + std::to_string(k) + ": " + e.what());
+    if (setup.true_cost) {
+      double cost = 0.0;
+      try {
+        cost = stage_cost(setup, row.x, row.u);
+      } catch (const std::domain_error& e) {
+        throw std::runtime_error("tick " + std::to_string(k) + ": " + e.what());
+      }
+      result.discounted_cost += discount * cost;
+      discount *= setup.gamma;
     }
-    result.discounted_cost += discount * cost;
-    discount *= setup.gamma;
     result.trajectory.rows.push_back(std::move(row));
     world.advance();
   }
@@ -381,8 +401,9 @@ SilResult<S::n, S::m> run_sil_on(const SilSetup& setup, Faults& faults) {
 // backend with an output sensor when setup.output_sensor), runs the warm-up
 // if any, then setup.steps lockstep ticks. Throws std::invalid_argument for
 // an inconsistent setup, std::runtime_error if the controller refuses the
-// blob (with the firmware's reason) or W_true cannot be evaluated for an
-// output (e.g. one an injector pushed outside the monotone range).
+// blob (with the firmware's reason; unless !setup.boot_must_succeed) or
+// W_true cannot be evaluated for an output (e.g. one an injector pushed
+// outside the monotone range; unless !setup.true_cost).
 // Nets: the controller's network backend (FloatNetworks, FixedNetworks);
 // Adapt: NoAdaptation or DeadZoneAdaptation (adaptation.hpp).
 template <class S, class Nets = FloatNetworks, class Adapt = NoAdaptation, class Faults>
