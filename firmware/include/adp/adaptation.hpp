@@ -290,7 +290,7 @@ struct DeadZoneAdaptation {
       float taken[m];
       for (int j = 0; j < m; ++j) {
         now_.error[j] = e[j];
-        const float inside = clamp_nan_low(e[j], -now_.last[j].box, now_.last[j].box);
+        const float inside = clamp_nan_low(e[j], now_.last[j].lo, now_.last[j].hi);
         if constexpr (Measured) {
           now_.confirmed[j] = inside;
           taken[j] = inside;
@@ -325,7 +325,7 @@ struct DeadZoneAdaptation {
       using detail::select;
       bool pushed = false;
       std::uint32_t adapting = 0u;
-      const float on = select(ok, 1.0f, 0.0f);
+      const auto on = static_cast<float>(ok);
       for (int j = 0; j < m; ++j) {
         const Step& o = Measured ? static_cast<const Step&>(now_.last[j]) : now_.prev[j];
         const std::uint32_t s = o.side;
@@ -386,23 +386,23 @@ struct DeadZoneAdaptation {
       const float u_out = k * a;
       const float w = k * lk.w + 2.0f * t.r_diag * d * u_out;
 
-      // e ~ psi_k dk + psi_d dd around (k, d), psi_d = -k du/dv: the output
-      // errors the ranges allow for this command, bounded by the corners of
-      // the parameter box (each estimate's largest distance to an edge).
+      // e ~ psi_k dk + psi_d dd around (k, d), psi_d = -k du/dv <= 0 and
+      // psi_k = a of the side's sign: the output errors the ranges allow for
+      // this command lie between the corners of the parameter box.
       const float mag_d = k * lk.du_dv;
       const bool learn = ok & enabled_;
-      const float on = select(learn, 1.0f, 0.0f);
+      const auto on = static_cast<float>(learn);
       const float* r = settings_.range(j);
-      // The largest distance to an edge: the half-width plus the distance
-      // from the range's middle.
-      const float half_k = half_[j][s][0], half_d = half_[j][s][1];
-      const float span_k = half_k + __builtin_fabsf(k - (r[kGainMin + 2 * s] + half_k));
-      const float span_d = half_d + __builtin_fabsf(d - (r[kShiftMin + 2 * s] + half_d));
+      const float up_k = r[kGainMax + 2 * s] - k, down_k = k - r[kGainMin + 2 * s];
+      const float up_d = r[kShiftMax + 2 * s] - d, down_d = d - r[kShiftMin + 2 * s];
+      const float mag_a = __builtin_fabsf(a);
+      const bool right = s != 0u;
       if constexpr (!Measured) now_.prev[j] = now_.last[j];
       Observation& o = now_.last[j];
-      o.psi_k = on * a * half_k;
-      o.psi_d = -on * mag_d * half_d;
-      o.box = on * (__builtin_fabsf(a) * span_k + mag_d * span_d);
+      o.psi_k = on * a * half_[j][s][0];
+      o.psi_d = -on * mag_d * half_[j][s][1];
+      o.lo = -on * (mag_a * select(right, down_k, up_k) + mag_d * up_d);
+      o.hi = on * (mag_a * select(right, up_k, down_k) + mag_d * down_d);
       o.side = s;
       o.learn = static_cast<std::uint32_t>(learn);
       return Command{v, u_out, w};
@@ -433,26 +433,23 @@ struct DeadZoneAdaptation {
       float p_kk, p_kd, p_dd;
     };
     // What a command teaches: its regressor psi~ (zero when nothing), its
-    // side, whether it teaches, and the largest output error the ranges
-    // allow for it.
+    // side, whether it teaches, and the output errors the ranges allow for
+    // it.
     struct Step {
       float psi_k, psi_d;
       std::uint32_t side, learn;
     };
     struct Observation : Step {
-      float box;
+      float lo, hi;
     };
 
     static float smaller(float a, float b) noexcept { return detail::select(a < b, a, b); }
     static float larger(float a, float b) noexcept { return detail::select(a > b, a, b); }
 
     // The part of a that b confirms: the smaller of the two when both have
-    // the same sign, else 0.
-    static float confirm(float a, float b) noexcept {
-      const bool same = a * b > 0.0f;
-      const float least = detail::select(__builtin_fabsf(a) < __builtin_fabsf(b), a, b);
-      return detail::select(same, least, 0.0f);
-    }
+    // the same sign, else 0; as a times b / a clamped to [0, 1] (a = 0 gives
+    // 0 / 0, a NaN, which the clamp takes to 0).
+    static float confirm(float a, float b) noexcept { return a * detail::clamp_nan_low(b / a, 0.0f, 1.0f); }
 
     // a x = b for the m x m symmetric positive definite a, in place (b
     // becomes x): elimination without pivoting, unrolled.
