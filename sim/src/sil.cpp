@@ -41,9 +41,12 @@ void validate(const SilSetup& s, int n, int m) {
   if (s.steps < 0) throw std::invalid_argument("SIL steps must not be negative");
   if (s.warmup < 0) throw std::invalid_argument("SIL warm-up ticks must not be negative");
   if (s.warmup > 0) {
-    if (s.warmup_restart < 1) throw std::invalid_argument("SIL warm-up restarts need a period of at least one tick");
-    if (s.warmup_min.size() != n || s.warmup_max.size() != n || !s.warmup_min.allFinite() ||
-        !s.warmup_max.allFinite() || (s.warmup_min.array() > s.warmup_max.array()).any())
+    if (s.warmup_restart < 0) throw std::invalid_argument("SIL warm-up restart period must not be negative");
+    if (s.warmup_start.size() != 0 && (s.warmup_start.size() != n || !s.warmup_start.allFinite()))
+      throw std::invalid_argument("SIL warm-up start must be " + std::to_string(n) + " finite numbers");
+    const bool draws = s.warmup_restart > 0 || s.warmup_start.size() == 0;
+    if (draws && (s.warmup_min.size() != n || s.warmup_max.size() != n || !s.warmup_min.allFinite() ||
+                  !s.warmup_max.allFinite() || (s.warmup_min.array() > s.warmup_max.array()).any()))
       throw std::invalid_argument("SIL warm-up box must be " + std::to_string(n) + " finite [min, max] ranges");
   }
   if (s.warmup_ramp < 0 || s.warmup_ramp > s.warmup)

@@ -95,9 +95,12 @@ struct SilSetup {
   // Warm-up ticks before the recorded run (see the file comment), the ticks
   // between restarts, the box the restart states are drawn from (uniform,
   // splitmix64 from warmup_seed) and whether to keep its telemetry.
+  // warmup_restart = 0: no restarts; warmup_start (if set) is where the
+  // warm-up begins instead of a draw from the box.
   int warmup = 0;
   int warmup_restart = 200;
   Vec warmup_min, warmup_max;
+  Vec warmup_start;
   std::uint64_t warmup_seed = 1;
   bool keep_warmup_telemetry = false;
   // A dead-zone that drifts during the warm-up: from warmup_ramp_from (one
@@ -323,7 +326,8 @@ SilResult<S::n, S::m> run_sil_on(const SilSetup& setup, Faults& faults) {
   WarmupStates draws(setup.warmup_seed);
   const bool warm = setup.warmup > 0;
   Backend world(*setup.plant, setup.warmup_ramp > 0 ? setup.warmup_ramp_from : setup.dead_zones,
-                warm ? draws.draw(setup.warmup_min, setup.warmup_max) : setup.x0,
+                !warm ? setup.x0 : setup.warmup_start.size() > 0 ? setup.warmup_start
+                                                                 : draws.draw(setup.warmup_min, setup.warmup_max),
                 hal::ParamView{setup.blob, setup.blob_size}, faults, setup.clock_counts_per_reading);
   world.reserve_records(static_cast<std::size_t>(setup.steps) + static_cast<std::size_t>(setup.warmup));
   auto controller = std::make_unique<Controller<S, Backend, Nets, Adapt>>(world);
@@ -340,7 +344,7 @@ SilResult<S::n, S::m> run_sil_on(const SilSetup& setup, Faults& faults) {
   const auto report_only = static_cast<std::uint32_t>(controller->params().fault_report_only);
   for (int k = 0; k < setup.warmup; ++k) {
     if (k < setup.warmup_ramp) world.set_dead_zones(ramped(setup, (k + 1.0) / setup.warmup_ramp));
-    if (k > 0 && k % setup.warmup_restart == 0) {
+    if (k > 0 && setup.warmup_restart > 0 && k % setup.warmup_restart == 0) {
       world.set_state(draws.draw(setup.warmup_min, setup.warmup_max));
       controller->restart();
     }
