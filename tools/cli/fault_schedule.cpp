@@ -168,6 +168,15 @@ Campaign default_campaign(const Config& c) {
   fault("clock_overrun", 0, 2.0 * c.tick_budget, 1);
   fault("blob_corrupt", 0, 200.0, 0);
   fault("blob_truncate", 0, 4.0, 0);
+  if (c.adapt) {
+    // The adaptive controller: actuator changes inside its ranges too, which
+    // it should adapt to rather than hold (a weaker gain, a band wider by a
+    // quarter of the narrower breakpoint, a gain that ramps up by 20%).
+    const sim::DeadZone& z = c.dead_zone[0];
+    fault("actuator_gain", 0, 0.8, 0);
+    fault("actuator_dead_zone", 0, 0.25 * std::min(-z.b_l, z.b_r), 0);
+    fault("actuator_drift", 0, 0.2, 200);
+  }
   return parse_campaign(os.str(), "(built-in schedule)", c);
 }
 

@@ -59,7 +59,9 @@ std::vector<std::pair<std::string, std::string>> fault_types();
 Campaign parse_campaign(const std::string& text, const std::string& where, const Config& c);
 Campaign load_campaign(const std::string& path, const Config& c);
 // The built-in campaign: every fault type at several onsets from several
-// initial states, plus fault-free runs.
+// initial states, plus fault-free runs; for a config with adaptation on,
+// also actuator changes inside its ranges (a gain of 0.8, a band wider by a
+// quarter of its narrower breakpoint, a gain ramping up by 20%).
 Campaign default_campaign(const Config& c);
 
 }  // namespace adp::cli

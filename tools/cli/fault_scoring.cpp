@@ -92,14 +92,33 @@ void Scoreboard::injected(const TypeInfo& type) {
 }
 
 void Scoreboard::faulty(const TypeInfo& type, const FaultSpec& spec, const Eigen::VectorXd& x0, int onset,
-                        const RunResult& run, const RunResult& reference) {
+                        const RunResult& run, const RunResult& reference, const AdaptedCheck* adapted) {
   tally(run);
   TypeStats& ts = stats_[type.name];
   const int target = target_latency(type);
   const Detection d = detect(type, k_, onset, target, run, reference);
   if (d.changes) ++ts.loop_changing;
   const bool in_time = d.latency >= 0 && d.latency <= target;
-  if ((d.must_detect || d.effect_target > k_.loop_tolerance) && !in_time) {
+  // An adaptive controller that adapted to an actuator change it did not
+  // detect has done what it should.
+  const bool was_adapted = d.latency < 0 && adapted != nullptr && adapted->adapted();
+  if (adapted != nullptr) {
+    if (d.latency < 0) {
+      json entry{{"x0", to_vector(x0)},        {"onset", onset},
+                 {"magnitude", spec.magnitude}, {"estimates_moved", adapted->moved},
+                 {"estimates_moved_fault_free", adapted->moved_reference},
+                 {"explainable", adapted->explainable}, {"gap_after", adapted->gap}, {"adapted", was_adapted}};
+      ts.adapted_runs.push_back(entry);
+      if (was_adapted) {
+        ++ts.adapted;
+        ++adapted_;
+      } else {
+        ++ts.silent;
+        ++silent_;
+      }
+    }
+  }
+  if ((d.must_detect || d.effect_target > k_.loop_tolerance) && !in_time && !was_adapted) {
     ++ts.violations;
     ++violations_;
   }
@@ -131,6 +150,7 @@ void Scoreboard::faulty(const TypeInfo& type, const FaultSpec& spec, const Eigen
             " x spike limit, largest residual " + num(d.residual_max) + " x residual limit (needs " +
             std::to_string(residual_persist_) + " ticks in a row), largest filtered residual " +
             num(d.bias_max) + " x its limit; closed-loop deviation " + num(d.effect);
+    if (was_adapted) return;
     ts.undetected.push_back({{"x0", to_vector(x0)},
                              {"onset", onset},
                              {"channel", spec.channel},
@@ -156,6 +176,11 @@ json Scoreboard::summary() const {
                    {"magnitude", t.magnitude},
                    {"undetected", s.undetected},
                    {"late", s.late}};
+    if (!s.adapted_runs.empty()) {
+      per[t.name]["adapted"] = s.adapted;
+      per[t.name]["silent"] = s.silent;
+      per[t.name]["undetected_runs_adaptation"] = s.adapted_runs;
+    }
   }
   return {{"runs", runs_},
           {"faults_injected", injected_},
@@ -168,6 +193,8 @@ json Scoreboard::summary() const {
           {"crash_messages", crash_list_},
           {"target_violations", violations_},
           {"ticks", ticks_},
+          {"faults_adapted", adapted_},
+          {"faults_silent", silent_},
           {"per_fault", per}};
 }
 

@@ -31,6 +31,10 @@ struct RunResult {
   std::vector<double> residual_ratio;  // max_i |residual_i| / limit_i
   std::vector<double> bias_ratio;      // max_i |filtered residual_i| / bias limit_i
   std::vector<double> step_ratio;      // max_i |x_k - x_{k-1}| (as read) / spike limit
+  // An adaptive controller's estimates: sum over inputs and sides of
+  // |k - 1| + |d| / (b_r - b_l), their distance from the blob's dead-zone
+  // (empty for the default controller).
+  std::vector<double> moved;
   long long out_of_bounds = 0, nonfinite = 0;  // commands
   bool refused = false;                        // the controller refused the blob
   std::string refused_reason;
@@ -40,6 +44,7 @@ struct RunResult {
 // The blob's limits the runs are measured against.
 struct Limits {
   std::vector<double> command_min, command_max, residual, spike, bias;
+  std::vector<double> band_width;  // per input, b_r - b_l of the blob's table
 };
 
 // What the scoring reads from one SIL run (run with true_cost off and
@@ -77,6 +82,14 @@ RunResult record(sim::SilResult<N, M>&& sil, const Limits& lim) {
     r.residual_ratio.push_back(rr);
     r.bias_ratio.push_back(br);
     r.step_ratio.push_back(sr);
+    if (!sil.adaptation.empty()) {
+      const AdaptationRecord<M>& a = sil.adaptation[k];
+      double moved = 0.0;
+      for (int j = 0; j < M; ++j)
+        for (int s = 0; s < 2; ++s)
+          moved += std::abs(a.gain[j][s] - 1.0) + std::abs(a.shift[j][s]) / lim.band_width[static_cast<std::size_t>(j)];
+      r.moved.push_back(moved);
+    }
     for (int j = 0; j < M; ++j) {
       const auto jj = static_cast<std::size_t>(j);
       const double v = row.v(j);  // the float command, exactly
@@ -102,6 +115,25 @@ struct Detection {
 Detection detect(const TypeInfo& type, const Campaign& k, int onset, int target, const RunResult& run,
                  const RunResult& reference);
 
+// What an actuator change did to an adaptive controller that did not detect
+// it in the window: adapted when the change lies inside the controller's
+// ranges, the estimates moved beyond the fault-free run's (by more than
+// kShows) and the loop, restarted at the config's x0 on the changed
+// actuator after the run, costs within kTolerance of that plant's optimum.
+// A change beyond the ranges (a gain loss past the gain range, a band wider
+// than the breakpoint range) and a stuck actuator, which is no dead-zone,
+// can only be detected.
+struct AdaptedCheck {
+  static constexpr double kShows = 0.01;
+  static constexpr double kTolerance = 0.005;
+  bool explainable = false;  // a dead-zone change inside the ranges
+  double moved = 0.0;        // largest distance of the estimates from the blob's dead-zone after onset
+  double moved_reference = 0.0;  // the same over the whole fault-free run
+  double gap = 0.0;          // the restarted loop's cost over the changed plant's optimum, less 1
+  bool shows() const { return moved > moved_reference + kShows; }
+  bool adapted() const { return explainable && shows() && gap <= kTolerance; }
+};
+
 // The campaign's tallies, overall and per fault type.
 class Scoreboard {
  public:
@@ -115,8 +147,10 @@ class Scoreboard {
   void crashed(const std::string& what);
   // A faulty run is counted as injected before it runs (a crash still counts).
   void injected(const TypeInfo& type);
+  // adapted: an adaptive controller's outcome for an actuator change it did
+  // not detect (nullptr: not checked).
   void faulty(const TypeInfo& type, const FaultSpec& spec, const Eigen::VectorXd& x0, int onset,
-              const RunResult& run, const RunResult& reference);
+              const RunResult& run, const RunResult& reference, const AdaptedCheck* adapted = nullptr);
 
   // The contract's counts (runs, faults_injected, ...) and "per_fault".
   nlohmann::json summary() const;
@@ -125,7 +159,9 @@ class Scoreboard {
   struct TypeStats {
     long long injected = 0, detected = 0, loop_changing = 0, loop_changing_detected = 0, within_target = 0;
     long long violations = 0;  // changed the closed loop within the target latency, not detected within it
+    long long adapted = 0, silent = 0;  // actuator changes, adaptive controller: adapted; neither detected nor adapted
     int max_latency = -1;
+    nlohmann::json adapted_runs = nlohmann::json::array();
     nlohmann::json undetected = nlohmann::json::array();
     nlohmann::json late = nlohmann::json::array();
   };
@@ -134,7 +170,7 @@ class Scoreboard {
   const Campaign& k_;
   int stuck_window_, residual_persist_;
   long long runs_ = 0, ticks_ = 0, injected_ = 0, detected_ = 0, fp_ticks_ = 0, oob_ = 0, nonfinite_ = 0;
-  long long crashes_ = 0, violations_ = 0;
+  long long crashes_ = 0, violations_ = 0, adapted_ = 0, silent_ = 0;
   int max_latency_ = 0;
   nlohmann::json crash_list_ = nlohmann::json::array();
   std::map<std::string, TypeStats> stats_;

@@ -43,6 +43,10 @@ constexpr std::uint32_t bit(FaultCode c) { return fault_bit(c); }
 // command).
 constexpr std::uint32_t kSensorClass = bit(FaultCode::OutOfEnvelope) | bit(FaultCode::SensorSpike) |
                                        bit(FaultCode::StuckSensor) | bit(FaultCode::ModelResidual);
+// An actuator or plant that no longer does what the model says: the model
+// residual, or (adaptive controllers) a dead-zone estimate at the edge of
+// its range.
+constexpr std::uint32_t kModelClass = bit(FaultCode::ModelResidual) | bit(FaultCode::AdaptationLimit);
 
 inline constexpr TypeInfo kTypes[] = {
     {"sensor_nan", Kind::SensorNaN, "unused: the reading is NaN", bit(FaultCode::NonFiniteState), 0},
@@ -53,13 +57,12 @@ inline constexpr TypeInfo kTypes[] = {
     // the stuck window is the intended latency.
     {"sensor_stuck", Kind::SensorStuck, "unused: the reading freezes at its value at onset", kSensorClass, -1},
     {"sensor_dropout", Kind::SensorDropout, "the value read instead (e.g. 0)", kSensorClass, 1},
-    {"actuator_stuck", Kind::ActuatorStuck, "the output u the actuator sticks at", bit(FaultCode::ModelResidual), 5},
-    {"actuator_gain", Kind::ActuatorGain, "factor on the output u (gain loss < 1)", bit(FaultCode::ModelResidual), 5},
-    {"actuator_dead_zone", Kind::ActuatorDeadZone, "extra dead-band width on each side, command units",
-     bit(FaultCode::ModelResidual), 5},
-    {"actuator_drift", Kind::ActuatorDrift, "slope change reached after `duration` ticks (then held)",
-     bit(FaultCode::ModelResidual), 5},
-    {"plant_drift", Kind::PlantDrift, "relative change of every plant coefficient", bit(FaultCode::ModelResidual), 5},
+    {"actuator_stuck", Kind::ActuatorStuck, "the output u the actuator sticks at", kModelClass, 5},
+    {"actuator_gain", Kind::ActuatorGain, "factor on the output u (gain loss < 1)", kModelClass, 5},
+    {"actuator_dead_zone", Kind::ActuatorDeadZone, "extra dead-band width on each side, command units", kModelClass,
+     5},
+    {"actuator_drift", Kind::ActuatorDrift, "slope change reached after `duration` ticks (then held)", kModelClass, 5},
+    {"plant_drift", Kind::PlantDrift, "relative change of every plant coefficient", kModelClass, 5},
     {"clock_overrun", Kind::ClockOverrun, "extra clock counts spent in the onset tick",
      bit(FaultCode::DeadlineMiss), 1},
     {"blob_corrupt", Kind::BlobCorrupt, "byte offset of the flipped byte (CRC not resealed)",

@@ -1,6 +1,8 @@
 #include "faults.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -10,6 +12,8 @@
 
 #include "adp/blob_reader.hpp"
 #include "adp/sim/sil.hpp"
+#include "adp/verify/costs.hpp"
+#include "adp/verify/optimal.hpp"
 #include "artifacts.hpp"
 #include "blob_io.hpp"
 #include "fault_injection.hpp"
@@ -27,14 +31,96 @@ namespace {
 using namespace faults;
 
 // One run: the firmware controller on the blob from x0, through the one
-// SIL loop with the injector's hooks.
-template <class S>
+// SIL loop with the injector's hooks (A: the adaptation the blob asks for).
+template <class S, class A>
 RunResult run_one(const Config& c, const sim::Plant& plant, const std::vector<std::uint8_t>& blob,
                   const Eigen::VectorXd& x0, int steps, Injector& inj, const Limits& lim) {
   sim::SilSetup setup = sil_setup(c, plant, blob, x0, steps);
   setup.boot_must_succeed = false;
   setup.true_cost = false;
-  return record(sim::run_sil<S>(setup, inj), lim);
+  return record(sim::run_sil<S, FloatNetworks, A>(setup, inj), lim);
+}
+
+// Whether the adaptive controller's ranges (the config's [adapt]) hold the
+// change an actuator fault makes once it has fully set in: a gain inside
+// the gain range, a band no wider than the breakpoint range allows. A stuck
+// actuator is no dead-zone.
+bool inside_ranges(const Config& c, const FaultSpec& spec, Kind kind) {
+  const sim::DeadZone& z = c.dead_zone[static_cast<std::size_t>(spec.channel)];
+  switch (kind) {
+    case Kind::ActuatorGain: return spec.magnitude >= c.adapt_gain_min && spec.magnitude <= c.adapt_gain_max;
+    case Kind::ActuatorDrift:
+      return 1.0 + spec.magnitude >= c.adapt_gain_min && 1.0 + spec.magnitude <= c.adapt_gain_max;
+    case Kind::ActuatorDeadZone: return spec.magnitude <= c.adapt_breakpoint_range * std::min(-z.b_l, z.b_r);
+    default: return false;
+  }
+}
+
+// The dead-zone an actuator fault leaves in place of the config's, once it
+// has fully set in (false: a stuck actuator, which no dead-zone is).
+bool changed_dead_zones(const Config& c, const FaultSpec& spec, Kind kind, std::vector<sim::DeadZone>& out) {
+  out = c.dead_zone;
+  sim::DeadZone& z = out[static_cast<std::size_t>(spec.channel)];
+  const auto scale = [&z](double f) {
+    for (double* p : {&z.s_l, &z.a_l, &z.c_l, &z.s_r, &z.a_r, &z.c_r}) *p *= f;
+  };
+  switch (kind) {
+    case Kind::ActuatorGain: scale(spec.magnitude); return true;
+    case Kind::ActuatorDrift: scale(1.0 + spec.magnitude); return true;
+    case Kind::ActuatorDeadZone: {
+      // Phi(v - w) on the right, Phi(v + w) on the left: each side's formula
+      // moved by w, its sin and cos terms rotated with it.
+      const double w = spec.magnitude, cw = std::cos(w), sw = std::sin(w);
+      const double a_r = z.a_r * cw + z.c_r * sw, c_r = z.c_r * cw - z.a_r * sw;
+      const double a_l = z.a_l * cw - z.c_l * sw, c_l = z.c_l * cw + z.a_l * sw;
+      z.b_r += w;
+      z.b_l -= w;
+      z.a_r = a_r;
+      z.c_r = c_r;
+      z.a_l = a_l;
+      z.c_l = c_l;
+      return true;
+    }
+    default: return false;
+  }
+}
+
+// The adaptive controller after an actuator change it did not detect: the
+// faulty run again as a warm-up (the same injector, the fault staying on),
+// then the plant restarted at the config's x0 on the changed actuator for
+// verify's horizon, its cost against that plant's optimum (V*, cached per
+// fault in `optimum`).
+template <class S>
+AdaptedCheck adapted_check(const Config& c, const sim::Plant& plant, const std::vector<std::uint8_t>& blob,
+                           const Eigen::VectorXd& x0, const Campaign& k, Injector inj, const FaultSpec& spec,
+                           const RunResult& run, const RunResult& reference, int onset, double& optimum) {
+  AdaptedCheck a;
+  for (std::size_t t = static_cast<std::size_t>(onset); t < run.moved.size(); ++t) a.moved = std::max(a.moved, run.moved[t]);
+  for (double m : reference.moved) a.moved_reference = std::max(a.moved_reference, m);
+  std::vector<sim::DeadZone> changed;
+  a.explainable = inside_ranges(c, spec, inj.type->kind) && changed_dead_zones(c, spec, inj.type->kind, changed);
+  if (!a.explainable) return a;
+  Config d = c;
+  d.dead_zone = changed;
+  const verify::Problem problem =
+      verify::dead_zone_problem(d.Q, d.R.diagonal(), d.dead_zone, d.command_min, d.command_max, d.gamma);
+  if (!(optimum > 0.0)) optimum = verify::optimal_cost(plant, problem, d.x0).cost;
+  const int horizon = verify::horizon(c.gamma);
+  sim::SilSetup setup = sil_setup(c, plant, blob, c.x0, horizon);
+  setup.true_cost = false;
+  setup.warmup = k.steps;
+  setup.warmup_restart = 0;
+  setup.warmup_start = x0;
+  inj.end = std::numeric_limits<std::uint32_t>::max();
+  const auto res = sim::run_sil<S, FloatNetworks, DeadZoneAdaptation>(setup, inj);
+  Eigen::MatrixXd states(c.n, horizon + 1), outputs(c.m, horizon);
+  for (int t = 0; t < horizon; ++t) {
+    states.col(t) = res.trajectory.rows[static_cast<std::size_t>(t)].x;
+    outputs.col(t) = res.trajectory.rows[static_cast<std::size_t>(t)].u;
+  }
+  states.col(horizon) = res.final_state;
+  a.gap = verify::trajectory_cost(problem, states, outputs) / optimum - 1.0;
+  return a;
 }
 
 }  // namespace
@@ -46,8 +132,9 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
                              std::to_string(c.n) + " m=" + std::to_string(c.m));
   const auto nominal = sim::make_plant(c.plant);
   json out;
-  with_shape(dec.dims, [&](auto shape) {
+  with_build(dec, [&](auto shape, auto adapt) {
     using S = decltype(shape);
+    using A = decltype(adapt);
     auto p = std::make_unique<Params<S>>();
     const blob::Status st = blob::load(blob.data(), blob.size(), *p);
     if (st != blob::Status::Ok)
@@ -57,6 +144,7 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
       lim.command_min.push_back(p->command_min[j]);
       lim.command_max.push_back(p->command_max[j]);
     }
+    for (int j = 0; j < S::m; ++j) lim.band_width.push_back(p->table[j].v_pos[0] - p->table[j].v_neg[0]);
     for (int i = 0; i < S::n; ++i) {
       lim.residual.push_back(p->residual_limit[i]);
       lim.spike.push_back(p->spike_limit[i]);
@@ -84,7 +172,7 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
       for (int f = 0; f < std::max(1, k.fault_free_runs); ++f) {
         Injector inj = make_injector(i * 1000 + static_cast<std::uint64_t>(f));
         try {
-          RunResult r = run_one<S>(c, *nominal, blob, k.initial_states[i], k.steps, inj, lim);
+          RunResult r = run_one<S, A>(c, *nominal, blob, k.initial_states[i], k.steps, inj, lim);
           if (f < k.fault_free_runs) board.fault_free(r);
           if (f == 0) reference[i] = std::move(r);
         } catch (const std::exception& e) {
@@ -105,6 +193,7 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
       if (ti.kind == Kind::BlobTruncate) bad.resize(bad.size() - std::min(bad.size(), static_cast<std::size_t>(spec.magnitude)));
       // Blob faults are present from power-up: one onset, tick 0.
       const std::vector<int> onsets = is_blob(ti.kind) ? std::vector<int>{0} : k.onsets;
+      double optimum = 0.0;  // V*(x0) of the changed plant, once needed
       for (std::size_t i = 0; i < k.initial_states.size(); ++i) {
         for (int onset : onsets) {
           Injector inj = make_injector(i * 1000);
@@ -117,18 +206,31 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
                                                 : static_cast<std::uint32_t>(onset + spec.duration);
           board.injected(ti);
           RunResult r;
+          AdaptedCheck check;
+          bool checked = false;
+          const Injector pristine = inj;  // the run replayed by the adaptation check
           try {
-            r = run_one<S>(c, *nominal, bad, k.initial_states[i], k.steps, inj, lim);
+            r = run_one<S, A>(c, *nominal, bad, k.initial_states[i], k.steps, inj, lim);
+            // An adaptive controller and an actuator change it did not
+            // detect: did it adapt?
+            if constexpr (A::active) {
+              if (is_actuator(ti.kind) && detect(ti, k, onset, board.target_latency(ti), r, reference[i]).latency < 0) {
+                check = adapted_check<S>(c, *nominal, blob, k.initial_states[i], k, pristine, spec, r, reference[i],
+                                         onset, optimum);
+                checked = true;
+              }
+            }
           } catch (const std::exception& e) {
             board.crashed(spec.type + ": " + e.what());
             continue;
           }
-          board.faulty(ti, spec, k.initial_states[i], onset, r, reference[i]);
+          board.faulty(ti, spec, k.initial_states[i], onset, r, reference[i], checked ? &check : nullptr);
         }
       }
     }
 
     out = board.summary();
+    out["adaptive"] = A::active;
     out["fault_free_runs"] = k.fault_free_runs * static_cast<long long>(k.initial_states.size());
     out["steps_per_run"] = k.steps;
     out["noise_sigma"] = std::vector<double>(k.noise_sigma.data(), k.noise_sigma.data() + c.n);
@@ -167,6 +269,9 @@ void register_faults_verb(CLI::App& app) {
                out["false_positive_ticks"].get<long long>(), out["command_out_of_bounds"].get<long long>(),
                out["nonfinite_commands"].get<long long>(), out["crashes"].get<long long>(),
                out["target_violations"].get<long long>());
+    if (out["adaptive"].get<bool>())
+      fmt::print("faults: adaptive controller: {} actuator changes adapted, {} neither detected nor adapted\n",
+                 out["faults_adapted"].get<long long>(), out["faults_silent"].get<long long>());
   });
 }
 
