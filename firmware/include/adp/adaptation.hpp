@@ -255,9 +255,6 @@ struct DeadZoneAdaptation {
     // was the safe one); u_read: the measured outputs (Measured only);
     // valid: r compares two valid readings (r is 0 otherwise).
     void explain(const float* gain, float* r, const float* u_aimed, const float* u_read, bool valid) noexcept {
-#ifdef ADP_EXP_A
-      return;
-#endif
       using detail::clamp_nan_low;
       using detail::select;
       float e[m];
@@ -318,9 +315,6 @@ struct DeadZoneAdaptation {
     // Learns from the confirmed error (ok: no held fault; false freezes the
     // estimates).
     ADP_OUT_OF_TICK void update(bool ok) noexcept {
-#ifdef ADP_EXP_B
-      return;
-#endif
       using detail::clamp_nan_low;
       using detail::select;
       bool pushed = false;
@@ -367,11 +361,6 @@ struct DeadZoneAdaptation {
     Command command(int j, const Params<S>& p, float u, bool ok) noexcept {
       using detail::clamp_nan_low;
       using detail::select;
-#ifdef ADP_EXP_C
-      (void)ok;
-      const auto lk0 = p.table[j].lookup(u);
-      return Command{clamp_nan_low(lk0.v, p.command_min[j], p.command_max[j]), clamp_nan_low(u, p.table[j].u_min, p.table[j].u_max), lk0.w};
-#endif
       const auto& t = p.table[j];
       // The side as the table decides it: u > 0 is the right side.
       const auto s = static_cast<std::uint32_t>(static_cast<std::int32_t>(detail::float_bits(u)) > 0);
