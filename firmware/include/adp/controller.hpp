@@ -408,6 +408,8 @@ class Controller {
   }
 
   Hal& hal_;
+  // The dead-zone estimator (none for NoAdaptation: no bytes).
+  [[no_unique_address]] Estimator adapt_{};
   Params<S> params_;
   blob::Status status_ = blob::Status::NotLoaded;
   bool armed_ = false;
@@ -433,8 +435,6 @@ class Controller {
   // The network backend's state (none for FloatNetworks: no bytes, last so
   // no other member moves).
   [[no_unique_address]] Networks nets_{};
-  // The dead-zone estimator (none for NoAdaptation: no bytes).
-  [[no_unique_address]] Estimator adapt_{};
 };
 
 }  // namespace adp
