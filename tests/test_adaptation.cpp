@@ -1,0 +1,204 @@
+// labels: sil
+// The online dead-zone estimator (firmware adaptation.hpp) in closed loop on
+// the paper's Example 1 (configs/example1.toml with [adapt] enabled): the
+// blob trained here (collect, identify, train, export, as `adp run` does)
+// drives the true plant through an actuator whose dead-zone differs from
+// the one it was trained on, after a warm-up as `adp sil --warmup` runs it.
+// Each case prints the estimates it ends with against the drifted
+// dead-zone's own and checks them; the estimator learns from the model
+// residual (no output sensor) and from a measured output.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "adp/adaptation.hpp"
+#include "adp/blob_reader.hpp"
+#include "adp/fault.hpp"
+#include "adp/params.hpp"
+#include "adp/sim/plant.hpp"
+#include "adp/sim/sil.hpp"
+#include "collect.hpp"
+#include "config.hpp"
+#include "pipeline.hpp"
+
+namespace {
+
+using S = adp::PaperShape;
+constexpr std::uint32_t kModelFaults =
+    adp::fault_bit(adp::FaultCode::ModelResidual) | adp::fault_bit(adp::FaultCode::AdaptationLimit);
+
+const adp::cli::Config& example1() {
+  static const adp::cli::Config c = [] {
+    const char* d = std::getenv("ADP_SOURCE_DIR");
+    REQUIRE(d != nullptr);
+    adp::cli::Config k = adp::cli::load_config(std::string(d) + "/configs/example1.toml");
+    k.adapt = true;
+    return k;
+  }();
+  return c;
+}
+
+const std::vector<std::uint8_t>& trained_blob() {
+  static const std::vector<std::uint8_t> blob = [] {
+    const auto& c = example1();
+    const auto log = adp::cli::collect(c, c.collect_samples, c.seed);
+    const auto id = adp::cli::identify_stage(c, log);
+    const auto trained = adp::cli::train_stage(c, id, log);
+    return adp::cli::export_blob(c, id, trained);
+  }();
+  return blob;
+}
+
+// The blob's breakpoints (b_l, b_r) of input 0.
+std::pair<double, double> blob_breakpoints() {
+  auto p = std::make_unique<adp::Params<S>>();
+  const auto& b = trained_blob();
+  REQUIRE(adp::blob::load(b.data(), b.size(), *p) == adp::blob::Status::Ok);
+  return {p->table[0].v_neg[0], p->table[0].v_pos[0]};
+}
+
+struct Outcome {
+  adp::sim::SilResult<S::n, S::m> res;
+  int model_fault_ticks = 0;  // recorded ticks raising the model residual or the range's edge
+  int limit_ticks = 0;        // warm-up and recorded ticks raising AdaptationLimit
+  bool estimates_in_range = true;
+  bool commands_ok = true;  // finite and inside the command limits, every tick
+};
+
+// Warm-up of `warmup` ticks on the actuator `zone`, then the recorded run
+// from the config's x0.
+Outcome run(const adp::sim::DeadZone& zone, int warmup, bool output_sensor) {
+  adp::cli::Config c = example1();
+  c.dead_zone = {zone};
+  c.adapt_output_sensor = output_sensor;
+  auto plant = adp::sim::make_plant(c.plant);
+  adp::cli::WarmUp w;
+  w.ticks = warmup;
+  w.keep = true;
+  adp::sim::SilSetup setup = adp::cli::sil_setup(c, *plant, trained_blob(), c.x0, c.steps, w);
+  setup.keep_warmup_telemetry = true;
+  Outcome o{adp::sim::run_sil<S, adp::FloatNetworks, adp::DeadZoneAdaptation>(setup)};
+  const auto& cfg = example1();
+  const double shift_l = cfg.adapt_breakpoint_range * -blob_breakpoints().first;
+  const double shift_r = cfg.adapt_breakpoint_range * blob_breakpoints().second;
+  auto check = [&](const adp::AdaptationRecord<S::m>& a) {
+    for (int s = 0; s < 2; ++s) {
+      const double lim = s == 0 ? shift_l : shift_r;
+      o.estimates_in_range = o.estimates_in_range && a.gain[0][s] >= cfg.adapt_gain_min - 1e-6 &&
+                             a.gain[0][s] <= cfg.adapt_gain_max + 1e-6 && std::fabs(a.shift[0][s]) <= lim + 1e-6;
+    }
+  };
+  for (const auto& a : o.res.warmup_adaptation) check(a);
+  for (const auto& a : o.res.adaptation) check(a);
+  for (const auto& t : o.res.warmup_telemetry)
+    o.limit_ticks += (t.raised & adp::fault_bit(adp::FaultCode::AdaptationLimit)) != 0;
+  for (const auto& t : o.res.telemetry) {
+    o.model_fault_ticks += (t.raised & kModelFaults) != 0;
+    o.limit_ticks += (t.raised & adp::fault_bit(adp::FaultCode::AdaptationLimit)) != 0;
+  }
+  for (const auto& row : o.res.trajectory.rows)
+    o.commands_ok = o.commands_ok && std::isfinite(row.v(0)) && row.v(0) >= c.command_min(0) &&
+                    row.v(0) <= c.command_max(0);
+  return o;
+}
+
+void print(const char* what, const Outcome& o) {
+  const auto& a = o.res.adaptation.back();
+  std::printf("adaptation, %s: gains %.4f / %.4f, shifts %.5f / %.5f (left / right), model-fault ticks %d, "
+              "adaptation-limit ticks %d, warm-up held %lld\n",
+              what, a.gain[0][0], a.gain[0][1], a.shift[0][0], a.shift[0][1], o.model_fault_ticks, o.limit_ticks,
+              o.res.warmup_held_ticks);
+}
+
+}  // namespace
+
+TEST_CASE("Adaptation: no drift keeps the estimates near the blob's dead-zone", "[adapt][sil]") {
+  for (bool sensor : {false, true}) {
+    const Outcome o = run(example1().dead_zone[0], 2000, sensor);
+    print(sensor ? "no drift, measured output" : "no drift, inferred output", o);
+    const auto& a = o.res.adaptation.back();
+    for (int s = 0; s < 2; ++s) {
+      CHECK(std::fabs(a.gain[0][s] - 1.0f) <= 0.02);
+      CHECK(std::fabs(a.shift[0][s]) <= 0.004);
+    }
+    CHECK(o.model_fault_ticks == 0);
+    CHECK(o.limit_ticks == 0);
+    CHECK(o.estimates_in_range);
+    CHECK(o.commands_ok);
+  }
+}
+
+TEST_CASE("Adaptation: both breakpoints 30% wider, learnt as shifts", "[adapt][sil]") {
+  adp::sim::DeadZone z = example1().dead_zone[0];
+  const double dl = 0.3 * z.b_l, dr = 0.3 * z.b_r;  // -0.03, +0.03
+  z.b_l += dl;
+  z.b_r += dr;
+  for (bool sensor : {false, true}) {
+    const Outcome o = run(z, 2000, sensor);
+    print(sensor ? "breakpoints +30%, measured output" : "breakpoints +30%, inferred output", o);
+    const auto& a = o.res.adaptation.back();
+    // Near the band a wider band and a weaker gain look alike, and the loop
+    // excites little else: measured, the shifts reach 85-90% of the drift
+    // (-0.0264 / 0.0254 inferred, -0.0270 / 0.0255 measured) with the gains
+    // at 0.980-0.986, so the adapted output at |v| = 0.5 is within 1.1% of
+    // the true one. Held to 20% of the drift and 2%.
+    CHECK(std::fabs(a.shift[0][0] - dl) <= 0.2 * std::fabs(dl));
+    CHECK(std::fabs(a.shift[0][1] - dr) <= 0.2 * std::fabs(dr));
+    for (int s = 0; s < 2; ++s) CHECK(std::fabs(a.gain[0][s] - 1.0f) <= 0.03);
+    // Phi0 as the linear dead-zone trained on (slope s), with the blob's breakpoints.
+    const auto [b_l, b_r] = blob_breakpoints();
+    const auto& z0 = example1().dead_zone[0];
+    const double out_r = a.gain[0][1] * z0.s_r * (0.5 - b_r - a.shift[0][1]), true_r = z.s_r * (0.5 - z.b_r);
+    const double out_l = a.gain[0][0] * z0.s_l * (-0.5 - b_l - a.shift[0][0]), true_l = z.s_l * (-0.5 - z.b_l);
+    std::printf("  adapted output at v = 0.5: %.5f (true %.5f), at v = -0.5: %.5f (true %.5f)\n", out_r, true_r,
+                out_l, true_l);
+    CHECK(std::fabs(out_r / true_r - 1.0) <= 0.02);
+    CHECK(std::fabs(out_l / true_l - 1.0) <= 0.02);
+    CHECK(o.model_fault_ticks == 0);
+    CHECK(o.limit_ticks == 0);
+    CHECK(o.estimates_in_range);
+    CHECK(o.commands_ok);
+  }
+}
+
+TEST_CASE("Adaptation: both side gains 20% lower, learnt as gains", "[adapt][sil]") {
+  adp::sim::DeadZone z = example1().dead_zone[0];
+  z.s_l *= 0.8;
+  z.s_r *= 0.8;
+  for (bool sensor : {false, true}) {
+    const Outcome o = run(z, 2000, sensor);
+    print(sensor ? "gains -20%, measured output" : "gains -20%, inferred output", o);
+    const auto& a = o.res.adaptation.back();
+    for (int s = 0; s < 2; ++s) {
+      CHECK(std::fabs(a.gain[0][s] - 0.8f) <= 0.03);
+      CHECK(std::fabs(a.shift[0][s]) <= 0.01);
+    }
+    CHECK(o.model_fault_ticks == 0);
+    CHECK(o.estimates_in_range);
+    CHECK(o.commands_ok);
+  }
+}
+
+TEST_CASE("Adaptation: a breakpoint pushed past its range stays at the edge and raises AdaptationLimit",
+          "[adapt][sil]") {
+  adp::sim::DeadZone z = example1().dead_zone[0];
+  // +80%, the range allows 50%: measured, the right shift sits at its edge,
+  // AdaptationLimit is raised on 18 ticks (and holds the safe state for
+  // 204-222 warm-up ticks: Example 1 reports only the model residual), the
+  // recorded run raises a model fault on 6 ticks.
+  z.b_r *= 1.8;
+  for (bool sensor : {false, true}) {
+    const Outcome o = run(z, 2000, sensor);
+    print(sensor ? "right breakpoint +80%, measured output" : "right breakpoint +80%, inferred output", o);
+    const double edge = example1().adapt_breakpoint_range * blob_breakpoints().second;
+    CHECK(o.res.adaptation.back().shift[0][1] == Approx(edge).epsilon(1e-5));
+    CHECK(o.limit_ticks > 0);
+    CHECK(o.estimates_in_range);
+    CHECK(o.commands_ok);
+  }
+}
