@@ -211,7 +211,8 @@ class Controller {
           gain[i * m + j] = params_.model_out_scale[i] * dxdu[i * m + j] * params_.model_in_scale[n + j];
       }
       if constexpr (measured_output) hal_.read_actuator_output(u_read);
-      adapt_.explain(gain, r, prev_u_, u_read, compare);
+      // Without an output sensor u_read is never read (nor written).
+      adapt_.explain(gain, r, prev_u_, measured_output ? u_read : nullptr, compare);
       for (int i = 0; i < n; ++i) monitor_residual(i, r[i], rec, ratio, biased);
     } else {
       nets_.model(params_, z, dx);
