@@ -1,4 +1,4 @@
-// labels: sil
+// labels: sil slow
 // The online dead-zone estimator (firmware adaptation.hpp) in closed loop on
 // the paper's Example 1 (configs/example1.toml with [adapt] enabled): the
 // blob trained here (collect, identify, train, export, as `adp run` does)
