@@ -102,17 +102,18 @@ Outcome run(const adp::sim::DeadZone& zone, int warmup, bool output_sensor) {
     o.limit_ticks += (t.raised & adp::fault_bit(adp::FaultCode::AdaptationLimit)) != 0;
   }
   for (const auto& row : o.res.trajectory.rows)
-    o.commands_ok = o.commands_ok && std::isfinite(row.v(0)) && row.v(0) >= c.command_min(0) &&
-                    row.v(0) <= c.command_max(0);
+    o.commands_ok =
+        o.commands_ok && std::isfinite(row.v(0)) && row.v(0) >= c.command_min(0) && row.v(0) <= c.command_max(0);
   return o;
 }
 
 void print(const char* what, const Outcome& o) {
   const auto& a = o.res.adaptation.back();
-  std::printf("adaptation, %s: gains %.4f / %.4f, shifts %.5f / %.5f (left / right), model-fault ticks %d, "
-              "adaptation-limit ticks %d, warm-up held %lld\n",
-              what, a.gain[0][0], a.gain[0][1], a.shift[0][0], a.shift[0][1], o.model_fault_ticks, o.limit_ticks,
-              o.res.warmup_held_ticks);
+  std::printf(
+      "adaptation, %s: gains %.4f / %.4f, shifts %.5f / %.5f (left / right), model-fault ticks %d, "
+      "adaptation-limit ticks %d, warm-up held %lld\n",
+      what, a.gain[0][0], a.gain[0][1], a.shift[0][0], a.shift[0][1], o.model_fault_ticks, o.limit_ticks,
+      o.res.warmup_held_ticks);
 }
 
 }  // namespace
@@ -155,8 +156,8 @@ TEST_CASE("Adaptation: both breakpoints 30% wider, learnt as shifts", "[adapt][s
     const auto& z0 = example1().dead_zone[0];
     const double out_r = a.gain[0][1] * z0.s_r * (0.5 - b_r - a.shift[0][1]), true_r = z.s_r * (0.5 - z.b_r);
     const double out_l = a.gain[0][0] * z0.s_l * (-0.5 - b_l - a.shift[0][0]), true_l = z.s_l * (-0.5 - z.b_l);
-    std::printf("  adapted output at v = 0.5: %.5f (true %.5f), at v = -0.5: %.5f (true %.5f)\n", out_r, true_r,
-                out_l, true_l);
+    std::printf("  adapted output at v = 0.5: %.5f (true %.5f), at v = -0.5: %.5f (true %.5f)\n", out_r, true_r, out_l,
+                true_l);
     CHECK(std::fabs(out_r / true_r - 1.0) <= 0.02);
     CHECK(std::fabs(out_l / true_l - 1.0) <= 0.02);
     CHECK(o.model_fault_ticks == 0);

@@ -84,8 +84,8 @@ struct Run {
 // given, so paths in them must be quoted by the caller (see q()).
 Run adp(const TempDir& t, const std::string& args) {
   const fs::path out = t.capture() / "stdout", err = t.capture() / "stderr";
-  const std::string cmd = "cd " + quote(t.dir().string()) + " && " + quote(adp_binary().string()) + " " + args +
-                          " > " + quote(out.string()) + " 2> " + quote(err.string());
+  const std::string cmd = "cd " + quote(t.dir().string()) + " && " + quote(adp_binary().string()) + " " + args + " > " +
+                          quote(out.string()) + " 2> " + quote(err.string());
   const int status = std::system(cmd.c_str());
   Run r;
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
@@ -194,7 +194,8 @@ struct Artifacts {
     collect = adp(t, "collect --config small.toml --out log.csv");
     identify = adp(t, "identify --config small.toml --log log.csv --out identified.json");
     train = adp(t, "train --config small.toml --log log.csv --identified identified.json --out trained.json");
-    exported = adp(t, "export --config small.toml --identified identified.json --trained trained.json --out params.bin");
+    exported =
+        adp(t, "export --config small.toml --identified identified.json --trained trained.json --out params.bin");
   }
   fs::path operator/(const std::string& name) const { return t / name; }
 };
@@ -257,8 +258,9 @@ TEST_CASE("cli: R that is not positive definite is refused") {
 
 TEST_CASE("cli: a non-finite number where a finite one is meant is refused and named") {
   expect_edit_refused_at("\ngamma = 0.35\n", "\ngamma = inf\n", "gamma = inf", "'cost.gamma' must be a finite number");
-  expect_edit_refused_at("report_only = [\"model_residual\"]", "report_only = [\"model_residual\"]\nresidual_floor = inf",
-                         "residual_floor", "'monitor.residual_floor' must be a finite number");
+  expect_edit_refused_at("report_only = [\"model_residual\"]",
+                         "report_only = [\"model_residual\"]\nresidual_floor = inf", "residual_floor",
+                         "'monitor.residual_floor' must be a finite number");
   expect_edit_refused_at("dead_zone = [{ preset = \"paper-linear\" }]",
                          "dead_zone = [{ preset = \"paper-linear\", b_r = nan }]", "dead_zone = [{",
                          "'actuator.dead_zone[0].b_r' must be a finite number");
@@ -268,7 +270,8 @@ TEST_CASE("cli: a non-finite number where a finite one is meant is refused and n
 
 TEST_CASE("cli: a wrong-size Q is refused") {
   TempDir t("q");
-  config(t, edit(example1_text(), "Q = [[1.0, 0.0], [0.0, 1.0]]", "Q = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]"));
+  config(t, edit(example1_text(), "Q = [[1.0, 0.0], [0.0, 1.0]]",
+                 "Q = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]"));
   expect_refused(t, "collect --config bad.toml --out log.csv", {"'cost.Q' must be a 2x2"});
   TempDir t2("q-row");
   config(t2, edit(example1_text(), "Q = [[1.0, 0.0], [0.0, 1.0]]", "Q = [[1.0, 0.0], [0.0, 1.0, 2.0]]"));
@@ -278,7 +281,8 @@ TEST_CASE("cli: a wrong-size Q is refused") {
 TEST_CASE("cli: an unknown plant is refused and the known ones listed") {
   TempDir t("plant");
   config(t, edit(example1_text(), "model = \"example1\"", "model = \"no_such_plant\""));
-  expect_refused(t, "collect --config bad.toml --out log.csv", {"'plant.model' = 'no_such_plant' is not one of", "example1"});
+  expect_refused(t, "collect --config bad.toml --out log.csv",
+                 {"'plant.model' = 'no_such_plant' is not one of", "example1"});
 }
 
 TEST_CASE("cli: an unknown optimizer is refused") {
@@ -290,8 +294,9 @@ TEST_CASE("cli: an unknown optimizer is refused") {
 TEST_CASE("cli: a fault that must hold the safe state cannot be made report-only") {
   TempDir t("report_only");
   config(t, edit(example1_text(), "report_only = [\"model_residual\"]", "report_only = [\"non_finite_state\"]"));
-  expect_refused(t, "collect --config bad.toml --out log.csv",
-                 {"'monitor.report_only' = 'non_finite_state' is not one of: adaptation_limit, deadline_miss, model_residual"});
+  expect_refused(
+      t, "collect --config bad.toml --out log.csv",
+      {"'monitor.report_only' = 'non_finite_state' is not one of: adaptation_limit, deadline_miss, model_residual"});
   config(t, edit(example1_text(), "report_only = [\"model_residual\"]",
                  "report_only = [\"model_residual\", \"model_residual\"]"));
   expect_refused(t, "collect --config bad.toml --out log.csv", {"'monitor.report_only' lists 'model_residual' twice"});
@@ -362,8 +367,9 @@ TEST_CASE("cli: data logs with bad rows or headers are refused with the line") {
     TempDir t("trainfew");
     const std::vector<std::string> lines(log.begin(), log.begin() + 301);
     write_text(t / "short.csv", join_lines(lines));
-    expect_refused(t, "train --config " + cfg + " --log short.csv --identified " + q(a / "identified.json") +
-                          " --out trained.json",
+    expect_refused(t,
+                   "train --config " + cfg + " --log short.csv --identified " + q(a / "identified.json") +
+                       " --out trained.json",
                    {"300 rows", "360"});
   }
 }
@@ -451,7 +457,8 @@ TEST_CASE("cli: bad options and verbs are refused") {
   expect_refused(t, "collect --out log.csv", {"--config", "required"});
   expect_refused(t, "sil --config " + cfg, {"--params", "required"});
   expect_refused(t, "identify --config " + cfg + " --log missing.csv --out identified.json", {"missing.csv"});
-  expect_refused(t, "collect --config " + cfg + " --out log.csv --samples 3", {"--samples: 3 is outside [50, 10000000]"});
+  expect_refused(t, "collect --config " + cfg + " --out log.csv --samples 3",
+                 {"--samples: 3 is outside [50, 10000000]"});
   // Integer options: the value and the bounds as numbers of normal length,
   // nothing saturated or rounded.
   for (const std::string& seed : {"-1", "99999999999999999999", "1e308", "1.5"}) {
@@ -631,7 +638,8 @@ TEST_CASE("cli: robustness, drift without retraining and retraining on an unseen
   CHECK(cases[4].at("case") == "b_r +30%");
   CHECK(cases[4].at("control_law").at("cost_rise").get<double>() != 0.0);
   CHECK(cases[4].at("shipped").at("faulted_ticks").get<long long>() > 0);
-  CHECK(cases[4].at("control_law").at("faulted_ticks").get<long long>() < cases[4].at("shipped").at("faulted_ticks").get<long long>());
+  CHECK(cases[4].at("control_law").at("faulted_ticks").get<long long>() <
+        cases[4].at("shipped").at("faulted_ticks").get<long long>());
   // The unseen dead-zone is identified from its own data.
   const json& rc = j.at("retrain").at("cases");
   REQUIRE(rc.size() == 1);

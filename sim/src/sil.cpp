@@ -27,16 +27,17 @@ void validate(const SilSetup& s, int n, int m) {
   const auto mm = static_cast<std::size_t>(m);
   if (s.plant == nullptr) throw std::invalid_argument("SIL setup has no plant");
   if (s.plant->n() != n || s.plant->m() != m)
-    throw std::invalid_argument("plant '" + s.plant->name() + "' has " + std::to_string(s.plant->n()) +
-                                " states and " + std::to_string(s.plant->m()) + " inputs, the controller " +
-                                std::to_string(n) + " and " + std::to_string(m));
+    throw std::invalid_argument("plant '" + s.plant->name() + "' has " + std::to_string(s.plant->n()) + " states and " +
+                                std::to_string(s.plant->m()) + " inputs, the controller " + std::to_string(n) +
+                                " and " + std::to_string(m));
   if (s.dead_zones.size() != mm || s.v_min.size() != mm || s.v_max.size() != mm)
-    throw std::invalid_argument("SIL setup needs one dead-zone and one command range per input (" +
-                                std::to_string(m) + ")");
+    throw std::invalid_argument("SIL setup needs one dead-zone and one command range per input (" + std::to_string(m) +
+                                ")");
   if (s.boot_must_succeed && (s.blob == nullptr || s.blob_size == 0))
     throw std::invalid_argument("SIL setup has no parameter blob");
-  if (s.x0.size() != n) throw std::invalid_argument("initial state has " + std::to_string(s.x0.size()) +
-                                                    " entries, expected " + std::to_string(n));
+  if (s.x0.size() != n)
+    throw std::invalid_argument("initial state has " + std::to_string(s.x0.size()) + " entries, expected " +
+                                std::to_string(n));
   if (!s.x0.allFinite()) throw std::invalid_argument("initial state is not finite");
   if (s.steps < 0) throw std::invalid_argument("SIL steps must not be negative");
   if (s.warmup < 0) throw std::invalid_argument("SIL warm-up ticks must not be negative");
@@ -56,8 +57,9 @@ void validate(const SilSetup& s, int n, int m) {
     for (std::size_t j = 0; j < mm; ++j) {
       const DeadZone& d = s.warmup_ramp_from[j];
       if (!(s.v_min[j] <= d.b_l && d.b_r <= s.v_max[j]) || !d.monotone_on(s.v_min[j], s.v_max[j]))
-        throw std::invalid_argument(input_name(j) + ": the warm-up ramp's first dead-zone is not monotone on the "
-                                                    "command range or its band leaves it");
+        throw std::invalid_argument(input_name(j) +
+                                    ": the warm-up ramp's first dead-zone is not monotone on the "
+                                    "command range or its band leaves it");
     }
   }
   if (!(s.gamma > 0.0 && s.gamma <= 1.0)) throw std::invalid_argument("gamma must lie in (0, 1]");
@@ -77,8 +79,8 @@ void validate(const SilSetup& s, int n, int m) {
       throw std::invalid_argument(input_name(j) + ": command range [" + num(s.v_min[j]) + ", " + num(s.v_max[j]) +
                                   "] does not contain the dead band [" + num(d.b_l) + ", " + num(d.b_r) + "]");
     if (!d.monotone_on(s.v_min[j], s.v_max[j]))
-      throw std::invalid_argument(input_name(j) + ": the true dead-zone is not monotone on [" + num(s.v_min[j]) +
-                                  ", " + num(s.v_max[j]) + "]");
+      throw std::invalid_argument(input_name(j) + ": the true dead-zone is not monotone on [" + num(s.v_min[j]) + ", " +
+                                  num(s.v_max[j]) + "]");
   }
 }
 
@@ -120,8 +122,8 @@ void write_trajectory_csv(const std::string& path, const Trajectory& t) {
     if (r.x.size() != t.n || r.v.size() != t.m || r.u.size() != t.m) {
       f.reset();
       std::remove(tmp.c_str());
-      throw std::invalid_argument("trajectory row " + std::to_string(r.k) + " does not match n = " +
-                                  std::to_string(t.n) + ", m = " + std::to_string(t.m));
+      throw std::invalid_argument("trajectory row " + std::to_string(r.k) +
+                                  " does not match n = " + std::to_string(t.n) + ", m = " + std::to_string(t.m));
     }
     ok = ok && std::fprintf(f.get(), "%u", static_cast<unsigned>(r.k)) > 0;
     for (int i = 0; i < t.n; ++i) ok = ok && std::fprintf(f.get(), ",%.17g", r.x(i)) > 0;

@@ -73,8 +73,7 @@ Config load_config(const std::string& path) {
     Eigen::LLT<Eigen::MatrixXd> llt(c.R);
     if (!c.R.isApprox(c.R.transpose()) || llt.info() != Eigen::Success)
       fail(path, t.find("R"), "'cost.R' must be symmetric positive definite");
-    if (!c.R.isDiagonal())
-      fail(path, t.find("R"), "'cost.R' must be diagonal: W(u) is tabulated per input channel");
+    if (!c.R.isDiagonal()) fail(path, t.find("R"), "'cost.R' must be diagonal: W(u) is tabulated per input channel");
     c.n_star = t.get_int("n_star", 1000, 10, 1000000);
     t.finish();
   }
@@ -92,7 +91,8 @@ Config load_config(const std::string& path) {
     for (int j = 0; j < m; ++j) {
       const auto& z = c.dead_zone[static_cast<std::size_t>(j)];
       if (!(c.command_min(j) < z.b_l && z.b_r < c.command_max(j)))
-        fail(path, t.find("command_min"), "command limits must lie outside the dead band of channel " + std::to_string(j));
+        fail(path, t.find("command_min"),
+             "command limits must lie outside the dead band of channel " + std::to_string(j));
       if (!z.monotone_on(c.command_min(j), c.command_max(j)))
         fail(path, dz, "dead-zone of channel " + std::to_string(j) + " is not monotone on the command limits");
     }
@@ -114,7 +114,8 @@ Config load_config(const std::string& path) {
     Table t = top.sub("collect", false);
     c.collect_samples = t.get_int("samples", c.collect_samples, 50, 10000000);
     c.collect_holdout = t.get_number("holdout", c.collect_holdout);
-    if (!(c.collect_holdout > 0.0 && c.collect_holdout < 0.9)) fail(path, t.find("holdout"), "'collect.holdout' must be in (0, 0.9)");
+    if (!(c.collect_holdout > 0.0 && c.collect_holdout < 0.9))
+      fail(path, t.find("holdout"), "'collect.holdout' must be in (0, 0.9)");
     t.finish();
   }
   {

@@ -68,11 +68,11 @@ struct Config {
   // carried into the blob's Adaptation section. enabled: adp sil, faults,
   // robustness and verify run the adaptive controller on the blob.
   bool adapt = false;
-  double adapt_forgetting = 0.995;      // RLS forgetting factor lambda, [0.5, 1]
-  double adapt_covariance = 1.0;        // RLS initial covariance p0 (and trace bound 2 p0)
-  int adapt_edge_ticks = 3;             // updates past a range's edge before AdaptationLimit
+  double adapt_forgetting = 0.995;                    // RLS forgetting factor lambda, [0.5, 1]
+  double adapt_covariance = 1.0;                      // RLS initial covariance p0 (and trace bound 2 p0)
+  int adapt_edge_ticks = 3;                           // updates past a range's edge before AdaptationLimit
   double adapt_gain_min = 0.5, adapt_gain_max = 1.5;  // each side's gain k
-  double adapt_breakpoint_range = 0.5;  // each breakpoint may move by this share of its identified value
+  double adapt_breakpoint_range = 0.5;                // each breakpoint may move by this share of its identified value
   // The simulated world measures the actuator output (the HAL's
   // read_actuator_output): the estimator learns from it instead of the
   // model residual. A property of the plant's HAL, not of the blob.

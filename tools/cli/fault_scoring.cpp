@@ -104,10 +104,14 @@ void Scoreboard::faulty(const TypeInfo& type, const FaultSpec& spec, const Eigen
   const bool was_adapted = d.latency < 0 && adapted != nullptr && adapted->adapted();
   if (adapted != nullptr) {
     if (d.latency < 0) {
-      json entry{{"x0", to_vector(x0)},        {"onset", onset},
-                 {"magnitude", spec.magnitude}, {"estimates_moved", adapted->moved},
+      json entry{{"x0", to_vector(x0)},
+                 {"onset", onset},
+                 {"magnitude", spec.magnitude},
+                 {"estimates_moved", adapted->moved},
                  {"estimates_moved_fault_free", adapted->moved_reference},
-                 {"explainable", adapted->explainable}, {"gap_after", adapted->gap}, {"adapted", was_adapted}};
+                 {"explainable", adapted->explainable},
+                 {"gap_after", adapted->gap},
+                 {"adapted", was_adapted}};
       ts.adapted_runs.push_back(entry);
       if (was_adapted) {
         ++ts.adapted;
@@ -148,8 +152,8 @@ void Scoreboard::faulty(const TypeInfo& type, const FaultSpec& spec, const Eigen
     else
       why = "below the monitors' thresholds: largest one-tick step " + num(d.step_max) +
             " x spike limit, largest residual " + num(d.residual_max) + " x residual limit (needs " +
-            std::to_string(residual_persist_) + " ticks in a row), largest filtered residual " +
-            num(d.bias_max) + " x its limit; closed-loop deviation " + num(d.effect);
+            std::to_string(residual_persist_) + " ticks in a row), largest filtered residual " + num(d.bias_max) +
+            " x its limit; closed-loop deviation " + num(d.effect);
     if (was_adapted) return;
     ts.undetected.push_back({{"x0", to_vector(x0)},
                              {"onset", onset},

@@ -108,8 +108,8 @@ struct Detection {
   double effect = 0.0;         // largest |x - x_ref| from onset to detection (or the window's end)
   double effect_target = 0.0;  // the same, up to the target latency
   double residual_max = 0.0, bias_max = 0.0, step_max = 0.0;  // the monitors' ratios over the window
-  bool must_detect = false;    // unusable readings, a late tick, a bad blob: whatever their effect
-  bool changes = false;        // changes the closed loop (or must be detected anyway)
+  bool must_detect = false;  // unusable readings, a late tick, a bad blob: whatever their effect
+  bool changes = false;      // changes the closed loop (or must be detected anyway)
 };
 
 Detection detect(const TypeInfo& type, const Campaign& k, int onset, int target, const RunResult& run,
@@ -126,10 +126,10 @@ Detection detect(const TypeInfo& type, const Campaign& k, int onset, int target,
 struct AdaptedCheck {
   static constexpr double kShows = 0.01;
   static constexpr double kTolerance = 0.005;
-  bool explainable = false;  // a dead-zone change inside the ranges
-  double moved = 0.0;        // largest distance of the estimates from the blob's dead-zone after onset
+  bool explainable = false;      // a dead-zone change inside the ranges
+  double moved = 0.0;            // largest distance of the estimates from the blob's dead-zone after onset
   double moved_reference = 0.0;  // the same over the whole fault-free run
-  double gap = 0.0;          // the restarted loop's cost over the changed plant's optimum, less 1
+  double gap = 0.0;              // the restarted loop's cost over the changed plant's optimum, less 1
   bool shows() const { return moved > moved_reference + kShows; }
   bool adapted() const { return explainable && shows() && gap <= kTolerance; }
 };
@@ -149,8 +149,8 @@ class Scoreboard {
   void injected(const TypeInfo& type);
   // adapted: an adaptive controller's outcome for an actuator change it did
   // not detect (nullptr: not checked).
-  void faulty(const TypeInfo& type, const FaultSpec& spec, const Eigen::VectorXd& x0, int onset,
-              const RunResult& run, const RunResult& reference, const AdaptedCheck* adapted = nullptr);
+  void faulty(const TypeInfo& type, const FaultSpec& spec, const Eigen::VectorXd& x0, int onset, const RunResult& run,
+              const RunResult& reference, const AdaptedCheck* adapted = nullptr);
 
   // The contract's counts (runs, faults_injected, ...) and "per_fault".
   nlohmann::json summary() const;
@@ -158,7 +158,7 @@ class Scoreboard {
  private:
   struct TypeStats {
     long long injected = 0, detected = 0, loop_changing = 0, loop_changing_detected = 0, within_target = 0;
-    long long violations = 0;  // changed the closed loop within the target latency, not detected within it
+    long long violations = 0;           // changed the closed loop within the target latency, not detected within it
     long long adapted = 0, silent = 0;  // actuator changes, adaptive controller: adapted; neither detected nor adapted
     int max_latency = -1;
     nlohmann::json adapted_runs = nlohmann::json::array();

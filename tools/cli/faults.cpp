@@ -95,7 +95,8 @@ AdaptedCheck adapted_check(const Config& c, const sim::Plant& plant, const std::
                            const Eigen::VectorXd& x0, const Campaign& k, Injector inj, const FaultSpec& spec,
                            const RunResult& run, const RunResult& reference, int onset, double& optimum) {
   AdaptedCheck a;
-  for (std::size_t t = static_cast<std::size_t>(onset); t < run.moved.size(); ++t) a.moved = std::max(a.moved, run.moved[t]);
+  for (std::size_t t = static_cast<std::size_t>(onset); t < run.moved.size(); ++t)
+    a.moved = std::max(a.moved, run.moved[t]);
   for (double m : reference.moved) a.moved_reference = std::max(a.moved_reference, m);
   std::vector<sim::DeadZone> changed;
   a.explainable = inside_ranges(c, spec, inj.type->kind) && changed_dead_zones(c, spec, inj.type->kind, changed);
@@ -128,8 +129,8 @@ AdaptedCheck adapted_check(const Config& c, const sim::Plant& plant, const std::
 json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const Campaign& k) {
   const blobio::Decoded dec = blobio::read(blob);
   if (dec.dims.n_states != c.n || dec.dims.m_inputs != c.m)
-    throw std::runtime_error("parameter blob has " + dims_text(dec.dims) + ", the config's plant n=" +
-                             std::to_string(c.n) + " m=" + std::to_string(c.m));
+    throw std::runtime_error("parameter blob has " + dims_text(dec.dims) +
+                             ", the config's plant n=" + std::to_string(c.n) + " m=" + std::to_string(c.m));
   const auto nominal = sim::make_plant(c.plant);
   json out;
   with_build(dec, [&](auto shape, auto adapt) {
@@ -190,7 +191,8 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
         const auto at = static_cast<std::size_t>(spec.magnitude) % bad.size();
         bad[at] = static_cast<std::uint8_t>(bad[at] ^ 0x5Au);
       }
-      if (ti.kind == Kind::BlobTruncate) bad.resize(bad.size() - std::min(bad.size(), static_cast<std::size_t>(spec.magnitude)));
+      if (ti.kind == Kind::BlobTruncate)
+        bad.resize(bad.size() - std::min(bad.size(), static_cast<std::size_t>(spec.magnitude)));
       // Blob faults are present from power-up: one onset, tick 0.
       const std::vector<int> onsets = is_blob(ti.kind) ? std::vector<int>{0} : k.onsets;
       double optimum = 0.0;  // V*(x0) of the changed plant, once needed
@@ -250,7 +252,8 @@ void register_faults_verb(CLI::App& app) {
     std::string config, params, schedule, json_out;
   };
   auto a = std::make_shared<Args>();
-  CLI::App* s = app.add_subcommand("faults", "Fault-injection campaign: the firmware against injected faults, in lockstep");
+  CLI::App* s =
+      app.add_subcommand("faults", "Fault-injection campaign: the firmware against injected faults, in lockstep");
   s->add_option("--config", a->config, "Scenario config (TOML)")->required();
   s->add_option("--params", a->params, "Parameter blob")->required()->check(CLI::ExistingFile);
   s->add_option("--schedule", a->schedule, "Fault schedule (TOML, see tools/cli/fault_schedule.hpp; default: built in)")
@@ -262,13 +265,14 @@ void register_faults_verb(CLI::App& app) {
     const Campaign k = a->schedule.empty() ? default_campaign(c) : load_campaign(a->schedule, c);
     const json out = run_campaign(c, bytes, k);
     if (!a->json_out.empty()) write_json(a->json_out, out);
-    fmt::print("faults: {} runs, {} ticks: {} of {} faults detected (max latency {} ticks), {} false-positive ticks, "
-               "{} commands out of bounds, {} non-finite, {} crashes, {} missed targets\n",
-               out["runs"].get<long long>(), out["ticks"].get<long long>(), out["faults_detected"].get<long long>(),
-               out["faults_injected"].get<long long>(), out["max_detection_latency_ticks"].get<int>(),
-               out["false_positive_ticks"].get<long long>(), out["command_out_of_bounds"].get<long long>(),
-               out["nonfinite_commands"].get<long long>(), out["crashes"].get<long long>(),
-               out["target_violations"].get<long long>());
+    fmt::print(
+        "faults: {} runs, {} ticks: {} of {} faults detected (max latency {} ticks), {} false-positive ticks, "
+        "{} commands out of bounds, {} non-finite, {} crashes, {} missed targets\n",
+        out["runs"].get<long long>(), out["ticks"].get<long long>(), out["faults_detected"].get<long long>(),
+        out["faults_injected"].get<long long>(), out["max_detection_latency_ticks"].get<int>(),
+        out["false_positive_ticks"].get<long long>(), out["command_out_of_bounds"].get<long long>(),
+        out["nonfinite_commands"].get<long long>(), out["crashes"].get<long long>(),
+        out["target_violations"].get<long long>());
     if (out["adaptive"].get<bool>())
       fmt::print("faults: adaptive controller: {} actuator changes adapted, {} neither detected nor adapted\n",
                  out["faults_adapted"].get<long long>(), out["faults_silent"].get<long long>());

@@ -74,13 +74,13 @@ struct SilRun {
   Eigen::MatrixXd outputs;   // m x steps: u_k after the true dead-zone
   Eigen::VectorXd utility;   // per tick, x'Qx + W_true(u)
   double discounted_cost = 0;
-  std::vector<double> critic_value;  // the blob's critic V(x_k), float
-  std::vector<unsigned> fault;       // active fault per tick
-  std::vector<unsigned> held;        // per tick, 1 while a fault held the safe state
-  bool adaptive = false;             // the blob's Adaptation flag: the adaptive controller ran
-  Estimates estimates;               // adaptive: the recorded run's estimates
-  Estimates warmup_estimates;        // adaptive, with WarmUp::keep: the warm-up's
-  long long warmup_held_ticks = 0;   // warm-up ticks holding the safe state
+  std::vector<double> critic_value;             // the blob's critic V(x_k), float
+  std::vector<unsigned> fault;                  // active fault per tick
+  std::vector<unsigned> held;                   // per tick, 1 while a fault held the safe state
+  bool adaptive = false;                        // the blob's Adaptation flag: the adaptive controller ran
+  Estimates estimates;                          // adaptive: the recorded run's estimates
+  Estimates warmup_estimates;                   // adaptive, with WarmUp::keep: the warm-up's
+  long long warmup_held_ticks = 0;              // warm-up ticks holding the safe state
   std::vector<long long> warmup_held_by_fault;  // the same by FaultCode
 };
 

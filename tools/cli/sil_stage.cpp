@@ -69,8 +69,8 @@ SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const 
                  const WarmUp& warmup) {
   const blobio::Decoded dec = blobio::read(bytes);
   if (dec.dims.n_states != c.n || dec.dims.m_inputs != c.m)
-    throw std::runtime_error("parameter blob has " + dims_text(dec.dims) + ", the config's plant n=" +
-                             std::to_string(c.n) + " m=" + std::to_string(c.m));
+    throw std::runtime_error("parameter blob has " + dims_text(dec.dims) +
+                             ", the config's plant n=" + std::to_string(c.n) + " m=" + std::to_string(c.m));
   const auto plant = sim::make_plant(c.plant);
   const sim::SilSetup setup = sil_setup(c, *plant, bytes, x0, steps, warmup);
   SilRun out;
@@ -112,10 +112,10 @@ SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const 
       for (int i = 0; i < S::n; ++i) x[i] = static_cast<float>(row.x(i));
       out.critic_value.push_back(static_cast<double>(p->value(x)));
       out.fault.push_back(res.telemetry[static_cast<std::size_t>(k)].fault);
-      out.held.push_back(sim::holding(res.telemetry[static_cast<std::size_t>(k)],
-                                      static_cast<std::uint32_t>(p->fault_report_only))
-                             ? 1u
-                             : 0u);
+      out.held.push_back(
+          sim::holding(res.telemetry[static_cast<std::size_t>(k)], static_cast<std::uint32_t>(p->fault_report_only))
+              ? 1u
+              : 0u);
     }
     out.states.col(steps) = res.final_state;
     out.discounted_cost = res.discounted_cost;
@@ -128,8 +128,8 @@ void write_sil_csv(const std::string& path, const SilRun& run) {
   t.n = run.n;
   t.m = run.m;
   for (Eigen::Index k = 0; k < run.commands.cols(); ++k)
-    t.rows.push_back(sim::TrajectoryRow{static_cast<std::uint32_t>(k), run.states.col(k), run.commands.col(k),
-                                        run.outputs.col(k)});
+    t.rows.push_back(
+        sim::TrajectoryRow{static_cast<std::uint32_t>(k), run.states.col(k), run.commands.col(k), run.outputs.col(k)});
   sim::write_trajectory_csv(path, t);
 }
 
@@ -137,8 +137,14 @@ json sil_summary(const Config& c, const SilRun& run) {
   const VectorXd xf = run.states.col(run.states.cols() - 1);
   json dz = json::array();
   for (const auto& z : c.dead_zone)
-    dz.push_back(json{{"b_l", z.b_l}, {"b_r", z.b_r}, {"s_l", z.s_l}, {"a_l", z.a_l},
-                      {"c_l", z.c_l}, {"s_r", z.s_r}, {"a_r", z.a_r}, {"c_r", z.c_r}});
+    dz.push_back(json{{"b_l", z.b_l},
+                      {"b_r", z.b_r},
+                      {"s_l", z.s_l},
+                      {"a_l", z.a_l},
+                      {"c_l", z.c_l},
+                      {"s_r", z.s_r},
+                      {"a_r", z.a_r},
+                      {"c_r", z.c_r}});
   unsigned faulted = 0, held = 0;
   for (unsigned f : run.fault) faulted += f != 0 ? 1u : 0u;
   for (unsigned h : run.held) held += h;

@@ -67,9 +67,8 @@ void verb_export(const Args& a) {
   const IdentifyResult id = identified_from_json(read_json(a.identified), c);
   const hdp::Result r = hdp_from_json(read_json(a.trained));
   const auto bytes = export_blob(c, id, r);
-  const std::string header = a.header.empty()
-                                 ? (std::filesystem::path(a.out).parent_path() / header_file_name(c)).string()
-                                 : a.header;
+  const std::string header =
+      a.header.empty() ? (std::filesystem::path(a.out).parent_path() / header_file_name(c)).string() : a.header;
   const std::string text = export_header(c, bytes);
   blobio::write_file_atomic(a.out, bytes);
   write_text_atomic(header, text);
@@ -90,8 +89,11 @@ void verb_sil(const Args& a) {
     json by = json::object();
     for (std::size_t f = 1; f < run.warmup_held_by_fault.size(); ++f)
       if (run.warmup_held_by_fault[f] > 0) by[fault_name(static_cast<FaultCode>(f))] = run.warmup_held_by_fault[f];
-    summary["warmup"] = json{{"ticks", a.warmup}, {"restart_ticks", warmup.restart}, {"seed", warmup.seed},
-                             {"held_ticks", run.warmup_held_ticks}, {"held_ticks_by_fault", by}};
+    summary["warmup"] = json{{"ticks", a.warmup},
+                             {"restart_ticks", warmup.restart},
+                             {"seed", warmup.seed},
+                             {"held_ticks", run.warmup_held_ticks},
+                             {"held_ticks_by_fault", by}};
   }
   if (!a.csv.empty()) write_sil_csv(a.csv, run);
   if (!a.json_out.empty()) write_json(a.json_out, summary);
@@ -134,7 +136,8 @@ void register_verbs(CLI::App& app) {
     s->add_option("--out", a->out, "Data log to write (x1..xn,v1..vm,u1..um,x1_next..xn_next)")->required();
     s->add_option("--samples", a->samples, "Number of transitions (default: config collect.samples)")
         ->check(integer_in(50, 10000000));
-    s->add_option("--seed", a->seed, "Random seed (default: config seed)")->check(integer_in(0, std::numeric_limits<long long>::max()));
+    s->add_option("--seed", a->seed, "Random seed (default: config seed)")
+        ->check(integer_in(0, std::numeric_limits<long long>::max()));
     s->callback([a = a] { verb_collect(*a); });
   }
   {
@@ -148,7 +151,9 @@ void register_verbs(CLI::App& app) {
     auto [s, a] = add("train", "Iterative HDP on the identified model: critic and action networks");
     config_option(s, *a);
     s->add_option("--log", a->log, "Data log whose states train the critic")->required()->check(CLI::ExistingFile);
-    s->add_option("--identified", a->identified, "Identification (JSON) from identify")->required()->check(CLI::ExistingFile);
+    s->add_option("--identified", a->identified, "Identification (JSON) from identify")
+        ->required()
+        ->check(CLI::ExistingFile);
     s->add_option("--out", a->out, "Trained networks and per-iteration diagnostics to write (JSON)")->required();
     s->callback([a = a] { verb_train(*a); });
   }

@@ -37,8 +37,8 @@ std::string cost_text(const json& cost) {
   return cost.is_null() ? std::string("diverges") : fmt::format("{:.10g}", cost.get<double>());
 }
 
-json verify_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const std::vector<VectorXd>& x0s,
-                  bool grid, const WarmUp& warmup) {
+json verify_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const std::vector<VectorXd>& x0s, bool grid,
+                  const WarmUp& warmup) {
   if (!(c.gamma < 1.0)) throw std::runtime_error("verify needs gamma < 1 (a finite horizon with gamma^N < 1e-12)");
   const auto plant = sim::make_plant(c.plant);
   const verify::Problem problem =
@@ -49,7 +49,8 @@ json verify_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const
   double sum_gap = 0;
   for (const VectorXd& x0 : x0s) {
     const verify::OptimalResult opt = verify::optimal_cost(*plant, problem, x0);
-    const verify::Rollout zero = verify::policy_cost(*plant, problem, x0, [&](const VectorXd&) { return VectorXd::Zero(c.m); });
+    const verify::Rollout zero =
+        verify::policy_cost(*plant, problem, x0, [&](const VectorXd&) { return VectorXd::Zero(c.m); });
     const SilRun run = sil_stage(c, bytes, x0, N, warmup);
     const double jpi = verify::trajectory_cost(problem, run.states, run.outputs);
     // At the origin V* = Jpi = 0 and the gap is 0 by definition.
@@ -63,17 +64,18 @@ json verify_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const
       eta_vstar.push_back(opt.cost);
     }
     sum_gap += gap;
-    points.push_back(json{{"x0", std::vector<double>(x0.data(), x0.data() + x0.size())},
-                          {"optimal_cost", opt.cost},
-                          {"zero_control_cost", zero_finite ? json(zero.cost) : json(nullptr)},
-                          {"zero_control_diverges", !zero_finite},
-                          {"policy_cost", jpi},
-                          {"critic_value", run.critic_value.front()},
-                          {"gap", gap},
-                          {"optimal_first_control", std::vector<double>(opt.first_control.data(), opt.first_control.data() + c.m)},
-                          {"policy_first_control", std::vector<double>(run.outputs.data(), run.outputs.data() + c.m)},
-                          {"optimiser_converged", opt.converged},
-                          {"optimiser_kkt_residual", opt.kkt_residual}});
+    points.push_back(
+        json{{"x0", std::vector<double>(x0.data(), x0.data() + x0.size())},
+             {"optimal_cost", opt.cost},
+             {"zero_control_cost", zero_finite ? json(zero.cost) : json(nullptr)},
+             {"zero_control_diverges", !zero_finite},
+             {"policy_cost", jpi},
+             {"critic_value", run.critic_value.front()},
+             {"gap", gap},
+             {"optimal_first_control", std::vector<double>(opt.first_control.data(), opt.first_control.data() + c.m)},
+             {"policy_first_control", std::vector<double>(run.outputs.data(), run.outputs.data() + c.m)},
+             {"optimiser_converged", opt.converged},
+             {"optimiser_kkt_residual", opt.kkt_residual}});
   }
   json out{{"scenario", c.name}, {"gamma", c.gamma}, {"horizon", N}, {"points", points}};
   if (grid) {

@@ -156,9 +156,9 @@ constexpr float kTiny = 1.17549435e-38f;
 constexpr float kHuge = 3.40282347e+38f;
 // Settings first, then the entries of one input's ranges.
 constexpr AdaptationBound kAdaptBounds[kAdaptSettingCount + kAdaptRangeCount] = {
-    {0.0f, 1.0f},   {0.5f, 1.0f},  {kTiny, 1.0e6f}, {1.0f, 1.0e7f},                                    // settings
-    {kTiny, 1.0f},  {1.0f, 16.0f}, {kTiny, 1.0f},   {1.0f, 16.0f},                                     // gains
-    {-kHuge, 0.0f}, {0.0f, kHuge}, {-kHuge, 0.0f},  {0.0f, kHuge}};                                    // shifts
+    {0.0f, 1.0f},   {0.5f, 1.0f},  {kTiny, 1.0e6f}, {1.0f, 1.0e7f},  // settings
+    {kTiny, 1.0f},  {1.0f, 16.0f}, {kTiny, 1.0f},   {1.0f, 16.0f},   // gains
+    {-kHuge, 0.0f}, {0.0f, kHuge}, {-kHuge, 0.0f},  {0.0f, kHuge}};  // shifts
 
 template <class S>
 ADP_BOOT Status check_adaptation(const Params<S>& p, const AdaptationSettings<S::m>& a) noexcept {
@@ -184,7 +184,7 @@ ADP_BOOT Status check_adaptation(const Params<S>& p, const AdaptationSettings<S:
 // (header, size and CRC checked there), then checks it.
 template <class S>
 ADP_BOOT Status load_adaptation(const std::uint8_t* data, std::size_t size, const Params<S>& p,
-                       AdaptationSettings<S::m>& out) noexcept {
+                                AdaptationSettings<S::m>& out) noexcept {
   constexpr std::size_t at = section_offset(Section::Adaptation, S::dims());
   constexpr int count = AdaptationSettings<S::m>::floats;
   static_assert(static_cast<std::size_t>(count) == section_size(Section::Adaptation, S::dims()),
@@ -462,11 +462,11 @@ struct DeadZoneAdaptation {
     // controller in static storage needs no initialising code for them.
     // What the ticks carry from one to the next besides the estimates.
     struct Pending {
-      Observation last[m];   // the last command's
-      Step prev[m];          // no output sensor: the one before, learnt from once confirmed
-      float candidate[m];    // no output sensor: last tick's error inside the box, unconfirmed
-      float confirmed[m];    // this tick's error, the part to learn from
-      float error[m];        // this tick's output error (telemetry)
+      Observation last[m];       // the last command's
+      Step prev[m];              // no output sensor: the one before, learnt from once confirmed
+      float candidate[m];        // no output sensor: last tick's error inside the box, unconfirmed
+      float confirmed[m];        // this tick's error, the part to learn from
+      float error[m];            // this tick's output error (telemetry)
       std::uint32_t edge_score;  // updates in a row that pushed past an edge
       std::uint32_t adapting;
     };
@@ -476,7 +476,7 @@ struct DeadZoneAdaptation {
     AdaptationSettings<m> settings_{};
     Side ch_[m][2]{};
     Pending now_{};
-    float half_[m][2][2]{};    // half-widths of each side's gain and shift ranges
+    float half_[m][2][2]{};  // half-widths of each side's gain and shift ranges
     float lambda_{}, inv_lambda_{}, trace_max_{};
     std::uint32_t edge_ticks_{};
     bool enabled_{};

@@ -13,13 +13,13 @@ namespace adp {
 
 enum class FaultCode : std::uint8_t {
   None = 0,
-  BadParams = 1,       // blob failed validation: never arms (fatal)
-  NonFiniteState = 2,  // NaN or Inf in the measured state
-  OutOfEnvelope = 3,   // state outside the trained envelope
-  SensorSpike = 4,     // one-tick jump larger than the model allows
-  StuckSensor = 5,     // bit-identical readings while commanding
-  ModelResidual = 6,   // measured state far from the model's prediction
-  DeadlineMiss = 7,    // previous tick took longer than its budget
+  BadParams = 1,        // blob failed validation: never arms (fatal)
+  NonFiniteState = 2,   // NaN or Inf in the measured state
+  OutOfEnvelope = 3,    // state outside the trained envelope
+  SensorSpike = 4,      // one-tick jump larger than the model allows
+  StuckSensor = 5,      // bit-identical readings while commanding
+  ModelResidual = 6,    // measured state far from the model's prediction
+  DeadlineMiss = 7,     // previous tick took longer than its budget
   AdaptationLimit = 8,  // a dead-zone estimate kept pushing against the edge of its range
                         // (adaptive controllers only, adaptation.hpp)
 };

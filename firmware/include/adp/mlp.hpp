@@ -129,7 +129,8 @@ using Mlp = Network<Dense<In, Hidden, HiddenAct>, Dense<Hidden, Out, OutAct>>;
 // (h is fast_tanh's, so 1 - h^2 is the derivative of the exact tanh at the
 // same argument to within fast_tanh's error, 3.2e-7.)
 template <int First, int Count, int In, int Hidden, int Out>
-__attribute__((always_inline)) inline void input_gain(const Mlp<In, Hidden, Out, act::Tanh, act::Identity>& net, const float* h, float* g) noexcept {
+__attribute__((always_inline)) inline void input_gain(const Mlp<In, Hidden, Out, act::Tanh, act::Identity>& net,
+                                                      const float* h, float* g) noexcept {
   static_assert(First >= 0 && Count > 0 && First + Count <= In, "input columns out of range");
   const float* w1 = net.layer.w;
   const float* w2 = net.rest.layer.w;

@@ -18,9 +18,7 @@ namespace adp::blobio {
 using Sections = std::array<std::vector<float>, blob::kSectionCount>;
 
 inline std::vector<float>& at(Sections& s, blob::Section id) { return s[static_cast<std::size_t>(id)]; }
-inline const std::vector<float>& at(const Sections& s, blob::Section id) {
-  return s[static_cast<std::size_t>(id)];
-}
+inline const std::vector<float>& at(const Sections& s, blob::Section id) { return s[static_cast<std::size_t>(id)]; }
 
 // Throws std::invalid_argument naming the first section whose length is wrong.
 std::vector<std::uint8_t> write(const blob::Dims& dims, const Sections& sections);

@@ -43,8 +43,8 @@ template <class B, class = void>
 struct has_clock : std::false_type {};
 template <class B>
 struct has_clock<B, std::void_t<decltype(std::declval<B&>().now())>>
-    : std::bool_constant<std::is_same_v<decltype(std::declval<B&>().now()), std::uint32_t> &&
-                         noexcept(std::declval<B&>().now())> {};
+    : std::bool_constant<std::is_same_v<decltype(std::declval<B&>().now()), std::uint32_t>&& noexcept(
+          std::declval<B&>().now())> {};
 
 template <class B, class = void>
 struct has_sensor : std::false_type {};
@@ -79,6 +79,6 @@ struct has_telemetry_sink<B, Record, std::void_t<decltype(std::declval<B&>().rec
 // not checked here.
 template <class B, class Record>
 constexpr bool is_control_backend =
-    has_clock<B>::value && has_sensor<B>::value && has_actuator<B>::value && has_telemetry_sink<B, Record>::value;
+    has_clock<B>::value&& has_sensor<B>::value&& has_actuator<B>::value&& has_telemetry_sink<B, Record>::value;
 
 }  // namespace adp::hal

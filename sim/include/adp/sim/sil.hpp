@@ -116,10 +116,10 @@ struct SilSetup {
 
 template <int N, int M>
 struct SilResult {
-  Trajectory trajectory;  // one row per tick, k = 0 .. steps - 1
-  double discounted_cost = 0.0;  // 0 unless setup.true_cost
-  Vec final_state;  // x_steps
-  std::vector<Telemetry<N, M>> telemetry;  // one record per tick
+  Trajectory trajectory;                          // one row per tick, k = 0 .. steps - 1
+  double discounted_cost = 0.0;                   // 0 unless setup.true_cost
+  Vec final_state;                                // x_steps
+  std::vector<Telemetry<N, M>> telemetry;         // one record per tick
   blob::Status status = blob::Status::NotLoaded;  // the controller's init() result
   // An adaptive controller's estimates per tick (empty otherwise).
   std::vector<AdaptationRecord<M>> adaptation;
@@ -160,14 +160,18 @@ void write_trajectory_csv(const std::string& path, const SilResult<N, M>& result
 template <int N, int M, class Faults = NoFaults>
 class HostBackend {
  public:
-  HostBackend(const Plant& plant, std::vector<DeadZone> dead_zones, const Vec& x0, hal::ParamView blob,
-              Faults& faults, std::uint32_t counts_per_reading = 1)
-      : plant_(plant), dead_zones_(std::move(dead_zones)), x_(x0), blob_(blob), faults_(faults),
+  HostBackend(const Plant& plant, std::vector<DeadZone> dead_zones, const Vec& x0, hal::ParamView blob, Faults& faults,
+              std::uint32_t counts_per_reading = 1)
+      : plant_(plant),
+        dead_zones_(std::move(dead_zones)),
+        x_(x0),
+        blob_(blob),
+        faults_(faults),
         counts_per_reading_(counts_per_reading) {
     if (plant_.n() != N || plant_.m() != M)
-      throw std::invalid_argument("plant '" + plant_.name() + "' has " + std::to_string(plant_.n()) +
-                                  " states and " + std::to_string(plant_.m()) + " inputs, the backend " +
-                                  std::to_string(N) + " and " + std::to_string(M));
+      throw std::invalid_argument("plant '" + plant_.name() + "' has " + std::to_string(plant_.n()) + " states and " +
+                                  std::to_string(plant_.m()) + " inputs, the backend " + std::to_string(N) + " and " +
+                                  std::to_string(M));
     if (dead_zones_.size() != static_cast<std::size_t>(M))
       throw std::invalid_argument("expected " + std::to_string(M) + " dead-zones, got " +
                                   std::to_string(dead_zones_.size()));
@@ -326,8 +330,9 @@ SilResult<S::n, S::m> run_sil_on(const SilSetup& setup, Faults& faults) {
   WarmupStates draws(setup.warmup_seed);
   const bool warm = setup.warmup > 0;
   Backend world(*setup.plant, setup.warmup_ramp > 0 ? setup.warmup_ramp_from : setup.dead_zones,
-                !warm ? setup.x0 : setup.warmup_start.size() > 0 ? setup.warmup_start
-                                                                 : draws.draw(setup.warmup_min, setup.warmup_max),
+                !warm                           ? setup.x0
+                : setup.warmup_start.size() > 0 ? setup.warmup_start
+                                                : draws.draw(setup.warmup_min, setup.warmup_max),
                 hal::ParamView{setup.blob, setup.blob_size}, faults, setup.clock_counts_per_reading);
   world.reserve_records(static_cast<std::size_t>(setup.steps) + static_cast<std::size_t>(setup.warmup));
   auto controller = std::make_unique<Controller<S, Backend, Nets, Adapt>>(world);
