@@ -4,6 +4,8 @@
 #
 #   adp_hal_cortexm      static library: clock, semihosting, console, fault
 #                        report, runtime support. No libc calls, no heap.
+#   adp_board            the board header and its peripheral drivers
+#                        (ADP_BOARD_DRIVERS of board.cmake, e.g. hal/cmsdk)
 #   adp_image_minimal    what an image links to run without libc I/O
 #   adp_image_rdimon     what an image links to use newlib stdio and host files
 #   adp_add_target_image(<name> RUNTIME minimal|rdimon SOURCES ...
@@ -49,6 +51,19 @@ add_library(adp_hal_cortexm STATIC
 target_include_directories(adp_hal_cortexm PUBLIC include)
 target_link_libraries(adp_hal_cortexm PUBLIC adp_hal_interface PRIVATE adp_firmware_strict)
 target_compile_features(adp_hal_cortexm PUBLIC cxx_std_17)
+
+# The board: its header (adp/hal/board.hpp: peripheral addresses and
+# interrupt lines) and the peripheral driver folders it names under hal/.
+add_library(adp_board INTERFACE)
+target_include_directories(adp_board INTERFACE ${ADP_BOARD_DIR}/include)
+target_link_libraries(adp_board INTERFACE adp_hal_cortexm)
+foreach(driver IN LISTS ADP_BOARD_DRIVERS)
+  if(NOT EXISTS ${PROJECT_SOURCE_DIR}/hal/${driver}/CMakeLists.txt)
+    message(FATAL_ERROR "board ${ADP_BOARD} names driver folder hal/${driver}, which does not exist")
+  endif()
+  add_subdirectory(${PROJECT_SOURCE_DIR}/hal/${driver} ${PROJECT_BINARY_DIR}/hal/${driver})
+  target_link_libraries(adp_board INTERFACE adp_hal_${driver})
+endforeach()
 
 add_library(adp_cortexm_startup OBJECT src/startup.S)
 target_compile_definitions(adp_cortexm_startup PRIVATE ADP_IRQ_COUNT=${ADP_BOARD_IRQ_COUNT})

@@ -134,3 +134,14 @@ endif()
 
 # Performance and footprint (timing, footprint, image symbol checks).
 include(${CMAKE_CURRENT_SOURCE_DIR}/perf.cmake)
+
+# The QEMU facts the real-time application relies on (docs/qemu.md).
+adp_add_target_image(target_qemu_facts RUNTIME minimal SOURCES qemu_facts.cpp)
+target_link_libraries(target_qemu_facts PRIVATE adp_board adp_firmware_strict)
+if(ADP_QEMU AND ADP_PYTHON3)
+  add_test(NAME target_qemu_facts
+    COMMAND ${ADP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/qemu_facts.py --qemu ${ADP_QEMU}
+      --machine ${ADP_QEMU_MACHINE} --image $<TARGET_FILE:target_qemu_facts>
+      --scratch ${CMAKE_CURRENT_BINARY_DIR}/qemu_facts)
+  set_tests_properties(target_qemu_facts PROPERTIES LABELS unit TIMEOUT 120)
+endif()

@@ -118,3 +118,10 @@ ASSERT(ADDR(.isr_vector) == ORIGIN(FLASH), "the vector table must start the boot
 ASSERT(SIZEOF(.isr_vector) > 8, "no vector table linked (startup.S missing)")
 ASSERT(__adp_stack_size >= 1K, "thread stack below 1 KiB")
 ASSERT(__adp_stack_guard % 32 == 0, "MPU guard must be 32-byte aligned")
+ASSERT(__adp_param_flash_start >= ORIGIN(RETAINED) &&
+       __adp_param_flash_start + __adp_param_flash_size <= ORIGIN(RETAINED) + LENGTH(RETAINED),
+       "the parameter flash must lie in the RETAINED region")
+ASSERT(__adp_reset_record_start >= __adp_param_flash_start + __adp_param_flash_size &&
+       __adp_reset_record_start + __adp_reset_record_size <= ORIGIN(RETAINED) + LENGTH(RETAINED),
+       "the reset record must lie in the RETAINED region, after the parameter flash")
+ASSERT(__adp_param_flash_size % __adp_param_flash_sector == 0, "the parameter flash is whole sectors")

@@ -18,7 +18,9 @@
  *      semihosting and does not return.
  *
  * Every exception without its own handler reports itself and exits with a
- * non-zero code (fault.cpp) instead of spinning.
+ * non-zero code (fault.cpp) instead of spinning. External interrupt n is
+ * the weak symbol adp_irq_handler_<n>: an image handles it by defining a
+ * function of that name (extern "C").
  *
  * Armv6-M (Cortex-M0/M0+) is built from the same source with only the
  * Armv6-M Thumb instructions, and without what that architecture lacks:
@@ -62,9 +64,21 @@ adp_vector_table:
     .word 0
     .word PendSV_Handler
     .word SysTick_Handler
+    /* External interrupt n: adp_irq_handler_<n>, weak aliases of
+     * Default_Handler that an image replaces by defining the symbol (the
+     * board header names which line is which peripheral). */
+    .altmacro
+    .macro adp_irq_vector n
+    .word adp_irq_handler_\n
+    .weak adp_irq_handler_\n
+    .thumb_set adp_irq_handler_\n, Default_Handler
+    .endm
+    .set adp_irq_index, 0
     .rept ADP_IRQ_COUNT
-    .word Default_Handler
+    adp_irq_vector %adp_irq_index
+    .set adp_irq_index, adp_irq_index + 1
     .endr
+    .noaltmacro
     .size adp_vector_table, . - adp_vector_table
 
     .text
