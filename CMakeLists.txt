@@ -24,6 +24,8 @@ include(CTest)
 # The firmware and HAL interfaces build for every target.
 add_subdirectory(firmware)
 add_subdirectory(hal)
+# The real-time application over the HAL (app/CMakeLists.txt).
+add_subdirectory(app)
 
 if(ADP_TARGET STREQUAL "host")
   find_package(Eigen3 3.4 REQUIRED NO_MODULE)

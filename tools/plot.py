@@ -69,7 +69,7 @@ GAUSS_NODES = 24  # Gauss-Legendre nodes for int Phi(s) ds beyond a breakpoint
 
 # params.bin, as firmware/include/adp/blob_layout.hpp defines it.
 BLOB_MAGIC = 0x5A504441
-BLOB_VERSION = 2
+BLOB_VERSION = 3
 BLOB_HEADER = struct.Struct("<IHHIHHHHHH")
 # (section name, size as a function of n, m, ha, hc, hm, L), in blob order.
 BLOB_SECTIONS = (
@@ -114,6 +114,7 @@ BLOB_SECTIONS = (
     ("bias_limit", lambda n, m, ha, hc, hm, L: n),
     ("monitor_ticks", lambda n, m, ha, hc, hm, L: 5),
     ("fault_report_only", lambda n, m, ha, hc, hm, L: 1),
+    ("real_time", lambda n, m, ha, hc, hm, L: 3),
 )
 
 DEAD_ZONE_KEYS = ("b_l", "b_r", "s_l", "a_l", "c_l", "s_r", "a_r", "c_r")

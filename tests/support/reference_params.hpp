@@ -148,6 +148,9 @@ Params<S> reference_params(const sim::DeadZone& dz, double v_min, double v_max, 
   p.monitor_ticks[kTickBudget] = 100.0f;
   p.monitor_ticks[kBiasWindow] = 8.0f;
   p.fault_report_only = 0.0f;
+  p.real_time[kSamplePeriod] = 0.05f;
+  p.real_time[kTelemetryDecimation] = 1.0f;
+  p.real_time[kLinkBaud] = 115200.0f;
   return p;
 }
 

@@ -145,3 +145,12 @@ if(ADP_QEMU AND ADP_PYTHON3)
       --scratch ${CMAKE_CURRENT_BINARY_DIR}/qemu_facts)
   set_tests_properties(target_qemu_facts PROPERTIES LABELS unit TIMEOUT 120)
 endif()
+
+# The real-time application (app/) in closed loop with the plant on the
+# target: tests/target/app_scenarios.py runs its scenarios (docs/realtime.md).
+# Armv7-M parts (the AN386 and AN500 boards of the issue).
+if(NOT ADP_ARMV6M)
+  adp_add_target_image(app_image RUNTIME minimal SOURCES app_image.cpp)
+  target_include_directories(app_image PRIVATE ${PROJECT_SOURCE_DIR}/sim/include)
+  target_link_libraries(app_image PRIVATE adp_app_mps2 adp_firmware_strict m)
+endif()

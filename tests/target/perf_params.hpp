@@ -80,6 +80,9 @@ Params<S> make_params(std::uint32_t seed) noexcept {
   p.monitor_ticks[kTickBudget] = 1.0e7f;
   p.monitor_ticks[kBiasWindow] = 8.0f;
   p.fault_report_only = 0.0f;
+  p.real_time[kSamplePeriod] = 0.05f;
+  p.real_time[kTelemetryDecimation] = 1.0f;
+  p.real_time[kLinkBaud] = 115200.0f;
   return p;
 }
 

@@ -64,6 +64,7 @@ const char* section_name(blob::Section s) {
     case Section::BiasLimit: return "bias_limit";
     case Section::MonitorTicks: return "monitor_ticks";
     case Section::FaultReportOnly: return "fault_report_only";
+    case Section::RealTime: return "real_time";
     case Section::Count: break;
   }
   return "?";

@@ -275,6 +275,15 @@ Config load_config(const std::string& path) {
     c.x0 = t.need_vector("x0", n);
     c.steps = t.get_int("steps", c.steps, 1, 10000000);
     c.grid = t.get_int("grid", c.grid, 1, 101);
+    c.sample_period = t.need_number("sample_period");
+    if (!(c.sample_period >= 1e-5 && c.sample_period <= 10.0))
+      fail(path, t.find("sample_period"), "'run.sample_period' must be in [1e-5, 10] seconds");
+    t.finish();
+  }
+  {
+    Table t = top.sub("link", false);
+    c.link_baud = t.get_int("baud", c.link_baud, 1200, 10000000);
+    c.telemetry_decimation = t.get_int("telemetry_decimation", c.telemetry_decimation, 1, 1000000);
     t.finish();
   }
   {

@@ -49,6 +49,15 @@ struct Config {
   Eigen::VectorXd x0;
   int steps = 200;
   int grid = 7;
+  // The plant's sample period in seconds ([run] sample_period): the
+  // control timer's period on the target, carried in the blob.
+  double sample_period = 0.0;
+
+  // The serial link of the real-time application ([link]): its baud rate
+  // and one telemetry frame every `telemetry_decimation` ticks; `adp export`
+  // refuses a blob whose telemetry the line cannot carry (app/realtime.hpp).
+  int link_baud = 115200;
+  int telemetry_decimation = 1;
 
   // Monitor settings carried into the blob.
   int residual_persist = 3, fault_clear = 20, stuck_window = 1, tick_budget = 100000;

@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "adp/app/realtime.hpp"
 #include "adp/blob_reader.hpp"
 #include "adp/fixed_networks.hpp"
 #include "adp/sim/sil.hpp"
@@ -163,6 +164,24 @@ void put_network(blobio::Sections& s, const trainer::Mlp& net, blob::Section w1,
   blobio::at(s, b2) = floats(VectorXd(p.segment(net.b2_offset(), net.parameter_count() - net.b2_offset())));
 }
 
+// The real-time application's link budget (app/realtime.hpp) for the
+// record as the firmware of this shape is built: refuses a config whose
+// telemetry the line cannot carry.
+template <class S>
+void check_link_budget(const Config& c, const Params<S>& p) {
+  const app::LinkBudget b = app::link_budget(p);
+  if (b.fits) return;
+  const std::size_t frame = app::telemetry_wire_bytes<S::n, S::m>();
+  std::string want = b.min_decimation > 0
+                         ? "set link.telemetry_decimation to at least " + std::to_string(b.min_decimation)
+                         : "the status frames alone do not fit: raise link.baud";
+  throw std::runtime_error(fmt::format(
+      "{}: telemetry does not fit the link: {:.4g} frames/s of {} bytes and a status frame a second are {:.4g} bytes/s, "
+      "{:.0f}% of {} baud carries {:.4g}; {}",
+      c.path, b.frames_per_second, frame, b.bytes_per_second, 100.0 * app::kLinkShare, c.link_baud,
+      b.capacity_bytes_per_second, want));
+}
+
 }  // namespace
 
 MonitorLimits monitor_limits(const Config& c, const VectorXd& holdout_rms, const VectorXd& max_increment) {
@@ -239,6 +258,11 @@ std::vector<std::uint8_t> export_blob(const Config& c, const Identified& id, con
   for (const std::string& f : c.report_only)
     report_only |= fault_bit(f == "model_residual" ? FaultCode::ModelResidual : FaultCode::DeadlineMiss);
   set(Section::FaultReportOnly, {static_cast<float>(report_only)});
+  std::vector<float> real_time(kRealTimeCount);
+  real_time[kSamplePeriod] = static_cast<float>(c.sample_period);
+  real_time[kTelemetryDecimation] = static_cast<float>(c.telemetry_decimation);
+  real_time[kLinkBaud] = static_cast<float>(c.link_baud);
+  set(Section::RealTime, real_time);
   std::vector<std::uint8_t> bytes = blobio::write(d, s);
   // Refuse to export what the firmware would refuse to arm with.
   bool checked = false;
@@ -249,6 +273,7 @@ std::vector<std::uint8_t> export_blob(const Config& c, const Identified& id, con
       const blob::Status st = blob::load(bytes.data(), bytes.size(), *p);
       if (st != blob::Status::Ok)
         throw std::runtime_error(std::string("exported blob would be refused by the firmware: ") + blob::status_name(st));
+      check_link_budget(c, *p);
       checked = true;
     });
   }

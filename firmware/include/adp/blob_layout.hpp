@@ -18,7 +18,7 @@
 namespace adp::blob {
 
 constexpr std::uint32_t kMagic = 0x5A504441u;  // "ADPZ" read little-endian
-constexpr std::uint16_t kVersion = 2;  // 2: CriticOutOffset
+constexpr std::uint16_t kVersion = 3;  // 2: CriticOutOffset; 3: RealTime (docs/blob-format.md)
 constexpr std::uint16_t kHeaderBytes = 24;
 constexpr std::size_t kCrcBytes = 4;
 
@@ -74,6 +74,7 @@ enum class Section : std::uint16_t {
   BiasLimit,        // [n]  limit on the filtered residual (persistent model mismatch)
   MonitorTicks,     // [5]  residual persistence, fault clear, stuck window, tick budget, bias window
   FaultReportOnly,  // [1]  fault_bit() mask of faults reported without holding the safe state
+  RealTime,         // [3]  sample period (s), telemetry decimation (ticks per frame), link baud (bit/s)
   Count
 };
 
@@ -124,6 +125,7 @@ constexpr std::size_t section_size(Section s, const Dims& d) noexcept {
     case Section::LutWPos:
     case Section::LutWNeg: return m * L;
     case Section::MonitorTicks: return 5;
+    case Section::RealTime: return 3;
     case Section::Count: return 0;
   }
   return 0;

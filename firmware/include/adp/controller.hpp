@@ -78,7 +78,8 @@ class Controller {
   static constexpr int n = S::n;
   static constexpr int m = S::m;
   using Record = Telemetry<n, m>;
-  static_assert(hal::is_control_backend<Hal>, "Hal must provide now(), read_state() and write_command()");
+  static_assert(hal::is_control_backend<Hal, Record>,
+                "Hal must provide now(), read_state(), write_command() and record(const Telemetry<n, m>&)");
 
   explicit Controller(Hal& hal) noexcept : hal_(hal), params_{} { disarm(blob::Status::NotLoaded); }
 
@@ -276,6 +277,56 @@ class Controller {
   const Params<S>& params() const noexcept { return params_; }
   // The network backend's state (FixedNetworks: the quantised networks).
   const typename Nets::template For<S>& networks() const noexcept { return nets_; }
+
+  // ---- The real-time application's interface (app/). Neither member goes
+  // through init(), which starts afresh and clears every fault.
+  //
+  // adopt: switches to new parameters between two ticks (from the tick's
+  // interrupt, before tick(), so no tick sees half of them). `next` must
+  // have passed blob::load. What stays: every latched fault, held or
+  // report-only (a fault raised before the switch is latched after it and
+  // clears only as it would have), the tick count, and the monitor history
+  // (previous reading and output, stuck counts, residual score, filtered
+  // residual, last tick duration). What restarts: the running cost and its
+  // discount, which from this tick are those of the new parameters; an
+  // online estimate the controller keeps restarts here too. A controller
+  // without parameters (disarmed) arms: BadParams, the parameters' own
+  // fault, clears and the monitors start afresh as after init(). The
+  // network backend loads from `next` first; if it refuses, nothing changes
+  // and its status is returned.
+  blob::Status adopt(const Params<S>& next) noexcept {
+    typename Nets::template For<S> nets{};
+    const blob::Status s = nets.load(next);
+    if (s != blob::Status::Ok) return s;
+    const bool was_armed = armed_;
+    params_ = next;
+    nets_ = nets;
+    status_ = s;
+    armed_ = true;
+    for (int j = 0; j < m; ++j) neutral_[j] = params_.command_neutral[j];
+    bias_decay_ = 1.0f - 1.0f / params_.monitor_ticks[kBiasWindow];
+    report_only_ = static_cast<std::uint32_t>(params_.fault_report_only);
+    if (!was_armed) {
+      const std::uint32_t tick = tick_;
+      faults_ = FaultManager{};
+      reported_ = FaultManager{};
+      reset_monitors();
+      tick_ = tick;
+    }
+    running_cost_ = 0.0f;
+    discount_ = 1.0f;
+    return s;
+  }
+
+  // raise: latches faults detected outside the tick (a fault_bit() mask,
+  // e.g. a deadline miss seen by the tick's interrupt) in the same two
+  // latches as the tick's monitors, split by the blob's report-only mask;
+  // no branch. The tick that follows counts as the first quiet one, so such
+  // a fault clears one tick sooner than one the tick raises itself.
+  void raise(std::uint32_t mask) noexcept {
+    faults_.raise(mask & ~report_only_, tick_);
+    reported_.raise(mask & report_only_, tick_);
+  }
 
  private:
   void disarm(blob::Status s) noexcept {

@@ -54,6 +54,17 @@ struct FaultManager {
     active = pick(replace, top, pick(cleared, 0u, active));
   }
 
+  // Latches a fault raised outside the tick (the real-time application's
+  // deadline checks) the way update() does, without counting a tick: the
+  // quiet count restarts, nothing clears.
+  void raise(std::uint32_t raised, std::uint32_t tick) noexcept {
+    const std::uint32_t top = highest_priority(raised);
+    const bool replace = (top != 0u) & ((active == 0u) | (top < active));
+    quiet_ticks = pick(raised != 0u, 0u, quiet_ticks);
+    since = pick(replace, tick, since);
+    active = pick(replace, top, active);
+  }
+
   bool holding() const noexcept { return active != 0u; }
 };
 

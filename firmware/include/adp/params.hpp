@@ -33,6 +33,11 @@ using PaperShape = Shape<2, 1, 8, 8, 12>;
 
 enum MonitorTick : int { kResidualPersist = 0, kFaultClear = 1, kStuckWindow = 2, kTickBudget = 3, kBiasWindow = 4 };
 constexpr int kMonitorTickCount = 5;
+// The real-time application's settings (app/): the control timer's period,
+// one telemetry frame every `decimation` ticks, the serial link's baud rate.
+// The controller's tick does not read them.
+enum RealTimeSetting : int { kSamplePeriod = 0, kTelemetryDecimation = 1, kLinkBaud = 2 };
+constexpr int kRealTimeCount = 3;
 
 template <class S>
 struct Params {
@@ -59,6 +64,7 @@ struct Params {
   float residual_limit[n], spike_limit[n], bias_limit[n];
   float monitor_ticks[kMonitorTickCount];
   float fault_report_only;  // fault_bit() mask, an integer in a float (see blob_reader.hpp)
+  float real_time[kRealTimeCount];  // RealTimeSetting; checked by the application (app/), not the tick
 
   // Visits every run of floats in blob order: f(section, first, p, count)
   // for the `count` floats at p, which are elements first .. first+count-1
@@ -109,6 +115,7 @@ struct Params {
     arr(Section::BiasLimit, bias_limit, n);
     arr(Section::MonitorTicks, monitor_ticks, kMonitorTickCount);
     arr(Section::FaultReportOnly, &fault_report_only, 1);
+    arr(Section::RealTime, real_time, kRealTimeCount);
   }
 
   // The critic's estimate V(x) = scale * (logistic(z) - offset) of the

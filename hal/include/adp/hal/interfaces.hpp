@@ -12,9 +12,29 @@
 //   Actuator         void B::write_command(const float* v); reads m floats
 //   Telemetry sink   void B::record(const adp::Telemetry<n, m>& t);
 //
-// and, for boot, a parameter store:
+// For boot, the simulator's backend gives the blob's bytes as a view
+// (`adp::hal::ParamView B::params()`). A part keeps its parameters in a
+// slot store: `slots` slots of `slot_bytes` each, in NOR flash (an erased
+// byte reads 0xFF, programming only clears bits), all noexcept:
 //
-//   ParamStore       adp::hal::ParamView B::params();  the blob's bytes
+//   Slot store       std::size_t S::slot_count();
+//                    std::size_t S::slot_bytes();     a whole number of sectors
+//                    std::size_t S::sector_bytes();
+//                    std::size_t S::page_bytes();     largest program()
+//                    ParamView S::read(std::size_t slot);   the slot's bytes, memory-mapped
+//                    bool S::erase(std::size_t slot, std::size_t sector);
+//                        one sector of the slot to 0xFF
+//                    bool S::program(std::size_t slot, std::size_t offset,
+//                                    const std::uint8_t* data, std::size_t n);
+//                        clears the bits of `data` that are 0 at
+//                        slot + offset; offset and n multiples of 4, n at
+//                        most page_bytes(); false if the bytes read back
+//                        differ (a bit already 0 that `data` wants 1)
+//
+// A power cut in the middle of erase() or program() leaves a torn result
+// (some words done, one word partly, the rest untouched), which the slot
+// logic of app/ must survive. hal/include/adp/hal/emulated_nor.hpp is that
+// store over RAM, for the host model and for the MPS2 boards.
 //
 // The concept checks below turn a missing member into one readable error.
 #pragma once
@@ -49,7 +69,35 @@ template <class B>
 struct has_actuator<B, std::void_t<decltype(std::declval<B&>().write_command(std::declval<const float*>()))>>
     : std::true_type {};
 
+// The telemetry sink is checked for any argument: the record type is the
+// controller's (Telemetry<n, m>), which this header does not name.
+template <class B, class Record, class = void>
+struct has_telemetry_sink : std::false_type {};
+template <class B, class Record>
+struct has_telemetry_sink<B, Record, std::void_t<decltype(std::declval<B&>().record(std::declval<const Record&>()))>>
+    : std::true_type {};
+
+// Every member the controller calls: now(), read_state(), write_command()
+// and record() of a Record (the controller passes its Telemetry<n, m>).
+template <class B, class Record>
+constexpr bool is_control_backend =
+    has_clock<B>::value && has_sensor<B>::value && has_actuator<B>::value && has_telemetry_sink<B, Record>::value;
+
+template <class B, class = void>
+struct is_slot_store : std::false_type {};
 template <class B>
-constexpr bool is_control_backend = has_clock<B>::value && has_sensor<B>::value && has_actuator<B>::value;
+struct is_slot_store<
+    B, std::void_t<decltype(std::declval<B&>().slot_count()), decltype(std::declval<B&>().slot_bytes()),
+                   decltype(std::declval<B&>().sector_bytes()), decltype(std::declval<B&>().page_bytes()),
+                   decltype(std::declval<B&>().read(std::size_t{})),
+                   decltype(std::declval<B&>().erase(std::size_t{}, std::size_t{})),
+                   decltype(std::declval<B&>().program(std::size_t{}, std::size_t{},
+                                                       std::declval<const std::uint8_t*>(), std::size_t{}))>>
+    : std::conjunction<std::is_same<decltype(std::declval<B&>().read(std::size_t{})), ParamView>,
+                       std::is_same<decltype(std::declval<B&>().erase(std::size_t{}, std::size_t{})), bool>,
+                       std::is_same<decltype(std::declval<B&>().program(std::size_t{}, std::size_t{},
+                                                                        std::declval<const std::uint8_t*>(),
+                                                                        std::size_t{})),
+                                    bool>> {};
 
 }  // namespace adp::hal

@@ -18,15 +18,16 @@ class ApbTimer {
 
   explicit constexpr ApbTimer(std::uintptr_t base) noexcept : base_(base) {}
 
-  // Periodic interrupt every `period_counts` counts (>= 2), counting from now.
-  void start_periodic(std::uint32_t period_counts) const noexcept {
+  // Periodic interrupt every `period_counts` counts (>= 2), counting from
+  // now; without `interrupt`, the count runs and nothing is raised.
+  void start_periodic(std::uint32_t period_counts, bool interrupt = true) const noexcept {
     reg(base_, kCtrl) = 0u;
     reg(base_, kIntClear) = 1u;
     reg(base_, kReload) = period_counts - 1u;  // also loads VALUE
-    reg(base_, kCtrl) = kCtrlEnable | kCtrlIrqEnable;
+    reg(base_, kCtrl) = kCtrlEnable | (interrupt ? kCtrlIrqEnable : 0u);
   }
-  // A new period, taking effect from the next reload (the current count
-  // runs out first): RELOAD alone would also restart the count.
+  // A new period; writing RELOAD also loads the count, so the next
+  // interrupt comes one new period from now.
   void set_period(std::uint32_t period_counts) const noexcept { reg(base_, kReload) = period_counts - 1u; }
   void stop() const noexcept { reg(base_, kCtrl) = 0u; }
   void clear_interrupt() const noexcept { reg(base_, kIntClear) = 1u; }
