@@ -132,6 +132,22 @@ if(ADP_PYTHON3)
   set_tests_properties(target_pil_vs_sil PROPERTIES LABELS pil TIMEOUT 600)
 endif()
 
+# The real-time application (app/) in closed loop with the plant on the
+# target: tests/target/app_scenarios.py runs its scenarios (docs/realtime.md).
+# Armv7-M parts (the AN386 and AN500 boards of the issue).
+if(NOT ADP_ARMV6M)
+  adp_add_target_image(app_image RUNTIME minimal SOURCES app_image.cpp)
+  target_include_directories(app_image PRIVATE ${PROJECT_SOURCE_DIR}/sim/include)
+  target_link_libraries(app_image PRIVATE adp_app_mps2 adp_firmware_strict m)
+  # The tick interrupt's instruction counts (timing.json, perf.cmake).
+  adp_add_target_image(app_timing RUNTIME minimal SOURCES app_timing.cpp)
+  target_link_libraries(app_timing PRIVATE adp_app_mps2 adp_firmware_strict)
+  # The application's footprint (app_footprint.json, perf.cmake).
+  adp_add_target_image(app_footprint RUNTIME minimal SOURCES app_footprint.cpp STACK_BYTES 2048)
+  target_link_libraries(app_footprint PRIVATE adp_app_mps2 adp_firmware_strict)
+  target_compile_options(app_footprint PRIVATE -fcallgraph-info=su)
+endif()
+
 # Performance and footprint (timing, footprint, image symbol checks).
 include(${CMAKE_CURRENT_SOURCE_DIR}/perf.cmake)
 
@@ -146,11 +162,3 @@ if(ADP_QEMU AND ADP_PYTHON3)
   set_tests_properties(target_qemu_facts PROPERTIES LABELS unit TIMEOUT 120)
 endif()
 
-# The real-time application (app/) in closed loop with the plant on the
-# target: tests/target/app_scenarios.py runs its scenarios (docs/realtime.md).
-# Armv7-M parts (the AN386 and AN500 boards of the issue).
-if(NOT ADP_ARMV6M)
-  adp_add_target_image(app_image RUNTIME minimal SOURCES app_image.cpp)
-  target_include_directories(app_image PRIVATE ${PROJECT_SOURCE_DIR}/sim/include)
-  target_link_libraries(app_image PRIVATE adp_app_mps2 adp_firmware_strict m)
-endif()

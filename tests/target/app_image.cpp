@@ -335,6 +335,9 @@ class Feeder {
     }
     const std::size_t wire = adp::app::frame::encode(static_cast<std::uint8_t>(type), sequence_++, payload, bytes,
                                                      scratch_, out_);
+    // A delimiter first, as adp update sends it: whatever half frame the
+    // receiver holds ends there.
+    app.on_uart_rx(0u);
     for (std::size_t i = 0; i < wire; ++i) app.on_uart_rx(out_[i]);
     return true;
   }
@@ -481,12 +484,13 @@ int main(int argc, char** argv) {
   std::uint32_t garbage_left = a.garbage;
   std::uint32_t lcg = 12345u;
   bool updating = false, update_done = false;
-  std::uint32_t updates_before = 0;
+  std::uint32_t updates_before = 0, refused_before = 0;
   for (;;) {
     const std::uint32_t k = g_app.ticks();
     if (a.update != nullptr && !updating && !update_done && k >= a.update_at) {
       updating = true;
       updates_before = g_app.status().updates;
+      refused_before = g_app.status().updates_refused;
       g_feeder.start(g_blob_b, g_size_b);
       if (a.cut) g_board.flash().arm_cut(a.cut_op, a.cut_tear);
       else g_board.flash().arm_cut(adp::hal::EmulatedNor<adp::app::mps2::ResetPowerSupply>::kNoCut, 0);
@@ -494,7 +498,9 @@ int main(int argc, char** argv) {
     }
     if (updating) {
       g_feeder.feed(g_app);
-      if (g_feeder.done() && !g_app.switch_pending()) {
+      const link::Status now = g_app.status();
+      if (g_feeder.done() && !g_app.switch_pending() &&
+          now.updates + now.updates_refused != updates_before + refused_before) {
         updating = false;
         update_done = true;
         record.user[kUpdateOps] = g_board.flash().operations();
@@ -505,7 +511,9 @@ int main(int argc, char** argv) {
         }
         if (a.flip && g_app.status().updates != updates_before) {
           // One bit of the new slot's payload, then a reset.
-          std::uint8_t* slot = const_cast<std::uint8_t*>(g_board.flash().read(g_app.active_slot()).data);
+          const int newest = g_app.store().select().order[0];
+          std::uint8_t* slot =
+              const_cast<std::uint8_t*>(g_board.flash().read(static_cast<std::size_t>(newest)).data);
           slot[adp::app::SlotStore<adp::app::mps2::Flash>::kHeaderBytes + a.flip_byte] ^= 0x10u;
           record.user[kPhase] = 2u;
           record.pending_cause = static_cast<std::uint32_t>(retained::ResetCause::Software);

@@ -43,11 +43,22 @@ adp_perf_qemu_command(timing_blob target_timing blob)
 adp_perf_qemu_command(timing_sizes target_timing sizes)
 adp_perf_qemu_command(timing_sizes_fixed target_timing sizes fixed)
 
+# The real-time application's tick interrupt (app_timing.cpp, Armv7-M):
+# isr_instructions and irq_to_command_instructions in the same report.
+set(app_timing_args)
+if(TARGET app_timing)
+  set(semihosting "enable=on,target=native,arg=app_timing")
+  set(app_run ${ADP_QEMU} ${ADP_QEMU_ARGS} -serial null -semihosting-config ${semihosting} -kernel $<TARGET_FILE:app_timing>)
+  list(JOIN app_run "|" app_run_joined)
+  set(app_timing_args --app-run "${app_run_joined}")
+endif()
+
 if(ADP_QEMU AND ADP_PYTHON3)
   add_test(NAME target_timing
     COMMAND ${ADP_PYTHON3} ${ADP_PERF_SCRIPT} timing
       --target ${ADP_TARGET} --budgets ${ADP_PERF_BUDGETS}
       --out ${ADP_PERF_REPORT_DIR}/timing.json --image $<TARGET_FILE:target_timing>
+      ${app_timing_args}
       -- ${timing_run})
   set_tests_properties(target_timing PROPERTIES LABELS pil TIMEOUT 600)
 endif()
@@ -98,6 +109,11 @@ if(ADP_ARMV6M)
   list(APPEND footprint_images $<TARGET_FILE:target_footprint_fixed>)
 endif()
 
+# The application's images (not app_image, whose simulated plant runs in
+# double with libm, as the PIL loop's does).
+if(TARGET app_footprint)
+  list(APPEND footprint_images $<TARGET_FILE:app_footprint> $<TARGET_FILE:app_timing>)
+endif()
 if(ADP_QEMU AND ADP_PYTHON3)
   add_test(NAME target_image_symbol_checks
     COMMAND ${ADP_PYTHON3} ${ADP_PERF_SCRIPT} symbols --nm ${CMAKE_NM}
@@ -120,4 +136,21 @@ if(ADP_QEMU AND ADP_PYTHON3)
     COMMAND ${ADP_PYTHON3} ${ADP_PERF_SCRIPT} scale --target ${ADP_TARGET}
       --out ${ADP_PERF_REPORT_DIR}/scale.json -- ${scale_run})
   set_tests_properties(target_timing_scale PROPERTIES LABELS pil TIMEOUT 300)
+endif()
+
+# The real-time application's footprint (app_footprint.cpp, Armv7-M):
+# reports/app_footprint.json against the app_* budgets (label unit).
+if(TARGET app_footprint AND ADP_QEMU AND ADP_PYTHON3)
+  adp_perf_qemu_command(app_footprint_run app_footprint)
+  list(INSERT app_footprint_run 1 -serial null)
+  list(JOIN app_footprint_run "|" app_footprint_run_joined)
+  add_test(NAME target_app_footprint
+    COMMAND ${ADP_PYTHON3} ${ADP_PERF_SCRIPT} app-footprint
+      --target ${ADP_TARGET} --budgets ${ADP_PERF_BUDGETS}
+      --out ${ADP_PERF_REPORT_DIR}/app_footprint.json --image $<TARGET_FILE:app_footprint>
+      --size-tool ${ADP_SIZE_TOOL} --nm ${CMAKE_NM}
+      --object-dir ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/app_footprint.dir
+      --su-dir ${PROJECT_BINARY_DIR}/hal --su-dir ${PROJECT_BINARY_DIR}/firmware
+      --run-command "${app_footprint_run_joined}")
+  set_tests_properties(target_app_footprint PROPERTIES LABELS unit TIMEOUT 120)
 endif()

@@ -72,6 +72,25 @@ def cmd_capture(args):
 
 
 FIXED_TIMING_KEYS = ("fixed_network_instructions", "fixed_policy_tick_instructions", "fixed_full_tick_instructions")
+# The real-time application's tick interrupt (tests/target/app_timing.cpp).
+APP_TIMING_KEYS = ("isr_instructions", "irq_to_command_instructions")
+
+
+def app_timing(command):
+    """isr and irq_to_command {min, max} from the application timing image."""
+    code, out, err = run(command, merge=True)
+    sys.stdout.write(out)
+    if code != 0 or "DONE" not in out:
+        raise Failure(f"application timing image exited {code}: {err.strip()}")
+    lines = {}
+    for line in out.splitlines():
+        words = line.split()
+        if words and words[0] in ("isr", "irq_to_command", "app_isr"):
+            lines[words[0]] = key_values(line)
+    return {"isr_instructions": {"min": int(lines["isr"]["min"]), "max": int(lines["isr"]["max"])},
+            "irq_to_command_instructions": {"min": int(lines["irq_to_command"]["min"]),
+                                            "max": int(lines["irq_to_command"]["max"])},
+            "states": int(lines["app_isr"]["states"])}
 
 
 def cmd_timing(args):
@@ -132,6 +151,18 @@ def cmd_timing(args):
                                             "network_over_lower_bound", "constant_time") + FIXED_TIMING_KEYS
                     if k in budgets},
     }
+    if args.app_run:
+        app = app_timing(args.app_run.split("|"))
+        for key in APP_TIMING_KEYS:
+            report[key] = app[key]
+        report["isr_states"] = app["states"]
+        report["isr_method"] = ("the control timer's handler raised by a write to NVIC_ISPR inside the window, less "
+                                "the same window around a handler of one bx lr (whole ISR) or of a call to a "
+                                "clock-reading stamp (to the command: the stamp follows the command store); "
+                                "tests/target/app_timing.cpp")
+    for key in APP_TIMING_KEYS:
+        if key in budgets:
+            report["budgets"][key] = budgets[key]
     # The fixed-point network backend, where the image measures it (Armv6-M).
     for key in FIXED_TIMING_KEYS:
         line = key[:-len("_instructions")]
@@ -143,7 +174,10 @@ def cmd_timing(args):
     for key in FIXED_TIMING_KEYS:
         if key in budgets and key not in report:
             over.append(f"{key}: budgeted but not measured by the image")
-    for key in ("policy_tick_instructions", "full_tick_instructions") + FIXED_TIMING_KEYS:
+    for key in APP_TIMING_KEYS:
+        if key in budgets and key not in report:
+            over.append(f"{key}: budgeted but not measured (no --app-run)")
+    for key in ("policy_tick_instructions", "full_tick_instructions") + FIXED_TIMING_KEYS + APP_TIMING_KEYS:
         if key not in report:
             continue
         if key in budgets and report[key]["max"] > budgets[key]:
@@ -514,6 +548,92 @@ def cmd_footprint(args):
     return 0
 
 
+def cmd_app_footprint(args):
+    """The real-time application image (app_footprint.cpp): flash and RAM
+    from `size -A`, the worst stack of each interrupt handler and of the
+    main loop from the call graph, and the handler stack they need nested
+    (tick, UART, NMI at three priorities, each with an extended exception
+    frame of 26 words: the FPU context)."""
+    budgets = load_budgets(args.budgets, args.target)
+    sections = size_sections(args.size_tool, args.image)
+    flash_sections = [s for s in (".isr_vector", ".text", ".rodata", ".ARM.exidx", ".ARM.extab", ".init_array",
+                                  ".preinit_array", ".fini_array") if s in sections]
+    data = sections.get(".data", (0, 0))[0]
+    bss = sections.get(".bss", (0, 0))[0]
+    flash = sum(sections[s][0] for s in flash_sections) + data
+    ram = data + bss
+    stacks = sections.get(".stacks", (0, 0))[0]
+
+    frames, edges, dynamic = read_call_graph(args.object_dir)
+    tool = args.nm[:-2] if args.nm.endswith("nm") else "arm-none-eabi-"
+    names = demangle(tool + "c++filt", sorted(set(frames) | {c for cs in edges.values() for c in cs}))
+    leaves = library_frames(tool + "objdump", args.image)
+    su = read_su(args.su_dir)
+    depth = {}
+    paths = {}
+    for root in ("adp_irq_handler_8", "adp_irq_handler_0", "adp_irq_handler_1", "NMI_Handler", "main"):
+        found = [t for t in frames if re.sub(r"\(.*$", "", t) == root or t == root]
+        if not found:
+            raise RuntimeError(f"{root} not in the call graph under {args.object_dir}")
+        unresolved = set()
+        d, path = worst_stack(found[0], frames, edges, su, leaves, names, unresolved)
+        if unresolved:
+            raise Failure(f"no frame size for {sorted(unresolved)} under {root}")
+        dyn = sorted(set(path) & dynamic)
+        if dyn:
+            raise Failure(f"dynamic stack frames under {root}: {dyn}")
+        depth[root] = d
+        paths[root] = [names.get(p, p) for p in path]
+    frame = 26 * 4
+    handler_bound = depth["adp_irq_handler_8"] + max(depth["adp_irq_handler_0"], depth["adp_irq_handler_1"]) + \
+        depth["NMI_Handler"] + 3 * frame
+    report = {
+        "target": args.target,
+        "image": os.path.relpath(args.image, os.path.dirname(os.path.dirname(os.path.abspath(args.out)))),
+        "flash_bytes": flash,
+        "ram_bytes": ram,
+        "data_bytes": data,
+        "bss_bytes": bss,
+        "stacks_reserved_bytes": stacks,
+        "isr_stack_bytes": depth["adp_irq_handler_8"],
+        "uart_isr_stack_bytes": max(depth["adp_irq_handler_0"], depth["adp_irq_handler_1"]),
+        "nmi_stack_bytes": depth["NMI_Handler"],
+        "main_stack_bytes": depth["main"],
+        "handler_stack_bound_bytes": handler_bound,
+        "stack_paths": paths,
+        "definition": "the minimal application image: startup, the MPS2 board, the Application (controller, "
+                      "staging parameters, telemetry and byte rings, link, slot store, update receiver) and its "
+                      "vectors, a two-word sensor and actuator, no blob in flash (parameters come from the "
+                      "slot store); RAM is .data + .bss, the stacks are reserved apart; the handler stack bound "
+                      "nests the tick, the UART and the NMI, each with a 104-byte exception frame",
+        "budgets": {k: budgets[k] for k in ("app_flash_bytes", "app_ram_bytes", "app_isr_stack_bytes",
+                                            "app_main_stack_bytes") if k in budgets},
+    }
+    write_json(args.out, report)
+    print(json.dumps({k: report[k] for k in ("flash_bytes", "ram_bytes", "isr_stack_bytes", "main_stack_bytes",
+                                             "handler_stack_bound_bytes", "stacks_reserved_bytes")}))
+    over = []
+    for key, value in (("app_flash_bytes", flash), ("app_ram_bytes", ram), ("app_isr_stack_bytes",
+                                                                           depth["adp_irq_handler_8"]),
+                       ("app_main_stack_bytes", depth["main"])):
+        if key in budgets and value > budgets[key]:
+            over.append(f"{key} {value} > {budgets[key]}")
+    for key in ("app_flash_bytes", "app_ram_bytes", "app_isr_stack_bytes", "app_main_stack_bytes"):
+        if key not in budgets:
+            over.append(f"{key}: no budget for {args.target}")
+    if handler_bound > 2048:
+        over.append(f"the nested handlers need {handler_bound} B of the 2048 B handler stack")
+    code, out, err = run(args.run_command.split("|"))
+    if code != 0:
+        over.append(f"the image exited {code}: {(out + err).strip()}")
+    for o in over:
+        print(f"OVER BUDGET: {o}")
+    if over:
+        raise Failure("application footprint over budget")
+    print(f"app footprint: wrote {args.out}; within budget")
+    return 0
+
+
 def least_squares(rows, ys):
     """Coefficients c minimising sum (rows . c - y)^2 (normal equations)."""
     k = len(rows[0])
@@ -622,6 +742,7 @@ def main():
     c.add_argument("--out", required=True)
     c.add_argument("command", nargs="+")
     t = sub.add_parser("timing")
+    t.add_argument("--app-run", default="", help="the application timing image's QEMU command, '|'-separated")
     for a in ("--target", "--budgets", "--out", "--image"):
         t.add_argument(a, required=True)
     t.add_argument("command", nargs="+")
@@ -631,6 +752,10 @@ def main():
         f.add_argument(a, required=True)
     f.add_argument("--su-dir", action="append", default=[])
     f.add_argument("--budget-prefix", default="")
+    af = sub.add_parser("app-footprint")
+    for a in ("--target", "--budgets", "--out", "--image", "--size-tool", "--nm", "--object-dir", "--run-command"):
+        af.add_argument(a, required=True)
+    af.add_argument("--su-dir", action="append", default=[])
     sc = sub.add_parser("scale")
     sc.add_argument("--target", required=True)
     sc.add_argument("--out", required=True)
@@ -641,7 +766,7 @@ def main():
     args = ap.parse_args()
     try:
         return {"capture": cmd_capture, "timing": cmd_timing, "footprint": cmd_footprint,
-                "symbols": cmd_symbols, "scale": cmd_scale}[args.cmd](args)
+                "symbols": cmd_symbols, "scale": cmd_scale, "app-footprint": cmd_app_footprint}[args.cmd](args)
     except Failure as e:
         print(f"perf_report: {e}", file=sys.stderr)
         return 1

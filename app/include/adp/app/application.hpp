@@ -44,6 +44,7 @@
 //   void start_watchdog(std::uint32_t counts); void set_watchdog(std::uint32_t counts);
 //   void feed_watchdog();
 //   void start_uart(std::uint32_t baud); void uart_write(std::uint8_t);
+//   bool uart_ready();                         room in the transmit buffer
 //   void mask_uart_tx(bool masked);            the UART TX interrupt off/on
 //   void disable_interrupts(); void enable_interrupts();
 //   void wait_for_interrupt();                 sleep (returns at once if one is pending)
@@ -136,6 +137,7 @@ class Application {
     board_.start_uart(Board::kBaud);
     send_hello();
     board_.start_tick(period_);
+    feed_interval_ = watchdog_counts() / 4u;
     board_.start_watchdog(watchdog_counts());
   }
 
@@ -159,10 +161,13 @@ class Application {
       last_status_ = wake;
       send_status();
     }
+    // The watchdog: fed only if the tick has run since the last feed, and
+    // at most every quarter timeout (no need to feed it every tick).
     const std::uint32_t progress = progress_.load(std::memory_order_acquire);
-    if (progress != fed_progress_) {
+    if (progress != fed_progress_ && wake - last_feed_ >= feed_interval_) {
       board_.feed_watchdog();
       fed_progress_ = progress;
+      last_feed_ = wake;
       ++watchdog_feeds_;
     }
     start_tx();
@@ -196,11 +201,11 @@ class Application {
         static_cast<std::uint32_t>(miss) & static_cast<std::uint32_t>(updating_.load(std::memory_order_relaxed));
     max_period_error_ = FaultManager::pick(have_last_ & (error > max_period_error_), error, max_period_error_);
     controller_.raise(fault_bit(FaultCode::DeadlineMiss) * static_cast<std::uint32_t>(miss));
+    last_entry_ = t;
+    have_last_ = true;
     if (pending_switch_.load(std::memory_order_acquire)) switch_now();
     controller_.tick();
     progress_.store(progress_.load(std::memory_order_relaxed) + 1u, std::memory_order_release);
-    last_entry_ = t;
-    have_last_ = true;
     const std::uint32_t d = board_.now() - t;
     last_isr_ = d;
     max_isr_ = FaultManager::pick(d > max_isr_, d, max_isr_);
@@ -208,15 +213,19 @@ class Application {
 
   void on_uart_rx(std::uint8_t byte) noexcept { rx_.push(byte); }
 
-  // The UART's transmit buffer emptied.
+  // The UART's transmit buffer emptied: refill it while it has room (one
+  // byte on a CMSDK UART at speed; a UART that drains at once, as QEMU's
+  // does, takes a whole frame in one interrupt).
   void on_uart_tx_ready() noexcept {
     if (tx_.empty()) {
       tx_idle_ = true;
       return;
     }
-    const std::uint8_t b = tx_.front();
-    tx_.pop();
-    board_.uart_write(b);
+    do {
+      const std::uint8_t b = tx_.front();
+      tx_.pop();
+      board_.uart_write(b);
+    } while (!tx_.empty() && board_.uart_ready());
   }
 
   // The watchdog's first expiry: the safe command now, the reset follows.
@@ -323,7 +332,7 @@ class Application {
     controller_.adopt(staging_);
     apply_settings(&staging_);
     board_.set_tick_period(period_);
-    have_last_ = false;  // the timer restarted its count: no period to check this once
+    last_entry_ = board_.now();  // the timer counts the new period from the write
     ++updates_;
     updating_.store(false, std::memory_order_relaxed);
     pending_switch_.store(false, std::memory_order_relaxed);
@@ -336,6 +345,7 @@ class Application {
     active_slot_ = static_cast<int>(commit_ack_.slot);
     active_sequence_ = commit_ack_.value;
     selection_ = store_.select();
+    feed_interval_ = watchdog_counts() / 4u;
     board_.set_watchdog(watchdog_counts());
     send_ack(commit_ack_);
   }
@@ -470,6 +480,7 @@ class Application {
   }
 
   void start_tx() noexcept {
+    if (!tx_idle_ || tx_.empty()) return;  // sending already, or nothing to send
     board_.mask_uart_tx(true);
     if (tx_idle_ && !tx_.empty()) {
       tx_idle_ = false;
@@ -512,7 +523,7 @@ class Application {
   std::uint8_t wire_[frame::wire_bytes(link::kMaxPayload)] = {};
   std::uint16_t tx_sequence_ = 0;
   std::uint32_t frames_sent_ = 0, updates_refused_ = 0, watchdog_feeds_ = 0, busy_counts_ = 0;
-  std::uint32_t last_status_ = 0, last_update_message_ = 0, fed_progress_ = 0;
+  std::uint32_t last_status_ = 0, last_update_message_ = 0, fed_progress_ = 0, last_feed_ = 0, feed_interval_ = 0;
   link::Ack commit_ack_{};
   typename SlotStore<Flash>::Selection selection_{};
   int active_slot_ = -1;

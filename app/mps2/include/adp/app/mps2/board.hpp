@@ -111,6 +111,7 @@ class Board {
     nvic::enable(board::kUart0TxIrq);
   }
   void uart_write(std::uint8_t b) noexcept { kUart.write(b); }
+  bool uart_ready() noexcept { return !kUart.tx_full(); }
   void mask_uart_tx(bool masked) noexcept {
     if (masked) nvic::disable(board::kUart0TxIrq);
     else nvic::enable(board::kUart0TxIrq);

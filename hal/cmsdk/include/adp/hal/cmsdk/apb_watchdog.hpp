@@ -37,6 +37,13 @@ class ApbWatchdog {
     reg(base_, kLoad) = timeout_counts;
     reg(base_, kLock) = 0u;
   }
+  // Interrupt and reset off (the count itself runs on in some models).
+  void stop() const noexcept {
+    reg(base_, kLock) = kUnlockKey;
+    reg(base_, kControl) = 0u;
+    reg(base_, kIntClear) = 1u;
+    reg(base_, kLock) = 0u;
+  }
   void feed() const noexcept {
     reg(base_, kLock) = kUnlockKey;
     reg(base_, kIntClear) = 1u;
