@@ -36,7 +36,8 @@
 // logic of app/ must survive. hal/include/adp/hal/emulated_nor.hpp is that
 // store over RAM, for the host model and for the MPS2 boards.
 //
-// The concept checks below turn a missing member into one readable error.
+// is_control_backend below turns a missing or throwing member into one
+// readable error (the controller static_asserts it).
 #pragma once
 
 #include <cstddef>
@@ -51,38 +52,43 @@ struct ParamView {
   std::size_t size;
 };
 
+// Each check is true when B has the member with the signature above and it
+// is declared noexcept.
 template <class B, class = void>
 struct has_clock : std::false_type {};
 template <class B>
 struct has_clock<B, std::void_t<decltype(std::declval<B&>().now())>>
-    : std::is_same<decltype(std::declval<B&>().now()), std::uint32_t> {};
+    : std::bool_constant<std::is_same_v<decltype(std::declval<B&>().now()), std::uint32_t> &&
+                         noexcept(std::declval<B&>().now())> {};
 
 template <class B, class = void>
 struct has_sensor : std::false_type {};
 template <class B>
 struct has_sensor<B, std::void_t<decltype(std::declval<B&>().read_state(std::declval<float*>()))>>
-    : std::true_type {};
+    : std::bool_constant<noexcept(std::declval<B&>().read_state(std::declval<float*>()))> {};
 
 template <class B, class = void>
 struct has_actuator : std::false_type {};
 template <class B>
 struct has_actuator<B, std::void_t<decltype(std::declval<B&>().write_command(std::declval<const float*>()))>>
-    : std::true_type {};
+    : std::bool_constant<noexcept(std::declval<B&>().write_command(std::declval<const float*>()))> {};
 
-// The telemetry sink is checked for any argument: the record type is the
-// controller's (Telemetry<n, m>), which this header does not name.
+// Record is the controller's telemetry record (adp::Telemetry<n, m>).
 template <class B, class Record, class = void>
 struct has_telemetry_sink : std::false_type {};
 template <class B, class Record>
 struct has_telemetry_sink<B, Record, std::void_t<decltype(std::declval<B&>().record(std::declval<const Record&>()))>>
-    : std::true_type {};
+    : std::bool_constant<noexcept(std::declval<B&>().record(std::declval<const Record&>()))> {};
 
-// Every member the controller calls: now(), read_state(), write_command()
-// and record() of a Record (the controller passes its Telemetry<n, m>).
+// What the controller calls on its backend every tick: the clock, the state
+// sensor, the actuator and the telemetry sink for Record. The parameter
+// store is the boot code's (it hands the blob to Controller::init) and is
+// not checked here.
 template <class B, class Record>
 constexpr bool is_control_backend =
     has_clock<B>::value && has_sensor<B>::value && has_actuator<B>::value && has_telemetry_sink<B, Record>::value;
 
+// The slot store above: every member, with its result type, noexcept.
 template <class B, class = void>
 struct is_slot_store : std::false_type {};
 template <class B>
@@ -93,11 +99,17 @@ struct is_slot_store<
                    decltype(std::declval<B&>().erase(std::size_t{}, std::size_t{})),
                    decltype(std::declval<B&>().program(std::size_t{}, std::size_t{},
                                                        std::declval<const std::uint8_t*>(), std::size_t{}))>>
-    : std::conjunction<std::is_same<decltype(std::declval<B&>().read(std::size_t{})), ParamView>,
-                       std::is_same<decltype(std::declval<B&>().erase(std::size_t{}, std::size_t{})), bool>,
-                       std::is_same<decltype(std::declval<B&>().program(std::size_t{}, std::size_t{},
-                                                                        std::declval<const std::uint8_t*>(),
-                                                                        std::size_t{})),
-                                    bool>> {};
+    : std::bool_constant<
+          std::is_same_v<decltype(std::declval<B&>().read(std::size_t{})), ParamView> &&
+          std::is_same_v<decltype(std::declval<B&>().erase(std::size_t{}, std::size_t{})), bool> &&
+          std::is_same_v<decltype(std::declval<B&>().program(std::size_t{}, std::size_t{},
+                                                             std::declval<const std::uint8_t*>(), std::size_t{})),
+                         bool> &&
+          noexcept(std::declval<B&>().slot_count()) && noexcept(std::declval<B&>().slot_bytes()) &&
+          noexcept(std::declval<B&>().sector_bytes()) && noexcept(std::declval<B&>().page_bytes()) &&
+          noexcept(std::declval<B&>().read(std::size_t{})) &&
+          noexcept(std::declval<B&>().erase(std::size_t{}, std::size_t{})) &&
+          noexcept(std::declval<B&>().program(std::size_t{}, std::size_t{}, std::declval<const std::uint8_t*>(),
+                                              std::size_t{}))> {};
 
 }  // namespace adp::hal
