@@ -161,4 +161,3 @@ if(ADP_QEMU AND ADP_PYTHON3)
       --scratch ${CMAKE_CURRENT_BINARY_DIR}/qemu_facts)
   set_tests_properties(target_qemu_facts PROPERTIES LABELS unit TIMEOUT 120)
 endif()
-

@@ -8,6 +8,7 @@
 //   app_image blob=A.bin plant=example1|pendulum dz=b_l,b_r,s_l,a_l,c_l,s_r,a_r,c_r
 //             x0=x1,x2 ticks=N [stress=HZ] [update=B.bin@K] [garbage=BYTES@K]
 //             [hang=main|isr|nvic@K] [cut=OP:TEAR] [flip=BYTE] [no-provision]
+//             [until_updates=U]
 //
 // Boots, in the reset record's phases (the RETAINED memory survives a reset):
 //   phase 0  power-on, store empty: the controller boots disarmed, blob A is
@@ -28,7 +29,11 @@
 //   phase 2  after a reset in phase 1 (watchdog, power cut, flip): the boot
 //            from the store is reported (`app_boot ...`: which blob runs,
 //            A, B, neither, or none) and the image exits 0
-// `no-provision`: phase 0 runs N ticks without parameters (the boot state).
+// `no-provision`: phase 0 runs without parameters (the boot state) until
+// they come over the link (adp update); the world starts at x0 when the
+// controller arms. `until_updates=U`: the run ends 20 ticks after the U-th
+// update that switched or was refused (or at N ticks). Before its report
+// the image stops the tick and sends what telemetry is left.
 // Exit codes: 0 done (the runner checks the report), 2 a bad argument, 3 a
 // blob file unreadable, 4 provisioning failed, 5 a reset that should not
 // have happened or did not.
@@ -113,6 +118,7 @@ struct Args {
   bool flip = false;
   std::uint32_t flip_byte = 0;
   bool provision = true;
+  std::uint32_t until_updates = 0;
   double x0[n] = {};
 };
 
@@ -252,6 +258,8 @@ bool parse_args(int argc, char** argv, Args& a, Console& out) {
         ok = parse_u32(value, a.cut_op) && parse_u32(colon + 1, a.cut_tear);
       }
       a.cut = ok;
+    } else if (std::strcmp(key, "until_updates") == 0) {
+      ok = parse_u32(value, a.until_updates) && a.until_updates > 0u;
     } else if (std::strcmp(key, "flip") == 0) {
       ok = a.flip = parse_u32(value, a.flip_byte);
     } else {
@@ -478,9 +486,10 @@ int main(int argc, char** argv) {
 
   // Phase 1 (or an unprovisioned phase 0): the closed loop.
   for (int i = 0; i < n; ++i) g_world.x[i] = a.x0[i];
-  g_world.running = true;
   g_hang = a.hang;
   g_app.boot(options);
+  g_world.running = g_app.controller().armed();
+  std::uint32_t stop_at = a.ticks;
   std::uint32_t garbage_left = a.garbage;
   std::uint32_t lcg = 12345u;
   bool updating = false, update_done = false;
@@ -540,9 +549,17 @@ int main(int argc, char** argv) {
       }
       if (a.hang == Hang::Nvic) nvic::disable(adp::hal::board::kTimer0Irq);
     }
-    if (k >= a.ticks) break;
+    if (!g_world.running && g_app.controller().armed()) g_world.running = true;
+    if (a.until_updates != 0u && stop_at == a.ticks) {
+      const link::Status now = g_app.status();
+      if (now.updates + now.updates_refused >= a.until_updates) stop_at = k + 20u;
+    }
+    if (k >= stop_at) break;
     g_app.step();
   }
+  // The rest of the telemetry out, then the report.
+  nvic::disable(adp::hal::board::kTimer0Irq);
+  for (std::uint32_t pass = 0; pass < 100000u && !g_app.drained(); ++pass) g_app.step(false);
   if (a.hang != Hang::None) {
     out.put("app_image: no watchdog reset\n");
     report(out, "app_summary");

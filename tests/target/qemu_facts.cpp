@@ -8,7 +8,8 @@
 //           APB timers 0 and 1 interrupt on lines 8 and 9 every RELOAD + 1
 //           counts, taken on time by a core that waits in WFI while the
 //           other timer runs at the same period (the application's
-//           configuration; alone, see `quirk` below); UART0 transmits; then
+//           configuration; alone, see `quirk` below); WFI with interrupts
+//           masked returns for one already pending; UART0 transmits; then
 //           a marker goes into the retained region and into a loaded
 //           segment, and the watchdog is started and never fed while the
 //           core spins: its first expiry must run the NMI, its second reset
@@ -204,6 +205,21 @@ int main() {
     }
     fact(out, "timer1_irq_line_9", g_timer1_ipsr == 16u + board::kTimer1Irq, "ipsr", g_timer1_ipsr);
     nvic::disable(board::kTimer1Irq);
+
+    // The main loop's sleep: with interrupts masked (PRIMASK), WFI returns
+    // at once for an interrupt already pending, which runs once unmasked.
+    g_timer1_count = 0u;
+    kTimer0.start_periodic(100000u, false);  // a timer counting, as in the application
+    nvic::enable(board::kTimer1Irq);
+    nvic::disable_interrupts();
+    nvic::set_pending(board::kTimer1Irq);
+    nvic::wait_for_interrupt();
+    const std::uint32_t before_unmask = g_timer1_count;
+    nvic::enable_interrupts();
+    fact(out, "wfi_returns_for_a_masked_pending_interrupt", before_unmask == 0u && g_timer1_count == 1u, "runs",
+         g_timer1_count);
+    nvic::disable(board::kTimer1Irq);
+    kTimer0.stop();
 
     // UART0: the runner compares what reaches its chardev.
     kUart0.start(board::kClockHz, 115200u);

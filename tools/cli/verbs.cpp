@@ -12,6 +12,7 @@
 #include "config.hpp"
 #include "datalog.hpp"
 #include "faults.hpp"
+#include "link_verbs.hpp"
 #include "pipeline.hpp"
 #include "robustness.hpp"
 
@@ -182,6 +183,10 @@ void register_verbs(CLI::App& app) {
   {
     // robustness: drift after training and retraining on unseen dead-zones (tools/cli/robustness.cpp).
     register_robustness_verb(app);
+  }
+  {
+    // monitor and update: the real-time application's serial link (tools/cli/link_verbs.cpp).
+    register_link_verbs(app);
   }
 }
 

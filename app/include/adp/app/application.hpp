@@ -141,8 +141,9 @@ class Application {
     board_.start_watchdog(watchdog_counts());
   }
 
-  // One pass of the main loop.
-  void step() noexcept {
+  // One pass of the main loop; then, with `may_sleep` and nothing to do, a
+  // sleep until the next interrupt.
+  void step(bool may_sleep = true) noexcept {
     const std::uint32_t wake = board_.now();
     drain_telemetry();
     std::uint8_t byte;
@@ -174,7 +175,8 @@ class Application {
     // Sleep unless an interrupt brought work meanwhile: the check and the
     // WFI run with interrupts masked, and WFI wakes on a pending one.
     board_.disable_interrupts();
-    const bool idle = telemetry_.empty() && rx_.empty() && !switched_.load(std::memory_order_relaxed);
+    const bool idle =
+        may_sleep && telemetry_.empty() && rx_.empty() && !switched_.load(std::memory_order_relaxed);
     busy_counts_ += board_.now() - wake;
     if (idle) board_.wait_for_interrupt();
     board_.enable_interrupts();
@@ -277,6 +279,8 @@ class Application {
   std::uint32_t decimation() const noexcept { return decimation_; }
   std::uint32_t ticks() const noexcept { return progress_.load(std::memory_order_relaxed); }
   bool switch_pending() const noexcept { return pending_switch_.load(std::memory_order_relaxed); }
+  // Every record framed and every byte handed to the UART.
+  bool drained() const noexcept { return telemetry_.empty() && tx_.empty() && tx_idle_; }
   SlotStore<Flash>& store() noexcept { return store_; }
   std::uint32_t watchdog_counts() const noexcept {
     const std::uint32_t by_periods = kWatchdogPeriods * period_;
