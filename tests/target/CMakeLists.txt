@@ -151,6 +151,49 @@ endif()
 # Performance and footprint (timing, footprint, image symbol checks).
 include(${CMAKE_CURRENT_SOURCE_DIR}/perf.cmake)
 
+# The application's scenarios under QEMU (app_scenarios.py; docs/realtime.md):
+# reports/app.json from their figures. The blobs fixture trains A, B and W
+# with the host CLI (into the host build, shared by the presets, made again
+# when a config or the CLI changes); every scenario needs it. The Cortex-M4 runs all of
+# them, the Cortex-M7 the closed loop, the update, the bad input, one
+# watchdog case and the bit flip.
+if(TARGET app_image AND ADP_QEMU AND ADP_PYTHON3)
+  set(app_scenario_command ${ADP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/app_scenarios.py
+    --source-dir ${PROJECT_SOURCE_DIR} --host-build-dir ${ADP_HOST_BUILD_DIR}
+    --scratch ${CMAKE_CURRENT_BINARY_DIR}/app --blobs ${ADP_HOST_BUILD_DIR}/tests/app_blobs
+    --reports ${PROJECT_BINARY_DIR}/reports --qemu ${ADP_QEMU} --machine ${ADP_QEMU_MACHINE}
+    --image $<TARGET_FILE:app_image> --target ${ADP_TARGET})
+  add_test(NAME target_app_blobs COMMAND ${CMAKE_COMMAND} -E rm -rf ${PROJECT_BINARY_DIR}/reports/app)
+  add_test(NAME target_app_blobs_train COMMAND ${app_scenario_command} --scenario blobs)
+  set_tests_properties(target_app_blobs PROPERTIES FIXTURES_SETUP app_blobs LABELS "pil;unit")
+  set_tests_properties(target_app_blobs_train PROPERTIES FIXTURES_SETUP app_blobs DEPENDS target_app_blobs
+    LABELS "pil;unit" TIMEOUT 600)
+  if(ADP_TARGET STREQUAL "cortex-m4")
+    set(app_pil_scenarios pil budget update link socket)
+    set(app_unit_scenarios watchdog_main watchdog_isr watchdog_nvic power_cut bitflip)
+  else()
+    set(app_pil_scenarios pil update link)
+    set(app_unit_scenarios watchdog_nvic bitflip)
+  endif()
+  set(app_scenario_tests)
+  foreach(s IN LISTS app_pil_scenarios app_unit_scenarios)
+    add_test(NAME target_app_${s} COMMAND ${app_scenario_command} --scenario ${s})
+    if(s IN_LIST app_pil_scenarios)
+      set(label pil)
+    else()
+      set(label unit)
+    endif()
+    set_tests_properties(target_app_${s} PROPERTIES FIXTURES_REQUIRED app_blobs LABELS ${label} TIMEOUT 300
+      DEPENDS target_timing)
+    list(APPEND app_scenario_tests target_app_${s})
+  endforeach()
+  list(JOIN app_pil_scenarios "," expect_pil)
+  list(JOIN app_unit_scenarios "," expect_unit)
+  add_test(NAME target_app_report COMMAND ${app_scenario_command} --scenario report --expect "${expect_pil},${expect_unit}")
+  set_tests_properties(target_app_report PROPERTIES FIXTURES_REQUIRED app_blobs DEPENDS "${app_scenario_tests}"
+    LABELS pil TIMEOUT 60)
+endif()
+
 # The QEMU facts the real-time application relies on (docs/qemu.md).
 adp_add_target_image(target_qemu_facts RUNTIME minimal SOURCES qemu_facts.cpp)
 target_link_libraries(target_qemu_facts PRIVATE adp_board adp_firmware_strict)

@@ -76,6 +76,8 @@ struct World {
   float v[m] = {};
   std::uint32_t steps = 0;
   bool running = false;
+  // The state each of the last 64 steps started from, by step.
+  double history[64][n] = {};
 };
 World g_world;
 
@@ -436,6 +438,7 @@ ADP_MPS2_APPLICATION_VECTORS(g_app)
 
 // The world steps once per command written: x_{k+1} = f(x_k) + g(x_k) Phi(v_k).
 extern "C" void PendSV_Handler() noexcept {
+  for (int i = 0; i < n; ++i) g_world.history[g_world.steps % 64u][i] = g_world.x[i];
   const double u[m] = {models::dead_zone_output(g_world.dead_zone, static_cast<double>(g_world.v[0]))};
   double x_next[n];
   if (g_world.plant == Plant::Example1) models::Example1::step(g_world.x, u, x_next);
@@ -513,6 +516,20 @@ int main(int argc, char** argv) {
         updating = false;
         update_done = true;
         record.user[kUpdateOps] = g_board.flash().operations();
+        // The world's state at the switch's tick, exactly (the world steps
+        // once per tick from tick 0 of this boot).
+        const std::uint32_t at = g_app.switch_tick();
+        if (g_app.status().updates != updates_before && g_world.steps - at < 64u) {
+          out.put("app_switch tick=").put_uint(at);
+          for (int i = 0; i < n; ++i) {
+            std::uint64_t bits;
+            std::memcpy(&bits, &g_world.history[at % 64u][i], sizeof bits);
+            out.put(i == 0 ? " x1_bits=" : " x2_bits=").put_hex(static_cast<std::uint32_t>(bits >> 32))
+                .put_hex(static_cast<std::uint32_t>(bits));
+          }
+          out.put('\n');
+          out.flush();
+        }
         if (a.cut) {
           out.put("app_image: the update ended before flash operation ").put_uint(a.cut_op).put('\n');
           report(out, "app_summary");

@@ -276,6 +276,9 @@ class Application {
   int active_slot() const noexcept { return active_slot_; }
   std::uint32_t active_sequence() const noexcept { return active_sequence_; }
   std::uint32_t period_counts() const noexcept { return period_; }
+  // The tick index of the last parameter switch (the first tick that ran
+  // the new set); 0 before any.
+  std::uint32_t switch_tick() const noexcept { return switch_tick_; }
   std::uint32_t decimation() const noexcept { return decimation_; }
   std::uint32_t ticks() const noexcept { return progress_.load(std::memory_order_relaxed); }
   bool switch_pending() const noexcept { return pending_switch_.load(std::memory_order_relaxed); }
@@ -338,6 +341,7 @@ class Application {
     board_.set_tick_period(period_);
     last_entry_ = board_.now();  // the timer counts the new period from the write
     ++updates_;
+    switch_tick_ = progress_.load(std::memory_order_relaxed);
     updating_.store(false, std::memory_order_relaxed);
     pending_switch_.store(false, std::memory_order_relaxed);
     switched_.store(true, std::memory_order_release);
@@ -509,7 +513,7 @@ class Application {
   std::uint32_t last_entry_ = 0, last_isr_ = 0, max_isr_ = 0, max_period_error_ = 0;
   bool have_last_ = false;
   std::uint32_t late_ticks_ = 0, overruns_ = 0, deadline_misses_ = 0, missed_during_update_ = 0;
-  std::uint32_t updates_ = 0;
+  std::uint32_t updates_ = 0, switch_tick_ = 0;
   std::atomic<std::uint32_t> progress_{0};
   std::atomic<bool> pending_switch_{false};
   std::atomic<bool> switched_{false};
