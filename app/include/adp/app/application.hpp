@@ -77,8 +77,10 @@ constexpr float kBootPeriod = 0.01f;
 // The watchdog's timeout: this many periods, and at least kWatchdogMinSeconds.
 constexpr std::uint32_t kWatchdogPeriods = 4;
 constexpr float kWatchdogMinSeconds = 0.005f;
-// An update that receives nothing for this long is abandoned.
-constexpr float kUpdateTimeoutSeconds = 600.0f;
+// An update that receives nothing for this long is abandoned (the clock's
+// differences wrap at 2^32 counts, 171 s at 25 MHz: durations saturate at
+// half of that).
+constexpr float kUpdateTimeoutSeconds = 80.0f;
 // The tick must have at least this many clock counts per period (the
 // interrupt's own instructions at one per count, with margin).
 constexpr std::uint32_t kMinPeriodCounts = 1000;
@@ -297,7 +299,8 @@ class Application {
 
  private:
   static std::uint32_t seconds_to_counts(float s) noexcept {
-    return static_cast<std::uint32_t>(s * static_cast<float>(Board::kClockHz));
+    const float counts = s * static_cast<float>(Board::kClockHz);
+    return counts >= 2147483648.0f ? 0x80000000u : static_cast<std::uint32_t>(counts);
   }
 
   RealTimeCheck check_staged() const noexcept {
