@@ -478,7 +478,8 @@ TEST_CASE("cli: --help works for the program and every verb") {
     CHECK(r.code == 0);
     CHECK(r.err.empty());
     CHECK_THAT(r.out, Contains("--help"));
-    CHECK_THAT(r.out, Contains("--config"));
+    // The link's verbs talk to a running firmware, not to a scenario.
+    CHECK_THAT(r.out, Contains(verb == "monitor" || verb == "update" ? "--connect" : "--config"));
   }
   CHECK(t.files().empty());
 }

@@ -24,8 +24,10 @@ int run_program(const std::vector<std::string>& argv, const fs::path& log_path) 
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   const std::string log = log_path.string();
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC,
-                                   0644);
+  // Not O_CLOEXEC: the child's standard output is this descriptor, which
+  // exec must keep open (with it, everything the child wrote to stdout was
+  // lost and only stderr, a dup2 copy, reached the log).
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
   posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
   posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
   pid_t pid = 0;

@@ -1,0 +1,285 @@
+// labels: unit
+// adp monitor and adp update (tools/cli/link_verbs.cpp) against the
+// real-time application running on the host (tests/support/app_host.hpp),
+// served over a Unix socket by a thread of this test, and against a
+// capture file: the blob goes over, the switch happens, a blob of another
+// shape is refused with the firmware's reason, the telemetry decodes into
+// data-log columns; and every failure (no such socket, not a socket, not a
+// blob, an output that is the input, a peer that never answers) is one
+// line on stderr and a non-zero exit. The CLI runs as a child process with
+// an argument vector.
+#include <catch2/catch.hpp>
+
+#include <poll.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "process.hpp"
+#include "support/app_host.hpp"
+#include "support/files.hpp"
+#include "support/reference_params.hpp"
+
+namespace fs = std::filesystem;
+using Catch::Matchers::Contains;
+using Catch::Matchers::StartsWith;
+
+namespace {
+
+using adp::PaperShape;
+using Host = adp::test::AppHost<PaperShape>;
+using Bytes = std::vector<std::uint8_t>;
+
+fs::path adp_binary() { return fs::path(test_support::env("ADP_BUILD_DIR")) / "tools" / "adp"; }
+
+Bytes blob(std::uint32_t seed) {
+  return adp::test::reference_blob(
+      adp::test::reference_params<PaperShape>(adp::sim::DeadZone::paper_linear(), -2.1, 2.1, seed));
+}
+
+class Scratch {
+ public:
+  Scratch() {
+    root_ = fs::temp_directory_path() / ("adp-link-" + std::to_string(::getpid()) + "-" + std::to_string(counter_++));
+    fs::remove_all(root_);
+    fs::create_directories(root_);
+  }
+  ~Scratch() {
+    std::error_code ec;
+    fs::remove_all(root_, ec);
+  }
+  fs::path operator/(const std::string& name) const { return root_ / name; }
+
+ private:
+  fs::path root_;
+  static inline int counter_ = 0;
+};
+
+struct Run {
+  int code;
+  std::string output;  // stdout and stderr
+};
+
+Run run_adp(const Scratch& s, std::vector<std::string> args) {
+  args.insert(args.begin(), adp_binary().string());
+  const fs::path log = s / ("log-" + std::to_string(std::chrono::steady_clock::now().time_since_epoch().count()));
+  const int code = adp::cli::run_program(args, log);
+  return Run{code, fs::exists(log) ? test_support::read_text(log) : std::string()};
+}
+
+void check_one_line_error(const Run& r, const std::string& mention) {
+  INFO("output: " << r.output);
+  CHECK(r.code != 0);
+  CHECK(std::count(r.output.begin(), r.output.end(), '\n') == 1);
+  CHECK_THAT(r.output, StartsWith("adp: error:"));
+  CHECK_THAT(r.output, Contains(mention));
+}
+
+void write_bytes(const fs::path& p, const Bytes& b) {
+  std::ofstream out(p, std::ios::binary);
+  out.write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
+}
+
+int listen_unix(const fs::path& path) {
+  const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
+  REQUIRE(fd >= 0);
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  REQUIRE(path.string().size() < sizeof addr.sun_path);
+  std::strcpy(addr.sun_path, path.c_str());
+  REQUIRE(::bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) == 0);
+  REQUIRE(::listen(fd, 4) == 0);
+  return fd;
+}
+
+// The application, running blob A, served on a Unix socket: bytes from a
+// client go into its link, it ticks every millisecond of wall time, and
+// what it sends goes back. `silent`: accept and never answer.
+class AppServer {
+ public:
+  AppServer(const fs::path& path, bool silent) : host_(flash_), silent_(silent) {
+    host_.boot();
+    REQUIRE(host_.update(blob(7)).result == 0u);
+    host_.frames.clear();
+    sent_ = host_.board.wire.size();
+    listener_ = listen_unix(path);
+    thread_ = std::thread([this] { serve(); });
+  }
+  ~AppServer() {
+    stop_ = true;
+    thread_.join();
+    ::close(listener_);
+  }
+  std::uint32_t active_sequence() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return host_.app->active_sequence();
+  }
+  std::uint32_t deadline_misses() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return host_.app->status().deadline_misses;
+  }
+
+ private:
+  void serve() {
+    while (!stop_) {
+      pollfd p{listener_, POLLIN, 0};
+      if (::poll(&p, 1, 10) <= 0) continue;
+      const int fd = ::accept(listener_, nullptr, nullptr);
+      if (fd < 0) continue;
+      sent_ = host_.board.wire.size();  // a new client hears from now on
+      while (!stop_) {
+        pollfd c{fd, POLLIN, 0};
+        const int ready = ::poll(&c, 1, 1);
+        Bytes in;
+        if (ready > 0) {
+          std::uint8_t buf[512];
+          const ssize_t n = ::read(fd, buf, sizeof buf);
+          if (n <= 0) break;
+          in.assign(buf, buf + n);
+        }
+        if (silent_) continue;
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (!in.empty()) host_.receive(in);
+        host_.tick();
+        const auto& wire = host_.board.wire;
+        if (sent_ < wire.size()) {
+          if (::send(fd, wire.data() + sent_, wire.size() - sent_, MSG_NOSIGNAL) < 0) break;
+          sent_ = wire.size();
+        }
+      }
+      ::close(fd);
+    }
+  }
+
+  adp::sim::NorFlashModel flash_;
+  Host host_;
+  bool silent_;
+  int listener_ = -1;
+  std::size_t sent_ = 0;
+  std::atomic<bool> stop_{false};
+  std::mutex mutex_;
+  std::thread thread_;
+};
+
+}  // namespace
+
+TEST_CASE("adp update sends a blob to the running application, which switches to it") {
+  Scratch s;
+  AppServer server(s / "link.sock", false);
+  write_bytes(s / "b.bin", blob(8));
+  const Run r = run_adp(s, {"update", "--connect", (s / "link.sock").string(), (s / "b.bin").string()});
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  CHECK_THAT(r.output, Contains("committed as sequence 2"));
+  CHECK(server.active_sequence() == 2u);
+  CHECK(server.deadline_misses() == 0u);
+
+  // A blob for another shape: the firmware's reason, as one line.
+  using Wide = adp::Shape<2, 1, 16, 16, 12>;
+  write_bytes(s / "wide.bin", adp::test::reference_blob(adp::test::reference_params<Wide>(
+                                  adp::sim::DeadZone::paper_linear(), -2.1, 2.1, 3u)));
+  const Run w = run_adp(s, {"update", "--connect", (s / "link.sock").string(), (s / "wide.bin").string()});
+  check_one_line_error(w, "network shapes do not match the firmware");
+  CHECK_THAT(w.output, Contains("action 16"));
+  CHECK(server.active_sequence() == 2u);
+
+  // adp monitor over the same socket: a count of records, the status.
+  const Run m = run_adp(s, {"monitor", "--connect", (s / "link.sock").string(), "--count", "20", "--json",
+                        (s / "m.json").string()});
+  INFO(m.output);
+  REQUIRE(m.code == 0);
+  const auto j = nlohmann::json::parse(test_support::read_text(s / "m.json"));
+  CHECK(j["telemetry_records"] == 20);
+  CHECK(j["hello"]["record_bytes"] == sizeof(adp::Telemetry<2, 1>));
+  CHECK(j["status"]["active_sequence"] == 2);
+  CHECK(j["sequence_gaps"] == 0);
+}
+
+TEST_CASE("adp monitor decodes a capture into data-log columns, record by record") {
+  Scratch s;
+  adp::sim::NorFlashModel flash;
+  Host h(flash);
+  h.boot();
+  REQUIRE(h.update(blob(7)).result == 0u);
+  for (int k = 0; k < 40; ++k) {
+    h.board.state[0] = 0.01f * static_cast<float>(k);
+    h.board.state[1] = -0.5f;
+    h.tick();
+  }
+  write_bytes(s / "capture.bin", h.board.wire);
+  const Run r = run_adp(s, {"monitor", "--connect", (s / "capture.bin").string(), "--csv", (s / "t.csv").string(),
+                        "--json", (s / "t.json").string()});
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  std::istringstream csv(test_support::read_text(s / "t.csv"));
+  std::string header;
+  std::getline(csv, header);
+  CHECK_THAT(header, StartsWith("episode,tick,x1,x2,v1,u_pred1,utility,running_cost"));
+  // The records as the firmware made them: compare with the decoded frames.
+  std::vector<adp::Telemetry<2, 1>> records;
+  for (const auto& f : h.frames)
+    if (f.type == static_cast<std::uint8_t>(adp::app::link::Type::Telemetry)) {
+      adp::Telemetry<2, 1> t{};
+      std::memcpy(&t, f.payload.data(), sizeof t);
+      records.push_back(t);
+    }
+  std::string line;
+  std::size_t rows = 0;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ls(line);
+    for (std::string c; std::getline(ls, c, ',');) cells.push_back(c);
+    REQUIRE(rows < records.size());
+    const auto& t = records[rows];
+    CHECK(std::stoul(cells[1]) == t.tick);
+    CHECK(std::stof(cells[2]) == t.x[0]);
+    CHECK(std::stof(cells[4]) == t.v[0]);
+    ++rows;
+  }
+  CHECK(rows == records.size());
+  CHECK(rows >= 40);
+  const auto j = nlohmann::json::parse(test_support::read_text(s / "t.json"));
+  CHECK(j["ended"] == "end of stream");
+  CHECK(j["telemetry_records"] == rows);
+  CHECK(j["tick_steps_uneven"] == 0);
+}
+
+TEST_CASE("adp monitor and adp update: one-line errors on a wrong socket, a wrong blob or a timeout") {
+  Scratch s;
+  write_bytes(s / "b.bin", blob(8));
+  write_bytes(s / "junk.bin", Bytes(300, 0x5A));
+  check_one_line_error(run_adp(s, {"monitor", "--connect", (s / "nowhere.sock").string()}), "cannot open");
+  check_one_line_error(run_adp(s, {"update", "--connect", (s / "nowhere.sock").string(), (s / "b.bin").string()}),
+                       "cannot open");
+  check_one_line_error(run_adp(s, {"update", "--connect", (s / "b.bin").string(), (s / "b.bin").string()}),
+                       "is not a socket");
+  check_one_line_error(run_adp(s, {"update", "--connect", "tcp:no-port", (s / "b.bin").string()}), "tcp:HOST:PORT");
+  check_one_line_error(run_adp(s, {"monitor", "--connect", (s / "junk.bin").string()}), "carried no telemetry frame");
+  check_one_line_error(
+      run_adp(s, {"monitor", "--connect", (s / "junk.bin").string(), "--csv", (s / "junk.bin").string()}),
+      "is the --connect input");
+  CHECK(fs::file_size(s / "junk.bin") == 300);  // the input is untouched
+  {
+    AppServer silent(s / "silent.sock", true);
+    check_one_line_error(run_adp(s, {"update", "--connect", (s / "silent.sock").string(), (s / "junk.bin").string()}),
+                         "not a parameter blob");
+    check_one_line_error(run_adp(s, {"update", "--connect", (s / "silent.sock").string(), (s / "b.bin").string(),
+                                 "--timeout", "0.2", "--retries", "1"}),
+                         "timeout");
+    check_one_line_error(run_adp(s, {"monitor", "--connect", (s / "silent.sock").string(), "--timeout", "0.2"}),
+                         "timeout");
+  }
+  CHECK_FALSE(fs::exists(s / "t.csv"));
+}
