@@ -26,6 +26,7 @@
 #include "blob_io.hpp"
 #include "datalog.hpp"
 #include "link_client.hpp"
+#include "options.hpp"
 #include "shapes.hpp"
 
 namespace adp::cli {
@@ -418,7 +419,7 @@ void register_link_verbs(CLI::App& app) {
         ->required();
     s->add_option("--csv", a->csv, "Decoded records to write (CSV: tick, x1..xn, v1..vm, ...)");
     s->add_option("--json", a->json_out, "Summary to write (frames, gaps, the firmware's last status)");
-    s->add_option("--count", a->count, "Stop after this many telemetry records")->check(CLI::PositiveNumber);
+    s->add_option("--count", a->count, "Stop after this many telemetry records")->check(integer_in(1, 1000000000000LL));
     s->add_option("--timeout", a->timeout, "Seconds to wait for a byte before giving up (default 10)")
         ->check(CLI::Range(0.01, 86400.0));
     s->callback([a] { verb_monitor(*a); });
@@ -433,7 +434,7 @@ void register_link_verbs(CLI::App& app) {
     s->add_option("--timeout", a->timeout, "Seconds to wait for each acknowledgement (default 5)")
         ->check(CLI::Range(0.01, 3600.0));
     s->add_option("--retries", a->retries, "Resends of a command that got no answer (default 3)")
-        ->check(CLI::Range(0, 100));
+        ->check(integer_in(0, 100));
     s->callback([a] { verb_update(*a); });
   }
 }
