@@ -350,3 +350,34 @@ TEST_CASE("the stress mode runs the same parameters at its own period, with the 
   CHECK(h.app->decimation() == b.min_decimation);
   CHECK(adp::app::link_budget(adp::app::telemetry_wire_bytes<2, 1>(), 1e-4f, h.app->decimation(), 115200u).fits);
 }
+
+TEST_CASE("an update goes through while the clock moves between readings, and times out after a silence") {
+  adp::sim::NorFlashModel flash;
+  Host h(flash);
+  h.boot();
+  h.board.counts_per_reading = 7;  // every clock reading moves it on
+  const Ack a = h.update(blob(7));
+  CHECK(a.result == 0u);
+  CHECK(h.app->controller().armed());
+
+  const Bytes b = blob(8);
+  h.frames.clear();
+  h.send(Type::UpdateBegin, Host::begin_payload(b, adp::blob::crc32(b.data(), b.size())));
+  REQUIRE(h.ack(Type::UpdateBegin)->result == 0u);
+  // 79 s of silence: still waiting; past 80 s: abandoned, and said so.
+  const std::uint32_t second = 25000000u;
+  for (int s = 0; s < 79; ++s) {
+    h.board.clock += second;
+    h.step();
+  }
+  CHECK_FALSE(h.ack(Type::UpdateAbort));
+  for (int s = 0; s < 2; ++s) {
+    h.board.clock += second;
+    h.step();
+  }
+  REQUIRE(h.ack(Type::UpdateAbort));
+  CHECK(h.ack(Type::UpdateAbort)->result == static_cast<std::uint8_t>(Result::Timeout));
+  h.send(Type::UpdateChunk, Host::chunk_payload(b, 0, 128));
+  CHECK(h.ack(Type::UpdateChunk)->result == static_cast<std::uint8_t>(Result::NoUpdate));
+  CHECK(h.app->active_sequence() == 1u);
+}

@@ -78,8 +78,8 @@ constexpr float kBootPeriod = 0.01f;
 constexpr std::uint32_t kWatchdogPeriods = 4;
 constexpr float kWatchdogMinSeconds = 0.005f;
 // An update that receives nothing for this long is abandoned (the clock's
-// differences wrap at 2^32 counts, 171 s at 25 MHz: durations saturate at
-// half of that).
+// differences wrap at 2^32 counts, 171 s at 25 MHz: durations are compared
+// as signed differences and saturate below 2^31 counts).
 constexpr float kUpdateTimeoutSeconds = 80.0f;
 // The tick must have at least this many clock counts per period (the
 // interrupt's own instructions at one per count, with margin).
@@ -152,7 +152,10 @@ class Application {
     while (rx_.pop(byte))
       if (decoder_.feed(byte)) handle_frame();
     if (switched_.load(std::memory_order_acquire)) finish_switch();
-    if (receiver_.active() && wake - last_update_message_ > seconds_to_counts(kUpdateTimeoutSeconds)) {
+    // (The last message may be newer than `wake`: it was handled in this pass.)
+    if (receiver_.active() &&
+        static_cast<std::int32_t>(board_.now() - last_update_message_) >
+            static_cast<std::int32_t>(seconds_to_counts(kUpdateTimeoutSeconds))) {
       receiver_.abort();
       updating_.store(false, std::memory_order_relaxed);
       link::Ack a;
@@ -300,7 +303,7 @@ class Application {
  private:
   static std::uint32_t seconds_to_counts(float s) noexcept {
     const float counts = s * static_cast<float>(Board::kClockHz);
-    return counts >= 2147483648.0f ? 0x80000000u : static_cast<std::uint32_t>(counts);
+    return counts >= 2147483520.0f ? 0x7FFFFF80u : static_cast<std::uint32_t>(counts);
   }
 
   RealTimeCheck check_staged() const noexcept {
