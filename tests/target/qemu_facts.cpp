@@ -154,6 +154,15 @@ int main() {
 
   if (phase == 0u) {
     fact(out, "power_on_record", r.boots == 1u && r.cause == 0u, "boots", r.boots);
+    // The parameter flash's memory at power-on: zero, not erased (0xFF).
+    std::uint32_t nonzero = 0;
+    for (std::size_t i = 0; i < retained::param_flash_size(); ++i) nonzero += retained::param_flash()[i] != 0u;
+    fact(out, "retained_zero_at_power_on", nonzero == 0u, "nonzero_bytes", nonzero);
+    // This QEMU's watchdog counts from reset, its interrupt off.
+    const std::uint32_t w0 = kWatchdog.value();
+    adp_perf_known_loop(1000u);
+    const std::uint32_t w1 = kWatchdog.value();
+    quirk(out, "watchdog_counts_from_reset_with_inten_off", w1 < w0, "counts", w0 - w1);
     // Peripheral IDs: the part number of each CMSDK block at its address.
     fact(out, "timer0_at_0x40000000", cmsdk::part_number(board::kTimer0Base) == cmsdk::ApbTimer::kPartNumber,
          "pid0", cmsdk::part_number(board::kTimer0Base));

@@ -37,7 +37,7 @@ def main():
         sent = f.read()
     ok_uart = sent == b"ADP UART0 OK\n"
     print(f"fact uart0_transmits_to_chardev {'ok' if ok_uart else 'FAIL'} bytes={sent!r}")
-    expected = 27  # facts the image checks over its four boots
+    expected = 28  # facts the image checks over its four boots
     if proc.returncode != 0 or failed or not ok_uart or len(facts) != expected:
         print(f"qemu_facts: FAILED (exit {proc.returncode}, {len(facts)} of {expected} facts printed, "
               f"failed: {', '.join(failed) or 'none'})", file=sys.stderr)
