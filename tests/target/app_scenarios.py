@@ -29,9 +29,10 @@ with the simulator (adp sil). Each scenario writes its figures to
               the counts go into the host's power_loss.json
   bitflip     B committed, one bit of its slot flipped, reset: A boots, the
               fallback reported
-  socket      no parameters at boot; adp update sends A (provisioning) and B
-              over a Unix socket, adp monitor reads 50 records, adp update W
-              is refused with a one-line error
+  socket      no parameters at boot; 2000 bytes of garbage through the UART,
+              then adp update sends A (provisioning) and B over a Unix
+              socket, adp monitor reads 50 records, adp update W is refused
+              with a one-line error
   report      app.json from the scenarios' files
 
 Standard library only. Exit 0 on success, 1 with the reason otherwise."""
@@ -43,6 +44,7 @@ import json
 import math
 import os
 import shutil
+import socket
 import struct
 import subprocess
 import sys
@@ -516,7 +518,12 @@ def scenario_socket(env):
                                        "ticks=1000000"] + env.world_args())
     for key in ("A", "B", "W"):
         shutil.copyfile(env.blob(key), os.path.join(env.scratch, key + ".bin"))
-    cmd = [env.a.qemu, "-M", env.a.machine, "-nographic", "-monitor", "none", "-icount", "shift=0,sleep=off",
+    # sleep=on: while the guest waits for the host, its virtual time follows
+    # the host's wall time. With sleep=off it races ahead of a host that is
+    # a little slow (a loaded machine), and the firmware's 80 s update
+    # timeout becomes a fraction of a second of host time. This scenario
+    # checks outcomes, which do not depend on the timing.
+    cmd = [env.a.qemu, "-M", env.a.machine, "-nographic", "-monitor", "none", "-icount", "shift=0,sleep=on",
            "-serial", f"unix:{sock},server=on,wait=on", "-semihosting-config", semihosting,
            "-kernel", os.path.abspath(env.a.image)]
     print("$ " + " ".join(cmd), flush=True)
@@ -528,6 +535,13 @@ def scenario_socket(env):
                 break
             time.sleep(0.05)
         expect(os.path.exists(sock), "QEMU made no socket")
+        # A burst of garbage through the UART itself (QEMU starts the guest
+        # at this first connection), then the real updates.
+        garbage = bytes((i * 1103515245 + 12345) >> 16 & 0xFF for i in range(2000))
+        with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as c:
+            c.connect(sock)
+            c.sendall(garbage)
+            time.sleep(0.2)
         run([env.adp, "update", "--connect", sock, "A.bin"], env.scratch, timeout=120, what="adp update A")
         run([env.adp, "update", "--connect", sock, "B.bin"], env.scratch, timeout=120, what="adp update B")
         m = env.monitor(sock, count=50)
@@ -546,13 +560,18 @@ def scenario_socket(env):
     sys.stdout.write(out)
     s = parse_reports(out).get("app_summary")
     expect(q.returncode == 0 and s is not None, f"app_image exited {q.returncode} without a summary")
-    expect(s["updates"] == 2 and s["updates_refused"] == 1 and s["ticks_missed_during_update"] == 0
-           and s["deadline_misses"] == 0,
-           f"updates {s['updates']}, refused {s['updates_refused']}, missed during update "
-           f"{s['ticks_missed_during_update']}, deadline misses {s['deadline_misses']}")
+    expect(s["link_errors"] > 0, "the garbage through the UART made no link error")
+    # With sleep=on QEMU sleeps in host time while the guest waits, and
+    # wakes late: the timer's interrupts come up to milliseconds off their
+    # period (docs/qemu.md), and the deadline checks rightly say so. Their
+    # counts here are reported, not held to 0 (the deterministic scenarios
+    # hold them).
+    expect(s["updates"] == 2 and s["updates_refused"] == 1,
+           f"updates {s['updates']}, refused {s['updates_refused']}")
     env.write("socket", {"updates": s["updates"], "updates_refused": s["updates_refused"],
-                         "ticks_missed_during_update": s["ticks_missed_during_update"],
-                         "deadline_misses": s["deadline_misses"], "ticks": s["ticks"],
+                         "sleep_on_ticks_missed_during_update": s["ticks_missed_during_update"],
+                         "sleep_on_deadline_misses": s["deadline_misses"], "ticks": s["ticks"],
+                         "garbage_bytes_through_uart": len(garbage), "link_errors": s["link_errors"],
                          "monitor_records": m["telemetry_records"], "seconds": round(seconds, 2)})
 
 
@@ -566,16 +585,20 @@ def scenario_report(env):
             got[name] = json.load(f)
     budget = got.get("budget", got.get("pil"))
     updates = [got[n] for n in ("update", "socket") if n in got]
+    timed = [got[n] for n in ("update",) if n in got]
     dogs = [got[n] for n in got if n.startswith("watchdog_")]
     report = {"target": env.a.target, "machine": env.a.machine,
               "ticks": budget["ticks"], "frames_sent": budget["frames_sent"],
               "frames_dropped": budget["frames_dropped"],
               "deadline_misses": sum(g.get("deadline_misses", 0) for g in got.values()),
               "updates": sum(u["updates"] for u in updates),
-              "ticks_missed_during_update": sum(u["ticks_missed_during_update"] for u in updates),
+              "ticks_missed_during_update": sum(u["ticks_missed_during_update"] for u in timed),
               "watchdog_resets_expected": sum(d["watchdog_resets_expected"] for d in dogs),
               "watchdog_resets_seen": sum(d["watchdog_resets_seen"] for d in dogs),
               "ticks_source": "budget" if "budget" in got else "pil",
+              "note": "deadline misses and ticks missed during updates from the scenarios under -icount "
+                      "sleep=off (deterministic); the socket scenario runs with sleep=on (its clock follows the "
+                      "host's) and reports its counts apart",
               "scenarios": got}
     path = os.path.join(env.reports, "app.json")
     with open(path, "w") as f:

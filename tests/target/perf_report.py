@@ -548,6 +548,35 @@ def cmd_footprint(args):
     return 0
 
 
+def symbol_addresses(nm, image):
+    code, out, err = run([nm, image])
+    if code != 0:
+        raise RuntimeError(f"{nm} {image}: {err.strip()}")
+    found = {}
+    for line in out.splitlines():
+        parts = line.split()
+        if len(parts) == 3:
+            found[parts[2]] = int(parts[0], 16)
+    return found
+
+
+def load_segments(objdump, image):
+    """(address, size in memory) of each PT_LOAD program header."""
+    code, out, err = run([objdump, "-p", image])
+    if code != 0:
+        raise RuntimeError(f"{objdump} -p {image}: {err.strip()}")
+    lines = out.splitlines()
+    segments = []
+    for i, line in enumerate(lines):
+        words = line.split()
+        if words[:1] == ["LOAD"] and i + 1 < len(lines):
+            vaddr = int(words[words.index("vaddr") + 1], 16)
+            nxt = lines[i + 1].split()
+            memsz = int(nxt[nxt.index("memsz") + 1], 16)
+            segments.append((vaddr, memsz))
+    return segments
+
+
 def cmd_app_footprint(args):
     """The real-time application image (app_footprint.cpp): flash and RAM
     from `size -A`, the worst stack of each interrupt handler and of the
@@ -584,6 +613,12 @@ def cmd_app_footprint(args):
             raise Failure(f"dynamic stack frames under {root}: {dyn}")
         depth[root] = d
         paths[root] = [names.get(p, p) for p in path]
+    # The RETAINED region (emulated flash, reset record) must lie outside
+    # every loaded segment: QEMU copies those again on a reset.
+    syms = symbol_addresses(args.nm, args.image)
+    lo, hi = syms["__adp_param_flash_start"], syms["__adp_reset_record_start"] + syms["__adp_reset_record_size"]
+    segments = load_segments(tool + "objdump", args.image)
+    overlapping = [f"0x{a:08x}+{n}" for a, n in segments if a < hi and lo < a + n]
     frame = 26 * 4
     handler_bound = depth["adp_irq_handler_8"] + max(depth["adp_irq_handler_0"], depth["adp_irq_handler_1"]) + \
         depth["NMI_Handler"] + 3 * frame
@@ -601,6 +636,8 @@ def cmd_app_footprint(args):
         "main_stack_bytes": depth["main"],
         "handler_stack_bound_bytes": handler_bound,
         "stack_paths": paths,
+        "retained_region": {"start": lo, "end": hi, "loaded_segments": [f"0x{a:08x}+{n}" for a, n in segments],
+                            "overlapping_segments": overlapping},
         "definition": "the minimal application image: startup, the MPS2 board, the Application (controller, "
                       "staging parameters, telemetry and byte rings, link, slot store, update receiver) and its "
                       "vectors, a two-word sensor and actuator, no blob in flash (parameters come from the "
@@ -621,6 +658,8 @@ def cmd_app_footprint(args):
     for key in ("app_flash_bytes", "app_ram_bytes", "app_isr_stack_bytes", "app_main_stack_bytes"):
         if key not in budgets:
             over.append(f"{key}: no budget for {args.target}")
+    if overlapping:
+        over.append(f"loaded segments {overlapping} overlap the retained region 0x{lo:08x}-0x{hi:08x}")
     if handler_bound > 2048:
         over.append(f"the nested handlers need {handler_bound} B of the 2048 B handler stack")
     code, out, err = run(args.run_command.split("|"))
