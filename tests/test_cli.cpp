@@ -164,6 +164,15 @@ std::vector<std::string> csv_lines(const std::string& text) {
   return lines;
 }
 
+// The lines of a CSV adp wrote, without its '#' provenance line: the header
+// is line 0.
+std::vector<std::string> data_lines(const std::string& text) {
+  std::vector<std::string> lines;
+  for (const std::string& l : csv_lines(text))
+    if (l.empty() || l[0] != '#') lines.push_back(l);
+  return lines;
+}
+
 std::string join_lines(const std::vector<std::string>& lines) {
   std::string s;
   for (const auto& l : lines) s += l + "\n";
@@ -297,7 +306,7 @@ TEST_CASE("cli: a config file that does not exist is refused") {
 TEST_CASE("cli: data logs with bad rows or headers are refused with the line") {
   const Artifacts& a = artifacts();
   REQUIRE(a.collect.code == 0);
-  const std::vector<std::string> log = csv_lines(read_text(a / "log.csv"));
+  const std::vector<std::string> log = data_lines(read_text(a / "log.csv"));
   REQUIRE(log.size() == 1501);
   const std::string cfg = q(a / "small.toml");
 
@@ -361,7 +370,7 @@ TEST_CASE("cli: data logs with bad rows or headers are refused with the line") {
 TEST_CASE("cli: dead-zone data that is not monotone is refused") {
   const Artifacts& a = artifacts();
   REQUIRE(a.collect.code == 0);
-  auto lines = csv_lines(read_text(a / "log.csv"));
+  auto lines = data_lines(read_text(a / "log.csv"));
   // The row whose command is nearest 0: inside the band (|v| < 0.1), u = 0.
   std::size_t at = 0;
   double best = 1e9;
@@ -495,9 +504,10 @@ TEST_CASE("cli: the good path, one verb at a time") {
 
   // collect: the header and the row count asked for.
   const auto log = csv_lines(read_text(a / "log.csv"));
-  REQUIRE(log.size() == 1501);
-  CHECK(log[0] == "x1,x2,v1,u1,x1_next,x2_next");
-  CHECK(split(log[1], ',').size() == 6);
+  REQUIRE(log.size() == 1502);
+  CHECK_THAT(log[0], StartsWith("# adp collect: config example1, settings "));
+  CHECK(log[1] == "x1,x2,v1,u1,x1_next,x2_next");
+  CHECK(split(log[2], ',').size() == 6);
 
   // identify and train: JSON with what the next verbs read.
   const json id = json::parse(read_text(a / "identified.json"));
@@ -512,7 +522,8 @@ TEST_CASE("cli: the good path, one verb at a time") {
   // export: the blob and the header beside it.
   CHECK(fs::file_size(a / "params.bin") > 0);
   CHECK_THAT(read_text(a / "params_example1.hpp"), Contains("kParams["));
-  CHECK(!fs::exists(a / "params.bin.tmp"));
+  CHECK(a.t.files() == std::set<std::string>{"small.toml", "log.csv", "identified.json", "trained.json",
+                                             "params.bin", "params_example1.hpp"});
 
   // sil
   TempDir t("sil");
@@ -520,7 +531,7 @@ TEST_CASE("cli: the good path, one verb at a time") {
   const Run sil = adp(t, "sil --config " + cfg + " --params " + params + " --csv traj.csv --json sil.json");
   INFO("sil stderr: " << sil.err);
   REQUIRE(sil.code == 0);
-  const auto traj = csv_lines(read_text(t / "traj.csv"));
+  const auto traj = data_lines(read_text(t / "traj.csv"));
   REQUIRE(traj.size() == 201);  // header + run.steps rows
   CHECK(traj[0] == "k,x1,x2,v,u");
   CHECK(split(traj[1], ',')[0] == "0");
@@ -536,7 +547,7 @@ TEST_CASE("cli: the good path, one verb at a time") {
   // sil with another x0 and step count
   const Run sil2 = adp(t, "sil --config " + cfg + " --params " + params + " --x0 0.5,0.25 --steps 10 --csv t10.csv");
   REQUIRE(sil2.code == 0);
-  const auto t10 = csv_lines(read_text(t / "t10.csv"));
+  const auto t10 = data_lines(read_text(t / "t10.csv"));
   REQUIRE(t10.size() == 11);
   CHECK(std::stod(split(t10[1], ',')[1]) == 0.5);
   CHECK(std::stod(split(t10[1], ',')[2]) == 0.25);

@@ -60,16 +60,6 @@ Vec vec(std::initializer_list<double> v) {
   return out;
 }
 
-std::string scratch(const std::string& name) {
-  const char* dir = std::getenv("ADP_BUILD_DIR");
-  return std::string(dir != nullptr ? dir : ".") + "/" + name;
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
-
 template <int N, int M>
 void require_identical(const adp::sim::SilResult<N, M>& a, const adp::sim::SilResult<N, M>& b) {
   REQUIRE(a.trajectory.rows.size() == b.trajectory.rows.size());
@@ -148,23 +138,16 @@ TEST_CASE("SIL is bit-identical on rerun, CSV included") {
   const auto a = adp::sim::run_sil<adp::PaperShape>(w.setup);
   const auto b = adp::sim::run_sil<adp::PaperShape>(w.setup);
   require_identical(a, b);
-  const std::string pa = scratch("test_sil_rerun_a.csv"), pb = scratch("test_sil_rerun_b.csv");
-  adp::sim::write_trajectory_csv(pa, a);
-  adp::sim::write_trajectory_csv(pb, b);
-  const std::string ca = slurp(pa);
+  const std::string ca = adp::sim::trajectory_csv(a.trajectory);
   CHECK(!ca.empty());
-  CHECK(ca == slurp(pb));
-  std::remove(pa.c_str());
-  std::remove(pb.c_str());
+  CHECK(ca == adp::sim::trajectory_csv(b.trajectory));
 }
 
 TEST_CASE("trajectory CSV: header, one line per tick, full precision") {
   const DeadZone dz = DeadZone::paper_linear();
   World w = make_world<adp::PaperShape>("example1", dz, -2.0, 2.0, vec({1.0, -1.0}), 200);
   const auto r = adp::sim::run_sil<adp::PaperShape>(w.setup);
-  const std::string path = scratch("test_sil_trajectory.csv");
-  adp::sim::write_trajectory_csv(path, r);
-  std::ifstream in(path);
+  std::istringstream in(adp::sim::trajectory_csv(r.trajectory));
   std::string line;
   REQUIRE(std::getline(in, line));
   CHECK(line == "k,x1,x2,v,u");
@@ -183,13 +166,12 @@ TEST_CASE("trajectory CSV: header, one line per tick, full precision") {
   }
   CHECK(rows == 200);
   CHECK(exact);  // %.17g round-trips every double
-  std::ifstream tmp(path + ".tmp");
-  CHECK_FALSE(tmp.good());  // the temporary was renamed away
-  std::remove(path.c_str());
 
   CHECK(adp::sim::trajectory_csv_header(3, 1) == "k,x1,x2,x3,v,u");
   CHECK(adp::sim::trajectory_csv_header(2, 2) == "k,x1,x2,v1,v2,u1,u2");
-  CHECK_THROWS_AS(adp::sim::write_trajectory_csv(scratch("no-such-dir/t.csv"), r), std::runtime_error);
+  adp::sim::Trajectory bad = r.trajectory;
+  bad.rows[3].x.resize(3);
+  CHECK_THROWS_AS(adp::sim::trajectory_csv(bad), std::invalid_argument);
 }
 
 TEST_CASE("SIL refuses a bad blob and an inconsistent setup") {
@@ -304,13 +286,10 @@ TEST_CASE("SIL with two inputs and with three states") {
     CHECK(std::isfinite(r.discounted_cost));
     for (const auto& row : r.trajectory.rows)
       for (int j = 0; j < 2; ++j) CHECK(row.u(j) == dz.output(row.v(j)));
-    const std::string path = scratch("test_sil_twoinput.csv");
-    adp::sim::write_trajectory_csv(path, r);
-    std::ifstream in(path);
+    std::istringstream in(adp::sim::trajectory_csv(r.trajectory));
     std::string header;
     std::getline(in, header);
     CHECK(header == "k,x1,x2,v1,v2,u1,u2");
-    std::remove(path.c_str());
   }
   {
     World w = make_world<Cubic3Shape>("cubic3", dz, -4.0, 4.5, vec({0.5, -0.5, 0.2}), 150, 13);

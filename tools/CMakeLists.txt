@@ -11,7 +11,7 @@ add_library(adp_test_deps INTERFACE)
 target_link_libraries(adp_test_deps INTERFACE adp_firmware adp_sim Eigen3::Eigen)
 
 # Host libraries (tools/lib), then the CLI that links them.
-foreach(lib blob trainer verify hdp)
+foreach(lib files blob trainer verify hdp)
   add_subdirectory(lib/${lib})
 endforeach()
 add_subdirectory(cli)

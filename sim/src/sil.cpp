@@ -87,40 +87,22 @@ std::string trajectory_csv_header(int n, int m) {
   return h;
 }
 
-void write_trajectory_csv(const std::string& path, const Trajectory& t) {
-  const std::string tmp = path + ".tmp";
-  struct Closer {
-    void operator()(std::FILE* f) const { std::fclose(f); }
-  };
-  std::unique_ptr<std::FILE, Closer> f(std::fopen(tmp.c_str(), "w"));
-  if (!f) throw std::runtime_error("cannot write '" + tmp + "': " + std::strerror(errno));
-  bool ok = std::fprintf(f.get(), "%s\n", trajectory_csv_header(t.n, t.m).c_str()) > 0;
+std::string trajectory_csv(const Trajectory& t) {
+  std::string s = trajectory_csv_header(t.n, t.m) + "\n";
+  char buf[32];
   for (const TrajectoryRow& r : t.rows) {
-    if (r.x.size() != t.n || r.v.size() != t.m || r.u.size() != t.m) {
-      f.reset();
-      std::remove(tmp.c_str());
+    if (r.x.size() != t.n || r.v.size() != t.m || r.u.size() != t.m)
       throw std::invalid_argument("trajectory row " + std::to_string(r.k) + " does not match n = " +
                                   std::to_string(t.n) + ", m = " + std::to_string(t.m));
-    }
-    ok = ok && std::fprintf(f.get(), "%u", static_cast<unsigned>(r.k)) > 0;
-    for (int i = 0; i < t.n; ++i) ok = ok && std::fprintf(f.get(), ",%.17g", r.x(i)) > 0;
-    for (int j = 0; j < t.m; ++j) ok = ok && std::fprintf(f.get(), ",%.17g", r.v(j)) > 0;
-    for (int j = 0; j < t.m; ++j) ok = ok && std::fprintf(f.get(), ",%.17g", r.u(j)) > 0;
-    ok = ok && std::fputc('\n', f.get()) != EOF;
+    s += std::to_string(r.k);
+    for (const Vec* v : {&r.x, &r.v, &r.u})
+      for (Eigen::Index i = 0; i < v->size(); ++i) {
+        std::snprintf(buf, sizeof buf, ",%.17g", (*v)(i));
+        s += buf;
+      }
+    s += '\n';
   }
-  ok = ok && std::fflush(f.get()) == 0;
-  const int err = errno;
-  std::FILE* raw = f.release();
-  ok = (std::fclose(raw) == 0) && ok;
-  if (!ok) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot write '" + tmp + "': " + std::strerror(err ? err : EIO));
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const int e = errno;
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot rename '" + tmp + "' to '" + path + "': " + std::strerror(e));
-  }
+  return s;
 }
 
 }  // namespace adp::sim

@@ -11,7 +11,7 @@ set(ADP_BENCH_FLAGS "${CMAKE_BUILD_TYPE}: ${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_$
 
 find_package(nlohmann_json 3 REQUIRED)
 add_executable(adp_bench_trainer bench_trainer.cpp)
-target_link_libraries(adp_bench_trainer PRIVATE adp_hdp adp_trainer nlohmann_json::nlohmann_json)
+target_link_libraries(adp_bench_trainer PRIVATE adp_hdp adp_trainer adp_files nlohmann_json::nlohmann_json)
 target_compile_options(adp_bench_trainer PRIVATE -Wall -Wextra -Werror)
 target_compile_definitions(adp_bench_trainer PRIVATE
   "ADP_BENCH_TRAINER_REPORT=\"${PROJECT_BINARY_DIR}/reports/trainer_scale.json\""
@@ -24,7 +24,7 @@ if(NOT benchmark_FOUND)
 endif()
 add_executable(adp_bench_tick bench_tick.cpp)
 target_include_directories(adp_bench_tick PRIVATE ${PROJECT_SOURCE_DIR}/tests/target)
-target_link_libraries(adp_bench_tick PRIVATE adp_firmware benchmark::benchmark)
+target_link_libraries(adp_bench_tick PRIVATE adp_firmware adp_files benchmark::benchmark)
 target_compile_definitions(adp_bench_tick PRIVATE
   "ADP_BENCH_REPORT=\"${PROJECT_BINARY_DIR}/reports/bench.json\""
   "ADP_BENCH_FLAGS=\"${ADP_BENCH_FLAGS}\"")

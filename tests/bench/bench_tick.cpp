@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <exception>
 #include <sstream>
 #include <map>
 #include <string>
@@ -26,7 +27,7 @@
 #include "adp/controller.hpp"
 #include "adp/params.hpp"
 #include "perf_params.hpp"
-#include "report_file.hpp"
+#include "adp/files/files.hpp"
 
 namespace {
 
@@ -361,8 +362,12 @@ int main(int argc, char** argv) {
     << "  \"simd\": \"" << kSimd << "\",\n"
     << "  \"targets\": {\"policy_tick_ns_below\": 30, \"speedup_at_least\": 2}\n"
     << "}\n";
-  if (!adp::bench::write_report(out, f.str())) {
-    std::fprintf(stderr, "adp_bench_tick: cannot write %s\n", out.c_str());
+  try {
+    adp::files::Transaction file;  // written whole or not at all
+    file.write(out, f.str());
+    file.commit();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "adp_bench_tick: %s\n", e.what());
     return 1;
   }
   std::printf("wrote %s\n", out.c_str());

@@ -36,6 +36,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <exception>
 #include <ctime>
 #include <stdexcept>
 #include <string>
@@ -48,7 +49,7 @@
 
 #include "adp/hdp/hdp.hpp"
 #include "adp/trainer/identify.hpp"
-#include "report_file.hpp"
+#include "adp/files/files.hpp"
 
 namespace {
 
@@ -302,8 +303,12 @@ int main(int argc, char** argv) {
        "tests/bench/bench_trainer.cpp)"},
       {"compiler_flags", ADP_BENCH_FLAGS},
   };
-  if (!adp::bench::write_report(out, report.dump(2) + "\n")) {
-    std::fprintf(stderr, "adp_bench_trainer: cannot write %s\n", out.c_str());
+  try {
+    adp::files::Transaction file;  // written whole or not at all
+    file.write(out, report.dump(2) + "\n");
+    file.commit();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "adp_bench_trainer: %s\n", e.what());
     return 1;
   }
   std::printf("wrote %s\n", out.c_str());

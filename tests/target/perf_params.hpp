@@ -105,6 +105,7 @@ void serialise(Params<S> params, std::uint8_t* out) noexcept {
     put_le(p, bits, 4);
     p += 4;
   });
+  for (std::size_t k = 0; k < blob::kProvenanceBytes; ++k) p[k] = 0;  // no provenance
   put_le(out + total - blob::kCrcBytes, blob::crc32(out, total - blob::kCrcBytes), 4);
 }
 

@@ -47,6 +47,7 @@ def run(cmd, cwd, timeout, what):
 def read_trajectory(path_or_text, n, m, what, is_text=False):
     """Rows of (k, [x...], [v...], [u...]) from a k,x..,v..,u.. CSV."""
     lines = path_or_text.splitlines() if is_text else open(path_or_text, newline="").read().splitlines()
+    lines = [line for line in lines if not line.startswith("#")]  # adp's provenance line
     reader = csv.reader(lines)
     try:
         header = next(reader)

@@ -94,7 +94,7 @@ void reseal(std::uint8_t* blob, std::size_t size) {
   put_u32(blob + size - adp::blob::kCrcBytes, adp::blob::crc32(blob, size - adp::blob::kCrcBytes));
 }
 
-// The blob layout of blob_layout.hpp: header, floats in section order, CRC.
+// The blob layout of blob_layout.hpp: header, floats in section order, provenance, CRC.
 void serialise(const Params& params, std::uint8_t* out) {
   const adp::blob::Dims d = Shape::dims();
   put_u32(out, adp::blob::kMagic);
@@ -111,6 +111,7 @@ void serialise(const Params& params, std::uint8_t* out) {
     put_u32(p, bits);
     p += 4;
   });
+  for (std::size_t k = 0; k < adp::blob::kProvenanceBytes; ++k) p[k] = 0;  // no provenance
   reseal(out, kBlobBytes);
 }
 

@@ -3,7 +3,7 @@ file(GLOB ADP_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(REMOVE_ITEM ADP_CLI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
 add_library(adp_cli STATIC ${ADP_CLI_SOURCES})
 target_include_directories(adp_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(adp_cli PUBLIC adp_sim adp_blobio Eigen3::Eigen nlohmann_json::nlohmann_json fmt::fmt
+target_link_libraries(adp_cli PUBLIC adp_sim adp_blobio adp_files Eigen3::Eigen nlohmann_json::nlohmann_json fmt::fmt
   PkgConfig::TOMLPP CLI11::CLI11)
 foreach(lib adp_trainer adp_verify adp_hdp)
   if(TARGET ${lib})

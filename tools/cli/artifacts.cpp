@@ -1,19 +1,33 @@
 #include "artifacts.hpp"
 
-#include <fstream>
+#include <memory>
 #include <stdexcept>
 
-#include "datalog.hpp"
+#include "adp/files/files.hpp"
+#include "blob_io.hpp"
+#include "config.hpp"
+#include "provenance.hpp"
+#include "resources.hpp"
+#include "shapes.hpp"
 
 namespace adp::cli {
 
 namespace {
 
+constexpr int kMaxHidden = 4096;
+constexpr long long kMaxCount = 1LL << 40;
+
 json vec(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
 
-Eigen::VectorXd vec_from(const json& j) {
-  const std::vector<double> v = j.get<std::vector<double>>();
-  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
+// Runs f, turning the trainer's own refusals of inconsistent values into
+// errors naming the file and the key.
+template <class F>
+auto checked(const JsonIn& at, F&& f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const std::invalid_argument& e) {
+    at.fail(e.what());
+  }
 }
 
 json fit_json(const trainer::FitReport& f) {
@@ -22,12 +36,12 @@ json fit_json(const trainer::FitReport& f) {
               {"stop", trainer::to_string(f.stop)}};
 }
 
-trainer::FitReport fit_from(const json& j) {
+trainer::FitReport fit_from(const JsonIn& j) {
   trainer::FitReport f;
-  f.iterations = j.at("iterations").get<int>();
-  f.initial_train_rms = j.at("initial_train_rms").get<double>();
-  f.train_rms = j.at("train_rms").get<double>();
-  f.holdout_rms = j.at("holdout_rms").get<double>();
+  f.iterations = j["iterations"].integer_int(0, 1000000000);
+  f.initial_train_rms = j["initial_train_rms"].number();
+  f.train_rms = j["train_rms"].number();
+  f.holdout_rms = j["holdout_rms"].number();
   return f;
 }
 
@@ -36,17 +50,22 @@ json table_json(const trainer::InverseTableData& t) {
               {"v_neg", vec(t.v_neg)}, {"w_pos", vec(t.w_pos)}, {"w_neg", vec(t.w_neg)}};
 }
 
-trainer::InverseTableData table_from(const json& j) {
+trainer::InverseTableData table_from(const JsonIn& j) {
   trainer::InverseTableData t;
-  t.u_min = j.at("u_min").get<double>();
-  t.u_max = j.at("u_max").get<double>();
-  t.r_diag = j.at("r_diag").get<double>();
-  t.v_pos = vec_from(j.at("v_pos"));
-  t.v_neg = vec_from(j.at("v_neg"));
-  t.w_pos = vec_from(j.at("w_pos"));
-  t.w_neg = vec_from(j.at("w_neg"));
+  t.u_min = j["u_min"].number();
+  t.u_max = j["u_max"].number();
+  if (!(t.u_min < 0.0 && t.u_max > 0.0)) j["u_min"].fail("the table needs u_min < 0 < u_max");
+  t.r_diag = j["r_diag"].number();
+  if (!(t.r_diag > 0.0)) j["r_diag"].fail("must be positive");
+  const auto L = static_cast<Eigen::Index>(j["v_pos"].size(2, 65535));
+  t.v_pos = j["v_pos"].vector(L);
+  t.v_neg = j["v_neg"].vector(L);
+  t.w_pos = j["w_pos"].vector(L);
+  t.w_neg = j["w_neg"].vector(L);
   return t;
 }
+
+std::string dims(int n, int m) { return "n=" + std::to_string(n) + " m=" + std::to_string(m); }
 
 }  // namespace
 
@@ -58,16 +77,21 @@ json to_json(const trainer::Network& net) {
               {"params", vec(net.params())}};
 }
 
-trainer::Network mlp_from_json(const json& j) {
-  trainer::Network net(j.at("in").get<int>(), j.at("hidden").get<int>(), j.at("out").get<int>(),
-                   trainer::parse_activation(j.at("output_activation").get<std::string>()));
-  net.set_params(vec_from(j.at("params")));
+trainer::Network mlp_from_json(const JsonIn& j, int in, int out, trainer::Activation activation) {
+  if (j["in"].integer(1, 1 << 16) != in) j["in"].fail("expected " + std::to_string(in) + " inputs");
+  if (j["out"].integer(1, 1 << 16) != out) j["out"].fail("expected " + std::to_string(out) + " outputs");
+  const int hidden = j["hidden"].integer_int(1, kMaxHidden);
+  const std::string act = j["output_activation"].string();
+  if (act != trainer::to_string(activation))
+    j["output_activation"].fail("'" + act + "', expected '" + trainer::to_string(activation) + "'");
+  trainer::Network net(in, hidden, out, activation);
+  net.set_params(j["params"].vector(net.parameter_count()));
   return net;
 }
 
-json identification_to_json(const trainer::Identification& id) {
+json identified_to_json(const IdentifyResult& id) {
   json dz = json::array();
-  for (const auto& d : id.dead_zone) {
+  for (const auto& d : id.identification.dead_zone) {
     const auto& mdl = d.model;
     dz.push_back(json{{"gain_network", to_json(mdl.gain_network())},
                       {"v_offset", mdl.v_offset()},
@@ -89,7 +113,7 @@ json identification_to_json(const trainer::Identification& id) {
                       {"fit", fit_json(d.fit)},
                       {"table", table_json(d.table)}});
   }
-  const auto& mi = id.model;
+  const auto& mi = id.identification.model;
   const auto& mn = mi.net;
   json model{{"network", to_json(mn.network())},
              {"m", mn.m()},
@@ -105,39 +129,69 @@ json identification_to_json(const trainer::Identification& id) {
              {"holdout_rms_total", mi.holdout_rms_total},
              {"increment_rms_total", mi.increment_rms_total},
              {"holdout_relative", mi.holdout_rms_total / mi.increment_rms_total}};
-  return json{{"dead_zone", dz}, {"model", model}};
+  return json{{"dead_zone", dz},
+              {"model", model},
+              {"max_increment", vec(id.max_increment)},
+              {"data", {{"log_transitions", id.log_transitions}, {"used_transitions", id.used_transitions}}}};
 }
 
-trainer::Identification identification_from_json(const json& j) {
-  std::vector<trainer::DeadZoneIdentification> dzs;
-  for (const auto& d : j.at("dead_zone")) {
-    trainer::DeadZoneModel mdl(mlp_from_json(d.at("gain_network")), d.at("v_offset").get<double>(),
-                               d.at("v_scale").get<double>(), d.at("g_offset").get<double>(),
-                               d.at("g_scale").get<double>(), d.at("b_l").get<double>(), d.at("b_r").get<double>(),
-                               d.at("command_min").get<double>(), d.at("command_max").get<double>());
-    trainer::DeadZoneIdentification di{mdl, table_from(d.at("table")), fit_from(d.at("fit")), {}, {}, 0, 0, 0, 0.0};
-    di.b_l_bracket[0] = d.at("b_l_bracket")[0].get<double>();
-    di.b_l_bracket[1] = d.at("b_l_bracket")[1].get<double>();
-    di.b_r_bracket[0] = d.at("b_r_bracket")[0].get<double>();
-    di.b_r_bracket[1] = d.at("b_r_bracket")[1].get<double>();
-    di.band_samples = d.at("band_samples").get<Eigen::Index>();
-    di.positive_samples = d.at("positive_samples").get<Eigen::Index>();
-    di.negative_samples = d.at("negative_samples").get<Eigen::Index>();
-    di.output_rms = d.at("output_rms").get<double>();
-    dzs.push_back(std::move(di));
+IdentifyResult identified_from_json(const JsonIn& j, const Config& c) {
+  const int n = c.n, m = c.m;
+  const JsonIn dzs = j["dead_zone"];
+  if (dzs.size() != static_cast<std::size_t>(m))
+    dzs.fail("has " + std::to_string(dzs.size()) + " channels, the config's plant has " + std::to_string(m) +
+             " inputs");
+  std::vector<trainer::DeadZoneIdentification> out_dz;
+  for (std::size_t k = 0; k < dzs.size(); ++k) {
+    const JsonIn d = dzs[k];
+    trainer::Network gain = mlp_from_json(d["gain_network"], 1, 1, trainer::Activation::Identity);
+    const double v_offset = d["v_offset"].number(), v_scale = d["v_scale"].number(), g_offset = d["g_offset"].number(),
+                 g_scale = d["g_scale"].number(), b_l = d["b_l"].number(), b_r = d["b_r"].number(),
+                 vmin = d["command_min"].number(), vmax = d["command_max"].number();
+    trainer::DeadZoneModel mdl = checked(d, [&] {
+      return trainer::DeadZoneModel(std::move(gain), v_offset, v_scale, g_offset, g_scale, b_l, b_r, vmin, vmax);
+    });
+    trainer::InverseTableData table = table_from(d["table"]);
+    trainer::DeadZoneIdentification di{mdl, table, fit_from(d["fit"]), {}, {}, 0, 0, 0, 0.0};
+    const Eigen::VectorXd bl = d["b_l_bracket"].vector(2), br = d["b_r_bracket"].vector(2);
+    di.b_l_bracket[0] = bl(0);
+    di.b_l_bracket[1] = bl(1);
+    di.b_r_bracket[0] = br(0);
+    di.b_r_bracket[1] = br(1);
+    di.band_samples = d["band_samples"].integer(0, kMaxCount);
+    di.positive_samples = d["positive_samples"].integer(0, kMaxCount);
+    di.negative_samples = d["negative_samples"].integer(0, kMaxCount);
+    di.output_rms = d["output_rms"].number();
+    out_dz.push_back(std::move(di));
   }
-  const json& mj = j.at("model");
-  trainer::ModelNet mn(mlp_from_json(mj.at("network")), mj.at("m").get<int>(), vec_from(mj.at("in_offset")),
-                       vec_from(mj.at("in_scale")), vec_from(mj.at("out_offset")), vec_from(mj.at("out_scale")));
+  const JsonIn mj = j["model"];
+  if (mj["m"].integer(0, 1 << 16) != m) mj["m"].fail("the identification has other inputs than the config's plant (" +
+                                                     dims(n, m) + ")");
+  const JsonIn net = mj["network"];
+  if (net["in"].integer(1, 1 << 16) != n + m || net["out"].integer(1, 1 << 16) != n)
+    net.fail("the model network does not match the config's plant (" + dims(n, m) + ")");
+  trainer::Network model_net = mlp_from_json(net, n + m, n, trainer::Activation::Identity);
+  const Eigen::VectorXd in_offset = mj["in_offset"].vector(n + m), in_scale = mj["in_scale"].vector(n + m),
+                        out_offset = mj["out_offset"].vector(n), out_scale = mj["out_scale"].vector(n);
+  trainer::ModelNet mn = checked(mj, [&] {
+    return trainer::ModelNet(std::move(model_net), m, in_offset, in_scale, out_offset, out_scale);
+  });
   trainer::ModelIdentification mi{mn,
-                                  fit_from(mj.at("fit")),
-                                  mj.at("train_samples").get<Eigen::Index>(),
-                                  mj.at("holdout_samples").get<Eigen::Index>(),
-                                  vec_from(mj.at("holdout_rms")),
-                                  vec_from(mj.at("increment_rms")),
-                                  mj.at("holdout_rms_total").get<double>(),
-                                  mj.at("increment_rms_total").get<double>()};
-  return trainer::Identification{std::move(dzs), std::move(mi)};
+                                  fit_from(mj["fit"]),
+                                  mj["train_samples"].integer(0, kMaxCount),
+                                  mj["holdout_samples"].integer(0, kMaxCount),
+                                  mj["holdout_rms"].vector(n),
+                                  mj["increment_rms"].vector(n),
+                                  mj["holdout_rms_total"].number(),
+                                  mj["increment_rms_total"].number()};
+  if (!(mi.holdout_rms.minCoeff() >= 0.0)) mj["holdout_rms"].fail("must not be negative");
+  IdentifyResult out{trainer::Identification{std::move(out_dz), std::move(mi)}, j["max_increment"].vector(n), 0, 0};
+  if (!(out.max_increment.minCoeff() >= 0.0)) j["max_increment"].fail("must not be negative");
+  if (j.has("data")) {
+    out.log_transitions = j["data"]["log_transitions"].integer(0, kMaxCount);
+    out.used_transitions = j["data"]["used_transitions"].integer(0, kMaxCount);
+  }
+  return out;
 }
 
 json hdp_to_json(const hdp::Result& r) {
@@ -165,45 +219,66 @@ json hdp_to_json(const hdp::Result& r) {
               {"history", hist}};
 }
 
-hdp::Result hdp_from_json(const json& j) {
+hdp::Result hdp_from_json(const JsonIn& j, const Config& c) {
   hdp::Result r;
-  r.critic = mlp_from_json(j.at("critic"));
-  r.critic_scale = j.at("critic_scale").get<double>();
-  r.critic_offset = j.at("critic_offset").get<double>();
-  r.action = mlp_from_json(j.at("action"));
-  r.action_out_offset = vec_from(j.at("action_out_offset"));
-  r.action_out_scale = vec_from(j.at("action_out_scale"));
-  r.iterations = j.at("iterations").get<int>();
-  r.stop_reason = j.at("stop_reason").get<std::string>();
-  for (const auto& h : j.at("history")) {
+  r.critic = mlp_from_json(j["critic"], c.n, 1, trainer::Activation::Logistic);
+  r.critic_scale = j["critic_scale"].number();
+  if (!(r.critic_scale > 0.0)) j["critic_scale"].fail("must be positive");
+  r.critic_offset = j["critic_offset"].number(0.0, 0.999999);
+  r.action = mlp_from_json(j["action"], c.n, c.m, trainer::Activation::Tanh);
+  r.action_out_offset = j["action_out_offset"].vector(c.m);
+  r.action_out_scale = j["action_out_scale"].vector(c.m);
+  if (!(r.action_out_scale.minCoeff() > 0.0)) j["action_out_scale"].fail("must be positive");
+  r.iterations = j["iterations"].integer_int(0, 100000000);
+  r.stop_reason = j["stop_reason"].string();
+  const JsonIn hist = j["history"];
+  for (std::size_t k = 0, count = hist.size(0, 100000000); k < count; ++k) {
+    const JsonIn h = hist[k];
     hdp::Iteration it;
-    it.i = h.at("i").get<int>();
-    it.value_x0 = h.at("value_x0").get<double>();
-    it.nondecreasing = h.at("nondecreasing").get<bool>();
-    it.bellman_residual = h.at("bellman_residual").get<double>();
-    it.bellman_relative = h.at("bellman_relative").get<double>();
-    it.policy_change = h.at("policy_change").get<double>();
-    it.critic_fit_rms = h.at("critic_fit_rms").get<double>();
-    it.action_fit_rms = h.at("action_fit_rms").get<double>();
-    it.critic_scale = h.at("critic_scale").get<double>();
-    it.fixed_point_max_steps = h.at("fixed_point_max_steps").get<int>();
-    it.seconds = h.at("seconds").get<double>();
+    it.i = h["i"].integer_int(0, 100000000);
+    it.value_x0 = h["value_x0"].number();
+    it.nondecreasing = h["nondecreasing"].boolean();
+    it.bellman_residual = h["bellman_residual"].number();
+    it.bellman_relative = h["bellman_relative"].number();
+    it.policy_change = h["policy_change"].number();
+    it.critic_fit_rms = h["critic_fit_rms"].number();
+    it.action_fit_rms = h["action_fit_rms"].number();
+    it.critic_scale = h["critic_scale"].number();
+    it.fixed_point_max_steps = h["fixed_point_max_steps"].integer_int(0, 1000000000);
+    it.seconds = h["seconds"].number();
     r.history.push_back(it);
   }
+  if (r.history.empty()) hist.fail("has no iterations");
   return r;
 }
 
-json read_json(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open");
-  try {
-    return json::parse(in);
-  } catch (const json::exception& e) {
-    throw std::runtime_error(path + ": malformed JSON: " + e.what());
-  }
+IdentifyResult read_identified(const std::string& path, const Config& c, bool force) {
+  const json j = read_json_file(path, input_limits().artifact, "identification");
+  check_provenance(j, path, c, Stage::Identify, force);
+  return identified_from_json(JsonIn(j, path), c);
 }
 
-void write_json(const std::string& path, const json& j) { write_text_atomic(path, j.dump(2) + "\n"); }
+hdp::Result read_trained(const std::string& path, const Config& c, bool force) {
+  const json j = read_json_file(path, input_limits().artifact, "trained networks");
+  check_provenance(j, path, c, Stage::Train, force);
+  return hdp_from_json(JsonIn(j, path), c);
+}
+
+std::vector<std::uint8_t> read_blob(const std::string& path, const Config& c, bool force) {
+  const std::string text = files::read_file(path, input_limits().blob, "parameter blob", input_limit_hint());
+  std::vector<std::uint8_t> bytes(text.begin(), text.end());
+  blobio::Decoded d;
+  try {
+    d = blobio::read(bytes);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(path + ": " + e.what());
+  }
+  if (d.dims.n_states != c.n || d.dims.m_inputs != c.m)
+    throw std::runtime_error(path + ": parameter blob has " + dims_text(d.dims) + ", the config's plant n=" +
+                             std::to_string(c.n) + " m=" + std::to_string(c.m));
+  check_blob_provenance(bytes, path, c, force);
+  return bytes;
+}
 
 hdp::IdentifiedPlant hdp_problem(const trainer::Identification& id) {
   hdp::IdentifiedPlant p;

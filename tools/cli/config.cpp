@@ -8,6 +8,11 @@
 #include <stdexcept>
 #include <toml++/toml.h>
 
+#include "adp/files/files.hpp"
+#include "resources.hpp"
+#include "shapes.hpp"
+#include "text.hpp"
+
 namespace adp::cli {
 
 namespace {
@@ -38,8 +43,14 @@ class Table {
   std::string qualified(const std::string& key) const { return where_.empty() ? key : where_ + "." + key; }
 
   double number(const std::string& key, const toml::node* n) const {
-    if (auto v = n->value<double>()) return *v;
-    fail(file_, n, "'" + qualified(key) + "' must be a number");
+    auto v = n->value<double>();
+    if (!v) fail(file_, n, "'" + qualified(key) + "' must be a number");
+    if (!std::isfinite(*v)) fail(file_, n, "'" + qualified(key) + "' must be a finite number");
+    return *v;
+  }
+  int line(const std::string& key) const {
+    const toml::node* n = t_.get(key);
+    return n != nullptr ? static_cast<int>(n->source().begin.line) : 0;
   }
   double get_number(const std::string& key, double fallback) {
     const toml::node* n = find(key);
@@ -159,24 +170,113 @@ sim::DeadZone read_dead_zone(const std::string& file, const toml::node& node, co
   return z;
 }
 
+// The node at a dotted path, for the line of an error (nullptr if absent).
+const toml::node* node_at(const toml::table& root, const char* path) { return root.at_path(path).node(); }
+
+std::string num(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+// Values each stage can take, checked across keys once everything is read.
+void check_limits(const Config& c, const toml::table& root, const ConfigUse& use) {
+  const std::string& path = c.path;
+  // The stage cost over the fault envelope and the command limits.
+  double xqx = 0.0, w = 0.0;
+  for (int i = 0; i < c.n; ++i)
+    for (int k = 0; k < c.n; ++k) {
+      const double xi = std::max(std::fabs(c.fault_min(i)), std::fabs(c.fault_max(i)));
+      const double xk = std::max(std::fabs(c.fault_min(k)), std::fabs(c.fault_max(k)));
+      xqx += std::fabs(c.Q(i, k)) * xi * xk;
+      if (std::fabs(c.Q(i, k)) > 1e30) fail(path, node_at(root, "cost.Q"), "'cost.Q' entries must lie within +-1e30");
+    }
+  for (int j = 0; j < c.m; ++j) {
+    const auto& z = c.dead_zone[static_cast<std::size_t>(j)];
+    const double v = std::max(std::fabs(c.command_min(j)), std::fabs(c.command_max(j)));
+    const double u = std::max(std::fabs(z.output(c.command_min(j))), std::fabs(z.output(c.command_max(j))));
+    if (!(c.R(j, j) >= 1e-30 && c.R(j, j) <= 1e30))
+      fail(path, node_at(root, "cost.R"), "'cost.R' diagonal entries must lie in [1e-30, 1e30] (float32 in the blob)");
+    w += 2.0 * c.R(j, j) * u * v;
+  }
+  if (!(xqx + w <= kMaxStageCost))
+    fail(path, node_at(root, "cost.Q"),
+         "the stage cost x'Qx + W(u) reaches " + num(xqx + w) +
+             " over the fault envelope and the command limits, more than the 1e30 float32 carries safely: "
+             "cost.Q, cost.R or the envelope is too large");
+  for (int i = 0; i < c.n; ++i)
+    if (!(c.x0(i) >= c.fault_min(i) && c.x0(i) <= c.fault_max(i)))
+      fail(path, node_at(root, "run.x0"),
+           "'run.x0' lies outside the fault envelope (envelope.fault_min/max) in state " + std::to_string(i + 1) +
+               ": the controller would hold its safe state from the first tick");
+  if (use.verify || use.run) {
+    const toml::node* g = node_at(root, "cost.gamma");
+    if (!(c.gamma < 1.0))
+      fail(path, g, "'cost.gamma' = 1: verify needs gamma < 1 (its horizon is the N with gamma^N < 1e-12)");
+    int N = 0;
+    for (double p = 1.0; p >= 1e-12 && N <= kMaxVerifyHorizon; p *= c.gamma) ++N;
+    if (N > kMaxVerifyHorizon)
+      fail(path, g, "'cost.gamma' = " + num(c.gamma) + ": verify's horizon (gamma^N < 1e-12) would be more than " +
+                        std::to_string(kMaxVerifyHorizon) + " steps; verify takes gamma up to 0.99972");
+  }
+  if (use.controller || use.run) {
+    const blob::Dims d{static_cast<std::uint16_t>(c.n),           static_cast<std::uint16_t>(c.m),
+                       static_cast<std::uint16_t>(c.action_hidden), static_cast<std::uint16_t>(c.critic_hidden),
+                       static_cast<std::uint16_t>(c.model_hidden),  static_cast<std::uint16_t>(c.lut_points)};
+    if (!shipped(d)) {
+      const toml::node* at = node_at(root, "networks.lut_points");
+      if (at == nullptr) at = node_at(root, "networks");
+      fail(path, at, "no controller is compiled into adp for the networks and table of this config (" + dims_text(d) +
+                         "); the shapes compiled: " + shipped_text() + " (tools/cli/shapes.hpp)");
+    }
+  }
+  if (use.run) {
+    const int holdout = train_holdout_rows(c.train_samples);
+    const int need = std::max(kMinLogRows, c.train_samples + holdout);
+    if (c.collect_samples < need) {
+      const toml::node* at = node_at(root, "collect.samples");
+      fail(path, at, "'collect.samples' = " + std::to_string(c.collect_samples) +
+                         " is too few for adp run: training takes train.samples = " + std::to_string(c.train_samples) +
+                         " rows and holds out " + std::to_string(holdout) + " more, so it needs at least " +
+                         std::to_string(need));
+    }
+  }
+}
+
 }  // namespace
 
-Config load_config(const std::string& path) {
-  if (!std::filesystem::is_regular_file(path)) throw std::runtime_error(path + ": no such config file");
+bool plain_name(const std::string& name) {
+  if (name.empty() || name.size() >= 64 || name[0] == '.') return false;
+  return std::all_of(name.begin(), name.end(), [](char ch) {
+    return (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') || ch == '-' ||
+           ch == '_' || ch == '.';
+  });
+}
+
+Config load_config(const std::string& path, const ConfigUse& use) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw std::runtime_error(printable(path) + ": no such config file");
+  const std::string text = files::read_file(path, input_limits().config, "config", input_limit_hint());
   toml::table root;
   try {
-    root = toml::parse_file(path);
+    root = toml::parse(text, path);
   } catch (const toml::parse_error& e) {
     std::ostringstream os;
-    os << path << ":" << e.source().begin.line << ": malformed TOML: " << e.description();
+    os << path << ":" << e.source().begin.line << ": malformed TOML: " << printable(e.description());
     throw std::runtime_error(os.str());
   }
   Config c;
   c.path = path;
   Table top(path, root, "");
+  const bool named = top.find("name") != nullptr;
   c.name = top.get_string("name", std::filesystem::path(path).stem().string(), {});
-  if (c.name.empty() || c.name.find_first_of("/\\ ") != std::string::npos)
-    fail(path, top.find("name"), "'name' must be a non-empty word without slashes or spaces");
+  if (!plain_name(c.name)) {
+    const std::string rule = "a plain file name (letters, digits, '-', '_', '.', not starting with a dot, at most 63 "
+                             "bytes): it names the output folder and the header";
+    if (named) fail(path, top.find("name"), "'name' = '" + printable(c.name) + "' is not " + rule);
+    fail(path, nullptr, "the config's name '" + printable(c.name) + "' (from its file name) is not " + rule +
+                            "; add name = \"...\" to the config");
+  }
   c.seed = static_cast<std::uint64_t>(top.get_int("seed", 1, 0, 2147483647));
 
   {
@@ -212,6 +312,12 @@ Config load_config(const std::string& path) {
     Table t = top.sub("actuator", true);
     c.command_min = t.need_vector("command_min", m);
     c.command_max = t.need_vector("command_max", m);
+    for (int j = 0; j < m; ++j) {
+      if (!(c.command_min(j) < c.command_max(j)))
+        fail(path, t.find("command_min"), "command_min must be below command_max (channel " + std::to_string(j) + ")");
+      if (std::max(std::fabs(c.command_min(j)), std::fabs(c.command_max(j))) > kMaxMagnitude)
+        fail(path, t.find("command_min"), "command limits must lie within +-1e6 (channel " + std::to_string(j) + ")");
+    }
     const toml::node* dz = t.need("dead_zone");
     const toml::array* a = dz->as_array();
     if (a == nullptr || static_cast<int>(a->size()) != m)
@@ -235,14 +341,18 @@ Config load_config(const std::string& path) {
     c.fault_max = t.need_vector("fault_max", n);
     t.finish();
     for (int i = 0; i < n; ++i) {
-      if (!(c.train_min(i) < c.train_max(i))) fail(path, t.find("train_min"), "training envelope is empty");
+      if (!(c.train_min(i) < c.train_max(i)))
+        fail(path, t.find("train_min"), "train_min must be below train_max (state " + std::to_string(i + 1) + ")");
       if (!(c.fault_min(i) <= c.train_min(i) && c.train_max(i) <= c.fault_max(i)))
         fail(path, t.find("fault_min"), "the fault envelope must contain the training envelope");
+      if (std::max(std::fabs(c.fault_min(i)), std::fabs(c.fault_max(i))) > kMaxMagnitude)
+        fail(path, t.find("fault_min"), "envelope bounds must lie within +-1e6");
     }
   }
   {
     Table t = top.sub("collect", false);
-    c.collect_samples = t.get_int("samples", c.collect_samples, 50, 10000000);
+    c.collect_samples = t.get_int("samples", c.collect_samples, kMinLogRows, 10000000);
+    c.collect_max_transitions = t.get_int("max_transitions", c.collect_max_transitions, kMinLogRows, 10000000);
     c.collect_holdout = t.get_number("holdout", c.collect_holdout);
     if (!(c.collect_holdout > 0.0 && c.collect_holdout < 0.9)) fail(path, t.find("holdout"), "'collect.holdout' must be in (0, 0.9)");
     t.finish();
@@ -294,7 +404,16 @@ Config load_config(const std::string& path) {
     t.finish();
   }
   top.finish();
+  check_limits(c, root, use);
   return c;
+}
+
+void check_in_envelope(const Config& c, const Eigen::VectorXd& x, const std::string& what) {
+  for (int i = 0; i < c.n; ++i)
+    if (!(x(i) >= c.fault_min(i) && x(i) <= c.fault_max(i)))
+      throw std::runtime_error(what + ": x" + std::to_string(i + 1) + " = " + num(x(i)) +
+                               " lies outside the fault envelope [" + num(c.fault_min(i)) + ", " + num(c.fault_max(i)) +
+                               "] (envelope.fault_min/max of " + c.name + ")");
 }
 
 Eigen::VectorXd parse_vector(const std::string& text, int expected, const std::string& what) {
@@ -307,10 +426,10 @@ Eigen::VectorXd parse_vector(const std::string& text, int expected, const std::s
     try {
       v = std::stod(item, &used);
     } catch (const std::exception&) {
-      throw std::runtime_error(what + ": '" + text + "' is not a comma-separated list of numbers");
+      throw std::runtime_error(what + ": '" + printable(text) + "' is not a comma-separated list of numbers");
     }
     if (used != item.size() || !std::isfinite(v))
-      throw std::runtime_error(what + ": '" + text + "' is not a comma-separated list of finite numbers");
+      throw std::runtime_error(what + ": '" + printable(text) + "' is not a comma-separated list of finite numbers");
     vals.push_back(v);
   }
   if (expected >= 0 && static_cast<int>(vals.size()) != expected)

@@ -33,6 +33,9 @@ struct Config {
 
   int collect_samples = 4000;
   double collect_holdout = 0.2;
+  // Identification uses at most this many transitions of a log, evenly
+  // spaced (a long real log is subsampled, and the report says so).
+  int collect_max_transitions = 20000;
 
   int model_hidden = 12, dead_zone_hidden = 12, critic_hidden = 8, action_hidden = 8;
   int lut_points = 97;  // the firmware's default (adp::Shape)
@@ -65,7 +68,41 @@ struct Config {
   double bias_sigmas = 3.0;  // measured: no false positive under sensor noise up to sigma 6e-4 (adp faults)
 };
 
-Config load_config(const std::string& path);
+// What a verb does with the config beyond identify and train, so that a
+// value a later stage could not take is refused at load, with its key and
+// line: `verify` needs gamma < 1 and a horizon it can afford, `controller`
+// a shape adp has a compiled controller for, `run` enough collected samples
+// for identify and train.
+struct ConfigUse {
+  bool verify = false;
+  bool controller = false;
+  bool run = false;
+};
+
+// The longest verify horizon (gamma^N < 1e-12) adp accepts: gamma <= 0.99972.
+inline constexpr int kMaxVerifyHorizon = 100000;
+// Rows a data log needs: identification's own minimum.
+inline constexpr int kMinLogRows = 100;
+// Largest magnitude of a command limit or an envelope bound.
+inline constexpr double kMaxMagnitude = 1e6;
+// Largest stage cost x'Qx + W(u) over the fault envelope and the command
+// limits: far inside float32 (the firmware's critic and cost), so no sum of
+// a run overflows.
+inline constexpr double kMaxStageCost = 1e30;
+
+Config load_config(const std::string& path, const ConfigUse& use = {});
+
+// The log rows training holds out beyond train.samples.
+inline int train_holdout_rows(int train_samples) { return train_samples / 5 > 50 ? train_samples / 5 : 50; }
+
+// A config name is a plain file name: letters, digits, '-', '_', '.', not
+// starting with a dot, at most 63 bytes (it names the output folder, the
+// header file and the blob's provenance).
+bool plain_name(const std::string& name);
+
+// Refuses a state x (named what, say "--x0") outside the fault envelope
+// (envelope.fault_min/max), naming the state and its bounds.
+void check_in_envelope(const Config& c, const Eigen::VectorXd& x, const std::string& what);
 
 Eigen::VectorXd parse_vector(const std::string& text, int expected, const std::string& what);
 

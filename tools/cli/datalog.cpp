@@ -1,6 +1,6 @@
 #include "datalog.hpp"
 
-#include "blob_io.hpp"
+#include "text.hpp"
 
 #include <cerrno>
 #include <cmath>
@@ -28,16 +28,21 @@ DataLog read_datalog(const std::string& path, int n, int m, int min_rows) {
   if (!in) throw std::runtime_error(path + ": cannot open data log");
   const int cols = 2 * n + 2 * m;
   std::string line;
-  if (!std::getline(in, line)) throw std::runtime_error(path + ":1: empty data log");
+  int lineno = 0;
+  do {
+    if (!std::getline(in, line)) throw std::runtime_error(path + ":" + std::to_string(lineno + 1) + ": empty data log");
+    ++lineno;
+  } while (!line.empty() && line[0] == '#');
   if (!line.empty() && line.back() == '\r') line.pop_back();
   const std::string want = datalog_header(n, m);
-  if (line != want) throw std::runtime_error(path + ":1: header is '" + line + "', expected '" + want + "'");
+  if (line != want)
+    throw std::runtime_error(path + ":" + std::to_string(lineno) + ": header is '" + printable(line) + "', expected '" +
+                             want + "'");
   std::vector<double> vals;
-  int lineno = 1;
   while (std::getline(in, line)) {
     ++lineno;
     if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty()) continue;
+    if (line.empty() || line[0] == '#') continue;
     int count = 0;
     const char* p = line.c_str();
     while (true) {
@@ -75,12 +80,9 @@ DataLog read_datalog(const std::string& path, int n, int m, int min_rows) {
   return log;
 }
 
-void write_text_atomic(const std::string& path, const std::string& text) {
-  blobio::write_file_atomic(path, std::vector<std::uint8_t>(text.begin(), text.end()));
-}
-
-void write_datalog(const std::string& path, const DataLog& log) {
-  std::string s = datalog_header(log.n, log.m) + "\n";
+std::string datalog_csv(const DataLog& log, const std::string& comment) {
+  std::string s = comment + datalog_header(log.n, log.m) + "\n";
+  s.reserve(s.size() + static_cast<std::size_t>(log.size()) * static_cast<std::size_t>(2 * (log.n + log.m)) * 24);
   char buf[40];
   for (Eigen::Index k = 0; k < log.size(); ++k) {
     bool first = true;
@@ -95,7 +97,27 @@ void write_datalog(const std::string& path, const DataLog& log) {
     for (int i = 0; i < log.n; ++i) put(log.Xnext(i, k));
     s += "\n";
   }
-  write_text_atomic(path, s);
+  return s;
+}
+
+DataLog subsample(const DataLog& log, Eigen::Index max_rows) {
+  const Eigen::Index N = log.size();
+  if (max_rows <= 0 || N <= max_rows) return log;
+  DataLog out;
+  out.n = log.n;
+  out.m = log.m;
+  out.X.resize(log.n, max_rows);
+  out.V.resize(log.m, max_rows);
+  out.U.resize(log.m, max_rows);
+  out.Xnext.resize(log.n, max_rows);
+  for (Eigen::Index i = 0; i < max_rows; ++i) {
+    const Eigen::Index k = i * N / max_rows;
+    out.X.col(i) = log.X.col(k);
+    out.V.col(i) = log.V.col(k);
+    out.U.col(i) = log.U.col(k);
+    out.Xnext.col(i) = log.Xnext.col(k);
+  }
+  return out;
 }
 
 }  // namespace adp::cli

@@ -18,11 +18,16 @@ struct DataLog {
 std::string datalog_header(int n, int m);
 
 // Strict reader: header must match the dimensions, every field a finite
-// number, at least `min_rows` rows. Errors name the file and line.
+// number, at least `min_rows` rows. Lines starting with '#' (the provenance
+// line adp writes first) are skipped. Errors name the file and line.
 DataLog read_datalog(const std::string& path, int n, int m, int min_rows);
-void write_datalog(const std::string& path, const DataLog& log);
 
-// Writes via a temporary file and a rename, so a failed write leaves nothing.
-void write_text_atomic(const std::string& path, const std::string& text);
+// The log as CSV text: `comment` (a '#' line, see provenance.hpp) first,
+// then the header and one row per transition at full precision.
+std::string datalog_csv(const DataLog& log, const std::string& comment);
+
+// At most max_rows transitions of log, evenly spaced (row floor(i N / K)),
+// all of them when it has no more.
+DataLog subsample(const DataLog& log, Eigen::Index max_rows);
 
 }  // namespace adp::cli

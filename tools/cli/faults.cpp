@@ -18,7 +18,12 @@
 #include "adp/controller.hpp"
 #include "adp/fault.hpp"
 #include "adp/sim/sil.hpp"
+#include "adp/files/files.hpp"
 #include "artifacts.hpp"
+#include "json_in.hpp"
+#include "outputs.hpp"
+#include "provenance.hpp"
+#include "resources.hpp"
 #include "blob_io.hpp"
 #include "shapes.hpp"
 
@@ -528,6 +533,11 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
     json crash_list = json::array();
     std::map<std::string, TypeStats> stats;
     for (const auto& t : kTypes) stats[t.name];
+    long long total_faulty = 0;
+    for (const FaultSpec& spec : k.faults)
+      total_faulty += static_cast<long long>(k.initial_states.size()) *
+                      (is_blob(type_info(spec.type).kind) ? 1 : static_cast<long long>(k.onsets.size()));
+    Progress progress("faults");
 
     auto make_injector = [&](std::uint64_t stream) {
       Injector inj;
@@ -590,6 +600,7 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
                                                 : static_cast<std::uint32_t>(onset + spec.duration);
           ++injected;
           ++ts.injected;
+          progress.update(fmt::format("{} of {} faulty runs", injected, total_faulty));
           RunResult r;
           try {
             r = run_one<S>(c, *nominal, drifted.get(), bad, k.initial_states[i], k.steps, inj, lim);
@@ -723,6 +734,8 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
 void register_faults_verb(CLI::App& app) {
   struct Args {
     std::string config, params, schedule, json_out;
+    bool force = false;
+    std::uint64_t max_input_mb = 0;
   };
   auto a = std::make_shared<Args>();
   CLI::App* s = app.add_subcommand("faults", "Fault-injection campaign: the firmware against injected faults, in lockstep");
@@ -731,12 +744,27 @@ void register_faults_verb(CLI::App& app) {
   s->add_option("--schedule", a->schedule, "Fault schedule (TOML, see tools/cli/faults.hpp; default: built in)")
       ->check(CLI::ExistingFile);
   s->add_option("--json", a->json_out, "Campaign summary JSON to write");
+  s->add_flag("--force", a->force,
+              "Replace an existing output adp did not make, and use a blob exported from other settings");
+  s->add_option("--max-input-mb", a->max_input_mb, "Raise the size limit of every input file to this many MB")
+      ->check(CLI::Range(1ULL, 1000000ULL));
   s->callback([a] {
-    const Config c = load_config(a->config);
-    const auto bytes = blobio::read_file(a->params);
+    if (a->max_input_mb > 0) raise_input_limits(a->max_input_mb);
+    const Config c = load_config(a->config, ConfigUse{false, true, false});
+    Outputs outputs({{"--config", a->config}, {"--params", a->params}, {"--schedule", a->schedule}}, a->force);
+    if (!a->json_out.empty()) outputs.declare("--json", a->json_out, OutputKind::Json);
+    const auto bytes = read_blob(a->params, c, a->force);
+    if (!a->schedule.empty())
+      files::check_input_file(a->schedule, input_limits().config, "fault schedule", input_limit_hint());
     const Campaign k = a->schedule.empty() ? default_campaign(c) : load_campaign(a->schedule, c);
-    const json out = run_campaign(c, bytes, k);
-    if (!a->json_out.empty()) write_json(a->json_out, out);
+    const long long runs = static_cast<long long>(k.initial_states.size()) *
+                           (std::max(1, k.fault_free_runs) + static_cast<long long>(k.faults.size()) *
+                                                                 static_cast<long long>(k.onsets.size()));
+    check_resources({estimate_faults(c, runs, k.steps)});
+    json out = run_campaign(c, bytes, k);
+    out["provenance"] = provenance(c, "faults", Stage::Export);
+    if (!a->json_out.empty()) outputs.write(a->json_out, json_text(out));
+    outputs.commit();
     fmt::print("faults: {} runs, {} ticks: {} of {} faults detected (max latency {} ticks), {} false-positive ticks, "
                "{} commands out of bounds, {} non-finite, {} crashes, {} missed targets\n",
                out["runs"].get<long long>(), out["ticks"].get<long long>(), out["faults_detected"].get<long long>(),

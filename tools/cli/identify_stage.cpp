@@ -1,5 +1,4 @@
-// identify: the dead-zone and model networks from a data log, and the
-// identification file that carries them to train and export.
+// identify: the dead-zone and model networks from a data log.
 #include "pipeline.hpp"
 
 #include <fmt/core.h>
@@ -7,17 +6,41 @@
 #include <stdexcept>
 #include <string>
 
-#include "artifacts.hpp"
+#include "resources.hpp"
 
 namespace adp::cli {
 
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-IdentifyResult identify_stage(const Config& c, const DataLog& log) {
-  if (log.n != c.n || log.m != c.m)
-    throw std::runtime_error("data log has n=" + std::to_string(log.n) + " m=" + std::to_string(log.m) +
+namespace {
+
+// Data that cannot identify a model, with the reason.
+void refuse_degenerate(const DataLog& log) {
+  for (int i = 0; i < log.n; ++i) {
+    const std::string x = "x" + std::to_string(i + 1);
+    if (log.X.row(i).minCoeff() == log.X.row(i).maxCoeff())
+      throw std::runtime_error("data log: " + x + " is " + fmt::format("{}", log.X(i, 0)) +
+                               " in every row: a constant state cannot identify the model");
+    if ((log.Xnext.row(i) - log.X.row(i)).cwiseAbs().maxCoeff() == 0.0)
+      throw std::runtime_error("data log: " + x + "_next equals " + x +
+                               " in every row: a state that never changes leaves the model's error undefined");
+  }
+  for (int j = 0; j < log.m; ++j)
+    if (log.V.row(j).minCoeff() == log.V.row(j).maxCoeff())
+      throw std::runtime_error("data log: the command v" + std::to_string(j + 1) +
+                               " is constant: the dead-zone cannot be identified from it");
+}
+
+}  // namespace
+
+IdentifyResult identify_stage(const Config& c, const DataLog& full) {
+  if (full.n != c.n || full.m != c.m)
+    throw std::runtime_error("data log has n=" + std::to_string(full.n) + " m=" + std::to_string(full.m) +
                              ", the config's plant n=" + std::to_string(c.n) + " m=" + std::to_string(c.m));
+  const DataLog log = subsample(full, c.collect_max_transitions);
+  refuse_degenerate(log);
+  Progress progress("identify");
   trainer::IdentifyOptions o;
   o.command_min = c.command_min;
   o.command_max = c.command_max;
@@ -26,13 +49,21 @@ IdentifyResult identify_stage(const Config& c, const DataLog& log) {
   o.dead_zone.table_points = c.lut_points;
   o.dead_zone.n_star = c.n_star;
   o.dead_zone.init_seed = c.seed + 10;
+  o.dead_zone.lm.on_step = [&](int k, int max) { progress.update(fmt::format("dead-zone fit, step {}/{}", k, max)); };
   o.model.hidden = c.model_hidden;
   o.model.holdout_fraction = c.collect_holdout;
   o.model.split_seed = c.seed + 20;
   o.model.init_seed = c.seed + 30;
-  IdentifyResult out{trainer::identify(log.X, log.V, log.U, log.Xnext, o), VectorXd()};
-  out.max_increment = (log.Xnext - log.X).cwiseAbs().rowwise().maxCoeff();
-  return out;
+  o.model.lm.on_step = [&](int k, int max) { progress.update(fmt::format("model fit, step {}/{}", k, max)); };
+  trainer::Identification identification = [&] {
+    try {
+      return trainer::identify(log.X, log.V, log.U, log.Xnext, o);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(std::string("identify: ") + e.what());
+    }
+  }();
+  return IdentifyResult{std::move(identification), (full.Xnext - full.X).cwiseAbs().rowwise().maxCoeff(),
+                        static_cast<long long>(full.size()), static_cast<long long>(log.size())};
 }
 
 json identify_report(const IdentifyResult& id) {
@@ -46,6 +77,10 @@ json identify_report(const IdentifyResult& id) {
                       {"fit_iterations", d.fit.iterations}});
   const auto& mi = id.identification.model;
   return json{{"dead_zone", dz},
+              {"data",
+               {{"log_transitions", id.log_transitions},
+                {"used_transitions", id.used_transitions},
+                {"subsampled", id.used_transitions < id.log_transitions}}},
               {"model",
                {{"holdout_rms", mi.holdout_rms_total},
                 {"increment_rms", mi.increment_rms_total},
@@ -53,26 +88,6 @@ json identify_report(const IdentifyResult& id) {
                 {"train_samples", mi.train_samples},
                 {"holdout_samples", mi.holdout_samples},
                 {"fit_iterations", mi.fit.iterations}}}};
-}
-
-json identified_to_json(const IdentifyResult& id) {
-  json j = identification_to_json(id.identification);
-  j["max_increment"] = std::vector<double>(id.max_increment.data(), id.max_increment.data() + id.max_increment.size());
-  return j;
-}
-
-IdentifyResult identified_from_json(const json& j, const Config& c) {
-  try {
-    IdentifyResult out{identification_from_json(j), VectorXd()};
-    const auto mi = j.at("max_increment").get<std::vector<double>>();
-    out.max_increment = Eigen::Map<const VectorXd>(mi.data(), static_cast<Eigen::Index>(mi.size()));
-    if (out.identification.model.net.n() != c.n || out.identification.model.net.m() != c.m ||
-        static_cast<int>(out.identification.dead_zone.size()) != c.m || out.max_increment.size() != c.n)
-      throw std::runtime_error("identification does not match the config's plant dimensions");
-    return out;
-  } catch (const json::exception& e) {
-    throw std::runtime_error(std::string("malformed identification: ") + e.what());
-  }
 }
 
 }  // namespace adp::cli

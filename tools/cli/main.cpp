@@ -1,15 +1,39 @@
 // adp: the host toolchain's command line. One verb per arrow of the data
 // flow; `run` chains them. Every error ends as one line on stderr and a
-// non-zero exit; outputs are written whole or not at all.
+// non-zero exit; outputs are written whole or not at all, and a SIGINT,
+// SIGTERM or SIGHUP removes what was being written before adp stops.
 #include <CLI/CLI.hpp>
+#include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <exception>
 #include <functional>
 #include <string>
 
+#include "adp/files/files.hpp"
+#include "resources.hpp"
+#include "text.hpp"
 #include "verbs.hpp"
 
+namespace {
+
+void on_signal(int sig) {
+  adp::cli::Progress::clear_line();
+  std::fprintf(stderr, "adp: error: stopped by signal %d (%s); the outputs it was writing were removed\n", sig,
+               strsignal(sig));
+  std::fflush(stderr);
+}
+
+int fail(int code, const std::string& what) {
+  adp::cli::Progress::clear_line();
+  std::fprintf(stderr, "adp: error: %s\n", adp::cli::printable(what, 2000).c_str());
+  return code;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  adp::files::install_signal_cleanup(on_signal);
   CLI::App app{"adp: learn a near-optimal dead-zone controller from data (iterative HDP) and run it"};
   app.require_subcommand(1);
   app.set_help_all_flag("--help-all", "Help for every verb");
@@ -23,10 +47,7 @@ int main(int argc, char** argv) {
       known = known || s->check_name(argv[1]);
       verbs += (verbs.empty() ? "" : ", ") + s->get_name();
     }
-    if (!known) {
-      std::fprintf(stderr, "adp: error: unknown verb '%s' (one of: %s)\n", argv[1], verbs.c_str());
-      return 2;
-    }
+    if (!known) return fail(2, "unknown verb '" + std::string(argv[1]) + "' (one of: " + verbs + ")");
   }
   try {
     app.parse(argc, argv);
@@ -35,11 +56,11 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::fprintf(stderr, "adp: error: %s (see adp --help)\n", e.what());
-    return 2;
+    return fail(2, std::string(e.what()) + " (see adp --help)");
+  } catch (const std::bad_alloc&) {
+    return fail(1, "out of memory");
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "adp: error: %s\n", e.what());
-    return 1;
+    return fail(1, e.what());
   }
   return 0;
 }

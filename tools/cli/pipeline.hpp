@@ -12,6 +12,7 @@
 
 #include "adp/hdp/hdp.hpp"
 #include "adp/trainer/identify.hpp"
+#include "artifacts.hpp"
 #include "config.hpp"
 #include "datalog.hpp"
 
@@ -24,17 +25,11 @@ namespace adp::cli {
 
 using nlohmann::json;
 
-// Identification plus what the monitors need from the data: the largest
-// one-tick state change seen in the log.
-struct IdentifyResult {
-  trainer::Identification identification;
-  Eigen::VectorXd max_increment;
-};
-
+// Refuses degenerate data with the reason (a constant state, a state that
+// never changes, no change at all), subsamples a log longer than
+// collect.max_transitions evenly, then identifies.
 IdentifyResult identify_stage(const Config& c, const DataLog& log);
 json identify_report(const IdentifyResult& id);
-json identified_to_json(const IdentifyResult& id);
-IdentifyResult identified_from_json(const json& j, const Config& c);
 
 // HDP options from the config; the network input normalisation maps the
 // training envelope onto [-1, 1].
@@ -72,7 +67,10 @@ sim::SilSetup sil_setup(const Config& c, const sim::Plant& plant, const std::vec
                         const Eigen::VectorXd& x0, int steps);
 // Runs the firmware controller on the blob in lockstep with the true plant.
 SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& blob, const Eigen::VectorXd& x0, int steps);
-void write_sil_csv(const std::string& path, const SilRun& run);
+// The trajectory CSV (its first line the provenance, then k,x1..,v..,u..).
+std::string sil_csv(const Config& c, const SilRun& run);
+// Refuses a run whose state or cost left the range of double (the plant
+// diverged), naming the tick; then the summary JSON.
 json sil_summary(const Config& c, const SilRun& run);
 
 // How closely the fixed-point backend (adp::FixedNetworks) represents the
@@ -97,7 +95,8 @@ json verify_at(const Config& c, const std::vector<std::uint8_t>& blob, const Eig
 // A cost for printing: "diverges" where it is null (not finite).
 std::string cost_text(const json& cost);
 
-// `adp run`: every stage, files under out_dir; prints a summary table.
+// `adp run`: every stage, files under out_dir (checked, locked and written
+// whole, see RunFolder); prints a summary table.
 void run_all(const Config& c, const std::string& out_dir);
 // adp run's report.json (identification, HDP history, SIL, fixed point,
 // verify at x0 and the grid's eta); the caller adds "timings".

@@ -6,9 +6,12 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <csignal>
 #include <cstdlib>
 #include <cstring>
 #include <stdexcept>
+
+#include "adp/files/files.hpp"
 
 extern char** environ;
 
@@ -16,7 +19,12 @@ namespace adp::cli {
 
 namespace fs = std::filesystem;
 
-int run_program(const std::vector<std::string>& argv, const fs::path& log_path) {
+std::string ChildExit::text() const {
+  if (signal != 0) return "killed by signal " + std::to_string(signal) + " (" + strsignal(signal) + ")";
+  return "exit " + std::to_string(code);
+}
+
+ChildExit run_program(const std::vector<std::string>& argv, const fs::path& log_path) {
   if (argv.empty()) throw std::runtime_error("run_program: no program given");
   std::vector<char*> args;
   for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
@@ -24,21 +32,42 @@ int run_program(const std::vector<std::string>& argv, const fs::path& log_path) 
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   const std::string log = log_path.string();
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC,
-                                   0644);
+  // No O_CLOEXEC here: the file becomes the child's stdout, which must
+  // survive its exec (also when adp's own stdout is closed and the open
+  // lands on descriptor 1 itself).
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
   posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
   posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  // adp blocks the signals its cleanup thread takes; the child must not
+  // inherit that mask (a Ctrl-C must stop it too).
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  sigset_t none, defaults;
+  sigemptyset(&none);
+  sigemptyset(&defaults);
+  for (const int s : files::cleanup_signals()) sigaddset(&defaults, s);
+  posix_spawnattr_setsigmask(&attr, &none);
+  posix_spawnattr_setsigdefault(&attr, &defaults);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF);
   pid_t pid = 0;
-  const int rc = posix_spawnp(&pid, args[0], &actions, nullptr, args.data(), environ);
+  const int rc = posix_spawnp(&pid, args[0], &actions, &attr, args.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
+  posix_spawnattr_destroy(&attr);
   if (rc != 0) throw std::runtime_error("cannot start " + argv[0] + ": " + std::strerror(rc));
+  files::set_running_child(pid);
   int status = 0;
   while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) throw std::runtime_error("waiting for " + argv[0] + ": " + std::strerror(errno));
+    if (errno != EINTR) {
+      files::set_running_child(0);
+      throw std::runtime_error("waiting for " + argv[0] + ": " + std::strerror(errno));
+    }
   }
-  if (WIFEXITED(status)) return WEXITSTATUS(status);
-  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
-  return 1;
+  files::set_running_child(0);
+  ChildExit out;
+  if (WIFEXITED(status)) out.code = WEXITSTATUS(status);
+  else if (WIFSIGNALED(status)) out.signal = WTERMSIG(status);
+  else out.code = 1;
+  return out;
 }
 
 fs::path program_dir() {

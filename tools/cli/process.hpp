@@ -1,6 +1,7 @@
 // Child processes and the files the CLI ships beside itself. A child gets
 // an argument vector (posix_spawn), never a shell string, so no path or
-// name is ever interpreted by a shell.
+// name is ever interpreted by a shell: spaces, quotes, '$', backslashes and
+// any other bytes reach it as they are.
 #pragma once
 
 #include <filesystem>
@@ -9,11 +10,22 @@
 
 namespace adp::cli {
 
+// How a child ended: its exit code, or the signal that killed it.
+struct ChildExit {
+  int code = 0;
+  int signal = 0;
+  bool ok() const { return code == 0 && signal == 0; }
+  std::string text() const;  // "exit 1", "killed by signal 9 (Killed)"
+};
+
 // Runs argv[0] (found on PATH when it has no '/') with arguments argv[1..],
-// its stdout and stderr appended to log_path (created if missing), and
-// waits. Returns the exit status; a child killed by a signal is 128 + the
-// signal number. Throws std::runtime_error when it cannot be started.
-int run_program(const std::vector<std::string>& argv, const std::filesystem::path& log_path);
+// its stdout and stderr appended to log_path (created if missing), stdin
+// from /dev/null, and waits. The child starts with no signal blocked and
+// the signals adp takes over (files::install_signal_cleanup) at their
+// defaults; it inherits no file adp opened (they are all close-on-exec).
+// While it runs, a SIGINT/SIGTERM/SIGHUP to adp stops it before the cleanup.
+// Throws std::runtime_error when it cannot be started.
+ChildExit run_program(const std::vector<std::string>& argv, const std::filesystem::path& log_path);
 
 // The folder holding the running executable.
 std::filesystem::path program_dir();

@@ -5,10 +5,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <string>
 
 #include "artifacts.hpp"
+#include "json_in.hpp"
+#include "outputs.hpp"
+#include "provenance.hpp"
+#include "resources.hpp"
 #include "blob_io.hpp"
 #include "collect.hpp"
 #include "pipeline.hpp"
@@ -104,7 +109,10 @@ json drift_study(const Config& c, const std::vector<std::uint8_t>& blob, int lon
   double nominal_law = 0.0, nominal_shipped = 0.0;
   double worst_breakpoint_rise = 0.0;
   bool slopes_bounded = true, shipped_bounded = true;
+  Progress progress("robustness");
+  long long done = 0;
   for (const Case& k : kDriftCases) {
+    progress.update(fmt::format("drift case {}/{}", ++done, std::size(kDriftCases)));
     const Config d = with_dead_zone_scaled(c, k.kb_l, k.kb_r, k.ks_l, k.ks_r);
     json a = drift_case(d, law, c.x0, long_steps);
     json b = drift_case(d, blob, c.x0, long_steps);
@@ -137,6 +145,8 @@ json retrain_study(const Config& c, int cases, std::uint64_t seed) {
   json worst_eta = nullptr;
   double worst_gap = 0.0, worst_mean_gap = 0.0;
   for (int r = 0; r < cases; ++r) {
+    Progress progress("robustness");
+    progress.update(fmt::format("retraining on unseen dead-zone {}/{}", r + 1, cases));
     const double kb_l = draw(0.7, 1.3), kb_r = draw(0.7, 1.3), ks_l = draw(0.7, 1.3), ks_r = draw(0.7, 1.3);
     const Config d = with_dead_zone_scaled(c, kb_l, kb_r, ks_l, ks_r);
     const DataLog log = collect(d, d.collect_samples, d.seed + 1000u * static_cast<unsigned>(r + 1));
@@ -177,6 +187,8 @@ void register_robustness_verb(CLI::App& app) {
     std::string config, params, json_out;
     int retrain = 0, long_steps = 2000;
     long long seed = -1;
+    bool force = false;
+    std::uint64_t max_input_mb = 0;
   };
   auto a = std::make_shared<Args>();
   CLI::App* s = app.add_subcommand(
@@ -188,17 +200,32 @@ void register_robustness_verb(CLI::App& app) {
   s->add_option("--retrain", a->retrain, "Also collect, identify and train on N unseen dead-zones (default 0)")
       ->check(CLI::Range(0, 1000));
   s->add_option("--seed", a->seed, "Seed of the unseen dead-zones (default: config seed)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0LL, 2147483647LL));
   s->add_option("--long-steps", a->long_steps, "Ticks of the stability run per drift case (default 2000)")
       ->check(CLI::Range(1, 1000000));
   s->add_option("--json", a->json_out, "Results JSON to write");
+  s->add_flag("--force", a->force,
+              "Replace an existing output adp did not make, and use a blob exported from other settings");
+  s->add_option("--max-input-mb", a->max_input_mb, "Raise the size limit of every input file to this many MB")
+      ->check(CLI::Range(1ULL, 1000000ULL));
   s->callback([a] {
-    const Config c = load_config(a->config);
-    const auto bytes = blobio::read_file(a->params);
-    json out{{"scenario", c.name}, {"gamma", c.gamma}, {"drift", drift_study(c, bytes, a->long_steps)}};
+    if (a->max_input_mb > 0) raise_input_limits(a->max_input_mb);
+    const Config c = load_config(a->config, ConfigUse{true, true, a->retrain > 0});
+    Outputs outputs({{"--config", a->config}, {"--params", a->params}}, a->force);
+    if (!a->json_out.empty()) outputs.declare("--json", a->json_out, OutputKind::Json);
+    const auto bytes = read_blob(a->params, c, a->force);
+    std::vector<Estimate> work{estimate_verify(c, 2 * static_cast<long long>(std::size(kDriftCases)))};
+    for (int r = 0; r < a->retrain; ++r)
+      for (const Estimate& e : estimate_run(c)) work.push_back(e);
+    check_resources(work);
+    json out{{"provenance", provenance(c, "robustness", Stage::Export)},
+             {"scenario", c.name},
+             {"gamma", c.gamma},
+             {"drift", drift_study(c, bytes, a->long_steps)}};
     if (a->retrain > 0)
       out["retrain"] = retrain_study(c, a->retrain, a->seed >= 0 ? static_cast<std::uint64_t>(a->seed) : c.seed);
-    if (!a->json_out.empty()) write_json(a->json_out, out);
+    if (!a->json_out.empty()) outputs.write(a->json_out, json_text(out));
+    outputs.commit();
     fmt::print("robustness: {}: dead-zone drift without retraining, from x0 (control law alone | as shipped, with "
                "the model monitors)\n", c.name);
     fmt::print("  {:<20} {:>10} {:>10} {:>11} {:>10} {:>11} {:>8}\n", "case", "cost rise", "gap to V*", "max |x|",

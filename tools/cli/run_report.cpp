@@ -6,6 +6,7 @@
 
 #include "artifacts.hpp"
 #include "pipeline.hpp"
+#include "provenance.hpp"
 
 namespace adp::cli {
 
@@ -15,7 +16,8 @@ json run_report(const Config& c, const IdentifyResult& id, const hdp::Result& tr
   for (const auto& it : trained.history) monotone = monotone && it.nondecreasing;
   const json& p0 = verify["points"][0];
   const double critic_x0 = trained.value(c.x0, hdp_options(c));
-  json report{{"scenario", c.name},
+  json report{{"provenance", provenance(c, "run", Stage::Export)},
+              {"scenario", c.name},
               {"config", c.path},
               {"identify", identify_report(id)},
               {"train",

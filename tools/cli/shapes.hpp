@@ -43,6 +43,17 @@ void with_shape(const blob::Dims& d, F&& f) {
   }
 }
 
+// The compiled shapes, for messages: "n=2 m=1 action 8 ...; ...".
+template <std::size_t I = 0>
+std::string shipped_text() {
+  if constexpr (I == std::tuple_size_v<ShippedShapes>) {
+    return "";
+  } else {
+    const std::string rest = shipped_text<I + 1>();
+    return dims_text(std::tuple_element_t<I, ShippedShapes>::dims()) + (rest.empty() ? "" : "; " + rest);
+  }
+}
+
 inline bool shipped(const blob::Dims& d) {
   try {
     with_shape(d, [](auto) {});

@@ -2,6 +2,9 @@
 #include "pipeline.hpp"
 
 #include <fmt/core.h>
+#include <fmt/format.h>
+
+#include <cmath>
 
 #include <memory>
 #include <stdexcept>
@@ -10,6 +13,7 @@
 #include "adp/blob_reader.hpp"
 #include "adp/sim/sil.hpp"
 #include "blob_io.hpp"
+#include "provenance.hpp"
 #include "shapes.hpp"
 
 namespace adp::cli {
@@ -70,17 +74,26 @@ SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const 
   return out;
 }
 
-void write_sil_csv(const std::string& path, const SilRun& run) {
+std::string sil_csv(const Config& c, const SilRun& run) {
   sim::Trajectory t;
   t.n = run.n;
   t.m = run.m;
   for (Eigen::Index k = 0; k < run.commands.cols(); ++k)
     t.rows.push_back(sim::TrajectoryRow{static_cast<std::uint32_t>(k), run.states.col(k), run.commands.col(k),
                                         run.outputs.col(k)});
-  sim::write_trajectory_csv(path, t);
+  const VectorXd x0 = run.states.col(0);
+  return csv_provenance_line(c, "sil", fmt::format("x0 [{}], {} ticks", fmt::join(x0.data(), x0.data() + x0.size(), ", "),
+                                                   run.commands.cols())) +
+         sim::trajectory_csv(t);
 }
 
 json sil_summary(const Config& c, const SilRun& run) {
+  for (Eigen::Index k = 0; k < run.states.cols(); ++k)
+    if (!run.states.col(k).allFinite() || (k < run.utility.size() && !std::isfinite(run.utility(k))))
+      throw std::runtime_error("sil: the closed loop diverged: the state left the range of double at tick " +
+                               std::to_string(k));
+  if (!std::isfinite(run.discounted_cost))
+    throw std::runtime_error("sil: the discounted cost is not finite (the closed loop diverged)");
   const VectorXd xf = run.states.col(run.states.cols() - 1);
   json dz = json::array();
   for (const auto& z : c.dead_zone)
@@ -88,7 +101,8 @@ json sil_summary(const Config& c, const SilRun& run) {
                       {"c_l", z.c_l}, {"s_r", z.s_r}, {"a_r", z.a_r}, {"c_r", z.c_r}});
   unsigned faulted = 0;
   for (unsigned f : run.fault) faulted += f != 0 ? 1u : 0u;
-  return json{{"scenario", c.name},
+  return json{{"provenance", provenance(c, "sil", Stage::Export)},
+              {"scenario", c.name},
               {"plant", c.plant},
               {"dead_zone", dz},
               {"steps", run.commands.cols()},

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "artifacts.hpp"
+#include "resources.hpp"
 
 namespace adp::cli {
 
@@ -35,14 +36,17 @@ hdp::Options hdp_options(const Config& c) {
 }
 
 hdp::Result train_stage(const Config& c, const IdentifyResult& id, const DataLog& log) {
-  const Eigen::Index holdout = std::max<Eigen::Index>(50, c.train_samples / 5);
+  const Eigen::Index holdout = train_holdout_rows(c.train_samples);
   if (log.size() < c.train_samples + holdout)
     throw std::runtime_error("data log has " + std::to_string(log.size()) + " rows; training needs " +
                              std::to_string(c.train_samples + holdout) + " (train.samples plus a fifth held out)");
   // The log's rows are independent draws: the first rows train, the last are held out.
   const MatrixXd train = log.X.leftCols(c.train_samples);
   const MatrixXd hold = log.X.rightCols(holdout);
-  return hdp::train(hdp_problem(id.identification), hdp_options(c), train, hold, c.x0);
+  Progress progress("train");
+  hdp::Options o = hdp_options(c);
+  o.on_iteration = [&](int i, int limit) { progress.update(fmt::format("HDP iteration {}/{}", i, limit)); };
+  return hdp::train(hdp_problem(id.identification), o, train, hold, c.x0);
 }
 
 }  // namespace adp::cli

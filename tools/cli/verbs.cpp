@@ -6,105 +6,186 @@
 #include <memory>
 #include <string>
 
+#include "adp/files/files.hpp"
 #include "artifacts.hpp"
-#include "blob_io.hpp"
 #include "collect.hpp"
 #include "config.hpp"
 #include "datalog.hpp"
 #include "faults.hpp"
+#include "outputs.hpp"
 #include "pipeline.hpp"
+#include "provenance.hpp"
+#include "resources.hpp"
 #include "robustness.hpp"
 
 namespace adp::cli {
 
 namespace {
 
-// Rows a data log needs: identification's own minimum.
-constexpr int kMinLogRows = 100;
-
 struct Args {
   std::string config, out, log, identified, trained, params, header, csv, json_out, x0;
   int samples = 0, steps = 0, grid = 0;
   long long seed = -1;
+  bool force = false;
+  std::uint64_t max_input_mb = 0;
 };
 
 CLI::Option* config_option(CLI::App* s, Args& a) {
   return s->add_option("--config", a.config, "Scenario config (TOML)")->required();
 }
 
+void force_option(CLI::App* s, Args& a) {
+  s->add_flag("--force", a.force,
+              "Replace an existing output adp did not make, and use an input artifact made from other settings "
+              "(never an output over an input)");
+}
+
+void input_option(CLI::App* s, Args& a) {
+  s->add_option("--max-input-mb", a.max_input_mb,
+                "Raise the size limit of every input file to this many MB (defaults: config 1, data log 2000, "
+                "JSON artifact 256, blob 16)")
+      ->check(CLI::Range(1ULL, 1000000ULL));
+}
+
+void begin(const Args& a) {
+  if (a.max_input_mb > 0) raise_input_limits(a.max_input_mb);
+}
+
+// Rows a CSV of `bytes` holds, roughly (for the estimates before reading it).
+long long rows_of(std::uint64_t bytes, const Config& c) {
+  return static_cast<long long>(bytes / static_cast<std::uint64_t>(2 * (c.n + c.m) * 20) + 1);
+}
+
+DataLog read_log(const Args& a, const Config& c, const std::vector<Estimate>& also) {
+  const std::uint64_t bytes = files::check_input_file(a.log, input_limits().log, "data log", input_limit_hint());
+  std::vector<Estimate> all{estimate_read_log(bytes)};
+  for (Estimate e : also) {
+    if (e.stage == "identify") e = estimate_identify(c, rows_of(bytes, c));
+    all.push_back(e);
+  }
+  check_resources(all);
+  return read_datalog(a.log, c.n, c.m, kMinLogRows);
+}
+
+Eigen::VectorXd initial_state(const Args& a, const Config& c) {
+  if (a.x0.empty()) return c.x0;
+  const Eigen::VectorXd x0 = parse_vector(a.x0, c.n, "--x0");
+  check_in_envelope(c, x0, "--x0");
+  return x0;
+}
+
+std::string bytes_view(const std::vector<std::uint8_t>& b) { return std::string(b.begin(), b.end()); }
+
 void verb_collect(const Args& a) {
+  begin(a);
   const Config c = load_config(a.config);
+  Outputs out({{"--config", a.config}}, a.force);
+  out.declare("--out", a.out, OutputKind::Csv);
   const int samples = a.samples > 0 ? a.samples : c.collect_samples;
   const std::uint64_t seed = a.seed >= 0 ? static_cast<std::uint64_t>(a.seed) : c.seed;
+  check_resources({estimate_collect(c, samples)});
   const DataLog log = collect(c, samples, seed);
-  write_datalog(a.out, log);
+  out.write(a.out, datalog_csv(log, csv_provenance_line(c, "collect", fmt::format("{} transitions, seed {}",
+                                                                                 log.size(), seed))));
+  out.commit();
   fmt::print("collect: {} transitions of {} -> {}\n", log.size(), c.plant, a.out);
 }
 
 void verb_identify(const Args& a) {
+  begin(a);
   const Config c = load_config(a.config);
-  const DataLog log = read_datalog(a.log, c.n, c.m, kMinLogRows);
+  Outputs out({{"--config", a.config}, {"--log", a.log}}, a.force);
+  out.declare("--out", a.out, OutputKind::Json);
+  const DataLog log = read_log(a, c, {Estimate{"identify", "", 0, 0}});
   const IdentifyResult id = identify_stage(c, log);
-  write_json(a.out, identified_to_json(id));
+  json j = identified_to_json(id);
+  j["provenance"] = provenance(c, "identify", Stage::Identify);
+  out.write(a.out, json_text(j));
+  out.commit();
+  if (id.used_transitions < id.log_transitions)
+    fmt::print("identify: the log has {} transitions; identification used {} of them, evenly spaced "
+               "(collect.max_transitions)\n",
+               id.log_transitions, id.used_transitions);
   fmt::print("identify: {}\n", identify_report(id).dump());
 }
 
 void verb_train(const Args& a) {
+  begin(a);
   const Config c = load_config(a.config);
-  const DataLog log = read_datalog(a.log, c.n, c.m, kMinLogRows);
-  const IdentifyResult id = identified_from_json(read_json(a.identified), c);
+  Outputs out({{"--config", a.config}, {"--log", a.log}, {"--identified", a.identified}}, a.force);
+  out.declare("--out", a.out, OutputKind::Json);
+  const IdentifyResult id = read_identified(a.identified, c, a.force);
+  const DataLog log = read_log(a, c, {estimate_train(c)});
   const hdp::Result r = train_stage(c, id, log);
-  write_json(a.out, hdp_to_json(r));
+  json j = hdp_to_json(r);
+  j["provenance"] = provenance(c, "train", Stage::Train);
+  out.write(a.out, json_text(j));
+  out.commit();
   const auto& last = r.history.back();
   fmt::print("train: {} iterations ({}), V(x0) = {:.6g}, Bellman residual {:.3g} ({:.3f}% of V)\n", r.iterations,
              r.stop_reason, last.value_x0, last.bellman_residual, 100.0 * last.bellman_relative);
 }
 
 void verb_export(const Args& a) {
+  begin(a);
   const Config c = load_config(a.config);
-  const IdentifyResult id = identified_from_json(read_json(a.identified), c);
-  const hdp::Result r = hdp_from_json(read_json(a.trained));
+  const std::string header =
+      a.header.empty() ? (std::filesystem::path(a.out).parent_path() / header_file_name(c)).string() : a.header;
+  Outputs out({{"--config", a.config}, {"--identified", a.identified}, {"--trained", a.trained}}, a.force);
+  out.declare("--out", a.out, OutputKind::Blob);
+  out.declare(a.header.empty() ? "the header beside --out" : "--header", header, OutputKind::Header);
+  const IdentifyResult id = read_identified(a.identified, c, a.force);
+  const hdp::Result r = read_trained(a.trained, c, a.force);
   const auto bytes = export_blob(c, id, r);
-  const std::string header = a.header.empty()
-                                 ? (std::filesystem::path(a.out).parent_path() / header_file_name(c)).string()
-                                 : a.header;
-  const std::string text = export_header(c, bytes);
-  blobio::write_file_atomic(a.out, bytes);
-  write_text_atomic(header, text);
+  out.write(a.out, bytes_view(bytes));
+  out.write(header, export_header(c, bytes));
+  out.commit();
   fmt::print("export: {} bytes -> {}, header {}\n", bytes.size(), a.out, header);
 }
 
 void verb_sil(const Args& a) {
-  const Config c = load_config(a.config);
-  const auto bytes = blobio::read_file(a.params);
-  const Eigen::VectorXd x0 = a.x0.empty() ? c.x0 : parse_vector(a.x0, c.n, "--x0");
+  begin(a);
+  const Config c = load_config(a.config, ConfigUse{false, true, false});
+  Outputs out({{"--config", a.config}, {"--params", a.params}}, a.force);
+  if (!a.csv.empty()) out.declare("--csv", a.csv, OutputKind::Csv);
+  if (!a.json_out.empty()) out.declare("--json", a.json_out, OutputKind::Json);
+  const Eigen::VectorXd x0 = initial_state(a, c);
   const int steps = a.steps > 0 ? a.steps : c.steps;
+  check_resources({estimate_sil(c, steps)});
+  const auto bytes = read_blob(a.params, c, a.force);
   const SilRun run = sil_stage(c, bytes, x0, steps);
   const json summary = sil_summary(c, run);
-  if (!a.csv.empty()) write_sil_csv(a.csv, run);
-  if (!a.json_out.empty()) write_json(a.json_out, summary);
+  if (!a.csv.empty()) out.write(a.csv, sil_csv(c, run));
+  if (!a.json_out.empty()) out.write(a.json_out, json_text(summary));
+  out.commit();
   fmt::print("sil: {} steps, discounted cost {:.10g}, final state {}\n", steps, run.discounted_cost,
              summary["final_state"].dump());
 }
 
 void verb_verify(const Args& a) {
-  const Config c = load_config(a.config);
-  const auto bytes = blobio::read_file(a.params);
-  const Eigen::VectorXd x0 = a.x0.empty() ? c.x0 : parse_vector(a.x0, c.n, "--x0");
-  const json out = verify_at(c, bytes, x0, a.grid);
-  if (!a.json_out.empty()) write_json(a.json_out, out);
-  const json& p = out["points"][0];
+  begin(a);
+  const Config c = load_config(a.config, ConfigUse{true, true, false});
+  Outputs out({{"--config", a.config}, {"--params", a.params}}, a.force);
+  if (!a.json_out.empty()) out.declare("--json", a.json_out, OutputKind::Json);
+  const Eigen::VectorXd x0 = initial_state(a, c);
+  check_resources({estimate_verify(c, 1 + static_cast<long long>(a.grid) * a.grid)});
+  const auto bytes = read_blob(a.params, c, a.force);
+  const json result = verify_at(c, bytes, x0, a.grid);
+  if (!a.json_out.empty()) out.write(a.json_out, json_text(result));
+  out.commit();
+  const json& p = result["points"][0];
   fmt::print("verify: V*(x0) = {:.10g}, J0 = {}, Jpi = {:.10g}, gap = {:.4f}%, critic = {:.10g}\n",
              p["optimal_cost"].get<double>(), cost_text(p["zero_control_cost"]), p["policy_cost"].get<double>(),
              100.0 * p["gap"].get<double>(), p["critic_value"].get<double>());
   if (a.grid > 0)
     fmt::print("verify: {}x{} grid: eta = {} over {} points with finite J0, mean gap = {:.4f}%\n", a.grid, a.grid,
-               out["eta"].is_null() ? std::string("n/a") : fmt::format("{:.5f}", out["eta"].get<double>()),
-               out["grid"]["eta_points"].get<int>(), 100.0 * out["mean_gap"].get<double>());
+               result["eta"].is_null() ? std::string("n/a") : fmt::format("{:.5f}", result["eta"].get<double>()),
+               result["grid"]["eta_points"].get<int>(), 100.0 * result["mean_gap"].get<double>());
 }
 
 void verb_run(const Args& a) {
-  const Config c = load_config(a.config);
+  begin(a);
+  const Config c = load_config(a.config, ConfigUse{true, true, true});
   run_all(c, a.out.empty() ? "out/" + c.name : a.out);
 }
 
@@ -121,8 +202,10 @@ void register_verbs(CLI::App& app) {
     config_option(s, *a);
     s->add_option("--out", a->out, "Data log to write (x1..xn,v1..vm,u1..um,x1_next..xn_next)")->required();
     s->add_option("--samples", a->samples, "Number of transitions (default: config collect.samples)")
-        ->check(CLI::Range(50, 10000000));
-    s->add_option("--seed", a->seed, "Random seed (default: config seed)")->check(CLI::NonNegativeNumber);
+        ->check(CLI::Range(kMinLogRows, 10000000));
+    s->add_option("--seed", a->seed, "Random seed (default: config seed)")->check(CLI::Range(0LL, 2147483647LL));
+    force_option(s, *a);
+    input_option(s, *a);
     s->callback([a = a] { verb_collect(*a); });
   }
   {
@@ -130,6 +213,8 @@ void register_verbs(CLI::App& app) {
     config_option(s, *a);
     s->add_option("--log", a->log, "Data log (CSV) from collect or a real plant")->required()->check(CLI::ExistingFile);
     s->add_option("--out", a->out, "Identification to write (JSON)")->required();
+    force_option(s, *a);
+    input_option(s, *a);
     s->callback([a = a] { verb_identify(*a); });
   }
   {
@@ -138,6 +223,8 @@ void register_verbs(CLI::App& app) {
     s->add_option("--log", a->log, "Data log whose states train the critic")->required()->check(CLI::ExistingFile);
     s->add_option("--identified", a->identified, "Identification (JSON) from identify")->required()->check(CLI::ExistingFile);
     s->add_option("--out", a->out, "Trained networks and per-iteration diagnostics to write (JSON)")->required();
+    force_option(s, *a);
+    input_option(s, *a);
     s->callback([a = a] { verb_train(*a); });
   }
   {
@@ -147,32 +234,40 @@ void register_verbs(CLI::App& app) {
     s->add_option("--trained", a->trained, "Trained networks (JSON)")->required()->check(CLI::ExistingFile);
     s->add_option("--out", a->out, "Parameter blob to write (params.bin)")->required();
     s->add_option("--header", a->header, "Header to write (default: params_<name>.hpp beside the blob)");
+    force_option(s, *a);
+    input_option(s, *a);
     s->callback([a = a] { verb_export(*a); });
   }
   {
     auto [s, a] = add("sil", "Run the firmware controller against the simulated plant, in lockstep");
     config_option(s, *a);
     s->add_option("--params", a->params, "Parameter blob")->required()->check(CLI::ExistingFile);
-    s->add_option("--x0", a->x0, "Initial state, comma-separated (default: config run.x0)");
+    s->add_option("--x0", a->x0, "Initial state, comma-separated, inside the fault envelope (default: config run.x0)");
     s->add_option("--steps", a->steps, "Ticks to run (default: config run.steps)")->check(CLI::Range(1, 10000000));
     s->add_option("--csv", a->csv, "Trajectory CSV to write (k,x1..xn,v..,u..)");
     s->add_option("--json", a->json_out, "Summary JSON to write (discounted_cost, final_state, ...)");
+    force_option(s, *a);
+    input_option(s, *a);
     s->callback([a = a] { verb_sil(*a); });
   }
   {
     auto [s, a] = add("verify", "Ground truth: V*(x0) by trajectory optimisation on the true plant, gap and eta");
     config_option(s, *a);
     s->add_option("--params", a->params, "Parameter blob")->required()->check(CLI::ExistingFile);
-    s->add_option("--x0", a->x0, "Initial state, comma-separated (default: config run.x0)");
+    s->add_option("--x0", a->x0, "Initial state, comma-separated, inside the fault envelope (default: config run.x0)");
     s->add_option("--grid", a->grid, "Also a GxG grid of initial states on [-1.5, 1.5]^2, with eta")
         ->check(CLI::Range(2, 101));
     s->add_option("--json", a->json_out, "Results JSON to write");
+    force_option(s, *a);
+    input_option(s, *a);
     s->callback([a = a] { verb_verify(*a); });
   }
   {
     auto [s, a] = add("run", "Every stage end to end: collect, identify, train, export, sil, verify, figures");
     config_option(s, *a);
-    s->add_option("--out", a->out, "Output folder (default: out/<config name>)");
+    s->add_option("--out", a->out,
+                  "Output folder: new, or one an earlier adp run made (default: out/<config name>)");
+    input_option(s, *a);
     s->callback([a = a] { verb_run(*a); });
   }
   {

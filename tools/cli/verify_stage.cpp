@@ -11,6 +11,7 @@
 
 #include "adp/sim/sil.hpp"
 #include "adp/verify/optimal.hpp"
+#include "provenance.hpp"
 
 namespace adp::cli {
 
@@ -21,6 +22,7 @@ std::vector<VectorXd> grid_states(const Config& c, int g) { return verify::grid_
 
 json verify_at(const Config& c, const std::vector<std::uint8_t>& blob, const VectorXd& x0, int grid) {
   json out = verify_stage(c, blob, {x0}, false);
+  out["provenance"] = provenance(c, "verify", Stage::Export);
   if (grid > 0) {
     json g = verify_stage(c, blob, grid_states(c, grid), true);
     out["eta"] = g["eta"];

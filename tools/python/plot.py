@@ -69,8 +69,9 @@ GAUSS_NODES = 24  # Gauss-Legendre nodes for int Phi(s) ds beyond a breakpoint
 
 # params.bin, as firmware/include/adp/blob_layout.hpp defines it.
 BLOB_MAGIC = 0x5A504441
-BLOB_VERSION = 2
+BLOB_VERSION = 3
 BLOB_HEADER = struct.Struct("<IHHIHHHHHH")
+BLOB_PROVENANCE_BYTES = 72  # after the float sections, before the CRC: settings hash and config name
 # (section name, size as a function of n, m, ha, hc, hm, L), in blob order.
 BLOB_SECTIONS = (
     ("state_offset", lambda n, m, ha, hc, hm, L: n),
@@ -184,7 +185,8 @@ def load_trajectory(path):
         raise InputError(f"{path.name} is missing")
     try:
         with open(path, newline="", encoding="utf-8") as f:
-            rows = list(csv.reader(f))
+            # Lines starting with '#' (adp's provenance line) are comments.
+            rows = list(csv.reader(line for line in f if not line.startswith("#")))
     except (OSError, UnicodeDecodeError, csv.Error) as e:
         raise InputError(f"{path.name} is unreadable: {e}") from e
     if len(rows) < 2:
@@ -237,7 +239,7 @@ def load_blob(path):
     if magic != BLOB_MAGIC or version != BLOB_VERSION or header_bytes != BLOB_HEADER.size:
         raise InputError(f"{path.name}: not a version-{BLOB_VERSION} parameter blob")
     sizes = [size(*dims) for _, size in BLOB_SECTIONS]
-    if total != len(data) or total != header_bytes + 4 * sum(sizes) + 4:
+    if total != len(data) or total != header_bytes + 4 * sum(sizes) + BLOB_PROVENANCE_BYTES + 4:
         raise InputError(f"{path.name}: length {len(data)} does not match its header")
     (crc,) = struct.unpack_from("<I", data, total - 4)
     if zlib.crc32(data[: total - 4]) != crc:

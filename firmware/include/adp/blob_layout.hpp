@@ -8,8 +8,15 @@
 //              u16 critic_hidden, u16 model_hidden, u16 lut_points
 //   offset 24  payload: float32 sections in the order of enum Section,
 //              each section_size() floats long
+//   then       provenance, kProvenanceBytes: which config and settings the
+//              host exported the blob from (u64 settings hash, little-endian,
+//              then the config name, UTF-8, NUL-padded). The firmware
+//              carries it under the CRC and never parses it; the host tools
+//              refuse a blob whose settings differ from their config's.
 //   last 4     u32 CRC-32 (IEEE 802.3, reflected, poly 0xEDB88320) of every
 //              byte before it
+//
+// Versions: docs/blob-format.md.
 #pragma once
 
 #include <cstddef>
@@ -18,8 +25,10 @@
 namespace adp::blob {
 
 constexpr std::uint32_t kMagic = 0x5A504441u;  // "ADPZ" read little-endian
-constexpr std::uint16_t kVersion = 2;  // 2: CriticOutOffset
+constexpr std::uint16_t kVersion = 3;  // 2: CriticOutOffset; 3: provenance
 constexpr std::uint16_t kHeaderBytes = 24;
+constexpr std::size_t kProvenanceBytes = 72;      // 8 (settings hash) + kProvenanceNameBytes
+constexpr std::size_t kProvenanceNameBytes = 64;  // the config name, at most 63 bytes and a NUL
 constexpr std::size_t kCrcBytes = 4;
 
 struct Dims {
@@ -136,7 +145,7 @@ constexpr std::size_t payload_floats(const Dims& d) noexcept {
 }
 
 constexpr std::size_t total_bytes(const Dims& d) noexcept {
-  return kHeaderBytes + 4 * payload_floats(d) + kCrcBytes;
+  return kHeaderBytes + 4 * payload_floats(d) + kProvenanceBytes + kCrcBytes;
 }
 
 // Why a blob was refused. Stable numeric values: they appear in telemetry.

@@ -2,8 +2,6 @@
 
 #include <cstdio>
 #include <cstring>
-#include <fstream>
-#include <iterator>
 #include <stdexcept>
 
 #include "adp/blob_reader.hpp"
@@ -69,7 +67,10 @@ const char* section_name(blob::Section s) {
   return "?";
 }
 
-std::vector<std::uint8_t> write(const blob::Dims& d, const Sections& sections) {
+std::vector<std::uint8_t> write(const blob::Dims& d, const Sections& sections, const Provenance& provenance) {
+  if (provenance.config.size() >= blob::kProvenanceNameBytes || provenance.config.find('\0') != std::string::npos)
+    throw std::invalid_argument("blob provenance: the config name '" + provenance.config + "' is longer than " +
+                                std::to_string(blob::kProvenanceNameBytes - 1) + " bytes");
   std::vector<std::uint8_t> b;
   b.reserve(blob::total_bytes(d));
   put_u32(b, blob::kMagic);
@@ -91,15 +92,28 @@ std::vector<std::uint8_t> write(const blob::Dims& d, const Sections& sections) {
       put_u32(b, bits);
     }
   }
+  for (int k = 0; k < 8; ++k) b.push_back(static_cast<std::uint8_t>((provenance.settings_hash >> (8 * k)) & 0xFF));
+  std::size_t i = 0;
+  for (; i < provenance.config.size(); ++i) b.push_back(static_cast<std::uint8_t>(provenance.config[i]));
+  for (; i < blob::kProvenanceNameBytes; ++i) b.push_back(0);
   put_u32(b, blob::crc32(b.data(), b.size()));
   return b;
+}
+
+std::uint16_t version_of(const std::vector<std::uint8_t>& bytes) {
+  if (bytes.size() < 6 || blob::read_u32(bytes.data()) != blob::kMagic) return 0;
+  return blob::read_u16(bytes.data() + 4);
 }
 
 Decoded read(const std::vector<std::uint8_t>& bytes) {
   blob::Header h{};
   const blob::Status s = blob::read_header(bytes.data(), bytes.size(), h);
+  if (s == blob::Status::BadVersion)
+    throw std::runtime_error("parameter blob refused: it has format version " + std::to_string(h.version) +
+                             ", this build reads version " + std::to_string(blob::kVersion) +
+                             " (export it again with this adp)");
   if (s != blob::Status::Ok) throw std::runtime_error(std::string("parameter blob refused: ") + blob::status_name(s));
-  Decoded out{h.dims, {}};
+  Decoded out{h.dims, {}, {}};
   const std::uint8_t* p = bytes.data() + blob::kHeaderBytes;
   for (std::size_t i = 0; i < blob::kSectionCount; ++i) {
     const std::size_t count = blob::section_size(static_cast<blob::Section>(i), h.dims);
@@ -109,30 +123,12 @@ Decoded read(const std::vector<std::uint8_t>& bytes) {
       std::memcpy(&out.sections[i][k], &bits, 4);
     }
   }
+  for (int k = 0; k < 8; ++k) out.provenance.settings_hash |= static_cast<std::uint64_t>(p[k]) << (8 * k);
+  const char* name = reinterpret_cast<const char*>(p + 8);
+  std::size_t len = 0;
+  while (len < blob::kProvenanceNameBytes && name[len] != '\0') ++len;
+  out.provenance.config.assign(name, len);
   return out;
-}
-
-std::vector<std::uint8_t> read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot open " + path);
-  return std::vector<std::uint8_t>(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
-
-void write_file_atomic(const std::string& path, const std::vector<std::uint8_t>& bytes) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error("cannot write " + tmp);
-    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-    if (!out) {
-      std::remove(tmp.c_str());
-      throw std::runtime_error("cannot write " + tmp);
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot rename " + tmp + " to " + path);
-  }
 }
 
 }  // namespace adp::blobio

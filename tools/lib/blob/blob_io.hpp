@@ -21,22 +21,33 @@ inline const std::vector<float>& at(const Sections& s, blob::Section id) {
   return s[static_cast<std::size_t>(id)];
 }
 
-// Throws std::invalid_argument naming the first section whose length is wrong.
-std::vector<std::uint8_t> write(const blob::Dims& dims, const Sections& sections);
+// The blob's provenance section: the config it was exported from and the
+// hash of the settings that shaped it (tools/cli/provenance.hpp). A
+// settings_hash of 0 and an empty name: no provenance (a blob made by hand).
+struct Provenance {
+  std::uint64_t settings_hash = 0;
+  std::string config;
+};
+
+// Throws std::invalid_argument naming the first section whose length is
+// wrong, or a config name longer than blob::kProvenanceNameBytes - 1 bytes.
+std::vector<std::uint8_t> write(const blob::Dims& dims, const Sections& sections, const Provenance& provenance = {});
 
 struct Decoded {
   blob::Dims dims;
   Sections sections;
+  Provenance provenance;
 };
 
 // Parses header, length and CRC (not the semantic checks, which need the
 // compiled shape: use blob::load for those). Throws std::runtime_error with
-// the firmware's reason text.
+// the firmware's reason text; a blob of another format version names both
+// versions.
 Decoded read(const std::vector<std::uint8_t>& bytes);
 
-std::vector<std::uint8_t> read_file(const std::string& path);
-// Writes to path + ".tmp" and renames, so a failure leaves no partial file.
-void write_file_atomic(const std::string& path, const std::vector<std::uint8_t>& bytes);
+// The format version a blob's header claims (0 if it is too short or not a
+// blob at all).
+std::uint16_t version_of(const std::vector<std::uint8_t>& bytes);
 
 // The sections of a compiled-shape parameter set (tests, header generation).
 template <class S>

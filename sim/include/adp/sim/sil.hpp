@@ -94,14 +94,11 @@ double stage_cost(const SilSetup& setup, const Vec& x, const Vec& u);
 // "k,x1,...,xn,v,u" for one input, "k,x1,...,xn,v1,...,vm,u1,...,um" otherwise.
 std::string trajectory_csv_header(int n, int m);
 
-// Every number at full precision (%.17g). Written to path + ".tmp" and
-// renamed, so a failure leaves no partial file; throws std::runtime_error.
-void write_trajectory_csv(const std::string& path, const Trajectory& trajectory);
-
-template <int N, int M>
-void write_trajectory_csv(const std::string& path, const SilResult<N, M>& result) {
-  write_trajectory_csv(path, result.trajectory);
-}
+// The trajectory as CSV text: the header, then one line per tick, every
+// number at full precision (%.17g). Throws std::invalid_argument on a row
+// whose sizes do not match. (The host tools write it with their one file
+// writer, adp::files::Transaction.)
+std::string trajectory_csv(const Trajectory& trajectory);
 
 // The host HAL backend: clock, state sensor, actuator, telemetry sink and
 // parameter store of hal/include/adp/hal/interfaces.hpp.

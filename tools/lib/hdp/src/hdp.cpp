@@ -200,6 +200,7 @@ Result train(const IdentifiedPlant& id, const Options& o, const Mat& train_state
     it.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     r.history.push_back(it);
     r.iterations = i + 1;
+    if (o.on_iteration) o.on_iteration(i + 1, limit);
 
     if (it.bellman_residual < 0.99 * best_residual) {
       best_residual = it.bellman_residual;

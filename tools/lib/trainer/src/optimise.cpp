@@ -345,6 +345,7 @@ FitReport fit_levenberg_marquardt(Network& net, const Samples& train, const Leve
       break;
     }
     ++r.iterations;
+    if (opt.on_step) opt.on_step(r.iterations, opt.max_iterations);
     Eigen::MatrixXd damped = A;
     damped.diagonal().array() += mu;
     ldlt.compute(damped);

@@ -77,6 +77,9 @@ struct Options {
   Vec state_offset, state_scale;
   int fixed_point_iterations = 60;
   double fixed_point_tolerance = 1e-11;
+  // Called after each HDP iteration with its number (1-based) and the most
+  // there can be (progress reports; it does not change the training).
+  std::function<void(int iteration, int limit)> on_iteration;
 };
 
 struct Iteration {

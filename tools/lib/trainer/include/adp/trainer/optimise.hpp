@@ -11,6 +11,7 @@
 #pragma once
 
 #include <Eigen/Dense>
+#include <functional>
 #include <cstdint>
 #include <string>
 
@@ -96,6 +97,9 @@ struct AdamOptions {
 // an accepted step, on mu > mu_max, or after max_iterations solves.
 struct LevenbergMarquardtOptions {
   int max_iterations = 200;
+  // Called after each step with its number and max_iterations (progress
+  // reports; it does not change the fit).
+  std::function<void(int step, int max_steps)> on_step;
   double mu_initial = 1e-3;
   double mu_increase = 10;
   double mu_decrease = 10;

@@ -1,0 +1,208 @@
+#include "provenance.hpp"
+
+#include <fmt/core.h>
+
+#include <cstdio>
+#include <stdexcept>
+
+#include "adp/blob_reader.hpp"
+#include "adp/files/files.hpp"
+#include "blob_io.hpp"
+#include "json_in.hpp"
+#include "resources.hpp"
+#include "text.hpp"
+
+namespace adp::cli {
+
+namespace {
+
+std::string num(double v) { return fmt::format("{}", v); }
+
+std::string vec(const Eigen::VectorXd& v) {
+  std::string s = "[";
+  for (Eigen::Index i = 0; i < v.size(); ++i) s += (i ? ", " : "") + num(v(i));
+  return s + "]";
+}
+
+std::string mat(const Eigen::MatrixXd& M) {
+  std::string s = "[";
+  for (Eigen::Index r = 0; r < M.rows(); ++r) s += (r ? ", " : "") + vec(M.row(r).transpose());
+  return s + "]";
+}
+
+std::string strings(const std::vector<std::string>& v) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", \"" : "\"") + v[i] + "\"";
+  return s + "]";
+}
+
+const char* verb_of(Stage s) {
+  switch (s) {
+    case Stage::Identify: return "adp identify";
+    case Stage::Train: return "adp train";
+    case Stage::Export: return "adp export";
+  }
+  return "adp";
+}
+
+}  // namespace
+
+const char* stage_name(Stage s) {
+  switch (s) {
+    case Stage::Identify: return "identification";
+    case Stage::Train: return "training";
+    case Stage::Export: return "export";
+  }
+  return "?";
+}
+
+std::vector<std::pair<std::string, std::string>> stage_settings(const Config& c, Stage s) {
+  std::vector<std::pair<std::string, std::string>> out{
+      {"n", std::to_string(c.n)},
+      {"m", std::to_string(c.m)},
+      {"seed", std::to_string(c.seed)},
+      {"cost.R", mat(c.R)},
+      {"cost.n_star", std::to_string(c.n_star)},
+      {"actuator.command_min", vec(c.command_min)},
+      {"actuator.command_max", vec(c.command_max)},
+      {"networks.model_hidden", std::to_string(c.model_hidden)},
+      {"networks.dead_zone_hidden", std::to_string(c.dead_zone_hidden)},
+      {"networks.lut_points", std::to_string(c.lut_points)},
+      {"collect.holdout", num(c.collect_holdout)},
+      {"collect.max_transitions", std::to_string(c.collect_max_transitions)},
+  };
+  if (s == Stage::Identify) return out;
+  const std::vector<std::pair<std::string, std::string>> train{
+      {"cost.gamma", num(c.gamma)},
+      {"cost.Q", mat(c.Q)},
+      {"networks.critic_hidden", std::to_string(c.critic_hidden)},
+      {"networks.action_hidden", std::to_string(c.action_hidden)},
+      {"envelope.train_min", vec(c.train_min)},
+      {"envelope.train_max", vec(c.train_max)},
+      {"train.optimizer", hdp::to_string(c.train_optimizer)},
+      {"train.critic_learning_rate", num(c.critic_learning_rate)},
+      {"train.action_learning_rate", num(c.action_learning_rate)},
+      {"train.iterations", std::to_string(c.iterations)},
+      {"train.until_converged", c.until_converged ? "true" : "false"},
+      {"train.max_iterations", std::to_string(c.max_iterations)},
+      {"train.samples", std::to_string(c.train_samples)},
+  };
+  out.insert(out.end(), train.begin(), train.end());
+  if (s == Stage::Train) return out;
+  const std::vector<std::pair<std::string, std::string>> exported{
+      {"envelope.fault_min", vec(c.fault_min)},
+      {"envelope.fault_max", vec(c.fault_max)},
+      {"monitor.residual_persist", std::to_string(c.residual_persist)},
+      {"monitor.fault_clear", std::to_string(c.fault_clear)},
+      {"monitor.stuck_window", std::to_string(c.stuck_window)},
+      {"monitor.tick_budget", std::to_string(c.tick_budget)},
+      {"monitor.residual_sigmas", num(c.residual_sigmas)},
+      {"monitor.residual_floor", num(c.residual_floor)},
+      {"monitor.bias_window", std::to_string(c.bias_window)},
+      {"monitor.bias_sigmas", num(c.bias_sigmas)},
+      {"monitor.report_only", strings(c.report_only)},
+  };
+  out.insert(out.end(), exported.begin(), exported.end());
+  return out;
+}
+
+std::uint64_t settings_hash(const Config& c, Stage s) {
+  std::uint64_t h = files::fnv1a64("adp settings 1\n");
+  for (const auto& [k, v] : stage_settings(c, s)) h = files::fnv1a64(k + "=" + v + "\n", h);
+  return h;
+}
+
+json provenance(const Config& c, const std::string& verb, Stage s) {
+  json settings = json::object();
+  for (const auto& [k, v] : stage_settings(c, s)) settings[k] = v;
+  return json{{"made_by", "adp " + verb},
+              {"config", c.name},
+              {"stage", stage_name(s)},
+              {"settings_hash", files::hex64(settings_hash(c, s))},
+              {"settings", settings}};
+}
+
+std::string csv_provenance_line(const Config& c, const std::string& verb, const std::string& detail) {
+  return "# adp " + verb + ": config " + c.name + ", settings " + files::hex64(settings_hash(c, Stage::Export)) +
+         (detail.empty() ? "" : ", " + detail) + "\n";
+}
+
+void warn(const std::string& text) {
+  Progress::clear_line();
+  std::fprintf(stderr, "adp: warning: %s\n", text.c_str());
+}
+
+void check_provenance(const json& artifact, const std::string& file, const Config& c, Stage s, bool force) {
+  const std::string hint = std::string("make it again with ") + verb_of(s) + " from this config, or pass --force";
+  if (!artifact.is_object() || !artifact.contains("provenance")) {
+    const std::string msg = file + " has no provenance record (made by an older adp, or by hand)";
+    if (force) return warn(msg + "; used anyway (--force)");
+    throw std::runtime_error(msg + ": " + hint + " to use it anyway");
+  }
+  const JsonIn p = JsonIn(artifact, file)["provenance"];
+  const std::string theirs = p["settings_hash"].string();
+  const std::string ours = files::hex64(settings_hash(c, s));
+  if (theirs == ours) return;
+  const std::string other = p["config"].string();
+  // Which settings differ, where the artifact lists them.
+  std::string diff;
+  int shown = 0, differing = 0;
+  if (p.has("settings") && p["settings"].raw().is_object()) {
+    const json& there = p["settings"].raw();
+    for (const auto& [k, v] : stage_settings(c, s)) {
+      const std::string t = there.contains(k) && there[k].is_string() ? there[k].get<std::string>() : "(none)";
+      if (t == v) continue;
+      ++differing;
+      if (shown++ < 3) diff += (diff.empty() ? "" : "; ") + k + " " + printable(t, 40) + " there, " + v + " here";
+    }
+    if (differing > shown) diff += "; " + std::to_string(differing - shown) + " more";
+  }
+  const std::string msg = file + " was made from config '" + printable(other) + "' with other " + stage_name(s) +
+                          " settings than config '" + c.name + "' (" +
+                          (diff.empty() ? "settings " + printable(theirs, 20) + " there, " + ours + " here" : diff) +
+                          ")";
+  if (force) return warn(msg + "; used anyway (--force)");
+  throw std::runtime_error(msg + ": " + hint + " to use it anyway");
+}
+
+void check_blob_provenance(const std::vector<std::uint8_t>& blob, const std::string& file, const Config& c,
+                           bool force) {
+  const blobio::Decoded d = blobio::read(blob);
+  const std::uint64_t ours = settings_hash(c, Stage::Export);
+  if (d.provenance.settings_hash == ours) return;
+  const std::string hint = "export it again from this config, or pass --force to use it anyway";
+  std::string msg;
+  if (d.provenance.settings_hash == 0 && d.provenance.config.empty())
+    msg = file + " has no provenance (it was not exported by adp export)";
+  else
+    msg = file + " was exported from config '" + printable(d.provenance.config) + "' (settings " +
+          files::hex64(d.provenance.settings_hash) + "), not from the settings of config '" + c.name + "' (" +
+          files::hex64(ours) + ")";
+  if (force) return warn(msg + "; used anyway (--force)");
+  throw std::runtime_error(msg + ": " + hint);
+}
+
+bool adp_made_json(const std::string& path) {
+  try {
+    const json j = read_json_file(path, input_limits().artifact, "file");
+    if (!j.is_object() || !j.contains("provenance") || !j["provenance"].is_object()) return false;
+    const json& p = j["provenance"];
+    return p.contains("made_by") && p["made_by"].is_string() && p["made_by"].get<std::string>().rfind("adp ", 0) == 0;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+bool adp_made_csv(const std::string& path) { return files::read_head(path, 6) == "# adp "; }
+
+bool adp_made_header(const std::string& path) {
+  const std::string want = "// Generated by `adp export`";
+  return files::read_head(path, want.size()) == want;
+}
+
+bool adp_made_blob(const std::string& path) {
+  const std::string head = files::read_head(path, 4);
+  return head.size() == 4 && blob::read_u32(reinterpret_cast<const std::uint8_t*>(head.data())) == blob::kMagic;
+}
+
+}  // namespace adp::cli
