@@ -1,10 +1,20 @@
 # Host tests: one Catch2 executable per tests/test_*.cpp file. The file's
 # first line names its CTest labels, e.g. `// labels: unit` or
 # `// labels: sil slow`; labels used: unit, sil, pil, slow.
+#
+# `// labels: per-case` registers every TEST_CASE of the file as a CTest of
+# its own, named "<file>: <case name>", labelled by the case's tags ([unit],
+# [sil], [slow]). A tag [setup:X] makes the case the CTest fixture X, which
+# every case tagged [needs:X] requires (ctest runs it first, also under -R or
+# -L). Case names avoid the characters a Catch2 test spec treats specially
+# (, [ ] * ~ \ "). Fixture names are global: a case of one file may need
+# the fixture another file sets up.
 find_package(Catch2 2 REQUIRED)
 
 add_library(adp_catch_main OBJECT catch_main.cpp)
 target_link_libraries(adp_catch_main PUBLIC Catch2::Catch2)
+
+set(ADP_TEST_ENV "ADP_SOURCE_DIR=${PROJECT_SOURCE_DIR};ADP_BUILD_DIR=${PROJECT_BINARY_DIR}")
 
 file(GLOB ADP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(src IN LISTS ADP_TEST_SOURCES)
@@ -18,8 +28,51 @@ foreach(src IN LISTS ADP_TEST_SOURCES)
   endif()
   add_executable(${stem} ${src} $<TARGET_OBJECTS:adp_catch_main>)
   target_link_libraries(${stem} PRIVATE adp_test_deps Catch2::Catch2)
-  add_test(NAME ${stem} COMMAND ${stem} --order lex)
-  set_tests_properties(${stem} PROPERTIES LABELS "${labels}"
-    ENVIRONMENT "ADP_SOURCE_DIR=${PROJECT_SOURCE_DIR};ADP_BUILD_DIR=${PROJECT_BINARY_DIR}")
+  if(NOT labels STREQUAL "per-case")
+    add_test(NAME ${stem} COMMAND ${stem} --order lex)
+    set_tests_properties(${stem} PROPERTIES LABELS "${labels}" ENVIRONMENT "${ADP_TEST_ENV}")
+    continue()
+  endif()
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${src})
+  file(STRINGS ${src} cases REGEX "^TEST_CASE\\(")
+  if(NOT cases)
+    message(FATAL_ERROR "${src}: per-case, but no TEST_CASE(\"name\", \"[tags]\") at the start of a line")
+  endif()
+  foreach(line IN LISTS cases)
+    if(NOT line MATCHES "^TEST_CASE\\(\"([^\"]+)\", *\"([^\"]+)\"\\)")
+      message(FATAL_ERROR "${src}: `${line}`: a per-case test needs TEST_CASE(\"name\", \"[tags]\") on one line")
+    endif()
+    set(case "${CMAKE_MATCH_1}")
+    set(tags "${CMAKE_MATCH_2}")
+    if(case MATCHES "[],[*~\\\\]")
+      message(FATAL_ERROR "${src}: test case '${case}' has a character a Catch2 test spec reads specially")
+    endif()
+    string(REGEX MATCHALL "\\[[^]]+\\]" tag_list "${tags}")
+    set(case_labels "")
+    set(setup "")
+    set(needs "")
+    foreach(tag IN LISTS tag_list)
+      string(REGEX REPLACE "^\\[(.*)\\]$" "\\1" tag "${tag}")
+      if(tag MATCHES "^(unit|sil|pil|slow)$")
+        list(APPEND case_labels ${tag})
+      elseif(tag MATCHES "^setup:(.+)$")
+        set(setup "${CMAKE_MATCH_1}")
+      elseif(tag MATCHES "^needs:(.+)$")
+        list(APPEND needs "${CMAKE_MATCH_1}")
+      endif()
+    endforeach()
+    if(NOT case_labels)
+      message(FATAL_ERROR "${src}: test case '${case}' has no label tag ([unit], [sil], [slow], [pil])")
+    endif()
+    set(name "${stem}: ${case}")
+    add_test(NAME "${name}" COMMAND ${stem} "${case}" --warn NoTests)
+    set_tests_properties("${name}" PROPERTIES LABELS "${case_labels}" ENVIRONMENT "${ADP_TEST_ENV}")
+    if(setup)
+      set_tests_properties("${name}" PROPERTIES FIXTURES_SETUP "${setup}")
+    endif()
+    if(needs)
+      set_tests_properties("${name}" PROPERTIES FIXTURES_REQUIRED "${needs}")
+    endif()
+  endforeach()
 endforeach()
 add_subdirectory(bench)

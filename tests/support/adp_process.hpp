@@ -22,7 +22,7 @@
 #include <utility>
 #include <vector>
 
-#include "support/files.hpp"
+#include "files.hpp"
 
 namespace test_support {
 
@@ -128,14 +128,14 @@ class Process {
 };
 
 // Runs adp with args in cwd, waits.
-inline Result adp(const std::vector<std::string>& args, const fs::path& cwd, const fs::path& capture,
+inline Result run_adp(const std::vector<std::string>& args, const fs::path& cwd, const fs::path& capture,
                   const std::vector<std::pair<std::string, std::string>>& env_set = {}) {
   Process p(args, cwd, capture, env_set);
   return p.wait();
 }
-inline Result adp(const Sandbox& s, const std::vector<std::string>& args,
+inline Result run_adp(const Sandbox& s, const std::vector<std::string>& args,
                   const std::vector<std::pair<std::string, std::string>>& env_set = {}) {
-  return adp(args, s.dir(), s.capture(), env_set);
+  return run_adp(args, s.dir(), s.capture(), env_set);
 }
 
 // Polls until pred() holds or the time runs out; returns pred().
@@ -205,5 +205,45 @@ inline std::string small_config_text() {
 
 // The folder the fixtures of a test file share (built by its setup case).
 inline fs::path fixture_dir(const std::string& name) { return build_dir() / "test-fixtures" / name; }
+
+}  // namespace test_support
+
+namespace test_support {
+
+// The small-config chain collect -> identify -> train -> export, one verb at
+// a time, built into dir (whole: in a sibling folder, then renamed).
+inline void build_chain(const fs::path& dir) {
+  const fs::path tmp = dir.string() + ".building-" + std::to_string(::getpid());
+  fs::remove_all(tmp);
+  fs::create_directories(tmp);
+  write_text(tmp / "small.toml", small_config_text());
+  const fs::path capture = tmp / "capture";
+  fs::create_directories(capture);
+  const std::vector<std::vector<std::string>> steps{
+      {"collect", "--config", "small.toml", "--out", "log.csv"},
+      {"identify", "--config", "small.toml", "--log", "log.csv", "--out", "identified.json"},
+      {"train", "--config", "small.toml", "--log", "log.csv", "--identified", "identified.json", "--out",
+       "trained.json"},
+      {"export", "--config", "small.toml", "--identified", "identified.json", "--trained", "trained.json", "--out",
+       "params.bin"}};
+  for (const auto& s : steps) {
+    const Result r = run_adp(s, tmp, capture);
+    if (r.code != 0) throw std::runtime_error("fixture: adp " + s[0] + " failed: " + r.err);
+  }
+  fs::remove_all(capture);
+  fs::remove_all(dir);
+  fs::rename(tmp, dir);
+}
+
+// The shared chain (CTest fixture "chain", set up by test_output_safety);
+// built here if missing, so a test binary also runs on its own.
+inline const fs::path& chain() {
+  static const fs::path d = [] {
+    const fs::path dir = fixture_dir("chain");
+    if (!fs::exists(dir / "params.bin")) build_chain(dir);
+    return dir;
+  }();
+  return d;
+}
 
 }  // namespace test_support
