@@ -17,14 +17,15 @@
 
 namespace {
 
-void on_signal(int sig) {
+void on_signal(int sig, bool removed) {
   adp::cli::Progress::clear_line();
-  std::fprintf(stderr, "adp: error: stopped by signal %d (%s); the outputs it was writing were removed\n", sig,
-               strsignal(sig));
+  std::fprintf(stderr, "adp: error: stopped by signal %d (%s)%s\n", sig, strsignal(sig),
+               removed ? "; the outputs it was writing were removed" : "");
   std::fflush(stderr);
 }
 
 int fail(int code, const std::string& what) {
+  if (adp::files::stopping()) adp::files::wait_for_cleanup();  // its line is the one to print
   adp::cli::Progress::clear_line();
   std::fprintf(stderr, "adp: error: %s\n", adp::cli::printable(what, 2000).c_str());
   return code;
@@ -62,5 +63,6 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     return fail(1, e.what());
   }
+  if (adp::files::stopping()) adp::files::wait_for_cleanup();
   return 0;
 }

@@ -38,6 +38,7 @@ Registry& registry() {
 }
 
 std::atomic<long> g_child{0};
+std::atomic<bool> g_stopping{false};
 std::vector<int> g_cleanup_signals;
 
 std::string os_reason(int err) { return std::strerror(err); }
@@ -340,8 +341,9 @@ void Transaction::restore_locked(std::size_t count) noexcept {
   }
 }
 
-void Transaction::rollback_locked() noexcept {
-  if (done_) return;
+bool Transaction::rollback_locked() noexcept {
+  if (done_) return false;
+  const bool staged = !entries_.empty();
   restore_locked(entries_.size());
   for (const Entry& e : entries_) {
     if (e.folder) remove_tree(e.temp);
@@ -351,6 +353,7 @@ void Transaction::rollback_locked() noexcept {
   entries_.clear();
   made_folders_.clear();
   done_ = true;
+  return staged;
 }
 
 void Transaction::commit() {
@@ -556,7 +559,13 @@ void set_running_child(long pid) noexcept { g_child.store(pid); }
 
 std::vector<int> cleanup_signals() { return g_cleanup_signals; }
 
-void install_signal_cleanup(void (*before_exit)(int signal)) {
+bool stopping() noexcept { return g_stopping.load(); }
+
+void wait_for_cleanup() noexcept {
+  for (;;) ::pause();
+}
+
+void install_signal_cleanup(void (*before_exit)(int signal, bool removed)) {
   static std::atomic<bool> installed{false};
   if (installed.exchange(true)) return;
   sigset_t set;
@@ -573,12 +582,14 @@ void install_signal_cleanup(void (*before_exit)(int signal)) {
     int sig = 0;
     while (::sigwait(&set, &sig) != 0) {
     }
+    g_stopping = true;
     stop_child();
     Registry& r = registry();
     r.m.lock();  // held until the end: no transaction may move on
-    for (Transaction* t : r.transactions) t->rollback_locked();
+    bool removed = false;
+    for (Transaction* t : r.transactions) removed = t->rollback_locked() || removed;
     for (TargetLock* l : r.locks) l->release_locked();
-    if (before_exit != nullptr) before_exit(sig);
+    if (before_exit != nullptr) before_exit(sig, removed);
     std::signal(sig, SIG_DFL);
     sigset_t one;
     sigemptyset(&one);

@@ -64,8 +64,8 @@ class Transaction {
   void commit();
 
   // The rollback of the destructor, also used by the signal cleanup;
-  // requires the registry lock.
-  void rollback_locked() noexcept;
+  // requires the registry lock. Returns whether anything was staged.
+  bool rollback_locked() noexcept;
 
  private:
   struct Entry {
@@ -124,11 +124,17 @@ std::string hex64(std::uint64_t v);  // 16 lower-case hex digits
 
 // SIGINT, SIGTERM and SIGHUP from now on: the running child (set_running_child)
 // is stopped, every open transaction is rolled back and every target lock
-// released, before_exit(signal) runs (say, to print one line), and the
-// process dies of the signal. Call at the start of main, before any thread
-// is started: it blocks the three signals and takes them on a thread of its
-// own, so the cleanup runs as ordinary code, never inside a signal handler.
-void install_signal_cleanup(void (*before_exit)(int signal));
+// released, before_exit(signal, removed) runs (say, to print one line;
+// removed: some staged output was thrown away), and the process dies of the
+// signal. Call at the start of main, before any thread is started: it
+// blocks the three signals and takes them on a thread of its own, so the
+// cleanup runs as ordinary code, never inside a signal handler.
+void install_signal_cleanup(void (*before_exit)(int signal, bool removed));
+// True once a signal is being handled: the main thread must then print
+// nothing more and leave the exit to the cleanup (wait_for_cleanup).
+bool stopping() noexcept;
+// Never returns: waits for the signal cleanup to end the process.
+[[noreturn]] void wait_for_cleanup() noexcept;
 // The child process a signal must stop before the cleanup (0: none).
 void set_running_child(long pid) noexcept;
 // The signals install_signal_cleanup takes over, for a child to reset.
