@@ -132,7 +132,7 @@ TEST_CASE("a setting that would take hours is warned about before the work start
   INFO("stderr: " << r.err);
   CHECK_THAT(warning, StartsWith("adp: warning: this may take about") && Contains("train: 100000 iterations"));
   CHECK(r.signal == SIGTERM);
-  CHECK(differences(before, snapshot(s.dir())).empty());
+  for (const std::string& d : differences(before, snapshot(s.dir()))) FAIL_CHECK("left behind: " << d);
 }
 
 TEST_CASE("long stages show progress on a terminal and nothing otherwise", "[sil][needs:chain]") {

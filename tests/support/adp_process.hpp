@@ -116,7 +116,10 @@ class Process {
     r.err = read_text(err_);
     return r;
   }
-  std::string err_so_far() const { return read_text(err_); }
+  std::string err_so_far() const {
+    std::error_code ec;
+    return fs::exists(err_, ec) ? read_text(err_) : std::string();
+  }
 
  private:
   static int counter() {

@@ -16,6 +16,7 @@
 #include "resources.hpp"
 #include "blob_io.hpp"
 #include "collect.hpp"
+#include "options.hpp"
 #include "pipeline.hpp"
 #include "random.hpp"
 
@@ -198,16 +199,16 @@ void register_robustness_verb(CLI::App& app) {
       ->required()
       ->check(CLI::ExistingFile);
   s->add_option("--retrain", a->retrain, "Also collect, identify and train on N unseen dead-zones (default 0)")
-      ->check(CLI::Range(0, 1000));
+      ->check(integer_in(0, 1000));
   s->add_option("--seed", a->seed, "Seed of the unseen dead-zones (default: config seed)")
-      ->check(CLI::Range(0LL, 2147483647LL));
+      ->check(integer_in(0, std::numeric_limits<long long>::max()));
   s->add_option("--long-steps", a->long_steps, "Ticks of the stability run per drift case (default 2000)")
-      ->check(CLI::Range(1, 1000000));
+      ->check(integer_in(1, 1000000));
   s->add_option("--json", a->json_out, "Results JSON to write");
   s->add_flag("--force", a->force,
               "Replace an existing output adp did not make, and use a blob exported from other settings");
   s->add_option("--max-input-mb", a->max_input_mb, "Raise the size limit of every input file to this many MB")
-      ->check(CLI::Range(1ULL, 1000000ULL));
+      ->check(integer_in(1, 1000000));
   s->callback([a] {
     if (a->max_input_mb > 0) raise_input_limits(a->max_input_mb);
     const Config c = load_config(a->config, ConfigUse{true, true, a->retrain > 0});

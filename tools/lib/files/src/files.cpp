@@ -420,6 +420,10 @@ void write_new_file(const fs::path& path, std::string_view bytes) {
 
 TargetLock::TargetLock(const fs::path& target)
     : path_(parent_of(target) / ("." + base_name(target) + ".adp-lock")) {
+  // Under the registry lock from the lock file's creation on, so a signal
+  // cleanup never misses a lock file this constructor made.
+  Registry& r = registry();
+  std::lock_guard<std::mutex> g(r.m);
   for (int attempt = 0; attempt < 10; ++attempt) {
     const int fd = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
     if (fd < 0) throw std::runtime_error("cannot lock " + quoted(target) + ": " + os_reason(errno));
@@ -447,8 +451,6 @@ TargetLock::TargetLock(const fs::path& target)
     if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size())) {
       // The lock holds without the pid; only the message of a second writer loses it.
     }
-    Registry& r = registry();
-    std::lock_guard<std::mutex> g(r.m);
     fd_ = fd;
     r.locks.insert(this);
     return;
