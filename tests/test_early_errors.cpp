@@ -195,3 +195,11 @@ TEST_CASE("a write that fails gives the OS reason", "[sil]") {
   CHECK((err.find("No such file or directory") != std::string::npos ||
          err.find("Permission denied") != std::string::npos || err.find("Read-only") != std::string::npos));
 }
+
+TEST_CASE("train refuses a log whose state never changes instead of a perfect residual", "[sil][needs:chain]") {
+  Sandbox s("train");
+  write_text(s / "log.csv", log_with([](std::vector<std::string>& f) { f[4] = f[0]; }));
+  CHECK_THAT(refused(s, {"train", "--config", (chain() / "small.toml").string(), "--log", "log.csv", "--identified",
+                         (chain() / "identified.json").string(), "--out", "t.json"}),
+             Contains("x1_next equals x1 in every row"));
+}

@@ -101,7 +101,9 @@ TEST_CASE("pipeline: adp run on example1 meets the paper's numbers and reruns bi
   const fs::path out = tmp.path / "example1";
   adp::cli::run_all(c, out.string());
   REQUIRE(fs::is_directory(out));
-  CHECK(!fs::exists(out.string() + ".partial"));
+  for (const auto& e : fs::directory_iterator(tmp.path))  // no staging folder, lock or old version left
+    CHECK(e.path().filename().string().find(".adp-") == std::string::npos);
+  CHECK(fs::is_regular_file(out / "adp-manifest.json"));
 
   const json report = read_json(out / "report.json");
   const json verify = read_json(out / "verify.json");

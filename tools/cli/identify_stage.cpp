@@ -13,9 +13,6 @@ namespace adp::cli {
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-namespace {
-
-// Data that cannot identify a model, with the reason.
 void refuse_degenerate(const DataLog& log) {
   for (int i = 0; i < log.n; ++i) {
     const std::string x = "x" + std::to_string(i + 1);
@@ -31,8 +28,6 @@ void refuse_degenerate(const DataLog& log) {
       throw std::runtime_error("data log: the command v" + std::to_string(j + 1) +
                                " is constant: the dead-zone cannot be identified from it");
 }
-
-}  // namespace
 
 IdentifyResult identify_stage(const Config& c, const DataLog& full) {
   if (full.n != c.n || full.m != c.m)

@@ -29,6 +29,9 @@ using nlohmann::json;
 // never changes, no change at all), subsamples a log longer than
 // collect.max_transitions evenly, then identifies.
 IdentifyResult identify_stage(const Config& c, const DataLog& log);
+// Data that cannot identify a model or train on its states, with the reason:
+// a constant state, a state that never changes, a constant command.
+void refuse_degenerate(const DataLog& log);
 json identify_report(const IdentifyResult& id);
 
 // HDP options from the config; the network input normalisation maps the

@@ -40,6 +40,7 @@ hdp::Result train_stage(const Config& c, const IdentifyResult& id, const DataLog
   if (log.size() < c.train_samples + holdout)
     throw std::runtime_error("data log has " + std::to_string(log.size()) + " rows; training needs " +
                              std::to_string(c.train_samples + holdout) + " (train.samples plus a fifth held out)");
+  refuse_degenerate(log);
   // The log's rows are independent draws: the first rows train, the last are held out.
   const MatrixXd train = log.X.leftCols(c.train_samples);
   const MatrixXd hold = log.X.rightCols(holdout);
