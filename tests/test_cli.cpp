@@ -478,7 +478,8 @@ TEST_CASE("cli: --help works for the program and every verb") {
     CHECK(r.code == 0);
     CHECK(r.err.empty());
     CHECK_THAT(r.out, Contains("--help"));
-    CHECK_THAT(r.out, Contains("--config"));
+    // Every verb reads a scenario config but inspect, which reads a blob alone.
+    CHECK_THAT(r.out, Contains(verb == "inspect" ? "params TEXT:FILE REQUIRED" : "--config"));
   }
   CHECK(t.files().empty());
 }
@@ -522,12 +523,28 @@ TEST_CASE("cli: the good path, one verb at a time") {
   REQUIRE(sil.code == 0);
   const auto traj = csv_lines(read_text(t / "traj.csv"));
   REQUIRE(traj.size() == 201);  // header + run.steps rows
-  CHECK(traj[0] == "k,x1,x2,v,u");
+  // The contract's columns, then the utility, the critic and the cost-to-go per tick.
+  CHECK(traj[0] == "k,x1,x2,v,u,utility,critic_value,cost_to_go");
   CHECK(split(traj[1], ',')[0] == "0");
   CHECK(split(traj[200], ',')[0] == "199");
   const json sj = json::parse(read_text(t / "sil.json"));
   REQUIRE(sj.contains("discounted_cost"));
   CHECK(sj.at("discounted_cost").get<double>() > 0.0);
+  {
+    const double gamma = sj.at("gamma").get<double>();
+    double to_go = 0.0;
+    for (std::size_t k = 200; k >= 1; --k) {
+      const auto f = split(traj[k], ',');
+      REQUIRE(f.size() == 8);
+      const double utility = std::stod(f[5]), critic = std::stod(f[6]), cost_to_go = std::stod(f[7]);
+      CHECK(utility >= 0.0);
+      CHECK(std::isfinite(critic));
+      to_go = utility + gamma * to_go;
+      CHECK(cost_to_go == Approx(to_go).epsilon(1e-12));
+    }
+    // The first tick's cost-to-go is the run's discounted cost.
+    CHECK(to_go == Approx(sj.at("discounted_cost").get<double>()).epsilon(1e-12));
+  }
   REQUIRE(sj.at("final_state").size() == 2);
   // The state has moved towards the origin from x0 = [1, -1].
   const double xf = std::hypot(sj["final_state"][0].get<double>(), sj["final_state"][1].get<double>());

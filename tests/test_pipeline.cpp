@@ -165,6 +165,23 @@ TEST_CASE("pipeline: adp run on example1 meets the paper's numbers and reruns bi
       b_l, b_r, 100.0 * holdout_relative, eta, 100.0 * gap, 100.0 * critic_error, strict_decreases, worst_drop,
       100.0 * worst_drop / v_last);
 
+  // The figures' dead-zone data: the true curve and the identified table's
+  // nodes, from adp (plot.py computes neither).
+  const json curves = read_json(out / "dead_zone.json");
+  REQUIRE(curves.at("channels").size() == 1);
+  const json& ch = curves["channels"][0];
+  CHECK(ch.at("true").at("b_r").get<double>() == 0.1);
+  CHECK(ch.at("identified").at("b_r").get<double>() == b_r);
+  for (const char* side : {"positive", "negative"}) {
+    const json& nodes = ch.at("identified").at("table").at(side);
+    REQUIRE(nodes.at("v").size() == static_cast<std::size_t>(c.lut_points));
+    REQUIRE(nodes.at("u").size() == nodes.at("v").size());
+    double worst = 0.0;
+    for (std::size_t i = 0; i < nodes["u"].size(); ++i)
+      worst = std::max(worst, std::fabs(nodes["u"][i].get<double>() - nodes.at("true_u")[i].get<double>()));
+    CHECK(worst <= 1e-3);  // the inverse table's target
+  }
+
   // Every promised figure, a PNG.
   const auto figures = promised_figures(src / "tools" / "python" / "plot.py");
   CHECK(figures.size() >= 7);
@@ -213,6 +230,8 @@ TEST_CASE("pipeline: adp run on example1 meets the paper's numbers and reruns bi
   CHECK(read_text(again / "params.bin") == bin);
   CHECK(read_text(again / "verify.json") == read_text(out / "verify.json"));
   CHECK(read_text(again / "log.csv") == read_text(out / "log.csv"));
+  CHECK(read_text(again / "trajectory.csv") == read_text(out / "trajectory.csv"));
+  CHECK(read_text(again / "dead_zone.json") == read_text(out / "dead_zone.json"));
   CHECK(read_text(again / header.filename()) == read_text(header));
   for (const auto& f : figures) {
     INFO("figure " << f);

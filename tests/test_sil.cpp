@@ -189,7 +189,29 @@ TEST_CASE("trajectory CSV: header, one line per tick, full precision") {
 
   CHECK(adp::sim::trajectory_csv_header(3, 1) == "k,x1,x2,x3,v,u");
   CHECK(adp::sim::trajectory_csv_header(2, 2) == "k,x1,x2,v1,v2,u1,u2");
+  CHECK(adp::sim::trajectory_csv_header(2, 1, {"utility", "critic_value"}) == "k,x1,x2,v,u,utility,critic_value");
   CHECK_THROWS_AS(adp::sim::write_trajectory_csv(scratch("no-such-dir/t.csv"), r), std::runtime_error);
+
+  // Extra columns follow the contract's, one value per row, at full precision.
+  adp::sim::Trajectory t = r.trajectory;
+  t.extra_names = {"twice_x1"};
+  t.extra.emplace_back();
+  for (const auto& row : t.rows) t.extra[0].push_back(2.0 * row.x(0) + 1e-17);
+  adp::sim::write_trajectory_csv(path, t);
+  {
+    std::ifstream extra(path);
+    REQUIRE(std::getline(extra, line));
+    CHECK(line == "k,x1,x2,v,u,twice_x1");
+    REQUIRE(std::getline(extra, line));
+    CHECK(std::strtod(line.substr(line.rfind(',') + 1).c_str(), nullptr) == t.extra[0][0]);
+  }
+  std::remove(path.c_str());
+  t.extra[0].pop_back();  // one value short
+  CHECK_THROWS_AS(adp::sim::write_trajectory_csv(path, t), std::invalid_argument);
+  t.extra_names.push_back("unnamed");  // a name without a column
+  CHECK_THROWS_AS(adp::sim::write_trajectory_csv(path, t), std::invalid_argument);
+  std::ifstream none(path);
+  CHECK_FALSE(none.good());  // nothing written
 }
 
 TEST_CASE("SIL refuses a bad blob and an inconsistent setup") {

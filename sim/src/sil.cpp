@@ -78,24 +78,37 @@ double stage_cost(const SilSetup& s, const Vec& x, const Vec& u) {
   return x.dot(s.Q * x) + w;
 }
 
-std::string trajectory_csv_header(int n, int m) {
+std::string trajectory_csv_header(int n, int m, const std::vector<std::string>& extra_names) {
   std::string h = "k";
   for (int i = 1; i <= n; ++i) h += ",x" + std::to_string(i);
-  if (m == 1) return h + ",v,u";
-  for (int j = 1; j <= m; ++j) h += ",v" + std::to_string(j);
-  for (int j = 1; j <= m; ++j) h += ",u" + std::to_string(j);
+  if (m == 1) {
+    h += ",v,u";
+  } else {
+    for (int j = 1; j <= m; ++j) h += ",v" + std::to_string(j);
+    for (int j = 1; j <= m; ++j) h += ",u" + std::to_string(j);
+  }
+  for (const std::string& name : extra_names) h += "," + name;
   return h;
 }
 
 void write_trajectory_csv(const std::string& path, const Trajectory& t) {
+  if (t.extra.size() != t.extra_names.size())
+    throw std::invalid_argument("trajectory has " + std::to_string(t.extra_names.size()) + " extra column names and " +
+                                std::to_string(t.extra.size()) + " extra columns");
+  for (std::size_t c = 0; c < t.extra.size(); ++c)
+    if (t.extra[c].size() != t.rows.size())
+      throw std::invalid_argument("trajectory column '" + t.extra_names[c] + "' has " +
+                                  std::to_string(t.extra[c].size()) + " values for " + std::to_string(t.rows.size()) +
+                                  " rows");
   const std::string tmp = path + ".tmp";
   struct Closer {
     void operator()(std::FILE* f) const { std::fclose(f); }
   };
   std::unique_ptr<std::FILE, Closer> f(std::fopen(tmp.c_str(), "w"));
   if (!f) throw std::runtime_error("cannot write '" + tmp + "': " + std::strerror(errno));
-  bool ok = std::fprintf(f.get(), "%s\n", trajectory_csv_header(t.n, t.m).c_str()) > 0;
-  for (const TrajectoryRow& r : t.rows) {
+  bool ok = std::fprintf(f.get(), "%s\n", trajectory_csv_header(t.n, t.m, t.extra_names).c_str()) > 0;
+  for (std::size_t row = 0; row < t.rows.size(); ++row) {
+    const TrajectoryRow& r = t.rows[row];
     if (r.x.size() != t.n || r.v.size() != t.m || r.u.size() != t.m) {
       f.reset();
       std::remove(tmp.c_str());
@@ -106,6 +119,7 @@ void write_trajectory_csv(const std::string& path, const Trajectory& t) {
     for (int i = 0; i < t.n; ++i) ok = ok && std::fprintf(f.get(), ",%.17g", r.x(i)) > 0;
     for (int j = 0; j < t.m; ++j) ok = ok && std::fprintf(f.get(), ",%.17g", r.v(j)) > 0;
     for (int j = 0; j < t.m; ++j) ok = ok && std::fprintf(f.get(), ",%.17g", r.u(j)) > 0;
+    for (const std::vector<double>& column : t.extra) ok = ok && std::fprintf(f.get(), ",%.17g", column[row]) > 0;
     ok = ok && std::fputc('\n', f.get()) != EOF;
   }
   ok = ok && std::fflush(f.get()) == 0;

@@ -45,7 +45,7 @@ def run(cmd, cwd, timeout, what):
 
 
 def read_trajectory(path_or_text, n, m, what, is_text=False):
-    """Rows of (k, [x...], [v...], [u...]) from a k,x..,v..,u.. CSV."""
+    """Rows of (k, [x...], [v...], [u...]) from a k,x..,v..,u.. CSV; columns after those are ignored."""
     lines = path_or_text.splitlines() if is_text else open(path_or_text, newline="").read().splitlines()
     reader = csv.reader(lines)
     try:
@@ -54,20 +54,20 @@ def read_trajectory(path_or_text, n, m, what, is_text=False):
         raise Failure(f"{what}: empty trajectory")
     header = [h.strip() for h in header]
     width = 1 + n + 2 * m
-    if len(header) != width or header[0] != "k" or header[1:1 + n] != [f"x{i + 1}" for i in range(n)]:
+    if len(header) < width or header[0] != "k" or header[1:1 + n] != [f"x{i + 1}" for i in range(n)]:
         raise Failure(f"{what}: header {','.join(header)} is not k,x1..x{n}, {m} v and {m} u columns")
     rows = []
     for lineno, fields in enumerate(reader, start=2):
         if not fields:
             continue
-        if len(fields) != width:
-            raise Failure(f"{what}: line {lineno} has {len(fields)} fields, want {width}")
+        if len(fields) != len(header):
+            raise Failure(f"{what}: line {lineno} has {len(fields)} fields, the header {len(header)}")
         try:
-            values = [float(f) for f in fields]
+            values = [float(f) for f in fields[:width]]
         except ValueError:
             raise Failure(f"{what}: line {lineno} is not numeric: {','.join(fields)}")
         rows.append((int(values[0]), values[1:1 + n], values[1 + n:1 + n + m], values[1 + n + m:]))
-    return header, rows
+    return header[:width], rows
 
 
 def qemu_arg(text):

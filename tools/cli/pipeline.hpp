@@ -36,6 +36,13 @@ json identify_report(const IdentifyResult& id);
 json identified_to_json(const IdentifyResult& id);
 IdentifyResult identified_from_json(const json& j, const Config& c);
 
+// The figures' dead-zone data (dead_zone.json), per input: the true
+// Phi(v) at `points` evenly spaced commands over the identified command
+// range, with its breakpoints; the identified breakpoints, their brackets
+// from the data, and the inverse table's nodes per side (command v, output
+// u, and the true Phi(v) at the same command).
+json dead_zone_curves(const Config& c, const IdentifyResult& id, int points = 801);
+
 // HDP options from the config; the network input normalisation maps the
 // training envelope onto [-1, 1].
 hdp::Options hdp_options(const Config& c);
@@ -62,6 +69,9 @@ struct SilRun {
   Eigen::MatrixXd commands;  // m x steps: v_k
   Eigen::MatrixXd outputs;   // m x steps: u_k after the true dead-zone
   Eigen::VectorXd utility;   // per tick, x'Qx + W_true(u)
+  // Per tick k, sum_{t >= k} gamma^(t-k) utility_t over the recorded ticks
+  // (the last ticks lack the unrecorded tail).
+  Eigen::VectorXd cost_to_go;
   double discounted_cost = 0;
   std::vector<double> critic_value;  // the blob's critic V(x_k), float
   std::vector<unsigned> fault;       // active fault per tick
@@ -72,6 +82,8 @@ sim::SilSetup sil_setup(const Config& c, const sim::Plant& plant, const std::vec
                         const Eigen::VectorXd& x0, int steps);
 // Runs the firmware controller on the blob in lockstep with the true plant.
 SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& blob, const Eigen::VectorXd& x0, int steps);
+// The trajectory CSV: the contract's k,x1..xn,v..,u.. and then the columns
+// utility, critic_value and cost_to_go.
 void write_sil_csv(const std::string& path, const SilRun& run);
 json sil_summary(const Config& c, const SilRun& run);
 

@@ -55,6 +55,7 @@ void run_all(const Config& c, const std::string& out_dir) {
   t = std::chrono::steady_clock::now();
   const IdentifyResult id = identify_stage(c, log);
   write_json((dir / "identified.json").string(), identified_to_json(id));
+  write_json((dir / "dead_zone.json").string(), dead_zone_curves(c, id));
   timings["identify"] = seconds_since(t);
 
   t = std::chrono::steady_clock::now();

@@ -67,6 +67,9 @@ SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const 
     out.states.col(steps) = res.final_state;
     out.discounted_cost = res.discounted_cost;
   });
+  out.cost_to_go.resize(steps);
+  double to_go = 0.0;
+  for (int k = steps - 1; k >= 0; --k) out.cost_to_go(k) = to_go = out.utility(k) + c.gamma * to_go;
   return out;
 }
 
@@ -77,6 +80,9 @@ void write_sil_csv(const std::string& path, const SilRun& run) {
   for (Eigen::Index k = 0; k < run.commands.cols(); ++k)
     t.rows.push_back(sim::TrajectoryRow{static_cast<std::uint32_t>(k), run.states.col(k), run.commands.col(k),
                                         run.outputs.col(k)});
+  const auto column = [](const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
+  t.extra_names = {"utility", "critic_value", "cost_to_go"};
+  t.extra = {column(run.utility), run.critic_value, column(run.cost_to_go)};
   sim::write_trajectory_csv(path, t);
 }
 

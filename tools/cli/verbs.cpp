@@ -12,6 +12,7 @@
 #include "config.hpp"
 #include "datalog.hpp"
 #include "faults.hpp"
+#include "inspect.hpp"
 #include "pipeline.hpp"
 #include "robustness.hpp"
 
@@ -155,7 +156,7 @@ void register_verbs(CLI::App& app) {
     s->add_option("--params", a->params, "Parameter blob")->required()->check(CLI::ExistingFile);
     s->add_option("--x0", a->x0, "Initial state, comma-separated (default: config run.x0)");
     s->add_option("--steps", a->steps, "Ticks to run (default: config run.steps)")->check(CLI::Range(1, 10000000));
-    s->add_option("--csv", a->csv, "Trajectory CSV to write (k,x1..xn,v..,u..)");
+    s->add_option("--csv", a->csv, "Trajectory CSV to write (k,x1..xn,v..,u.., then utility, critic_value, cost_to_go)");
     s->add_option("--json", a->json_out, "Summary JSON to write (discounted_cost, final_state, ...)");
     s->callback([a = a] { verb_sil(*a); });
   }
@@ -178,6 +179,10 @@ void register_verbs(CLI::App& app) {
   {
     // faults: the fault-injection campaign (tools/cli/faults.cpp).
     register_faults_verb(app);
+  }
+  {
+    // inspect: a blob's header and sections (tools/cli/inspect.cpp).
+    register_inspect_verb(app);
   }
   {
     // robustness: drift after training and retraining on unseen dead-zones (tools/cli/robustness.cpp).

@@ -4,9 +4,12 @@
 Usage: /usr/bin/python3 tools/python/plot.py DIR
        /usr/bin/python3 tools/python/plot.py --scale SCALE_JSON [TRAINER_JSON] OUT.png
 
-DIR is the folder `adp run` writes: report.json (required), verify.json,
-sil.json, trajectory.csv, identified.json, trained.json, params.bin. Each
-figure is one PNG in DIR with a fixed name (FIGURES below). A figure whose
+DIR is the folder `adp run` writes; this script reads report.json
+(required), verify.json, sil.json, trajectory.csv (with the columns adp
+writes after the contract's: utility, critic_value, cost_to_go) and
+dead_zone.json, and computes nothing that adp computes: no blob layout,
+no dead-zone, no utility, no critic. Each figure is one PNG in DIR with a
+fixed name (FIGURES below). A figure whose
 input is missing or unusable is skipped and the reason printed; a missing DIR
 or a missing or malformed report.json is an error (one line on stderr, exit
 status 1). Output is deterministic: the same inputs give the same files.
@@ -28,9 +31,7 @@ import csv
 import json
 import math
 import pathlib
-import struct
 import sys
-import zlib
 
 import matplotlib
 
@@ -65,58 +66,6 @@ FIGURES = (
 # Discounted tails shorter than this fraction of the first term are not drawn
 # (the cost-to-go of the last steps of a finite trajectory is truncated).
 TAIL_WEIGHT = 1e-3
-GAUSS_NODES = 24  # Gauss-Legendre nodes for int Phi(s) ds beyond a breakpoint
-
-# params.bin, as firmware/include/adp/blob_layout.hpp defines it.
-BLOB_MAGIC = 0x5A504441
-BLOB_VERSION = 2
-BLOB_HEADER = struct.Struct("<IHHIHHHHHH")
-# (section name, size as a function of n, m, ha, hc, hm, L), in blob order.
-BLOB_SECTIONS = (
-    ("state_offset", lambda n, m, ha, hc, hm, L: n),
-    ("state_scale", lambda n, m, ha, hc, hm, L: n),
-    ("envelope_min", lambda n, m, ha, hc, hm, L: n),
-    ("envelope_max", lambda n, m, ha, hc, hm, L: n),
-    ("output_min", lambda n, m, ha, hc, hm, L: m),
-    ("output_max", lambda n, m, ha, hc, hm, L: m),
-    ("action_out_offset", lambda n, m, ha, hc, hm, L: m),
-    ("action_out_scale", lambda n, m, ha, hc, hm, L: m),
-    ("command_min", lambda n, m, ha, hc, hm, L: m),
-    ("command_max", lambda n, m, ha, hc, hm, L: m),
-    ("command_neutral", lambda n, m, ha, hc, hm, L: m),
-    ("gamma", lambda n, m, ha, hc, hm, L: 1),
-    ("Q", lambda n, m, ha, hc, hm, L: n * n),
-    ("R", lambda n, m, ha, hc, hm, L: m * m),
-    ("action_w1", lambda n, m, ha, hc, hm, L: ha * n),
-    ("action_b1", lambda n, m, ha, hc, hm, L: ha),
-    ("action_w2", lambda n, m, ha, hc, hm, L: m * ha),
-    ("action_b2", lambda n, m, ha, hc, hm, L: m),
-    ("critic_w1", lambda n, m, ha, hc, hm, L: hc * n),
-    ("critic_b1", lambda n, m, ha, hc, hm, L: hc),
-    ("critic_w2", lambda n, m, ha, hc, hm, L: hc),
-    ("critic_b2", lambda n, m, ha, hc, hm, L: 1),
-    ("critic_out_scale", lambda n, m, ha, hc, hm, L: 1),
-    ("critic_out_offset", lambda n, m, ha, hc, hm, L: 1),
-    ("model_in_offset", lambda n, m, ha, hc, hm, L: n + m),
-    ("model_in_scale", lambda n, m, ha, hc, hm, L: n + m),
-    ("model_w1", lambda n, m, ha, hc, hm, L: hm * (n + m)),
-    ("model_b1", lambda n, m, ha, hc, hm, L: hm),
-    ("model_w2", lambda n, m, ha, hc, hm, L: n * hm),
-    ("model_b2", lambda n, m, ha, hc, hm, L: n),
-    ("model_out_offset", lambda n, m, ha, hc, hm, L: n),
-    ("model_out_scale", lambda n, m, ha, hc, hm, L: n),
-    ("lut_v_pos", lambda n, m, ha, hc, hm, L: m * L),
-    ("lut_v_neg", lambda n, m, ha, hc, hm, L: m * L),
-    ("lut_w_pos", lambda n, m, ha, hc, hm, L: m * L),
-    ("lut_w_neg", lambda n, m, ha, hc, hm, L: m * L),
-    ("residual_limit", lambda n, m, ha, hc, hm, L: n),
-    ("spike_limit", lambda n, m, ha, hc, hm, L: n),
-    ("bias_limit", lambda n, m, ha, hc, hm, L: n),
-    ("monitor_ticks", lambda n, m, ha, hc, hm, L: 5),
-    ("fault_report_only", lambda n, m, ha, hc, hm, L: 1),
-)
-
-DEAD_ZONE_KEYS = ("b_l", "b_r", "s_l", "a_l", "c_l", "s_r", "a_r", "c_r")
 
 
 class FatalError(Exception):
@@ -226,51 +175,6 @@ def load_trajectory(path):
     }
 
 
-def load_blob(path):
-    """params.bin as a dict of float arrays by section name (plus 'dims')."""
-    if not path.is_file():
-        raise InputError(f"{path.name} is missing")
-    data = path.read_bytes()
-    if len(data) < BLOB_HEADER.size + 4:
-        raise InputError(f"{path.name} is too short")
-    magic, version, header_bytes, total, *dims = BLOB_HEADER.unpack_from(data, 0)
-    if magic != BLOB_MAGIC or version != BLOB_VERSION or header_bytes != BLOB_HEADER.size:
-        raise InputError(f"{path.name}: not a version-{BLOB_VERSION} parameter blob")
-    sizes = [size(*dims) for _, size in BLOB_SECTIONS]
-    if total != len(data) or total != header_bytes + 4 * sum(sizes) + 4:
-        raise InputError(f"{path.name}: length {len(data)} does not match its header")
-    (crc,) = struct.unpack_from("<I", data, total - 4)
-    if zlib.crc32(data[: total - 4]) != crc:
-        raise InputError(f"{path.name}: CRC mismatch")
-    floats = np.frombuffer(data, dtype="<f4", count=sum(sizes), offset=header_bytes).astype(float)
-    out = {"dims": dict(zip(("n", "m", "action_hidden", "critic_hidden", "model_hidden", "lut_points"), dims))}
-    at = 0
-    for (name, _), s in zip(BLOB_SECTIONS, sizes):
-        out[name] = floats[at : at + s]
-        at += s
-    return out
-
-
-def load_config(report, run_dir):
-    """The scenario's TOML config named by report.json, found from the cwd or the repository."""
-    name = report.get("config")
-    if not isinstance(name, str) or not name:
-        raise InputError("report.json names no config")
-    try:
-        import tomllib
-    except ImportError as e:
-        raise InputError("no TOML reader (Python < 3.11)") from e
-    repo = pathlib.Path(__file__).resolve().parent.parent
-    for candidate in (pathlib.Path(name), repo / name, run_dir / name):
-        if candidate.is_file():
-            try:
-                with open(candidate, "rb") as f:
-                    return tomllib.load(f)
-            except (OSError, tomllib.TOMLDecodeError) as e:
-                raise InputError(f"{name}: {e}") from e
-    raise InputError(f"config {name} not found")
-
-
 class Inputs:
     """Every input of the run folder; optional ones are None, with the reason in missing."""
 
@@ -290,10 +194,8 @@ class Inputs:
         self.scenario = scenario
         self.verify = self._optional("verify.json", load_json)
         self.sil = self._optional("sil.json", load_json)
-        self.identified = self._optional("identified.json", load_json)
+        self.dead_zone = self._optional("dead_zone.json", load_json)
         self.trajectory = self._optional("trajectory.csv", load_trajectory)
-        self.blob = self._optional("params.bin", load_blob)
-        self._config = None
 
     def _optional(self, name, loader):
         try:
@@ -306,92 +208,53 @@ class Inputs:
         value = {
             "verify.json": self.verify,
             "sil.json": self.sil,
-            "identified.json": self.identified,
+            "dead_zone.json": self.dead_zone,
             "trajectory.csv": self.trajectory,
-            "params.bin": self.blob,
         }[name]
         if value is None:
             raise Skip(self.missing[name])
         return value
 
-    def config(self):
-        if self._config is None:
-            self._config = load_config(self.report, self.dir)
-        return self._config
+
+# ----------------------------------------------------------------- what adp wrote
 
 
-# ----------------------------------------------------------------- the plant's cost and the critic
-
-
-def true_dead_zones(sil, m):
-    """The m true dead-zone parameter dicts from sil.json."""
-    zones = field(sil, "dead_zone", "sil.json")
-    if not isinstance(zones, list) or len(zones) != m:
-        raise InputError(f"sil.json has {len(zones) if isinstance(zones, list) else 'no'} dead-zones, expected {m}")
-    return [{k: number(field(z, k, f"sil.json dead_zone[{j}]"), f"dead_zone[{j}].{k}") for k in DEAD_ZONE_KEYS}
-            for j, z in enumerate(zones)]
-
-
-def phi(z, v):
-    """The true dead-zone output Phi(v) of one channel, elementwise."""
-    v = np.asarray(v, dtype=float)
-    right = (z["s_r"] + z["a_r"] * np.sin(v) + z["c_r"] * np.cos(v)) * (v - z["b_r"])
-    left = (z["s_l"] + z["a_l"] * np.sin(v) + z["c_l"] * np.cos(v)) * (v - z["b_l"])
-    return np.where(v >= z["b_r"], right, np.where(v <= z["b_l"], left, 0.0))
-
-
-def true_utility(z, r, v, u):
-    """W(u) = 2 r int_0^u Phi^-1(s) ds for each step, given the applied command v (u = Phi(v)).
-
-    By parts, int_0^u Phi^-1 = u v - int_b^v Phi(s) ds with b the breakpoint on
-    v's side; the last integral is Gauss-Legendre on a smooth interval.
-    """
-    nodes, weights = np.polynomial.legendre.leggauss(GAUSS_NODES)
-    w = np.zeros_like(v)
-    for i, (vi, ui) in enumerate(zip(v, u)):
-        if z["b_l"] < vi < z["b_r"]:
-            continue
-        b = z["b_r"] if vi >= z["b_r"] else z["b_l"]
-        half = 0.5 * (vi - b)
-        s = b + half * (nodes + 1.0)
-        w[i] = 2.0 * r * (ui * vi - half * np.dot(weights, phi(z, s)))
-    return w
-
-
-def cost_weights(inputs, n, m):
-    """(Q, R diagonal, source) from params.bin, else from the config."""
-    if inputs.blob is not None and inputs.blob["dims"]["n"] == n and inputs.blob["dims"]["m"] == m:
-        return inputs.blob["Q"].reshape(n, n), np.diag(inputs.blob["R"].reshape(m, m)), "params.bin"
+def dead_zone_channels(inputs, m=None):
+    """The channels of dead_zone.json (one per input), each checked for the fields the figures draw."""
+    channels = field(inputs.need("dead_zone.json"), "channels", "dead_zone.json")
+    if not isinstance(channels, list) or not channels or (m is not None and len(channels) != m):
+        raise Skip(f"dead_zone.json has {len(channels) if isinstance(channels, list) else 'no'} channels"
+                   + (f", expected {m}" if m is not None else ""))
+    out = []
     try:
-        cost = field(inputs.config(), "cost", "config")
-        q = np.array([vector(row, "cost.Q row", n) for row in field(cost, "Q", "[cost]")])
-        r = np.array([vector(row, "cost.R row", m) for row in field(cost, "R", "[cost]")])
+        for j, ch in enumerate(channels):
+            what = f"dead_zone.json channels[{j}]"
+            true, ident = field(ch, "true", what), field(ch, "identified", what)
+            table = field(ident, "table", what + ".identified")
+            sides = {}
+            for side in ("positive", "negative"):
+                t = field(table, side, what + ".identified.table")
+                sides[side] = {k: vector(field(t, k, f"{what} {side} side"), f"{side}.{k}") for k in ("v", "u", "true_u")}
+            out.append({
+                "command": (number(field(ch, "command_min", what), "command_min"),
+                            number(field(ch, "command_max", what), "command_max")),
+                "true_b": (number(field(true, "b_l", what), "b_l"), number(field(true, "b_r", what), "b_r")),
+                "true_v": vector(field(true, "v", what), "true.v"),
+                "true_u": vector(field(true, "u", what), "true.u"),
+                "b": (number(field(ident, "b_l", what), "b_l"), number(field(ident, "b_r", what), "b_r")),
+                "brackets": [tuple(vector(field(ident, k, what), k, 2)) for k in ("b_l_bracket", "b_r_bracket")],
+                "sides": sides,
+            })
     except InputError as e:
-        raise Skip(f"no Q and R ({inputs.missing.get('params.bin', 'params.bin shape differs')}; {e})") from e
-    if q.shape != (n, n) or r.shape != (m, m):
-        raise Skip("config Q/R shapes do not match the trajectory")
-    return q, np.diag(r), str(inputs.report.get("config"))
-
-
-def critic_values(blob, x):
-    """The exported critic V(x) = scale * (logistic(w2 . tanh(W1 xn + b1) + b2) - offset) at each row of x."""
-    n, hc = blob["dims"]["n"], blob["dims"]["critic_hidden"]
-    if x.shape[1] != n:
-        raise InputError(f"params.bin has {n} states, the trajectory {x.shape[1]}")
-    xn = (x - blob["state_offset"]) * blob["state_scale"]
-    h = np.tanh(xn @ blob["critic_w1"].reshape(hc, n).T + blob["critic_b1"])
-    z = h @ blob["critic_w2"] + blob["critic_b2"][0]
-    return blob["critic_out_scale"][0] * (1.0 / (1.0 + np.exp(-z)) - blob["critic_out_offset"][0])
-
-
-def discounted_to_go(c, gamma):
-    """J_k = sum_{t >= k} gamma^(t-k) c_t over the recorded steps."""
-    out = np.zeros_like(c)
-    acc = 0.0
-    for k in range(c.size - 1, -1, -1):
-        acc = c[k] + gamma * acc
-        out[k] = acc
+        raise Skip(str(e)) from e
     return out
+
+
+def trajectory_column(t, name):
+    """One of the columns adp writes after the contract's; Skip if the file predates it."""
+    if name not in t["extra"]:
+        raise Skip(f"trajectory.csv has no {name} column")
+    return t["extra"][name]
 
 
 def scenario_gamma(inputs):
@@ -400,9 +263,7 @@ def scenario_gamma(inputs):
             g = optional_number(source.get("gamma"))
             if math.isfinite(g):
                 return g
-    if inputs.blob is not None:
-        return float(inputs.blob["gamma"][0])
-    raise Skip("no gamma in sil.json, verify.json or params.bin")
+    raise Skip("no gamma in sil.json or verify.json")
 
 
 def fmt_vec(v):
@@ -488,33 +349,6 @@ def fig_states(inputs):
     return fig
 
 
-def trajectory_utility(inputs, t):
-    """(U_k per step, what it is): from trajectory.csv if it has it, else recomputed."""
-    if "utility" in t["extra"]:
-        return t["extra"]["utility"], "utility column of trajectory.csv"
-    x, v, u = t["x"], t["v"], t["u"]
-    n, m = x.shape[1], u.shape[1]
-    q, r, source = cost_weights(inputs, n, m)
-    try:
-        zones = true_dead_zones(inputs.need("sil.json"), m)
-    except InputError as e:
-        raise Skip(str(e)) from e
-    w = sum(true_utility(zones[j], r[j], v[:, j], u[:, j]) for j in range(m))
-    what = (f"$U_k = x_k^T Q x_k + W(u_k)$, Q and R from {source}, $W(u) = 2R\\int_0^u \\Phi^{{-1}}(s)ds$ "
-            "with the true dead-zone of sil.json (Gauss-Legendre)")
-    return np.einsum("ki,ij,kj->k", x, q, x) + w, what
-
-
-def trajectory_critic(inputs, t):
-    """(critic value per step, where it comes from)."""
-    if "critic_value" in t["extra"]:
-        return t["extra"]["critic_value"], "trajectory.csv"
-    try:
-        return critic_values(inputs.need("params.bin"), t["x"]), "params.bin"
-    except InputError as e:
-        raise Skip(str(e)) from e
-
-
 def fig_value_control(inputs):
     t = inputs.need("trajectory.csv")
     k, u = t["k"], t["u"]
@@ -524,12 +358,13 @@ def fig_value_control(inputs):
 
     try:
         gamma = scenario_gamma(inputs)
-        utility, utility_what = trajectory_utility(inputs, t)
+        cost_to_go = trajectory_column(t, "cost_to_go")
     except Skip as e:
         gamma = None
         notes.append(f"cost-to-go not drawn: {e}")
     if gamma is not None:
-        cost_to_go = discounted_to_go(utility, gamma)
+        utility_what = ("$U_k = x_k^T Q x_k + W(u_k)$ with the true dead-zone's $W(u) = 2R\\int_0^u \\Phi^{-1}(s)ds$ "
+                        "(trajectory.csv, written by adp)")
         # The last steps' cost-to-go lacks the part after the recorded trajectory.
         cut = math.ceil(math.log(TAIL_WEIGHT) / math.log(gamma)) if 0 < gamma < 1 else k.size
         shown = k.size - cut if cut < k.size // 2 else k.size
@@ -550,9 +385,9 @@ def fig_value_control(inputs):
         ax.set_title(f"{inputs.scenario}: value along the trajectory")
 
     try:
-        critic, source = trajectory_critic(inputs, t)
+        critic = trajectory_column(t, "critic_value")
         ax.plot(k, critic, lw=1.2, ls="--", color="tab:red",
-                label=f"critic $\\hat V(x_k)$ ({source}), $\\hat V(x_0)$ = {critic[0]:.6g}")
+                label=f"critic $\\hat V(x_k)$ (trajectory.csv), $\\hat V(x_0)$ = {critic[0]:.6g}")
     except Skip as e:
         notes.append(f"critic not drawn: {e}")
     ax.set_ylabel("value")
@@ -578,22 +413,20 @@ def fig_dead_zone_io(inputs):
     t = inputs.need("trajectory.csv")
     k, v, u = t["k"], t["v"], t["u"]
     m = v.shape[1]
-    zones = None
-    if inputs.sil is not None:
-        try:
-            zones = true_dead_zones(inputs.sil, m)
-        except InputError:
-            zones = None
+    try:
+        zones = dead_zone_channels(inputs, m)
+    except Skip:
+        zones = None
     fig, (ax, bx) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
     ax.set_title(f"{inputs.scenario}: dead-zone input (command v)")
     for j in range(m):
         line, = ax.plot(k, v[:, j], lw=1.5, label=channel_label("v", j, m))
         if zones is not None:
-            z = zones[j]
-            for b in (z["b_l"], z["b_r"]):
+            b_l, b_r = zones[j]["true_b"]
+            for b in (b_l, b_r):
                 ax.axhline(b, color=line.get_color(), ls=":", lw=1)
             ax.plot([], [], color=line.get_color(), ls=":", lw=1,
-                    label=f"true dead band of {channel_label('v', j, m)} [{z['b_l']:g}, {z['b_r']:g}]")
+                    label=f"true dead band of {channel_label('v', j, m)} [{b_l:g}, {b_r:g}]")
     ax.set_ylabel("v")
     ax.legend(loc="best")
     bx.set_title(f"{inputs.scenario}: dead-zone output (u = Phi(v), applied to the plant)")
@@ -607,94 +440,45 @@ def fig_dead_zone_io(inputs):
     return fig
 
 
-def identified_channel(entry, j):
-    """One identified channel: table nodes (v, u) per side, breakpoints and command range."""
-    what = f"identified.json dead_zone[{j}]"
-    table = field(entry, "table", what)
-    u_min = number(field(table, "u_min", what + ".table"), "u_min")
-    u_max = number(field(table, "u_max", what + ".table"), "u_max")
-    v_pos = vector(field(table, "v_pos", what + ".table"), "v_pos")
-    v_neg = vector(field(table, "v_neg", what + ".table"), "v_neg")
-    if v_pos.size < 2 or v_neg.size != v_pos.size:
-        raise InputError(f"{what}: table sides have {v_pos.size} and {v_neg.size} nodes")
-    nodes = np.arange(v_pos.size) / (v_pos.size - 1)
-    out = {
-        "v_pos": v_pos, "u_pos": nodes * u_max,
-        "v_neg": v_neg, "u_neg": nodes * u_min,
-        "b_l": number(field(entry, "b_l", what), "b_l"),
-        "b_r": number(field(entry, "b_r", what), "b_r"),
-    }
-    out["brackets"] = []
-    for key in ("b_l_bracket", "b_r_bracket"):
-        pair = entry.get(key)
-        if isinstance(pair, list) and len(pair) == 2 and all(math.isfinite(optional_number(p)) for p in pair):
-            out["brackets"].append((float(pair[0]), float(pair[1])))
-    lo, hi = optional_number(entry.get("command_min")), optional_number(entry.get("command_max"))
-    out["command"] = (lo if math.isfinite(lo) else v_neg[-1], hi if math.isfinite(hi) else v_pos[-1])
-    return out
-
-
 def fig_dead_zone_identified(inputs):
-    ident = inputs.need("identified.json")
-    entries = ident.get("dead_zone")
-    if not isinstance(entries, list) or not entries:
-        raise Skip("identified.json has no dead_zone list")
-    try:
-        channels = [identified_channel(e, j) for j, e in enumerate(entries)]
-    except InputError as e:
-        raise Skip(str(e)) from e
+    channels = dead_zone_channels(inputs)
     m = len(channels)
-    zones, note = None, None
-    try:
-        zones = true_dead_zones(inputs.need("sil.json"), m)
-    except (InputError, Skip) as e:
-        note = f"true dead-zone not drawn: {e}"
-
     fig, axes = plt.subplots(2, m, figsize=(7 * m, 7.5), squeeze=False, gridspec_kw={"height_ratios": [3, 1.4]})
     for j, ch in enumerate(channels):
         ax, bx = axes[0, j], axes[1, j]
         lo, hi = ch["command"]
+        pos, neg = ch["sides"]["positive"], ch["sides"]["negative"]
         name = "" if m == 1 else f" (input {j + 1})"
         ax.set_title(f"{inputs.scenario}: identified vs true dead-zone{name}")
-        if zones is not None:
-            vv = np.linspace(lo, hi, 801)
-            ax.plot(vv, phi(zones[j], vv), color="k", lw=2.2, alpha=0.45, label="true Phi(v) (sil.json)")
-        v_id = np.concatenate([ch["v_neg"][::-1], ch["v_pos"]])
-        u_id = np.concatenate([ch["u_neg"][::-1], ch["u_pos"]])
+        ax.plot(ch["true_v"], ch["true_u"], color="k", lw=2.2, alpha=0.45, label="true Phi(v)")
+        v_id = np.concatenate([neg["v"][::-1], pos["v"]])
+        u_id = np.concatenate([neg["u"][::-1], pos["u"]])
         ax.plot(v_id, u_id, color="tab:blue", lw=1.2, label="identified (inverse table, u nodes vs v nodes)")
-        ax.plot(ch["v_pos"], ch["u_pos"], ".", color="tab:blue", ms=4)
-        ax.plot(ch["v_neg"], ch["u_neg"], ".", color="tab:blue", ms=4)
-        for b in (ch["b_l"], ch["b_r"]):
+        ax.plot(pos["v"], pos["u"], ".", color="tab:blue", ms=4)
+        ax.plot(neg["v"], neg["u"], ".", color="tab:blue", ms=4)
+        b_l, b_r = ch["b"]
+        for b in (b_l, b_r):
             ax.axvline(b, color="tab:blue", ls="--", lw=1)
-        ax.plot([], [], color="tab:blue", ls="--", lw=1,
-                label=f"identified b_l = {ch['b_l']:.4g}, b_r = {ch['b_r']:.4g}")
-        if ch["brackets"]:
-            for a, b in ch["brackets"]:
-                ax.axvspan(a, b, color="tab:blue", alpha=0.15, lw=0)
-            ax.fill_between([], [], color="tab:blue", alpha=0.15, lw=0, label="breakpoint brackets from the data")
-        if zones is not None:
-            z = zones[j]
-            for b in (z["b_l"], z["b_r"]):
-                ax.axvline(b, color="tab:red", ls=":", lw=1.4)
-            ax.plot([], [], color="tab:red", ls=":", lw=1.4, label=f"true b_l = {z['b_l']:.4g}, b_r = {z['b_r']:.4g}")
+        ax.plot([], [], color="tab:blue", ls="--", lw=1, label=f"identified b_l = {b_l:.4g}, b_r = {b_r:.4g}")
+        for a, b in ch["brackets"]:
+            ax.axvspan(a, b, color="tab:blue", alpha=0.15, lw=0)
+        ax.fill_between([], [], color="tab:blue", alpha=0.15, lw=0, label="breakpoint brackets from the data")
+        t_l, t_r = ch["true_b"]
+        for b in (t_l, t_r):
+            ax.axvline(b, color="tab:red", ls=":", lw=1.4)
+        ax.plot([], [], color="tab:red", ls=":", lw=1.4, label=f"true b_l = {t_l:.4g}, b_r = {t_r:.4g}")
         ax.set_xlim(lo, hi)
         ax.set_xlabel(f"command {channel_label('v', j, m)}")
         ax.set_ylabel(f"output {channel_label('u', j, m)} = Phi(v)")
         ax.legend(loc="upper left")
-        if note:
-            ax.text(0.98, 0.02, note, transform=ax.transAxes, ha="right", va="bottom", fontsize=8)
 
         bx.set_title("identified minus true output at the table nodes")
-        if zones is not None:
-            err_pos = ch["u_pos"] - phi(zones[j], ch["v_pos"])
-            err_neg = ch["u_neg"] - phi(zones[j], ch["v_neg"])
-            bx.plot(ch["v_pos"], err_pos, ".-", color="tab:green", ms=3, label="positive side")
-            bx.plot(ch["v_neg"], err_neg, ".-", color="tab:olive", ms=3, label="negative side")
-            bx.axhline(0.0, color="k", lw=0.6)
-            worst = max(np.max(np.abs(err_pos)), np.max(np.abs(err_neg)))
-            bx.legend(loc="upper left", title=f"max |error| = {worst:.3g}", title_fontsize=9)
-        else:
-            bx.text(0.5, 0.5, "no true dead-zone to compare with", transform=bx.transAxes, ha="center")
+        err_pos, err_neg = pos["u"] - pos["true_u"], neg["u"] - neg["true_u"]
+        bx.plot(pos["v"], err_pos, ".-", color="tab:green", ms=3, label="positive side")
+        bx.plot(neg["v"], err_neg, ".-", color="tab:olive", ms=3, label="negative side")
+        bx.axhline(0.0, color="k", lw=0.6)
+        worst = max(np.max(np.abs(err_pos)), np.max(np.abs(err_neg)))
+        bx.legend(loc="upper left", title=f"max |error| = {worst:.3g}", title_fontsize=9)
         bx.set_xlim(lo, hi)
         bx.set_xlabel(f"command {channel_label('v', j, m)}")
         bx.set_ylabel("u_id - Phi(v)")

@@ -69,6 +69,45 @@ const char* section_name(blob::Section s) {
   return "?";
 }
 
+bool section_is_matrix(blob::Section s) {
+  using blob::Section;
+  switch (s) {
+    case Section::Q:
+    case Section::R:
+    case Section::ActionW1:
+    case Section::ActionW2:
+    case Section::CriticW1:
+    case Section::CriticW2:
+    case Section::ModelW1:
+    case Section::ModelW2:
+    case Section::LutVPos:
+    case Section::LutVNeg:
+    case Section::LutWPos:
+    case Section::LutWNeg: return true;
+    default: return false;
+  }
+}
+
+std::array<std::size_t, 2> section_shape(blob::Section s, const blob::Dims& d) {
+  using blob::Section;
+  const std::size_t n = d.n_states, m = d.m_inputs;
+  switch (s) {
+    case Section::Q: return {n, n};
+    case Section::R: return {m, m};
+    case Section::ActionW1: return {d.action_hidden, n};
+    case Section::ActionW2: return {m, d.action_hidden};
+    case Section::CriticW1: return {d.critic_hidden, n};
+    case Section::CriticW2: return {1, d.critic_hidden};
+    case Section::ModelW1: return {d.model_hidden, n + m};
+    case Section::ModelW2: return {n, d.model_hidden};
+    case Section::LutVPos:
+    case Section::LutVNeg:
+    case Section::LutWPos:
+    case Section::LutWNeg: return {m, d.lut_points};
+    default: return {blob::section_size(s, d), 1};
+  }
+}
+
 std::vector<std::uint8_t> write(const blob::Dims& d, const Sections& sections) {
   std::vector<std::uint8_t> b;
   b.reserve(blob::total_bytes(d));

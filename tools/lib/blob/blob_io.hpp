@@ -49,4 +49,10 @@ Sections sections_of(const Params<S>& p) {
 
 const char* section_name(blob::Section s);
 
+// How a section's floats are laid out: {rows, cols} of a row-major matrix
+// (a weight matrix is outputs x inputs; a table section is inputs x nodes),
+// or {count, 1} for a vector. rows * cols is blob::section_size(s, dims).
+std::array<std::size_t, 2> section_shape(blob::Section s, const blob::Dims& dims);
+bool section_is_matrix(blob::Section s);
+
 }  // namespace adp::blobio

@@ -52,6 +52,11 @@ struct TrajectoryRow {
 struct Trajectory {
   int n = 0, m = 0;
   std::vector<TrajectoryRow> rows;
+  // Columns written after the contract's k,x..,v..,u.. (for example the
+  // utility and the critic's value per tick): extra[c][r] is column
+  // extra_names[c] of row r, one value per row.
+  std::vector<std::string> extra_names;
+  std::vector<std::vector<double>> extra;
 };
 
 struct SilSetup {
@@ -91,10 +96,13 @@ void check_command_limits(const SilSetup& setup, int j, double lo, double hi);
 // x' Q x + sum_j W_true,j(u_j) with the setup's Q, R and dead-zones.
 double stage_cost(const SilSetup& setup, const Vec& x, const Vec& u);
 
-// "k,x1,...,xn,v,u" for one input, "k,x1,...,xn,v1,...,vm,u1,...,um" otherwise.
-std::string trajectory_csv_header(int n, int m);
+// "k,x1,...,xn,v,u" for one input, "k,x1,...,xn,v1,...,vm,u1,...,um" otherwise,
+// then the extra column names.
+std::string trajectory_csv_header(int n, int m, const std::vector<std::string>& extra_names = {});
 
-// Every number at full precision (%.17g). Written to path + ".tmp" and
+// The header, then one line per row with its extra columns; throws
+// std::invalid_argument if a row or an extra column does not match n, m
+// and the row count. Every number at full precision (%.17g). Written to path + ".tmp" and
 // renamed, so a failure leaves no partial file; throws std::runtime_error.
 void write_trajectory_csv(const std::string& path, const Trajectory& trajectory);
 

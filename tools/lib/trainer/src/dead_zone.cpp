@@ -317,8 +317,8 @@ InverseTableData build_inverse_table(const DeadZoneModel& dz, double r_diag, int
   t.v_neg(0) = dz.b_l();
   t.w_pos(0) = t.w_neg(0) = 0;
   for (int i = 1; i < points; ++i) {
-    const double up = i * (u_max / (points - 1));
-    const double un = -i * (-u_min / (points - 1));
+    const double up = t.node_output(i, true);
+    const double un = t.node_output(i, false);
     t.v_pos(i) = dz.inverse(up);
     t.v_neg(i) = dz.inverse(un);
     restart(dz.b_r());

@@ -106,6 +106,10 @@ struct InverseTableData {
   Eigen::VectorXd v_pos, v_neg, w_pos, w_neg;
 
   int points() const noexcept { return static_cast<int>(v_pos.size()); }
+  // The output u at node i of the positive side (positive) or the negative side.
+  double node_output(int i, bool positive) const noexcept {
+    return positive ? i * (u_max / (points() - 1)) : -i * (-u_min / (points() - 1));
+  }
   // The firmware's lookup in double: clamp, pick the side's cell, linear
   // interpolation of v; W by the exact in-cell integral of that line.
   double command(double u) const;
