@@ -12,6 +12,17 @@ if(NOT DEFINED ADP_TARGET)
   set(ADP_TARGET host)
 endif()
 
+# Through add_subdirectory from another project, only the firmware and the
+# HAL are added (targets adp::firmware, adp::hal_interface and, for a
+# Cortex-M part, adp::hal_cortexm and adp::image_minimal / image_rdimon).
+if(PROJECT_IS_TOP_LEVEL)
+  set(adp_firmware_only_default OFF)
+else()
+  set(adp_firmware_only_default ON)
+endif()
+option(ADP_FIRMWARE_ONLY "Build only the firmware and HAL libraries (no simulator, tools or tests)"
+  ${adp_firmware_only_default})
+
 option(ADP_SANITIZE "Build the host with ASan and UBSan" OFF)
 if(ADP_SANITIZE)
   # -O1: the training tests are numerical and take minutes at -O0 under ASan.
@@ -19,12 +30,20 @@ if(ADP_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-include(CTest)
+include(GNUInstallDirs)
+set(ADP_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/adp)
 
 # The firmware and HAL interfaces build for every target.
 add_subdirectory(firmware)
 add_subdirectory(hal)
+# cmake --install: headers, libraries and the package (find_package(adp)).
+include(cmake/package.cmake)
 
+if(ADP_FIRMWARE_ONLY)
+  return()
+endif()
+
+include(CTest)
 if(ADP_TARGET STREQUAL "host")
   find_package(Eigen3 3.4 REQUIRED NO_MODULE)
   add_subdirectory(sim)

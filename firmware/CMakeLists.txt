@@ -13,9 +13,13 @@ add_library(adp_firmware STATIC
   src/names.cpp
   src/instantiate.cpp
 )
-target_include_directories(adp_firmware PUBLIC include)
-target_link_libraries(adp_firmware PUBLIC adp_hal_interface PRIVATE adp_firmware_strict)
+target_include_directories(adp_firmware PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(adp_firmware PUBLIC adp_hal_interface PRIVATE $<BUILD_INTERFACE:adp_firmware_strict>)
 target_compile_features(adp_firmware PUBLIC cxx_std_17)
+# The name a consumer links, the same through find_package(adp) and add_subdirectory.
+set_target_properties(adp_firmware PROPERTIES EXPORT_NAME firmware)
+add_library(adp::firmware ALIAS adp_firmware)
 if(NOT ADP_TARGET STREQUAL "host")
   target_compile_definitions(adp_firmware PUBLIC EIGEN_NO_MALLOC)
 endif()

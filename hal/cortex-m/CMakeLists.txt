@@ -46,8 +46,9 @@ add_library(adp_hal_cortexm STATIC
   src/semihosting.cpp
   src/systick_clock.cpp
 )
-target_include_directories(adp_hal_cortexm PUBLIC include)
-target_link_libraries(adp_hal_cortexm PUBLIC adp_hal_interface PRIVATE adp_firmware_strict)
+target_include_directories(adp_hal_cortexm PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(adp_hal_cortexm PUBLIC adp_hal_interface PRIVATE $<BUILD_INTERFACE:adp_firmware_strict>)
 target_compile_features(adp_hal_cortexm PUBLIC cxx_std_17)
 
 add_library(adp_cortexm_startup OBJECT src/startup.S)
@@ -56,19 +57,28 @@ target_compile_definitions(adp_cortexm_startup PRIVATE ADP_IRQ_COUNT=${ADP_BOARD
 add_library(adp_cortexm_entry_minimal OBJECT src/entry_minimal.cpp)
 add_library(adp_cortexm_entry_rdimon OBJECT src/entry_rdimon.cpp)
 foreach(entry adp_cortexm_entry_minimal adp_cortexm_entry_rdimon)
-  target_link_libraries(${entry} PRIVATE adp_hal_cortexm adp_firmware_strict)
+  target_link_libraries(${entry} PRIVATE adp_hal_cortexm $<BUILD_INTERFACE:adp_firmware_strict>)
 endforeach()
 
+# The linker scripts: from the source tree in this build, from
+# share/adp/ld (the sections) and share/adp/board (the board's memory map)
+# of an installed package.
+get_filename_component(adp_board_script_name ${ADP_BOARD_LINKER_SCRIPT} NAME)
 set(ADP_CORTEXM_LINK_OPTIONS
   -nostartfiles
-  -L${CMAKE_CURRENT_SOURCE_DIR}/ld
-  -T${ADP_BOARD_LINKER_SCRIPT}
+  $<BUILD_INTERFACE:-L${CMAKE_CURRENT_SOURCE_DIR}/ld>
+  $<BUILD_INTERFACE:-T${ADP_BOARD_LINKER_SCRIPT}>
+  $<INSTALL_INTERFACE:-L$<INSTALL_PREFIX>/share/adp/ld>
+  $<INSTALL_INTERFACE:-T$<INSTALL_PREFIX>/share/adp/board/${adp_board_script_name}>
 )
 set(ADP_CORTEXM_LINK_DEPENDS ${ADP_BOARD_LINKER_SCRIPT} ${CMAKE_CURRENT_SOURCE_DIR}/ld/adp_cortex_m_sections.ld)
 
 add_library(adp_image_minimal INTERFACE)
+# The objects by their build-tree names; an installed package's config names
+# its imported objects instead (cmake/adpConfig.cmake.in).
 target_sources(adp_image_minimal INTERFACE
-  $<TARGET_OBJECTS:adp_cortexm_startup> $<TARGET_OBJECTS:adp_cortexm_entry_minimal>)
+  $<BUILD_INTERFACE:$<TARGET_OBJECTS:adp_cortexm_startup>>
+  $<BUILD_INTERFACE:$<TARGET_OBJECTS:adp_cortexm_entry_minimal>>)
 target_link_libraries(adp_image_minimal INTERFACE adp_hal_cortexm)
 # newlib-nano for memcpy/memset and libgcc; no syscalls library, so a stray
 # malloc or printf fails to link.
@@ -76,7 +86,8 @@ target_link_options(adp_image_minimal INTERFACE ${ADP_CORTEXM_LINK_OPTIONS} --sp
 
 add_library(adp_image_rdimon INTERFACE)
 target_sources(adp_image_rdimon INTERFACE
-  $<TARGET_OBJECTS:adp_cortexm_startup> $<TARGET_OBJECTS:adp_cortexm_entry_rdimon>)
+  $<BUILD_INTERFACE:$<TARGET_OBJECTS:adp_cortexm_startup>>
+  $<BUILD_INTERFACE:$<TARGET_OBJECTS:adp_cortexm_entry_rdimon>>)
 target_link_libraries(adp_image_rdimon INTERFACE adp_hal_cortexm)
 target_link_options(adp_image_rdimon INTERFACE ${ADP_CORTEXM_LINK_OPTIONS} --specs=rdimon.specs)
 
@@ -102,3 +113,21 @@ function(adp_add_target_image name)
     add_custom_command(TARGET ${name} POST_BUILD COMMAND ${ADP_SIZE_TOOL} $<TARGET_FILE:${name}> VERBATIM)
   endif()
 endfunction()
+
+# Names a consumer links, the same through find_package(adp) and
+# add_subdirectory: adp::hal_cortexm, adp::image_minimal, adp::image_rdimon.
+foreach(t hal_cortexm image_minimal image_rdimon cortexm_startup cortexm_entry_minimal cortexm_entry_rdimon)
+  set_target_properties(adp_${t} PROPERTIES EXPORT_NAME ${t})
+  add_library(adp::${t} ALIAS adp_${t})
+endforeach()
+
+# cmake --install (cmake/package.cmake): the backend's headers, library,
+# startup and runtime objects, the sections script and this board's memory map.
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS adp_hal_cortexm adp_cortexm_startup adp_cortexm_entry_minimal adp_cortexm_entry_rdimon
+    adp_image_minimal adp_image_rdimon
+  EXPORT adpTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  OBJECTS DESTINATION ${CMAKE_INSTALL_LIBDIR}/adp/objects)
+install(FILES ld/adp_cortex_m_sections.ld DESTINATION ${CMAKE_INSTALL_DATADIR}/adp/ld)
+install(FILES ${ADP_BOARD_LINKER_SCRIPT} DESTINATION ${CMAKE_INSTALL_DATADIR}/adp/board)

@@ -132,5 +132,24 @@ if(ADP_PYTHON3)
   set_tests_properties(target_pil_vs_sil PROPERTIES LABELS pil TIMEOUT 600)
 endif()
 
+# The firmware as another project consumes it (tests/package): installed and
+# found with find_package(adp), and through add_subdirectory, each linked
+# into an image with a header `adp export` generates and run under QEMU.
+# Needs the host CLI too; built for the Cortex-M4 only.
+if(ADP_PYTHON3 AND ADP_QEMU AND ADP_TARGET STREQUAL "cortex-m4")
+  add_test(NAME target_package
+    COMMAND ${ADP_PYTHON3} ${PROJECT_SOURCE_DIR}/tests/package/package_test.py
+      --source-dir ${PROJECT_SOURCE_DIR}
+      --host-build-dir ${ADP_HOST_BUILD_DIR}
+      --build-dir ${PROJECT_BINARY_DIR}
+      --toolchain ${CMAKE_TOOLCHAIN_FILE}
+      --scratch ${CMAKE_CURRENT_BINARY_DIR}/package
+      --cmake ${CMAKE_COMMAND}
+      --qemu ${ADP_QEMU}
+      --machine ${ADP_QEMU_MACHINE}
+      "--launcher=${CMAKE_CXX_COMPILER_LAUNCHER}")
+  set_tests_properties(target_package PROPERTIES LABELS pil TIMEOUT 600)
+endif()
+
 # Performance and footprint (timing, footprint, image symbol checks).
 include(${CMAKE_CURRENT_SOURCE_DIR}/perf.cmake)
