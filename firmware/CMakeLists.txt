@@ -20,6 +20,3 @@ target_compile_features(adp_firmware PUBLIC cxx_std_17)
 # The name a consumer links, the same through find_package(adp) and add_subdirectory.
 set_target_properties(adp_firmware PROPERTIES EXPORT_NAME firmware)
 add_library(adp::firmware ALIAS adp_firmware)
-if(NOT ADP_TARGET STREQUAL "host")
-  target_compile_definitions(adp_firmware PUBLIC EIGEN_NO_MALLOC)
-endif()
