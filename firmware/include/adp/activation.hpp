@@ -7,43 +7,40 @@
 //   tanh(x) ~= clamp_1( x P(t) / Q(t) ),   t = x^2,   x clamped to [-16, 16],
 //
 // P monic of degree 4 and Q of degree 4 in t (degree 9 over degree 8 in x),
-// fitted on [0, 9]. Beyond 9 the quotient rises above 1 (by 2.7e-8 at 9,
-// 1e-3 at 16; Q > 0 has no poles) and the result clamp makes it exactly 1,
-// where 1 - tanh(9) = 3.0e-8. P and Q are split into halves in t and t^2
-// (Estrin), so that with fused multiply-add every step accumulates into a
-// variable and a constant is copied at most once per polynomial. Both clamps
-// are branch-free: on an Arm FPU core a saturating conversion to fixed point
-// and back (see detail::clamp_tanh_argument, two instructions each), which
-// rounds the argument to a multiple of 2^-27 and the result to a multiple of
-// 2^-31 (so on the target a NaN gives 0, -0 gives +0 and |x| < 7.5e-9 gives
-// 0: absolute, not relative, accuracy there); elsewhere exact clamps (a NaN
+// fitted on [0, 9]. Beyond 9 the quotient rises above 1 (Q > 0 has no
+// poles) and the result clamp makes it exactly 1, where 1 - tanh(9) =
+// 3.0e-8. P and Q are split into halves in t and t^2 (Estrin), so that with
+// fused multiply-add every step accumulates into a variable and a constant
+// is copied at most once per polynomial. Both clamps are branch-free: on an
+// Arm FPU core a saturating conversion to fixed point and back (see
+// detail::clamp_tanh_argument, two instructions each), which rounds the
+// argument to a multiple of 2^-27 and the result to a multiple of 2^-31 (so
+// on the target a NaN gives 0, -0 gives +0 and |x| < 2^-27 gives 0:
+// absolute, not relative, accuracy there); elsewhere exact clamps (a NaN
 // goes through, signed zeros and tiny arguments keep their relative
 // accuracy). The function is exactly odd and |y| <= 1; tanh(+-Inf) = +-1.
 // On x86 the scalar clamps stay ternaries, which GCC compiles to branches
 // that skip the saturated case: the argument rarely saturates, so they are
-// predicted and cost less than MINSS/MAXSS on the dependent chain (measured:
-// 29 against 32 ns per policy tick). The four-lane form (ADP_SIMD) uses
-// MINPS/MAXPS, which compute exactly the same selects.
+// predicted and cost less than MINSS/MAXSS on the dependent chain (the
+// measurement is in docs/performance.md). The four-lane form (ADP_SIMD)
+// uses MINPS/MAXPS, which compute exactly the same selects.
 //
-// Coefficients: tools/python/fit_tanh.py (defaults: degrees (4, 4), fit range 9).
-// Lawson-weighted linearised least squares (Sanathanan-Koerner) towards the
-// minimax absolute error on [0, 9] in float64: 1.85e-8; P, Q rounded to
-// float32. Near |y| = 1 the quotient carries the relative rounding error of P
-// and Q into the result. tests/test_activation.cpp measures, on 2e6 points of
-// [-10, 10], max abs error 3.2e-7 with each a * b + c rounded twice (host)
-// and 2.8e-7 with them fused (as VFMA on Cortex-M4F), against the 5e-7
-// budget; tests/target/selftest.cpp measures it on the target FPU. The
-// rounding jitters the result by a few ulp between neighbouring arguments
-// near |y| = 1, so it is not monotone on a fine grid there (every drop is
-// within 8 ulp of 1.0; monotone on [-1, 1]): the networks need only the
-// error bound.
+// Coefficients: tools/python/fit_tanh.py (defaults: degrees (4, 4), fit
+// range 9), which prints the fit's error. Lawson-weighted linearised least
+// squares (Sanathanan-Koerner) towards the minimax absolute error on [0, 9]
+// in float64; P, Q rounded to float32. Near |y| = 1 the quotient carries the
+// relative rounding error of P and Q into the result. The max abs error on
+// 2e6 points of [-10, 10] is held to 5e-7 by tests/test_activation.cpp
+// (host, each a * b + c rounded twice) and by tests/target/selftest.cpp (the
+// target FPU, fused). The rounding jitters the result by a few ulp between
+// neighbouring arguments near |y| = 1, so it is not monotone on a fine grid
+// there (test_activation holds every drop within 8 ulp of 1.0 and the
+// function monotone on [-1, 1]): the networks need only the error bound.
 //
-// Cost (Cortex-M4F, arm-none-eabi-gcc 12 -O3, counted exactly under QEMU by
-// tests/target/timing.cpp): 28 instructions as an out-of-line function, 27
-// inline (4 for the clamps, 7 multiply-adds, 4 multiplies, 1 add, 1
-// division, the rest constant loads and copies), none a branch. Inlined into
-// a network whose layers are unrolled (mlp.hpp) the constants stay in
-// registers across the units: the 2-8-1 action network is 251 instructions.
+// Cost: no branch, one division; inlined into a network whose layers are
+// unrolled (mlp.hpp) its constants stay in registers across the units.
+// tests/target/timing.cpp counts its instructions and the networks' on the
+// target (docs/performance.md, docs/results.md).
 #pragma once
 
 #include "adp/branchless.hpp"

@@ -18,7 +18,8 @@
 //                 each half times a 17-bit input is a 32-bit product (MULS on
 //                 Armv6-M: no 64-bit multiply there). int16 weights alone
 //                 (one multiply) missed the 1e-3 target on the trained
-//                 Example 1 action network: 1.6e-3, from weight rounding.
+//                 Example 1 action network, from weight rounding
+//                 (docs/performance.md).
 //   accumulator   int32: acc = B + sum_i (w_hi_i X_i >> P) + (w_lo_i X_i >> (15 + P)),
 //                 i.e. W X 2^-(15 + P), P per layer (product_shift:
 //                 1 + ceil(log2 In)); the bias B carries the rounding
@@ -51,11 +52,13 @@
 // instruction count does not depend on the input (tests/target/timing.cpp
 // measures min and max on the Cortex-M0+).
 //
-// Accuracy (measured and printed by tests/test_fixed_mlp.cpp and
-// tests/test_fixed_sil.cpp): the tanh here within 2.6e-5 of tanh; random
-// 2-8-1 action networks (|w| <= 2, inputs +-2) within 2.0e-4 of their float
-// originals, the trained Example 1 action network within 3.3e-4 and its
-// model network within 2.8e-4 (normalised units) over the fault envelope.
+// Accuracy, printed and held to budgets by tests/test_fixed_mlp.cpp (the
+// tanh here within 3e-5 of tanh; random 2-8-1 action networks, |w| <= 2 and
+// inputs +-2, within 1e-3 of their float originals; random 3-12-2 model
+// networks within 5e-4) and tests/test_fixed_sil.cpp (the trained Example 1
+// action network within 1e-3 and its model network within 6e-4, normalised
+// units, over the fault envelope); adp run measures every blob it exports
+// (report.json fixed_point, docs/results.md).
 #pragma once
 
 #include <cstdint>
@@ -388,9 +391,8 @@ bool quantise_layer(const adp::Dense<In, Out, Act>& f, int in_frac, Dense<In, Ou
 //
 // Representable is not accurate: every input gets the same 17 bits over
 // [-input_bound, input_bound], so a wide bound costs resolution. The
-// accuracy figures above are for the shipped configs' bound, 2; a random
-// 2-8-1 network of the test's kind (|w| <= 2) measured 2.0e-4 at bound 3,
-// 3.9e-4 at bound 5 and 2.2e-3 at bound 100.
+// budgets above are for the shipped configs' bound, 2; how the error grows
+// with the bound is measured in docs/performance.md.
 template <int In, int Hidden, int Out, class HiddenAct, class OutAct>
 bool quantise(const adp::Mlp<In, Hidden, Out, HiddenAct, OutAct>& net, float input_bound,
               QuantisedMlp<In, Hidden, Out, HiddenAct, OutAct>& out) noexcept {

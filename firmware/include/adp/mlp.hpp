@@ -11,10 +11,10 @@
 // On hosts with 128-bit SIMD (ADP_SIMD, activation.hpp) a layer of a
 // multiple of four units runs four units at a time: the same sums in the
 // same order and fast_tanh lane by lane, so its output is the scalar loop's
-// bit for bit (tests/test_mlp.cpp) and host results do not depend on it. It
-// takes the paper's 2-8-1 action network from 31 to 15 ns per call on the
-// benchmark machine (tests/bench/bench_tick.cpp). Other layers, and every
-// layer on the Cortex-M targets, run the scalar loop.
+// bit for bit (tests/test_mlp.cpp) and host results do not depend on it; it
+// only makes the host faster (tests/bench/bench_tick.cpp, figures in
+// docs/performance.md). Other layers, and every layer on the Cortex-M
+// targets, run the scalar loop.
 #pragma once
 
 #include <cstddef>

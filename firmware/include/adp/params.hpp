@@ -11,8 +11,9 @@
 namespace adp {
 
 // LutPoints: inverse-table nodes per side of the dead band. 97 keeps the
-// linear interpolation's round-trip error Phi(Phi^-1(u)) - u under 1e-4 for
-// the paper's nonlinear dead-zone over |u| <= 2 (65 nodes: 1.1e-4).
+// linear interpolation's round-trip error Phi(Phi^-1(u)) - u within the 1e-4
+// that tests/test_inverse_table.cpp holds it to for the paper's nonlinear
+// dead-zone over |u| <= 2; 65 nodes do not (docs/design-choices.md).
 template <int N, int M, int ActionHidden, int CriticHidden, int ModelHidden, int LutPoints = 97>
 struct Shape {
   static constexpr int n = N;

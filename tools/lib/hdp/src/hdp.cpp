@@ -147,18 +147,16 @@ Result train(const IdentifiedPlant& id, const Options& o, const Mat& train_state
     }
     // Fit V^{i+1}: the logistic output is scaled and offset so a target of 0
     // sits at o.critic_output_floor and the largest 0.3 above it. With no
-    // offset V = 0 would need z -> -inf, and a 2-8-1 fit of the bowl missed
-    // V*(x0) by 2.6% (example 1); with the floor at 0.2 it is within 0.3%.
-    // The span of 0.3 keeps the valley, where the policy is decided, at a
-    // good slope of the logistic (measured: eta 0.991 against 0.983 with a
-    // span of 0.8 and no floor, example 1).
+    // offset V = 0 would need z -> -inf, which a 2-8-1 fit of the bowl
+    // cannot reach; the span of 0.3 keeps the valley, where the policy is
+    // decided, at a good slope of the logistic (the measurements behind
+    // both choices are in docs/design-choices.md).
     r.critic_offset = o.critic_output_floor;
     r.critic_scale = targets.maxCoeff() / 0.3;
     if (!(r.critic_scale > 0)) throw std::runtime_error("HDP: critic targets are not positive");
     // Sample weights mean / (target + mean): the valley, where the policy is
-    // decided and V is small, counts up to twice as much as the rim (measured
-    // on example1-wide: critic error at x0 0.01% against 2.6% unweighted,
-    // eta 0.9953 against 0.9937).
+    // decided and V is small, counts up to twice as much as the rim
+    // (docs/design-choices.md has what it changed).
     Vec cw(N);
     const double mean_target = targets.mean();
     for (Eigen::Index k = 0; k < N; ++k) cw(k) = mean_target / (targets(k) + mean_target);

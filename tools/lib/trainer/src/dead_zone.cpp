@@ -76,10 +76,9 @@ double extrapolate_to_zero(const std::vector<std::pair<double, double>>& pts, do
 //
 // The two side gains need not meet across the band: g_r(b_r) and g_l(b_l)
 // are unrelated, and a network of smooth units alone, forced to bridge that
-// jump over the band where there is no data, smears it into both sides. The
-// gain is then off by up to 8% next to the breakpoints, and the inverse
-// table by up to 5e-3 (the paper's nonlinear dead-zone with s_l scaled by
-// 0.7) or 1e-3 (linear with slopes 0.75 and 0.99). So, with a band and
+// jump over the band where there is no data, smears it into both sides,
+// and the gain and the inverse table go wrong next to the breakpoints (by
+// how much: docs/design-choices.md). So, with a band and
 // at least two hidden units, hidden unit 0 is a step centred in the band,
 // tanh(20) = 1 in double precision at both breakpoints and beyond: on every
 // sample it is exactly +-1, its input weight and bias get no gradient and
