@@ -579,12 +579,8 @@ def fig_gap_grid(inputs):
     known = np.isfinite(values)
     eta = optional_number(grid.get("eta", verify.get("eta")))
     mean_gap = optional_number(grid.get("mean_gap", verify.get("mean_gap")))
-    mean_note = ""
-    if not math.isfinite(mean_gap) and known.any():
-        mean_gap = float(np.mean(values[known]))
-        mean_note = f" over the {int(known.sum())} of {values.size} points with a gap"
     eta_text = f"eta = {eta:.5f}" if math.isfinite(eta) else "eta n/a"
-    gap_text = f"mean gap = {mean_gap:.3g}{mean_note}" if math.isfinite(mean_gap) else "mean gap n/a"
+    gap_text = f"mean gap = {mean_gap:.3g}" if math.isfinite(mean_gap) else "mean gap n/a"
     ax.set_title(f"{inputs.scenario}: optimality gap $J_\\pi(x_0)/V^*(x_0) - 1$ over the grid\n{eta_text}, {gap_text}")
 
     finite = values[known]
