@@ -172,6 +172,24 @@ TEST_CASE("trajectory CSV: header, one line per tick, full precision") {
   adp::sim::Trajectory bad = r.trajectory;
   bad.rows[3].x.resize(3);
   CHECK_THROWS_AS(adp::sim::trajectory_csv(bad), std::invalid_argument);
+  CHECK(adp::sim::trajectory_csv_header(2, 1, {"utility", "critic_value"}) == "k,x1,x2,v,u,utility,critic_value");
+
+  // Extra columns follow the contract's, one value per row, at full precision.
+  adp::sim::Trajectory t = r.trajectory;
+  t.extra_names = {"twice_x1"};
+  t.extra.emplace_back();
+  for (const auto& row : t.rows) t.extra[0].push_back(2.0 * row.x(0) + 1e-17);
+  {
+    std::istringstream extra(adp::sim::trajectory_csv(t));
+    REQUIRE(std::getline(extra, line));
+    CHECK(line == "k,x1,x2,v,u,twice_x1");
+    REQUIRE(std::getline(extra, line));
+    CHECK(std::strtod(line.substr(line.rfind(',') + 1).c_str(), nullptr) == t.extra[0][0]);
+  }
+  t.extra[0].pop_back();  // one value short
+  CHECK_THROWS_AS(adp::sim::trajectory_csv(t), std::invalid_argument);
+  t.extra_names.push_back("unnamed");  // a name without a column
+  CHECK_THROWS_AS(adp::sim::trajectory_csv(t), std::invalid_argument);
 }
 
 TEST_CASE("SIL refuses a bad blob and an inconsistent setup") {

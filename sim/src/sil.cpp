@@ -78,19 +78,32 @@ double stage_cost(const SilSetup& s, const Vec& x, const Vec& u) {
   return x.dot(s.Q * x) + w;
 }
 
-std::string trajectory_csv_header(int n, int m) {
+std::string trajectory_csv_header(int n, int m, const std::vector<std::string>& extra_names) {
   std::string h = "k";
   for (int i = 1; i <= n; ++i) h += ",x" + std::to_string(i);
-  if (m == 1) return h + ",v,u";
-  for (int j = 1; j <= m; ++j) h += ",v" + std::to_string(j);
-  for (int j = 1; j <= m; ++j) h += ",u" + std::to_string(j);
+  if (m == 1) {
+    h += ",v,u";
+  } else {
+    for (int j = 1; j <= m; ++j) h += ",v" + std::to_string(j);
+    for (int j = 1; j <= m; ++j) h += ",u" + std::to_string(j);
+  }
+  for (const std::string& name : extra_names) h += "," + name;
   return h;
 }
 
 std::string trajectory_csv(const Trajectory& t) {
-  std::string s = trajectory_csv_header(t.n, t.m) + "\n";
+  if (t.extra.size() != t.extra_names.size())
+    throw std::invalid_argument("trajectory has " + std::to_string(t.extra_names.size()) + " extra column names and " +
+                                std::to_string(t.extra.size()) + " extra columns");
+  for (std::size_t c = 0; c < t.extra.size(); ++c)
+    if (t.extra[c].size() != t.rows.size())
+      throw std::invalid_argument("trajectory column '" + t.extra_names[c] + "' has " +
+                                  std::to_string(t.extra[c].size()) + " values for " + std::to_string(t.rows.size()) +
+                                  " rows");
+  std::string s = trajectory_csv_header(t.n, t.m, t.extra_names) + "\n";
   char buf[32];
-  for (const TrajectoryRow& r : t.rows) {
+  for (std::size_t row = 0; row < t.rows.size(); ++row) {
+    const TrajectoryRow& r = t.rows[row];
     if (r.x.size() != t.n || r.v.size() != t.m || r.u.size() != t.m)
       throw std::invalid_argument("trajectory row " + std::to_string(r.k) + " does not match n = " +
                                   std::to_string(t.n) + ", m = " + std::to_string(t.m));
@@ -100,6 +113,10 @@ std::string trajectory_csv(const Trajectory& t) {
         std::snprintf(buf, sizeof buf, ",%.17g", (*v)(i));
         s += buf;
       }
+    for (const std::vector<double>& column : t.extra) {
+      std::snprintf(buf, sizeof buf, ",%.17g", column[row]);
+      s += buf;
+    }
     s += '\n';
   }
   return s;

@@ -34,6 +34,13 @@ IdentifyResult identify_stage(const Config& c, const DataLog& log);
 void refuse_degenerate(const DataLog& log);
 json identify_report(const IdentifyResult& id);
 
+// The figures' dead-zone data (dead_zone.json), per input: the true
+// Phi(v) at `points` evenly spaced commands over the identified command
+// range, with its breakpoints; the identified breakpoints, their brackets
+// from the data, and the inverse table's nodes per side (command v, output
+// u, and the true Phi(v) at the same command).
+json dead_zone_curves(const Config& c, const IdentifyResult& id, int points = 801);
+
 // HDP options from the config; the network input normalisation maps the
 // training envelope onto [-1, 1].
 hdp::Options hdp_options(const Config& c);
@@ -60,6 +67,9 @@ struct SilRun {
   Eigen::MatrixXd commands;  // m x steps: v_k
   Eigen::MatrixXd outputs;   // m x steps: u_k after the true dead-zone
   Eigen::VectorXd utility;   // per tick, x'Qx + W_true(u)
+  // Per tick k, sum_{t >= k} gamma^(t-k) utility_t over the recorded ticks
+  // (the last ticks lack the unrecorded tail).
+  Eigen::VectorXd cost_to_go;
   double discounted_cost = 0;
   std::vector<double> critic_value;  // the blob's critic V(x_k), float
   std::vector<unsigned> fault;       // active fault per tick
@@ -70,7 +80,8 @@ sim::SilSetup sil_setup(const Config& c, const sim::Plant& plant, const std::vec
                         const Eigen::VectorXd& x0, int steps);
 // Runs the firmware controller on the blob in lockstep with the true plant.
 SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& blob, const Eigen::VectorXd& x0, int steps);
-// The trajectory CSV (its first line the provenance, then k,x1..,v..,u..).
+// The trajectory CSV (its first line the provenance, then the contract's
+// k,x1..xn,v..,u.. and then the columns utility, critic_value and cost_to_go).
 std::string sil_csv(const Config& c, const SilRun& run);
 // Refuses a run whose state or cost left the range of double (the plant
 // diverged), naming the tick; then the summary JSON.

@@ -58,6 +58,7 @@ void run_all(const Config& c, const std::string& out_dir) {
   json identified = identified_to_json(id);
   identified["provenance"] = provenance(c, "run", Stage::Identify);
   folder.write("identified.json", json_text(identified));
+  folder.write("dead_zone.json", json_text(dead_zone_curves(c, id)));
   timings["identify"] = seconds_since(t);
 
   t = std::chrono::steady_clock::now();

@@ -58,6 +58,11 @@ struct TrajectoryRow {
 struct Trajectory {
   int n = 0, m = 0;
   std::vector<TrajectoryRow> rows;
+  // Columns written after the contract's k,x..,v..,u.. (for example the
+  // utility and the critic's value per tick): extra[c][r] is column
+  // extra_names[c] of row r, one value per row.
+  std::vector<std::string> extra_names;
+  std::vector<std::vector<double>> extra;
 };
 
 struct SilSetup {
@@ -105,13 +110,15 @@ void check_command_limits(const SilSetup& setup, int j, double lo, double hi);
 // x' Q x + sum_j W_true,j(u_j) with the setup's Q, R and dead-zones.
 double stage_cost(const SilSetup& setup, const Vec& x, const Vec& u);
 
-// "k,x1,...,xn,v,u" for one input, "k,x1,...,xn,v1,...,vm,u1,...,um" otherwise.
-std::string trajectory_csv_header(int n, int m);
+// "k,x1,...,xn,v,u" for one input, "k,x1,...,xn,v1,...,vm,u1,...,um" otherwise,
+// then the extra column names.
+std::string trajectory_csv_header(int n, int m, const std::vector<std::string>& extra_names = {});
 
-// The trajectory as CSV text: the header, then one line per tick, every
-// number at full precision (%.17g). Throws std::invalid_argument on a row
-// whose sizes do not match. (The host tools write it with their one file
-// writer, adp::files::Transaction.)
+// The trajectory as CSV text: the header with the extra column names, then
+// one line per tick with its extra columns, every number at full precision
+// (%.17g). Throws std::invalid_argument on a row or an extra column that does
+// not match n, m and the row count. (The host tools write it with their one
+// file writer, adp::files::Transaction.)
 std::string trajectory_csv(const Trajectory& trajectory);
 
 // The host HAL backend: clock, state sensor, actuator, telemetry sink and

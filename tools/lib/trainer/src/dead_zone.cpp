@@ -70,10 +70,9 @@ double extrapolate_to_zero(const std::vector<std::pair<double, double>>& pts, do
 //
 // The two side gains need not meet across the band: g_r(b_r) and g_l(b_l)
 // are unrelated, and a network of smooth units alone, forced to bridge that
-// jump over the band where there is no data, smears it into both sides. The
-// gain is then off by up to 8% next to the breakpoints, and the inverse
-// table by up to 5e-3 (the paper's nonlinear dead-zone with s_l scaled by
-// 0.7) or 1e-3 (linear with slopes 0.75 and 0.99). So, with a band and
+// jump over the band where there is no data, smears it into both sides,
+// and the gain and the inverse table go wrong next to the breakpoints (by
+// how much: docs/design-choices.md). So, with a band and
 // at least two hidden units, hidden unit 0 is a step centred in the band,
 // tanh(20) = 1 in double precision at both breakpoints and beyond: on every
 // sample it is exactly +-1, its input weight and bias get no gradient and
@@ -311,8 +310,8 @@ InverseTableData build_inverse_table(const DeadZoneModel& dz, double r_diag, int
   t.v_neg(0) = dz.b_l();
   t.w_pos(0) = t.w_neg(0) = 0;
   for (int i = 1; i < points; ++i) {
-    const double up = i * (u_max / (points - 1));
-    const double un = -i * (-u_min / (points - 1));
+    const double up = t.node_output(i, true);
+    const double un = t.node_output(i, false);
     t.v_pos(i) = dz.inverse(up);
     t.v_neg(i) = dz.inverse(un);
     restart(dz.b_r());
