@@ -164,6 +164,15 @@ std::vector<std::string> csv_lines(const std::string& text) {
   return lines;
 }
 
+// The lines of a CSV adp wrote, without its '#' provenance line: the header
+// is line 0.
+std::vector<std::string> data_lines(const std::string& text) {
+  std::vector<std::string> lines;
+  for (const std::string& l : csv_lines(text))
+    if (l.empty() || l[0] != '#') lines.push_back(l);
+  return lines;
+}
+
 std::string join_lines(const std::vector<std::string>& lines) {
   std::string s;
   for (const auto& l : lines) s += l + "\n";
@@ -307,7 +316,7 @@ TEST_CASE("cli: a config file that does not exist is refused") {
 TEST_CASE("cli: data logs with bad rows or headers are refused with the line") {
   const Artifacts& a = artifacts();
   REQUIRE(a.collect.code == 0);
-  const std::vector<std::string> log = csv_lines(read_text(a / "log.csv"));
+  const std::vector<std::string> log = data_lines(read_text(a / "log.csv"));
   REQUIRE(log.size() == 1501);
   const std::string cfg = q(a / "small.toml");
 
@@ -371,7 +380,7 @@ TEST_CASE("cli: data logs with bad rows or headers are refused with the line") {
 TEST_CASE("cli: dead-zone data that is not monotone is refused") {
   const Artifacts& a = artifacts();
   REQUIRE(a.collect.code == 0);
-  auto lines = csv_lines(read_text(a / "log.csv"));
+  auto lines = data_lines(read_text(a / "log.csv"));
   // The row whose command is nearest 0: inside the band (|v| < 0.1), u = 0.
   std::size_t at = 0;
   double best = 1e9;
@@ -451,7 +460,7 @@ TEST_CASE("cli: bad options and verbs are refused") {
   expect_refused(t, "collect --out log.csv", {"--config", "required"});
   expect_refused(t, "sil --config " + cfg, {"--params", "required"});
   expect_refused(t, "identify --config " + cfg + " --log missing.csv --out identified.json", {"missing.csv"});
-  expect_refused(t, "collect --config " + cfg + " --out log.csv --samples 3", {"--samples: 3 is outside [50, 10000000]"});
+  expect_refused(t, "collect --config " + cfg + " --out log.csv --samples 3", {"--samples: 3 is outside [100, 10000000]"});
   // Integer options: the value and the bounds as numbers of normal length,
   // nothing saturated or rounded.
   for (const std::string& seed : {"-1", "99999999999999999999", "1e308", "1.5"}) {
@@ -500,8 +509,11 @@ TEST_CASE("cli: --help works for the program and every verb") {
     CHECK(r.code == 0);
     CHECK(r.err.empty());
     CHECK_THAT(r.out, Contains("--help"));
-    // The link's verbs talk to a running firmware, not to a scenario.
-    CHECK_THAT(r.out, Contains(verb == "monitor" || verb == "update" ? "--connect" : "--config"));
+    // Every verb reads a scenario config but inspect, which reads a blob alone, and the link's verbs, which
+    // talk to a running firmware.
+    CHECK_THAT(r.out, Contains(verb == "inspect"                       ? "params TEXT:FILE REQUIRED"
+                               : verb == "monitor" || verb == "update" ? "--connect"
+                                                                       : "--config"));
   }
   CHECK(t.files().empty());
 }
@@ -518,9 +530,10 @@ TEST_CASE("cli: the good path, one verb at a time") {
 
   // collect: the header and the row count asked for.
   const auto log = csv_lines(read_text(a / "log.csv"));
-  REQUIRE(log.size() == 1501);
-  CHECK(log[0] == "x1,x2,v1,u1,x1_next,x2_next");
-  CHECK(split(log[1], ',').size() == 6);
+  REQUIRE(log.size() == 1502);
+  CHECK_THAT(log[0], StartsWith("# adp collect: config example1, settings "));
+  CHECK(log[1] == "x1,x2,v1,u1,x1_next,x2_next");
+  CHECK(split(log[2], ',').size() == 6);
 
   // identify and train: JSON with what the next verbs read.
   const json id = json::parse(read_text(a / "identified.json"));
@@ -535,7 +548,8 @@ TEST_CASE("cli: the good path, one verb at a time") {
   // export: the blob and the header beside it.
   CHECK(fs::file_size(a / "params.bin") > 0);
   CHECK_THAT(read_text(a / "params_example1.hpp"), Contains("kParams["));
-  CHECK(!fs::exists(a / "params.bin.tmp"));
+  CHECK(a.t.files() == std::set<std::string>{"small.toml", "log.csv", "identified.json", "trained.json",
+                                             "params.bin", "params_example1.hpp"});
 
   // sil
   TempDir t("sil");
@@ -543,14 +557,30 @@ TEST_CASE("cli: the good path, one verb at a time") {
   const Run sil = adp(t, "sil --config " + cfg + " --params " + params + " --csv traj.csv --json sil.json");
   INFO("sil stderr: " << sil.err);
   REQUIRE(sil.code == 0);
-  const auto traj = csv_lines(read_text(t / "traj.csv"));
+  const auto traj = data_lines(read_text(t / "traj.csv"));
   REQUIRE(traj.size() == 201);  // header + run.steps rows
-  CHECK(traj[0] == "k,x1,x2,v,u");
+  // The contract's columns, then the utility, the critic and the cost-to-go per tick.
+  CHECK(traj[0] == "k,x1,x2,v,u,utility,critic_value,cost_to_go");
   CHECK(split(traj[1], ',')[0] == "0");
   CHECK(split(traj[200], ',')[0] == "199");
   const json sj = json::parse(read_text(t / "sil.json"));
   REQUIRE(sj.contains("discounted_cost"));
   CHECK(sj.at("discounted_cost").get<double>() > 0.0);
+  {
+    const double gamma = sj.at("gamma").get<double>();
+    double to_go = 0.0;
+    for (std::size_t k = 200; k >= 1; --k) {
+      const auto f = split(traj[k], ',');
+      REQUIRE(f.size() == 8);
+      const double utility = std::stod(f[5]), critic = std::stod(f[6]), cost_to_go = std::stod(f[7]);
+      CHECK(utility >= 0.0);
+      CHECK(std::isfinite(critic));
+      to_go = utility + gamma * to_go;
+      CHECK(cost_to_go == Approx(to_go).epsilon(1e-12));
+    }
+    // The first tick's cost-to-go is the run's discounted cost.
+    CHECK(to_go == Approx(sj.at("discounted_cost").get<double>()).epsilon(1e-12));
+  }
   REQUIRE(sj.at("final_state").size() == 2);
   // The state has moved towards the origin from x0 = [1, -1].
   const double xf = std::hypot(sj["final_state"][0].get<double>(), sj["final_state"][1].get<double>());
@@ -559,7 +589,7 @@ TEST_CASE("cli: the good path, one verb at a time") {
   // sil with another x0 and step count
   const Run sil2 = adp(t, "sil --config " + cfg + " --params " + params + " --x0 0.5,0.25 --steps 10 --csv t10.csv");
   REQUIRE(sil2.code == 0);
-  const auto t10 = csv_lines(read_text(t / "t10.csv"));
+  const auto t10 = data_lines(read_text(t / "t10.csv"));
   REQUIRE(t10.size() == 11);
   CHECK(std::stod(split(t10[1], ',')[1]) == 0.5);
   CHECK(std::stod(split(t10[1], ',')[2]) == 0.25);

@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <csignal>
 #include <chrono>
 #include <cstring>
 #include <filesystem>
@@ -27,6 +28,7 @@
 #include <thread>
 #include <vector>
 
+#include "adp/files/files.hpp"
 #include "process.hpp"
 #include "support/app_host.hpp"
 #include "support/files.hpp"
@@ -75,7 +77,8 @@ struct Run {
 Run run_adp(const Scratch& s, std::vector<std::string> args) {
   args.insert(args.begin(), adp_binary().string());
   const fs::path log = s / ("log-" + std::to_string(std::chrono::steady_clock::now().time_since_epoch().count()));
-  const int code = adp::cli::run_program(args, log);
+  const adp::cli::ChildExit exit = adp::cli::run_program(args, log);
+  const int code = exit.signal != 0 ? 128 + exit.signal : exit.code;
   return Run{code, fs::exists(log) ? test_support::read_text(log) : std::string()};
 }
 
@@ -224,7 +227,9 @@ TEST_CASE("adp monitor decodes a capture into data-log columns, record by record
   INFO(r.output);
   REQUIRE(r.code == 0);
   std::istringstream csv(test_support::read_text(s / "t.csv"));
-  std::string header;
+  std::string provenance, header;
+  std::getline(csv, provenance);
+  CHECK_THAT(provenance, StartsWith("# adp monitor: "));  // so a later monitor may replace the file
   std::getline(csv, header);
   CHECK_THAT(header, StartsWith("episode,tick,x1,x2,v1,u_pred1,utility,running_cost"));
   // The records as the firmware made them: compare with the decoded frames.
@@ -269,7 +274,7 @@ TEST_CASE("adp monitor and adp update: one-line errors on a wrong socket, a wron
   check_one_line_error(run_adp(s, {"monitor", "--connect", (s / "junk.bin").string()}), "carried no telemetry frame");
   check_one_line_error(
       run_adp(s, {"monitor", "--connect", (s / "junk.bin").string(), "--csv", (s / "junk.bin").string()}),
-      "is the --connect input");
+      "is also the input --connect");
   CHECK(fs::file_size(s / "junk.bin") == 300);  // the input is untouched
   {
     AppServer silent(s / "silent.sock", true);
@@ -282,4 +287,17 @@ TEST_CASE("adp monitor and adp update: one-line errors on a wrong socket, a wron
                          "timeout");
   }
   CHECK_FALSE(fs::exists(s / "t.csv"));
+}
+
+TEST_CASE("the first SIGINT asks a soft-stopping verb to finish instead of ending the process") {
+  // adp monitor ends on Ctrl-C and writes what it decoded: the signal
+  // cleanup sets its flag once and goes back to waiting.
+  adp::files::install_signal_cleanup(nullptr);
+  std::atomic<bool> stop{false};
+  adp::files::stop_softly(&stop);
+  REQUIRE(::kill(::getpid(), SIGINT) == 0);
+  for (int i = 0; i < 200 && !stop.load(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  CHECK(stop.load());
+  CHECK_FALSE(adp::files::stopping());  // still running: no cleanup, no exit
+  adp::files::stop_softly(nullptr);
 }

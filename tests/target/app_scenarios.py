@@ -157,7 +157,7 @@ class Env:
         run([self.adp, "sil", "--config", self.config(config), "--params", blob, "--x0", x0, "--steps",
              str(steps), "--csv", path], self.scratch, what="adp sil")
         with open(path, newline="") as f:
-            return list(csv.DictReader(f))
+            return list(csv.DictReader(line for line in f if not line.startswith("#")))  # adp's provenance line
 
     def write(self, name, data):
         os.makedirs(os.path.join(self.reports, "app"), exist_ok=True)
@@ -183,7 +183,7 @@ def parse_reports(out):
 
 def last_episode(csv_path):
     with open(csv_path, newline="") as f:
-        rows = list(csv.DictReader(f))
+        rows = list(csv.DictReader(line for line in f if not line.startswith("#")))  # adp's provenance line
     if not rows:
         raise Failure(f"{csv_path}: no telemetry records")
     last = rows[-1]["episode"]

@@ -5,6 +5,7 @@
 #include <fmt/core.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -22,11 +23,14 @@
 #include "adp/blob_layout.hpp"
 #include "adp/fault.hpp"
 #include "adp/telemetry.hpp"
+#include "adp/files/files.hpp"
 #include "artifacts.hpp"
 #include "blob_io.hpp"
 #include "datalog.hpp"
 #include "link_client.hpp"
 #include "options.hpp"
+#include "outputs.hpp"
+#include "resources.hpp"
 #include "shapes.hpp"
 
 namespace adp::cli {
@@ -39,8 +43,10 @@ using Clock = std::chrono::steady_clock;
 static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__,
               "telemetry payloads are the firmware's records as built: a little-endian host reads them as they are");
 
-volatile std::sig_atomic_t g_stop = 0;
-void on_interrupt(int) { g_stop = 1; }
+// Set by the first SIGINT or SIGTERM (files::stop_softly): the monitor ends
+// and writes what it decoded; a second signal ends the process, writing
+// nothing.
+std::atomic<bool> g_stop{false};
 
 const char* type_name(std::uint8_t t) {
   switch (static_cast<link::Type>(t)) {
@@ -158,26 +164,20 @@ void csv_row(std::string& out, long long episode, const Telemetry<N, M>& r) {
   out += "\n";
 }
 
-bool same_file(const std::string& a, const std::string& b) {
-  std::error_code ec;
-  return std::filesystem::exists(a, ec) && std::filesystem::exists(b, ec) && std::filesystem::equivalent(a, b, ec);
-}
-
 struct MonitorArgs {
   std::string connect, csv, json_out;
   long long count = 0;
   double timeout = 10.0;
+  bool force = false;
 };
 
 void verb_monitor(const MonitorArgs& a) {
-  for (const std::string* out : {&a.csv, &a.json_out})
-    if (!out->empty() && (same_file(*out, a.connect) || *out == a.connect))
-      throw std::runtime_error("output '" + *out + "' is the --connect input");
-  if (!a.csv.empty() && a.csv == a.json_out) throw std::runtime_error("--csv and --json name the same file");
+  Outputs outputs({{"--connect", a.connect}}, a.force);
+  if (!a.csv.empty()) outputs.declare("--csv", a.csv, OutputKind::Csv);
+  if (!a.json_out.empty()) outputs.declare("--json", a.json_out, OutputKind::Json);
   LinkStream s(a.connect, true);
   const bool terminal = ::isatty(STDOUT_FILENO) == 1;
-  std::signal(SIGINT, on_interrupt);
-  std::signal(SIGTERM, on_interrupt);
+  files::stop_softly(&g_stop);
   if (s.writable()) s.send(link::Type::Query, nullptr, 0);
 
   std::map<std::string, long long> frames;
@@ -207,7 +207,7 @@ void verb_monitor(const MonitorArgs& a) {
     std::fflush(stdout);
   };
 
-  while (g_stop == 0) {
+  while (!g_stop.load()) {
     const LinkStream::Read r = s.next(f, a.timeout);
     if (r == LinkStream::Read::End) break;
     if (r == LinkStream::Read::Timeout) {
@@ -280,7 +280,10 @@ void verb_monitor(const MonitorArgs& a) {
     throw std::runtime_error(timed_out ? fmt::format("timeout: no telemetry from '{}' within {} s", a.connect,
                                                      a.timeout)
                                        : fmt::format("'{}' carried no telemetry frame", a.connect));
-  if (!a.csv.empty()) write_text_atomic(a.csv, header + "\n" + csv);
+  files::stop_softly(nullptr);
+  if (!a.csv.empty())
+    outputs.write(a.csv, "# adp monitor: " + a.connect + ", " + std::to_string(records) + " records\n" + header +
+                             "\n" + csv);
   if (!a.json_out.empty()) {
     json j{{"source", a.connect},
            {"bytes", s.bytes()},
@@ -297,13 +300,15 @@ void verb_monitor(const MonitorArgs& a) {
            {"tick_step", step ? json(*step) : json(nullptr)},
            {"tick_steps_uneven", tick_steps_uneven},
            {"max_tick_duration_counts", max_duration},
-           {"ended", g_stop != 0 ? "interrupted" : timed_out ? "timeout" : a.count > 0 && records >= a.count
+           {"ended", g_stop.load() ? "interrupted" : timed_out ? "timeout" : a.count > 0 && records >= a.count
                                                                                 ? "count"
                                                                                 : "end of stream"},
            {"hello", hello ? hello_json(*hello) : json(nullptr)},
            {"status", status ? status_json(*status) : json(nullptr)}};
-    write_json(a.json_out, j);
+    j["provenance"] = {{"made_by", "adp monitor"}, {"source", a.connect}};
+    outputs.write(a.json_out, json_text(j));
   }
+  outputs.commit();
   print_status(true);
 }
 
@@ -360,7 +365,8 @@ std::string refusal(const link::Ack& ack, const std::optional<link::Hello>& hell
 }
 
 void verb_update(const UpdateArgs& a) {
-  const std::vector<std::uint8_t> bytes = blobio::read_file(a.params);
+  const std::string text = files::read_file(a.params, input_limits().blob, "parameter blob", input_limit_hint());
+  const std::vector<std::uint8_t> bytes(text.begin(), text.end());
   blobio::Decoded decoded;
   try {
     decoded = blobio::read(bytes);
@@ -419,6 +425,7 @@ void register_link_verbs(CLI::App& app) {
         ->required();
     s->add_option("--csv", a->csv, "Decoded records to write (CSV: tick, x1..xn, v1..vm, ...)");
     s->add_option("--json", a->json_out, "Summary to write (frames, gaps, the firmware's last status)");
+    s->add_flag("--force", a->force, "Replace an existing --csv or --json file that adp did not make");
     s->add_option("--count", a->count, "Stop after this many telemetry records")->check(integer_in(1, 1000000000000LL));
     s->add_option("--timeout", a->timeout, "Seconds to wait for a byte before giving up (default 10)")
         ->check(CLI::Range(0.01, 86400.0));

@@ -12,6 +12,7 @@
 
 #include "adp/hdp/hdp.hpp"
 #include "adp/trainer/identify.hpp"
+#include "artifacts.hpp"
 #include "config.hpp"
 #include "datalog.hpp"
 
@@ -24,17 +25,21 @@ namespace adp::cli {
 
 using nlohmann::json;
 
-// Identification plus what the monitors need from the data: the largest
-// one-tick state change seen in the log.
-struct IdentifyResult {
-  trainer::Identification identification;
-  Eigen::VectorXd max_increment;
-};
-
+// Refuses degenerate data with the reason (a constant state, a state that
+// never changes, no change at all), subsamples a log longer than
+// collect.max_transitions evenly, then identifies.
 IdentifyResult identify_stage(const Config& c, const DataLog& log);
+// Data that cannot identify a model or train on its states, with the reason:
+// a constant state, a state that never changes, a constant command.
+void refuse_degenerate(const DataLog& log);
 json identify_report(const IdentifyResult& id);
-json identified_to_json(const IdentifyResult& id);
-IdentifyResult identified_from_json(const json& j, const Config& c);
+
+// The figures' dead-zone data (dead_zone.json), per input: the true
+// Phi(v) at `points` evenly spaced commands over the identified command
+// range, with its breakpoints; the identified breakpoints, their brackets
+// from the data, and the inverse table's nodes per side (command v, output
+// u, and the true Phi(v) at the same command).
+json dead_zone_curves(const Config& c, const IdentifyResult& id, int points = 801);
 
 // HDP options from the config; the network input normalisation maps the
 // training envelope onto [-1, 1].
@@ -62,6 +67,9 @@ struct SilRun {
   Eigen::MatrixXd commands;  // m x steps: v_k
   Eigen::MatrixXd outputs;   // m x steps: u_k after the true dead-zone
   Eigen::VectorXd utility;   // per tick, x'Qx + W_true(u)
+  // Per tick k, sum_{t >= k} gamma^(t-k) utility_t over the recorded ticks
+  // (the last ticks lack the unrecorded tail).
+  Eigen::VectorXd cost_to_go;
   double discounted_cost = 0;
   std::vector<double> critic_value;  // the blob's critic V(x_k), float
   std::vector<unsigned> fault;       // active fault per tick
@@ -72,7 +80,11 @@ sim::SilSetup sil_setup(const Config& c, const sim::Plant& plant, const std::vec
                         const Eigen::VectorXd& x0, int steps);
 // Runs the firmware controller on the blob in lockstep with the true plant.
 SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& blob, const Eigen::VectorXd& x0, int steps);
-void write_sil_csv(const std::string& path, const SilRun& run);
+// The trajectory CSV (its first line the provenance, then the contract's
+// k,x1..xn,v..,u.. and then the columns utility, critic_value and cost_to_go).
+std::string sil_csv(const Config& c, const SilRun& run);
+// Refuses a run whose state or cost left the range of double (the plant
+// diverged), naming the tick; then the summary JSON.
 json sil_summary(const Config& c, const SilRun& run);
 
 // How closely the fixed-point backend (adp::FixedNetworks) represents the
@@ -97,7 +109,8 @@ json verify_at(const Config& c, const std::vector<std::uint8_t>& blob, const Eig
 // A cost for printing: "diverges" where it is null (not finite).
 std::string cost_text(const json& cost);
 
-// `adp run`: every stage, files under out_dir; prints a summary table.
+// `adp run`: every stage, files under out_dir (checked, locked and written
+// whole, see RunFolder); prints a summary table.
 void run_all(const Config& c, const std::string& out_dir);
 // adp run's report.json (identification, HDP history, SIL, fixed point,
 // verify at x0 and the grid's eta); the caller adds "timings".

@@ -8,6 +8,10 @@
 #include <stdexcept>
 #include <utility>
 
+#include "adp/files/files.hpp"
+#include "resources.hpp"
+#include "text.hpp"
+
 namespace adp::cli::toml_read {
 
 void fail(const std::string& file, const toml::node* node, const std::string& msg) {
@@ -23,16 +27,13 @@ toml::table parse(const std::string& text, const std::string& file) {
     return toml::parse(text, file);
   } catch (const toml::parse_error& e) {
     std::ostringstream os;
-    os << file << ":" << e.source().begin.line << ": malformed TOML: " << e.description();
+    os << file << ":" << e.source().begin.line << ": malformed TOML: " << printable(e.description());
     throw std::runtime_error(os.str());
   }
 }
 
 toml::table parse_file(const std::string& path, const std::string& what) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream text;
-  if (!in || !(text << in.rdbuf())) throw std::runtime_error("cannot read " + what + " " + path);
-  return parse(text.str(), path);
+  return parse(files::read_file(path, input_limits().config, what, input_limit_hint()), path);
 }
 
 double number(const std::string& file, const toml::node& n, const std::string& key) {

@@ -18,7 +18,8 @@ namespace adp::cli::toml_read {
 
 // Parses TOML text; malformed text throws "file:line: malformed TOML: ...".
 toml::table parse(const std::string& text, const std::string& file);
-// Reads and parses a file; one that cannot be read throws "cannot read <what> <path>".
+// Reads (a regular file within input_limits().config, resources.hpp) and
+// parses a file; one that cannot be read throws naming <what> and the path.
 toml::table parse_file(const std::string& path, const std::string& what);
 
 // One value, named `key` in errors.
