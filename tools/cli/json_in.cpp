@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "adp/files/files.hpp"
+#include "adp/format.hpp"
 #include "resources.hpp"
 #include "text.hpp"
 
@@ -25,11 +26,7 @@ const char* type_name(const json& j) {
   }
 }
 
-std::string num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
+std::string num(double v) { return number_text(v); }
 
 }  // namespace
 
