@@ -121,7 +121,7 @@ void register_inspect_verb(CLI::App& app) {
                v.is_null() ? std::string("no controller compiled for this shape") : v.get<std::string>());
     fmt::print("  {:>6}  {:<18} {:>6}  {:>13} {:>13}\n", "offset", "section", "shape", "min", "max");
     for (const json& sec : out["sections"]) {
-      double lo = INFINITY, hi = -INFINITY;
+      double lo = INFINITY, hi = -INFINITY;  // NOLINT(bugprone-narrowing-conversions): false positive, float widens
       bool nonfinite = false;
       for (const json& x : sec["values"]) {
         if (x.is_null()) {

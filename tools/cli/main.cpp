@@ -33,7 +33,7 @@ int fail(int code, const std::string& what) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int main(int argc, char** argv) try {
   adp::files::install_signal_cleanup(on_signal);
   CLI::App app{"adp: learn a near-optimal dead-zone controller from data (iterative HDP) and run it"};
   app.require_subcommand(1);
@@ -65,4 +65,7 @@ int main(int argc, char** argv) {
   }
   if (adp::files::stopping()) adp::files::wait_for_cleanup();
   return 0;
+} catch (...) {  // thrown while setting up the verbs or reporting an error: still one line
+  std::fputs("adp: error: unexpected failure\n", stderr);
+  return 1;
 }

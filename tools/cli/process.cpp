@@ -27,6 +27,7 @@ std::string ChildExit::text() const {
 ChildExit run_program(const std::vector<std::string>& argv, const fs::path& log_path) {
   if (argv.empty()) throw std::runtime_error("run_program: no program given");
   std::vector<char*> args;
+  args.reserve(argv.size() + 1);
   for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
   posix_spawn_file_actions_t actions;

@@ -57,7 +57,7 @@ void begin(const Args& a) {
 
 // Rows a CSV of `bytes` holds, roughly (for the estimates before reading it).
 long long rows_of(std::uint64_t bytes, const Config& c) {
-  return static_cast<long long>(bytes / static_cast<std::uint64_t>(2 * (c.n + c.m) * 20) + 1);
+  return static_cast<long long>(bytes / (2 * static_cast<std::uint64_t>(c.n + c.m) * 20) + 1);
 }
 
 DataLog read_log(const Args& a, const Config& c, const std::vector<Estimate>& also) {
@@ -73,7 +73,7 @@ DataLog read_log(const Args& a, const Config& c, const std::vector<Estimate>& al
 
 Eigen::VectorXd initial_state(const Args& a, const Config& c) {
   if (a.x0.empty()) return c.x0;
-  const Eigen::VectorXd x0 = parse_vector(a.x0, c.n, "--x0");
+  Eigen::VectorXd x0 = parse_vector(a.x0, c.n, "--x0");
   check_in_envelope(c, x0, "--x0");
   return x0;
 }

@@ -110,7 +110,8 @@ ModelIdentification identify_model(const Eigen::MatrixXd& X, const Eigen::Matrix
   const Eigen::Index N = X.cols();
   const int n = static_cast<int>(X.rows()), m = static_cast<int>(U.rows());
   const Eigen::Index n_hold =
-      std::clamp<Eigen::Index>(static_cast<Eigen::Index>(std::llround(opt.holdout_fraction * N)), 1, N - 1);
+      std::clamp<Eigen::Index>(static_cast<Eigen::Index>(std::llround(opt.holdout_fraction * static_cast<double>(N))),
+                               1, N - 1);
   const Eigen::Index n_train = N - n_hold;
 
   // Shuffled split; the same seed gives the same split.

@@ -129,7 +129,7 @@ class OnlineStep {
   }
 
  private:
-  int in_, hid_, out_;
+  Eigen::Index in_, hid_, out_;  // Eigen::Index: products like h * in_ are offsets into P
   Activation act_;
   Eigen::Index w1_, b1_, w2_, b2_;
   std::vector<double> h_, d1_, d2_;

@@ -192,7 +192,7 @@ class Solver {
 
  private:
   double discount(int k) const { return discount_[static_cast<std::size_t>(k)]; }
-  M& dG(int k, int j) { return dG_[static_cast<std::size_t>(k * m_ + j)]; }
+  M& dG(int k, int j) { return dG_[static_cast<std::size_t>(k) * m_ + j]; }
 
   // x_{k+1} = f(x) + g(x) u into column k + 1 of X.
   bool step(Mat& X, int k, const Mat& U) {
@@ -209,7 +209,7 @@ class Solver {
     for (int k = 0; k < N_; ++k)
       if (!step(X, k, U)) return kInf;
     const double J = trajectory_cost(p_, X, U);
-    return std::isfinite(J) ? J : kInf;
+    return std::isfinite(J) ? J : kInf;  // NOLINT(bugprone-narrowing-conversions): false positive on infinity
   }
 
   // Linearisation along X_, W along U, and the costate recursion
@@ -446,7 +446,7 @@ class Solver {
       if (!step(X, k, U)) return kInf;
     }
     const double J = trajectory_cost(p_, X, U);
-    return std::isfinite(J) ? J : kInf;
+    return std::isfinite(J) ? J : kInf;  // NOLINT(bugprone-narrowing-conversions): false positive on infinity
   }
 
   const sim::Plant& plant_;
@@ -623,7 +623,7 @@ double trajectory_cost(const Problem& problem, const Mat& states, const Mat& con
       J.add(d * problem.utility[static_cast<std::size_t>(j)](controls(j, k), 1).value);
   }
   const double v = J.value();
-  return std::isnan(v) ? kInf : v;
+  return std::isnan(v) ? kInf : v;  // NOLINT(bugprone-narrowing-conversions): false positive on infinity
 }
 
 }  // namespace adp::verify
