@@ -57,7 +57,8 @@ void begin(const Args& a) {
 
 // Rows a CSV of `bytes` holds, roughly (for the estimates before reading it).
 long long rows_of(std::uint64_t bytes, const Config& c) {
-  return static_cast<long long>(bytes / (2 * static_cast<std::uint64_t>(c.n + c.m) * 20) + 1);
+  const std::uint64_t rows = bytes / static_cast<std::uint64_t>(2 * (c.n + c.m) * 20) + 1;
+  return static_cast<long long>(rows);
 }
 
 DataLog read_log(const Args& a, const Config& c, const std::vector<Estimate>& also) {
