@@ -5,6 +5,7 @@
 add_library(adp_trainer STATIC
   src/network.cpp
   src/optimise.cpp
+  src/breakpoints.cpp
   src/dead_zone.cpp
   src/identify.cpp)
 target_include_directories(adp_trainer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -329,23 +329,41 @@ InverseTableData build_inverse_table(const DeadZoneModel& dz, double r_diag, int
   return t;
 }
 
-DeadZoneIdentification identify_dead_zone(const Eigen::VectorXd& v, const Eigen::VectorXd& u, double command_min,
-                                          double command_max, double r_diag, const DeadZoneIdentifyOptions& opt,
-                                          int channel) {
-  const std::string who = channel_name(channel);
-  if (v.size() != u.size()) throw std::invalid_argument(who + ": command and output sample counts differ");
-  if (!v.allFinite() || !u.allFinite()) throw std::invalid_argument(who + ": samples contain NaN or Inf");
-  if (!std::isfinite(command_min) || !std::isfinite(command_max) || !(command_min < command_max))
-    throw std::invalid_argument(who + ": command limits must be finite with min < max");
-  if (opt.edge_samples < 2 || opt.min_side_samples < opt.edge_samples || !(opt.zero_tolerance >= 0))
-    throw std::invalid_argument(who + ": need edge_samples >= 2, min_side_samples >= edge_samples, "
-                                      "zero_tolerance >= 0");
+namespace {
 
+// The band and the samples of each side, from either path.
+struct Band {
+  double b_l, b_r;
+  double l_bracket[2], r_bracket[2];
+  std::vector<std::pair<double, double>> pos, neg;  // (v, u) beyond b_r, below b_l
+  Eigen::Index band = 0;
+};
+
+// Every u < 0 sample left of every u == 0 sample left of every u > 0 one.
+bool exactly_consistent(const Eigen::VectorXd& v, const Eigen::VectorXd& u) {
+  double neg_hi = -std::numeric_limits<double>::infinity(), zero_lo = std::numeric_limits<double>::infinity();
+  double zero_hi = -std::numeric_limits<double>::infinity(), pos_lo = std::numeric_limits<double>::infinity();
+  for (Eigen::Index k = 0; k < v.size(); ++k) {
+    if (u(k) > 0) pos_lo = std::min(pos_lo, v(k));
+    else if (u(k) < 0) neg_hi = std::max(neg_hi, v(k));
+    else {
+      zero_lo = std::min(zero_lo, v(k));
+      zero_hi = std::max(zero_hi, v(k));
+    }
+  }
+  return neg_hi < pos_lo && neg_hi < zero_lo && zero_hi < pos_lo;
+}
+
+// Exact outputs (u exactly 0 inside the band): the breakpoints from a local
+// quadratic through the samples nearest each band edge, inside the bracket
+// of the nearest samples of the two kinds.
+Band exact_band(const Eigen::VectorXd& v, const Eigen::VectorXd& u, const DeadZoneIdentifyOptions& opt,
+                const std::string& who) {
   std::vector<std::pair<double, double>> pos, neg, band;
   for (Eigen::Index k = 0; k < v.size(); ++k) {
-    if (u(k) > opt.zero_tolerance)
+    if (u(k) > 0)
       pos.emplace_back(v(k), u(k));
-    else if (u(k) < -opt.zero_tolerance)
+    else if (u(k) < 0)
       neg.emplace_back(v(k), u(k));
     else
       band.emplace_back(v(k), u(k));
@@ -381,6 +399,60 @@ DeadZoneIdentification identify_dead_zone(const Eigen::VectorXd& v, const Eigen:
   b_r = std::isfinite(b_r) ? std::clamp(b_r, rb_lo, rb_hi) : 0.5 * (rb_lo + rb_hi);
   b_l = std::isfinite(b_l) ? std::clamp(b_l, lb_lo, lb_hi) : 0.5 * (lb_lo + lb_hi);
   if (b_l > b_r) b_l = b_r = 0.5 * (b_l + b_r);  // no band in the data
+  Band out{b_l, b_r, {lb_lo, lb_hi}, {rb_lo, rb_hi}, std::move(pos), std::move(neg),
+           static_cast<Eigen::Index>(band.size())};
+  return out;
+}
+
+}  // namespace
+
+DeadZoneIdentification identify_dead_zone(const Eigen::VectorXd& v, const Eigen::VectorXd& u, double command_min,
+                                          double command_max, double r_diag, const DeadZoneIdentifyOptions& opt,
+                                          int channel) {
+  const std::string who = channel_name(channel);
+  if (v.size() != u.size()) throw std::invalid_argument(who + ": command and output sample counts differ");
+  if (!v.allFinite() || !u.allFinite()) throw std::invalid_argument(who + ": samples contain NaN or Inf");
+  if (!std::isfinite(command_min) || !std::isfinite(command_max) || !(command_min < command_max))
+    throw std::invalid_argument(who + ": command limits must be finite with min < max");
+  if (opt.edge_samples < 2 || opt.min_side_samples < opt.edge_samples || !std::isfinite(opt.output_noise))
+    throw std::invalid_argument(who + ": need edge_samples >= 2, min_side_samples >= edge_samples and a finite "
+                                      "output_noise");
+
+  // Which path: exact outputs, or noisy ones with a sigma given or estimated.
+  const bool exact = opt.output_noise == 0 || (opt.output_noise < 0 && exactly_consistent(v, u));
+  Band bd;
+  double sigma = 0;
+  BandEdges edges;
+  if (exact) {
+    bd = exact_band(v, u, opt, who);
+  } else {
+    const SortedSamples s(v, u);
+    // A floor far below any real sensor keeps the statistics finite when
+    // all but a few samples are exact.
+    const double floor = 1e-12 * std::max(1.0, u.cwiseAbs().maxCoeff());
+    sigma = opt.output_noise > 0 ? opt.output_noise : std::max(output_noise_sigma(s), floor);
+    check_monotone_beyond_noise(s, sigma, opt.edges.monotone_bin, opt.edges.monotone_sigmas, who);
+    BandEdgeOptions eo = opt.edges;
+    eo.min_side_samples = opt.min_side_samples;
+    edges = fit_band_edges(s, sigma, eo, who);
+    bd.b_l = edges.left.value;
+    bd.b_r = edges.right.value;
+    bd.l_bracket[0] = edges.left.lower;
+    bd.l_bracket[1] = edges.left.upper;
+    bd.r_bracket[0] = edges.right.lower;
+    bd.r_bracket[1] = edges.right.upper;
+    for (Eigen::Index k = 0; k < v.size(); ++k) {
+      if (v(k) > bd.b_r)
+        bd.pos.emplace_back(v(k), u(k));
+      else if (v(k) < bd.b_l)
+        bd.neg.emplace_back(v(k), u(k));
+      else
+        ++bd.band;
+    }
+  }
+  const double b_l = bd.b_l, b_r = bd.b_r;
+  const auto& pos = bd.pos;
+  const auto& neg = bd.neg;
   if (!(command_min < b_l) || !(b_r < command_max))
     throw std::invalid_argument(who + ": command limits [" + num(command_min) + ", " + num(command_max) +
                                 "] do not enclose the estimated band [" + num(b_l) + ", " + num(b_r) + "]");
@@ -416,7 +488,34 @@ DeadZoneIdentification identify_dead_zone(const Eigen::VectorXd& v, const Eigen:
   train.weights = Wt / (wsum / static_cast<double>(G));  // mean weight 1
   Network net = initial_gain_network(train, opt.hidden, (0.5 * (b_l + b_r) - v_mean) * v_scale,
                                  0.5 * (b_r - b_l) * v_scale, opt.init_seed);
-  const FitReport fit = fit_levenberg_marquardt(net, train, opt.lm);
+  FitReport fit;
+  if (exact) {
+    fit = fit_levenberg_marquardt(net, train, opt.lm);
+  } else {
+    // Noisy outputs: every fifth gain sample (in command order) is held
+    // out, and the fit stops where the held-out error stops falling, so
+    // the network does not learn the noise.
+    Samples fit_set, hold;
+    std::vector<Eigen::Index> a, b;
+    for (Eigen::Index k = 0; k < G; ++k) (k % 5 == 2 ? b : a).push_back(k);
+    const auto pick = [&](const std::vector<Eigen::Index>& idx) {
+      Samples out;
+      out.inputs.resize(1, static_cast<Eigen::Index>(idx.size()));
+      out.targets.resize(1, static_cast<Eigen::Index>(idx.size()));
+      out.weights.resize(static_cast<Eigen::Index>(idx.size()));
+      for (std::size_t i = 0; i < idx.size(); ++i) {
+        out.inputs(0, static_cast<Eigen::Index>(i)) = train.inputs(0, idx[i]);
+        out.targets(0, static_cast<Eigen::Index>(i)) = train.targets(0, idx[i]);
+        out.weights(static_cast<Eigen::Index>(i)) = train.weights(idx[i]);
+      }
+      return out;
+    };
+    fit_set = pick(a);
+    hold = pick(b);
+    LevenbergMarquardtOptions lm = opt.lm;
+    lm.early_stopping.patience = opt.noisy_patience;
+    fit = fit_levenberg_marquardt(net, fit_set, lm, &hold);
+  }
 
   DeadZoneModel model(std::move(net), v_mean, v_scale, g_mean, g_scale, b_l, b_r, command_min, command_max);
   model.check_monotone(opt.monotone_grid, channel);
@@ -425,15 +524,26 @@ DeadZoneIdentification identify_dead_zone(const Eigen::VectorXd& v, const Eigen:
   double se = 0;
   for (Eigen::Index k = 0; k < v.size(); ++k) se += std::pow(model.output(v(k)) - u(k), 2);
   const double output_rms = std::sqrt(se / static_cast<double>(v.size()));
-  return DeadZoneIdentification{std::move(model),
-                                std::move(table),
-                                fit,
-                                {lb_lo, lb_hi},
-                                {rb_lo, rb_hi},
-                                static_cast<Eigen::Index>(band.size()),
-                                static_cast<Eigen::Index>(pos.size()),
-                                static_cast<Eigen::Index>(neg.size()),
-                                output_rms};
+  DeadZoneIdentification out{std::move(model),
+                             std::move(table),
+                             fit,
+                             {bd.l_bracket[0], bd.l_bracket[1]},
+                             {bd.r_bracket[0], bd.r_bracket[1]},
+                             bd.band,
+                             static_cast<Eigen::Index>(pos.size()),
+                             static_cast<Eigen::Index>(neg.size()),
+                             output_rms};
+  out.exact = exact;
+  out.noise_sigma = sigma;
+  out.noise_estimated = !(opt.output_noise > 0);
+  if (!exact) {
+    out.confidence = opt.edges.confidence;
+    out.band_mean = edges.band_mean;
+    out.band_mean_se = edges.band_mean_se;
+    out.b_l_slope = edges.left.slope;
+    out.b_r_slope = edges.right.slope;
+  }
+  return out;
 }
 
 }  // namespace adp::trainer

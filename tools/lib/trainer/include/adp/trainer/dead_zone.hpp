@@ -26,6 +26,7 @@
 #include <functional>
 #include <vector>
 
+#include "adp/trainer/breakpoints.hpp"
 #include "adp/trainer/network.hpp"
 #include "adp/trainer/optimise.hpp"
 
@@ -127,14 +128,24 @@ InverseTableData build_inverse_table(const DeadZoneModel& dz, double r_diag, int
 
 struct DeadZoneIdentifyOptions {
   int hidden = 12;
-  double zero_tolerance = 0;  // |u| <= zero_tolerance counts as inside the band
-  int edge_samples = 24;      // samples nearest each band edge for the breakpoint fit
-  int min_side_samples = 50;  // fewer samples with u > 0 (or u < 0) is an error
+  // The output noise sigma: < 0 estimated from the samples (the default);
+  // 0 states that u is exact (exactly 0 inside the band); > 0 a known sigma.
+  // An estimate takes the exact path when the samples are exactly
+  // consistent with a dead-zone (every u < 0 left of every u = 0 left of
+  // every u > 0), the noisy path (fit_band_edges) otherwise.
+  double output_noise = -1;
+  int edge_samples = 24;      // exact path: samples nearest each band edge for the breakpoint fit
+  int min_side_samples = 50;  // fewer samples beyond a band edge is an error
   int table_points = 65;
   int n_star = 1000;
   int monotone_grid = 2001;
   // Jitter of the smooth hidden units' starting centres and slopes.
   std::uint64_t init_seed = 11;
+  // Noisy path: confidence of the breakpoint intervals, windows, the
+  // monotonicity check (min_side_samples above is used for both paths).
+  BandEdgeOptions edges{};
+  // Noisy path: the gain network's early stopping on held-out samples.
+  int noisy_patience = 5;
   LevenbergMarquardtOptions lm{};
 };
 
@@ -142,11 +153,19 @@ struct DeadZoneIdentification {
   DeadZoneModel model;
   InverseTableData table;
   FitReport fit;
-  // Each breakpoint lies in [lo, hi]: lo and hi are the nearest samples of
-  // the two kinds on either side of the band edge.
+  // Each breakpoint lies in [lo, hi]. Exact path: lo and hi are the nearest
+  // samples of the two kinds on either side of the band edge, so the true
+  // breakpoint is inside for certain. Noisy path: the profile-likelihood
+  // interval at `confidence`.
   double b_l_bracket[2], b_r_bracket[2];
   Eigen::Index band_samples, positive_samples, negative_samples;
   double output_rms;  // RMS of Phi_hat(v) - u over every sample
+  bool exact = true;            // which path identified the band
+  double noise_sigma = 0;       // the output noise used (0 on the exact path)
+  bool noise_estimated = true;  // estimated from the samples, or given
+  double confidence = 0;        // of the noisy path's intervals (0: exact brackets)
+  double band_mean = 0, band_mean_se = 0;  // noisy path: mean output inside the band
+  double b_l_slope = 0, b_r_slope = 0;     // noisy path: the hinge fits' slopes at the edges
 };
 
 // One channel from its command samples v and output samples u. The gain
