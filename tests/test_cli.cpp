@@ -294,68 +294,96 @@ TEST_CASE("cli: a config file that does not exist is refused") {
 
 // ------------------------------------------------------------------ data logs
 
-TEST_CASE("cli: data logs with bad rows or headers are refused with the line") {
+TEST_CASE("cli: data logs with a few bad rows are read, the rows skipped and counted") {
   const Artifacts& a = artifacts();
   REQUIRE(a.collect.code == 0);
   const std::vector<std::string> log = csv_lines(read_text(a / "log.csv"));
   REQUIRE(log.size() == 1501);
   const std::string cfg = q(a / "small.toml");
+  // Up to 5% of the rows may have a missing or non-finite field: NaN, inf, a
+  // number out of range, text, an empty field, a short row.
+  TempDir t("badrows");
+  auto lines = log;
+  const std::vector<std::string> bad{"nan", "inf", "1e999", "abc", ""};
+  for (std::size_t i = 0; i < bad.size(); ++i) {
+    auto f = split(lines[5 + 10 * i], ',');
+    f[i % 4] = bad[i];
+    lines[5 + 10 * i] = join(f, ',');
+  }
+  auto f = split(lines[77], ',');
+  f.pop_back();
+  lines[77] = join(f, ',');
+  write_text(t / "some_bad.csv", join_lines(lines));
+  const Run r = adp(t, "identify --config " + cfg + " --log some_bad.csv --out identified.json");
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  const json id = json::parse(read_text(t / "identified.json"));
+  const json& info = id.at("data_log");
+  CHECK(info.at("rows").get<int>() == 1500);
+  CHECK(info.at("rows_skipped").get<int>() == 6);
+  CHECK_THAT(info.at("rows_skipped_examples")[0].get<std::string>(),
+             Contains("line 6: field 1 ('x1') is 'nan', not a finite number"));
+  CHECK_THAT(info.at("rows_skipped_examples")[1].get<std::string>(), Contains("line 16: field 2 ('x2') is 'inf'"));
+  CHECK(id.at("model").at("train_samples").get<int>() + id.at("model").at("holdout_samples").get<int>() == 1494);
+}
 
-  SECTION("a NaN names its line and field") {
-    TempDir t("nan");
-    auto lines = log;
-    auto f = split(lines[4], ',');  // line 5 of the file
-    f[2] = "nan";
-    lines[4] = join(f, ',');
+TEST_CASE("cli: data logs that cannot be read are refused with the file, the line and the reason") {
+  const Artifacts& a = artifacts();
+  REQUIRE(a.collect.code == 0);
+  const std::vector<std::string> log = csv_lines(read_text(a / "log.csv"));
+  REQUIRE(log.size() == 1501);
+  const std::string cfg = q(a / "small.toml");
+  const auto refused = [&](const std::string& tag, const std::vector<std::string>& lines,
+                           const std::vector<std::string>& mentions) {
+    TempDir t(tag);
     write_text(t / "bad.csv", join_lines(lines));
-    expect_refused(t, "identify --config " + cfg + " --log bad.csv --out identified.json",
-                   {"bad.csv:5:", "field 3 is not a finite number"});
-  }
-  SECTION("an infinity and a non-number likewise") {
-    for (const std::string bad : {"inf", "1e999", "abc", ""}) {
-      TempDir t("inf");
-      auto lines = log;
-      auto f = split(lines[9], ',');  // line 10
-      f[0] = bad;
-      lines[9] = join(f, ',');
-      write_text(t / "bad.csv", join_lines(lines));
-      expect_refused(t, "identify --config " + cfg + " --log bad.csv --out identified.json",
-                     {"bad.csv:10:", "field 1 is not a finite number"});
+    expect_refused(t, "identify --config " + cfg + " --log bad.csv --out identified.json", mentions);
+  };
+  SECTION("more than 5% bad rows: the count and the first lines") {
+    auto lines = log;
+    for (std::size_t i = 1; i <= 80; ++i) {
+      auto f = split(lines[10 * i], ',');
+      f[2] = "nan";
+      lines[10 * i] = join(f, ',');
     }
+    refused("many", lines, {"bad.csv", "80 of 1500 data rows (5.3%)", "at most 5%", "line 11: field 3 ('v1')"});
   }
-  SECTION("a wrong column count names its line") {
-    TempDir t("cols");
+  SECTION("a header without a needed column names it") {
     auto lines = log;
-    auto f = split(lines[6], ',');  // line 7
-    f.pop_back();
-    lines[6] = join(f, ',');
-    write_text(t / "bad.csv", join_lines(lines));
-    expect_refused(t, "identify --config " + cfg + " --log bad.csv --out identified.json",
-                   {"bad.csv:7:", "5 columns, expected 6"});
+    lines[0] = "x1,x2,v1,u1,x1_next,x2next,episode";
+    refused("header", lines, {"bad.csv:1:", "no column 'x2_next'", "x1,x2,v1,u1,x1_next,x2_next"});
   }
-  SECTION("a bad header is line 1") {
-    TempDir t("header");
+  SECTION("a column named twice") {
     auto lines = log;
-    lines[0] = "x1,x2,v1,u1,x1_next,x2next";
-    write_text(t / "bad.csv", join_lines(lines));
-    expect_refused(t, "identify --config " + cfg + " --log bad.csv --out identified.json",
-                   {"bad.csv:1:", "header", "x1,x2,v1,u1,x1_next,x2_next"});
+    lines[0] = "x1,x2,v1,u1,x1_next,x2_next,x1";
+    refused("twice", lines, {"bad.csv:1:", "column 'x1' is named twice (columns 1 and 7)"});
   }
-  SECTION("too few rows") {
-    TempDir t("few");
+  SECTION("dimensions that differ from the config's, naming both") {
+    auto lines = log;
+    lines[0] = "x1,x2,v1,u1,x1_next,x2_next,x3";
+    refused("dims", lines, {"bad.csv:1:", "the data log has n=3 m=1", "x1,x2,x3", "the config's plant n=2 m=1"});
+    lines[0] = "x1,x2,v1,u1,x1_next,x2_next,v2";
+    refused("dims2", lines, {"bad.csv:1:", "the data log has n=2 m=2", "the config's plant n=2 m=1"});
+  }
+  SECTION("too few transitions") {
     const std::vector<std::string> lines(log.begin(), log.begin() + 51);
-    write_text(t / "bad.csv", join_lines(lines));
-    expect_refused(t, "identify --config " + cfg + " --log bad.csv --out identified.json",
-                   {"bad.csv", "50 data rows, at least 100"});
+    refused("few", lines, {"bad.csv", "50 transitions, at least 100 needed"});
   }
-  SECTION("train refuses a log too short for train.samples plus the held-out fifth") {
-    TempDir t("trainfew");
-    const std::vector<std::string> lines(log.begin(), log.begin() + 301);
-    write_text(t / "short.csv", join_lines(lines));
-    expect_refused(t, "train --config " + cfg + " --log short.csv --identified " + q(a / "identified.json") +
-                          " --out trained.json",
-                   {"300 rows", "360"});
+  SECTION("an empty file, or only comments") {
+    refused("empty", {"# adp collect", ""}, {"bad.csv", "empty data log"});
   }
+}
+
+TEST_CASE("cli: train refuses a log too short for train.samples plus the held-out fifth") {
+  const Artifacts& a = artifacts();
+  REQUIRE(a.collect.code == 0);
+  const std::vector<std::string> log = csv_lines(read_text(a / "log.csv"));
+  TempDir t("trainfew");
+  const std::vector<std::string> lines(log.begin(), log.begin() + 301);
+  write_text(t / "short.csv", join_lines(lines));
+  expect_refused(t, "train --config " + q(a / "small.toml") + " --log short.csv --identified " +
+                        q(a / "identified.json") + " --out trained.json",
+                 {"300 rows", "360"});
 }
 
 TEST_CASE("cli: dead-zone data that is not monotone is refused") {
@@ -381,6 +409,30 @@ TEST_CASE("cli: dead-zone data that is not monotone is refused") {
   write_text(t / "bad.csv", join_lines(lines));
   expect_refused(t, "identify --config " + q(a / "small.toml") + " --log bad.csv --out identified.json",
                  {"dead-zone data is not monotone", "channel 0"});
+}
+
+TEST_CASE("cli: swapped v and u columns, and an output of reversed sign, are refused and named") {
+  const Artifacts& a = artifacts();
+  REQUIRE(a.collect.code == 0);
+  auto lines = csv_lines(read_text(a / "log.csv"));
+  SECTION("v and u swapped in the header") {
+    lines[0] = "x1,x2,u1,v1,x1_next,x2_next,episode";
+    TempDir t("swapped");
+    write_text(t / "bad.csv", join_lines(lines));
+    expect_refused(t, "identify --config " + q(a / "small.toml") + " --log bad.csv --out identified.json",
+                   {"channel 0", "commands v span only", "are the v and u columns swapped?"});
+  }
+  SECTION("u read with the wrong sign") {
+    for (std::size_t i = 1; i < lines.size(); ++i) {
+      auto f = split(lines[i], ',');
+      f[3] = f[3] == "0" ? "0" : (f[3][0] == '-' ? f[3].substr(1) : "-" + f[3]);
+      lines[i] = join(f, ',');
+    }
+    TempDir t("sign");
+    write_text(t / "bad.csv", join_lines(lines));
+    expect_refused(t, "identify --config " + q(a / "small.toml") + " --log bad.csv --out identified.json",
+                   {"dead-zone data is not monotone", "channel 0", "is its sign reversed?"});
+  }
 }
 
 // ------------------------------------------------------------------ blobs
@@ -496,8 +548,8 @@ TEST_CASE("cli: the good path, one verb at a time") {
   // collect: the header and the row count asked for.
   const auto log = csv_lines(read_text(a / "log.csv"));
   REQUIRE(log.size() == 1501);
-  CHECK(log[0] == "x1,x2,v1,u1,x1_next,x2_next");
-  CHECK(split(log[1], ',').size() == 6);
+  CHECK(log[0] == "x1,x2,v1,u1,x1_next,x2_next,episode");
+  CHECK(split(log[1], ',').size() == 7);
 
   // identify and train: JSON with what the next verbs read.
   const json id = json::parse(read_text(a / "identified.json"));

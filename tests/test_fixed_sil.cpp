@@ -61,7 +61,7 @@ const adp::cli::Config& example1() {
 const std::vector<std::uint8_t>& trained_blob() {
   static const std::vector<std::uint8_t> blob = [] {
     const auto& c = example1();
-    const auto log = adp::cli::collect(c, c.collect_samples, c.seed);
+    const auto log = adp::cli::collect(c, c.collect.samples, c.seed);
     const auto id = adp::cli::identify_stage(c, log);
     const auto trained = adp::cli::train_stage(c, id, log);
     return adp::cli::export_blob(c, id, trained);
@@ -84,8 +84,8 @@ TEST_CASE("Fixed-point backend on the trained Example 1 networks", "[fixed][sil]
   // the model's state and predicted output over envelope and table range),
   // measured as adp run reports them.
   const auto& c = example1();
-  const nlohmann::json report =
-      adp::cli::fixed_point_report(c, bytes, adp::cli::sil_stage(c, bytes, c.x0, c.steps), 50000);
+  const adp::cli::SilRun sil = adp::cli::sil_stage(c, bytes, c.x0, c.steps);
+  const nlohmann::json report = adp::cli::fixed_point_report(c, bytes, &sil, 50000);
   REQUIRE(report.at("status") == "ok");
   const double action = report.at("action_max_error").get<double>();
   const double model = report.at("model_max_error").get<double>();

@@ -1,6 +1,8 @@
 #include "artifacts.hpp"
 
+#include <cmath>
 #include <fstream>
+#include <limits>
 #include <stdexcept>
 
 #include "datalog.hpp"
@@ -14,6 +16,20 @@ json vec(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data
 Eigen::VectorXd vec_from(const json& j) {
   const std::vector<double> v = j.get<std::vector<double>>();
   return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
+}
+
+// Vectors and numbers that may be unknown (NaN): null in JSON.
+json maybe(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
+json maybe_vec(const Eigen::VectorXd& v) {
+  json a = json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(maybe(v(i)));
+  return a;
+}
+double maybe_from(const json& j) { return j.is_null() ? std::numeric_limits<double>::quiet_NaN() : j.get<double>(); }
+Eigen::VectorXd maybe_vec_from(const json& j) {
+  Eigen::VectorXd v(static_cast<Eigen::Index>(j.size()));
+  for (std::size_t i = 0; i < j.size(); ++i) v(static_cast<Eigen::Index>(i)) = maybe_from(j[i]);
+  return v;
 }
 
 json fit_json(const trainer::FitReport& f) {
@@ -86,6 +102,13 @@ json identification_to_json(const trainer::Identification& id) {
                       {"positive_samples", d.positive_samples},
                       {"negative_samples", d.negative_samples},
                       {"output_rms", d.output_rms},
+                      {"exact", d.exact},
+                      {"noise_sigma", d.noise_sigma},
+                      {"noise_estimated", d.noise_estimated},
+                      {"confidence", d.confidence},
+                      {"band_mean", d.band_mean},
+                      {"band_mean_se", d.band_mean_se},
+                      {"edge_slopes", {d.b_l_slope, d.b_r_slope}},
                       {"fit", fit_json(d.fit)},
                       {"table", table_json(d.table)}});
   }
@@ -104,8 +127,14 @@ json identification_to_json(const trainer::Identification& id) {
              {"increment_rms", vec(mi.increment_rms)},
              {"holdout_rms_total", mi.holdout_rms_total},
              {"increment_rms_total", mi.increment_rms_total},
-             {"holdout_relative", mi.holdout_rms_total / mi.increment_rms_total}};
-  return json{{"dead_zone", dz}, {"model", model}};
+             {"holdout_relative", mi.holdout_rms_total / mi.increment_rms_total},
+             {"holdout_split", mi.holdout_split},
+             {"holdout_blocks", mi.holdout_blocks},
+             {"sensor_noise", maybe_vec(mi.sensor_noise)},
+             {"noise_floor", maybe_vec(mi.noise_floor)},
+             {"noise_floor_total", maybe(mi.noise_floor_total)},
+             {"noise_pairs", mi.noise_pairs}};
+  return json{{"dead_zone", dz}, {"model", model}, {"model_input_identified", id.model_input_identified}};
 }
 
 trainer::Identification identification_from_json(const json& j) {
@@ -124,6 +153,14 @@ trainer::Identification identification_from_json(const json& j) {
     di.positive_samples = d.at("positive_samples").get<Eigen::Index>();
     di.negative_samples = d.at("negative_samples").get<Eigen::Index>();
     di.output_rms = d.at("output_rms").get<double>();
+    di.exact = d.at("exact").get<bool>();
+    di.noise_sigma = d.at("noise_sigma").get<double>();
+    di.noise_estimated = d.at("noise_estimated").get<bool>();
+    di.confidence = d.at("confidence").get<double>();
+    di.band_mean = d.at("band_mean").get<double>();
+    di.band_mean_se = d.at("band_mean_se").get<double>();
+    di.b_l_slope = d.at("edge_slopes").at(0).get<double>();
+    di.b_r_slope = d.at("edge_slopes").at(1).get<double>();
     dzs.push_back(std::move(di));
   }
   const json& mj = j.at("model");
@@ -136,8 +173,14 @@ trainer::Identification identification_from_json(const json& j) {
                                   vec_from(mj.at("holdout_rms")),
                                   vec_from(mj.at("increment_rms")),
                                   mj.at("holdout_rms_total").get<double>(),
-                                  mj.at("increment_rms_total").get<double>()};
-  return trainer::Identification{std::move(dzs), std::move(mi)};
+                                  mj.at("increment_rms_total").get<double>(),
+                                  mj.at("holdout_split").get<std::string>(),
+                                  mj.at("holdout_blocks").get<Eigen::Index>(),
+                                  maybe_vec_from(mj.at("sensor_noise")),
+                                  maybe_vec_from(mj.at("noise_floor")),
+                                  maybe_from(mj.at("noise_floor_total")),
+                                  mj.at("noise_pairs").get<Eigen::Index>()};
+  return trainer::Identification{std::move(dzs), std::move(mi), j.at("model_input_identified").get<bool>()};
 }
 
 json hdp_to_json(const hdp::Result& r) {

@@ -107,6 +107,19 @@ class Table {
     return v;
   }
   Eigen::VectorXd need_vector(const std::string& key, int expected) { return vector(key, need(key), expected); }
+  // A number for every entry, or an array of `count` numbers; each >= 0.
+  Eigen::VectorXd get_nonnegative(const std::string& key, int count) {
+    const toml::node* n = find(key);
+    Eigen::VectorXd v = Eigen::VectorXd::Zero(count);
+    if (n == nullptr) return v;
+    if (n->as_array() != nullptr)
+      v = vector(key, n, count);
+    else
+      v.setConstant(number(key, n));
+    if (!v.allFinite() || (v.array() < 0).any())
+      fail(file_, n, "'" + qualified(key) + "' must be >= 0 (a number, or an array of " + std::to_string(count) + ")");
+    return v;
+  }
   Eigen::MatrixXd need_matrix(const std::string& key, int rows, int cols) {
     const toml::node* n = need(key);
     const toml::array* a = n->as_array();
@@ -159,9 +172,52 @@ sim::DeadZone read_dead_zone(const std::string& file, const toml::node& node, co
   return z;
 }
 
+CollectSettings read_collect(Table& t, int n, int m, const std::string& file) {
+  CollectSettings k;
+  k.source = file;
+  k.mode = t.get_string("mode", k.mode, {"states", "trajectory", "closed_loop"});
+  k.samples = t.get_int("samples", k.samples, 50, 10000000);
+  k.episode_length = t.get_int("episode_length", k.episode_length, 2, 100000000);
+  k.start = t.get_string("start", k.start, {"rest", "random"});
+  k.signal = t.get_string("signal", k.signal, {"hold", "prbs", "multisine"});
+  k.hold_min = t.get_int("hold_min", k.hold_min, 1, 1000000);
+  k.hold_max = t.get_int("hold_max", std::max(k.hold_max, k.hold_min), k.hold_min, 1000000);
+  k.amplitude = t.get_number("amplitude", k.amplitude);
+  if (!(k.amplitude > 0 && k.amplitude <= 1)) fail(file, t.find("amplitude"), "'collect.amplitude' must be in (0, 1]");
+  k.controller = t.get_string("controller", k.controller, {"linear", "blob"});
+  if (t.find("feedback") != nullptr) k.feedback = t.need_matrix("feedback", m, n);
+  if (const toml::node* p = t.find("params")) {
+    k.params = t.string("params", p, {});
+    if (k.params.empty()) fail(file, p, "'collect.params' must name a params.bin");
+    const std::filesystem::path rel(k.params);
+    if (rel.is_relative()) k.params = (std::filesystem::path(file).parent_path() / rel).string();
+  }
+  k.dither = t.get_number("dither", k.dither);
+  if (!(k.dither >= 0 && k.dither <= 1)) fail(file, t.find("dither"), "'collect.dither' must be in [0, 1]");
+  k.sensor_noise = t.get_nonnegative("sensor_noise", n);
+  k.sensor_resolution = t.get_nonnegative("sensor_resolution", n);
+  k.output_noise = t.get_nonnegative("output_noise", m);
+  k.output_resolution = t.get_nonnegative("output_resolution", m);
+  k.layout = t.get_string("layout", k.layout, {"transitions", "per_tick"});
+  t.finish();
+  if (k.mode == "closed_loop") {
+    if (k.controller == "linear" && k.feedback.size() == 0)
+      fail(file, nullptr, "collect.mode = \"closed_loop\" with controller = \"linear\" needs 'collect.feedback' (" +
+                             std::to_string(m) + "x" + std::to_string(n) + ", v = -feedback x)");
+    if (k.controller == "blob" && k.params.empty())
+      fail(file, nullptr, "collect.mode = \"closed_loop\" with controller = \"blob\" needs 'collect.params'");
+  }
+  return k;
+}
+
 }  // namespace
 
-Config load_config(const std::string& path) {
+void require_simulator(const Config& c, const std::string& verb) {
+  if (!c.has_simulator())
+    throw std::runtime_error(verb + " needs the config's simulator ([plant] model); " + c.path + " names none");
+}
+
+Config load_config(const std::string& path, const std::string& collect_file) {
   if (!std::filesystem::is_regular_file(path)) throw std::runtime_error(path + ": no such config file");
   toml::table root;
   try {
@@ -184,11 +240,23 @@ Config load_config(const std::string& path) {
     std::set<std::string> names;
     for (const auto& nm : sim::plant_names()) names.insert(nm);
     c.plant = t.get_string("model", "", names);
-    if (c.plant.empty()) fail(path, t.need("model"), "missing key 'plant.model'");
+    const toml::node* states = t.find("states");
+    const toml::node* inputs = t.find("inputs");
+    if (!c.plant.empty()) {
+      if (states != nullptr || inputs != nullptr)
+        fail(path, states != nullptr ? states : inputs,
+             "'plant.states' and 'plant.inputs' are for a config without a simulator: plant.model fixes them");
+      auto p = sim::make_plant(c.plant);
+      c.n = p->n();
+      c.m = p->m();
+    } else {
+      if (states == nullptr || inputs == nullptr)
+        fail(path, nullptr, "[plant] needs 'model' (a simulator) or 'states' and 'inputs' (the dimensions of a plant "
+                            "known only from its log)");
+      c.n = t.get_int("states", 0, 1, 64);
+      c.m = t.get_int("inputs", 0, 1, 16);
+    }
     t.finish();
-    auto p = sim::make_plant(c.plant);
-    c.n = p->n();
-    c.m = p->m();
   }
   const int n = c.n, m = c.m;
   {
@@ -212,14 +280,21 @@ Config load_config(const std::string& path) {
     Table t = top.sub("actuator", true);
     c.command_min = t.need_vector("command_min", m);
     c.command_max = t.need_vector("command_max", m);
-    const toml::node* dz = t.need("dead_zone");
-    const toml::array* a = dz->as_array();
-    if (a == nullptr || static_cast<int>(a->size()) != m)
-      fail(path, dz, "'actuator.dead_zone' must be an array of " + std::to_string(m) + " tables");
-    for (std::size_t j = 0; j < a->size(); ++j)
-      c.dead_zone.push_back(read_dead_zone(path, (*a)[j], "actuator.dead_zone[" + std::to_string(j) + "]"));
+    const toml::node* dz = c.has_simulator() ? t.need("dead_zone") : t.find("dead_zone");
+    if (!c.has_simulator() && dz != nullptr)
+      fail(path, dz, "'actuator.dead_zone' describes a simulator's actuator; this config has no plant.model");
+    if (dz != nullptr) {
+      const toml::array* a = dz->as_array();
+      if (a == nullptr || static_cast<int>(a->size()) != m)
+        fail(path, dz, "'actuator.dead_zone' must be an array of " + std::to_string(m) + " tables");
+      for (std::size_t j = 0; j < a->size(); ++j)
+        c.dead_zone.push_back(read_dead_zone(path, (*a)[j], "actuator.dead_zone[" + std::to_string(j) + "]"));
+    }
     t.finish();
     for (int j = 0; j < m; ++j) {
+      if (!(c.command_min(j) < c.command_max(j)))
+        fail(path, t.find("command_min"), "command_min must be below command_max on channel " + std::to_string(j));
+      if (!c.has_simulator()) continue;
       const auto& z = c.dead_zone[static_cast<std::size_t>(j)];
       if (!(c.command_min(j) < z.b_l && z.b_r < c.command_max(j)))
         fail(path, t.find("command_min"), "command limits must lie outside the dead band of channel " + std::to_string(j));
@@ -242,9 +317,31 @@ Config load_config(const std::string& path) {
   }
   {
     Table t = top.sub("collect", false);
-    c.collect_samples = t.get_int("samples", c.collect_samples, 50, 10000000);
-    c.collect_holdout = t.get_number("holdout", c.collect_holdout);
-    if (!(c.collect_holdout > 0.0 && c.collect_holdout < 0.9)) fail(path, t.find("holdout"), "'collect.holdout' must be in (0, 0.9)");
+    c.collect = read_collect(t, n, m, path);
+  }
+  {
+    Table t = top.sub("identify", false);
+    IdentifySettings& d = c.identify;
+    if (const toml::node* o = t.find("output_noise")) {
+      if (o->is_string()) {
+        t.string("output_noise", o, {"estimate"});
+        d.output_noise = -1;
+      } else {
+        d.output_noise = t.number("output_noise", o);
+        if (!(d.output_noise >= 0) || !std::isfinite(d.output_noise))
+          fail(path, o, "'identify.output_noise' must be \"estimate\" or a sigma >= 0");
+      }
+    }
+    d.confidence = t.get_number("confidence", d.confidence);
+    if (!(d.confidence >= 0.5 && d.confidence < 1)) fail(path, t.find("confidence"), "'identify.confidence' must be in [0.5, 1)");
+    d.holdout = t.get_number("holdout", d.holdout);
+    if (!(d.holdout > 0.0 && d.holdout < 0.9)) fail(path, t.find("holdout"), "'identify.holdout' must be in (0, 0.9)");
+    d.holdout_block = t.get_int("holdout_block", d.holdout_block, 0, 100000000);
+    d.max_bad_rows = t.get_number("max_bad_rows", d.max_bad_rows);
+    if (!(d.max_bad_rows >= 0 && d.max_bad_rows < 0.5))
+      fail(path, t.find("max_bad_rows"), "'identify.max_bad_rows' must be in [0, 0.5)");
+    d.coverage_cells = t.get_int("coverage_cells", d.coverage_cells, 0, 1000);
+    d.coverage_min_samples = t.get_int("coverage_min_samples", d.coverage_min_samples, 1, 1000000);
     t.finish();
   }
   {
@@ -294,6 +391,21 @@ Config load_config(const std::string& path) {
     t.finish();
   }
   top.finish();
+  if (!collect_file.empty()) {
+    if (!std::filesystem::is_regular_file(collect_file)) throw std::runtime_error(collect_file + ": no such log-kind file");
+    toml::table lroot;
+    try {
+      lroot = toml::parse_file(collect_file);
+    } catch (const toml::parse_error& e) {
+      std::ostringstream os;
+      os << collect_file << ":" << e.source().begin.line << ": malformed TOML: " << e.description();
+      throw std::runtime_error(os.str());
+    }
+    Table lt(collect_file, lroot, "");
+    Table t = lt.sub("collect", true);
+    c.collect = read_collect(t, c.n, c.m, collect_file);
+    lt.finish();
+  }
   return c;
 }
 

@@ -13,14 +13,66 @@
 
 namespace adp::cli {
 
+// [collect]: how `collect` logs the simulated plant (and the excitation
+// signal `excite` writes). Replaced as a whole by a log-kind file
+// (`--collect FILE`, a TOML file with only a [collect] table).
+struct CollectSettings {
+  // "states": every row an independent transition from a state drawn
+  // uniformly over the training envelope under a command drawn over the
+  // limits (as if the plant could be reset before each sample);
+  // "trajectory": episodes of the open-loop plant under the excitation
+  // signal; "closed_loop": episodes under a stabilising controller (a linear
+  // feedback or a blob) plus the excitation signal as a dither.
+  std::string mode = "states";
+  int samples = 4000;           // transitions in the log
+  int episode_length = 200;     // ticks per episode, at most (trajectory, closed_loop)
+  std::string start = "random";  // "rest" (x = 0) or "random" (uniform over the training envelope)
+  // The excitation: "hold" (random levels over the amplitude range, each held
+  // for a random number of ticks in [hold_min, hold_max]), "prbs" (two
+  // levels, the range's ends, switching on a maximum-length sequence of
+  // bits hold_min ticks long) or "multisine" (a sum of sines with periods
+  // from 2 hold_min to 2 hold_max ticks, Schroeder phases, scaled to the
+  // range).
+  std::string signal = "hold";
+  int hold_min = 5, hold_max = 40;
+  double amplitude = 1.0;  // share of the command range the signal spans, about its centre
+  // closed_loop: v = clamp(controller(x) + dither * signal).
+  std::string controller = "linear";  // "linear": v = -feedback x; "blob": the firmware on `params`
+  Eigen::MatrixXd feedback;           // m x n
+  std::string params;                 // a params.bin, relative to the file that names it
+  double dither = 1.0;                // share of the signal added to the controller's command
+  // Measurement of the log (the simulator's state stays exact): Gaussian
+  // noise of sigma per state and per output channel, then rounding to the
+  // resolution (0: none).
+  Eigen::VectorXd sensor_noise, sensor_resolution;  // n each
+  Eigen::VectorXd output_noise, output_resolution;  // m each
+  std::string layout = "transitions";               // or "per_tick" (x, v, u rows)
+  std::string source;                               // the file the table came from
+};
+
+// [identify]: settings of identification (no setting needs C++).
+struct IdentifySettings {
+  double output_noise = -1;  // "estimate" (-1, the default) or the sigma of u (0: u is exact)
+  double confidence = 0.95;  // of the breakpoint intervals
+  double holdout = 0.2;      // share of the transitions held out to measure the model
+  int holdout_block = 0;     // transitions per held-out block of a long run (0: automatic)
+  double max_bad_rows = 0.05;      // share of the log's rows that may be skipped
+  int coverage_cells = 0;          // grid cells per state for coverage (0: automatic)
+  int coverage_min_samples = 3;    // a cell with fewer samples is not covered
+};
+
 struct Config {
   std::string name;  // scenario name: the `name` key, else the file's stem
   std::string path;
   std::uint64_t seed = 1;
 
   // The simulated world (collect, sil, verify only; never identify/train).
+  // A config without [plant] model (plant empty) has no simulator: it names
+  // its dimensions with [plant] states and inputs, and only the verbs that
+  // learn from a log (identify, train, export, run --log) work.
   std::string plant;
   std::vector<sim::DeadZone> dead_zone;  // one per input channel
+  bool has_simulator() const { return !plant.empty(); }
 
   int n = 0, m = 0;
   double gamma = 0.35;
@@ -31,8 +83,8 @@ struct Config {
   Eigen::VectorXd train_min, train_max;  // training envelope
   Eigen::VectorXd fault_min, fault_max;  // firmware envelope (fault outside)
 
-  int collect_samples = 4000;
-  double collect_holdout = 0.2;
+  CollectSettings collect;
+  IdentifySettings identify;
 
   int model_hidden = 12, dead_zone_hidden = 12, critic_hidden = 8, action_hidden = 8;
   int lut_points = 97;  // the firmware's default (adp::Shape)
@@ -65,7 +117,12 @@ struct Config {
   double bias_sigmas = 3.0;  // measured: no false positive under sensor noise up to sigma 6e-4 (adp faults)
 };
 
-Config load_config(const std::string& path);
+// collect_file: a log-kind file whose [collect] table replaces the
+// config's (empty: none).
+Config load_config(const std::string& path, const std::string& collect_file = "");
+
+// Throws "<verb> needs the config's simulator ([plant] model); <path> names none".
+void require_simulator(const Config& c, const std::string& verb);
 
 Eigen::VectorXd parse_vector(const std::string& text, int expected, const std::string& what);
 

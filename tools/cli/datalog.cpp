@@ -2,16 +2,123 @@
 
 #include "blob_io.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
+#include <limits>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
 
 namespace adp::cli {
+
+namespace {
+
+// Examples of skipped rows kept for the report and the refusal.
+constexpr std::size_t kSkippedExamples = 3;
+// A t step above this multiple of the log's median step is a gap.
+constexpr double kGapFactor = 1.5;
+
+std::string trim(const std::string& s) {
+  const auto a = s.find_first_not_of(" \t");
+  if (a == std::string::npos) return "";
+  const auto b = s.find_last_not_of(" \t");
+  return s.substr(a, b - a + 1);
+}
+
+// Fields of one line: separated by `sep`, each trimmed; a field in double
+// quotes may hold the separator ("" is a literal quote).
+std::vector<std::string> split_fields(const std::string& line, char sep) {
+  std::vector<std::string> out;
+  std::string cur;
+  bool quoted = false, was_quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char ch = line[i];
+    if (quoted) {
+      if (ch == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        cur += '"';
+        ++i;
+      } else if (ch == '"') {
+        quoted = false;
+      } else {
+        cur += ch;
+      }
+    } else if (ch == '"' && trim(cur).empty()) {
+      quoted = was_quoted = true;
+      cur.clear();
+    } else if (ch == sep) {
+      out.push_back(was_quoted ? cur : trim(cur));
+      cur.clear();
+      was_quoted = false;
+    } else {
+      cur += ch;
+    }
+  }
+  out.push_back(was_quoted ? cur : trim(cur));
+  return out;
+}
+
+bool parse_finite(const std::string& text, double& out) {
+  if (text.empty()) return false;
+  const char* p = text.c_str();
+  char* end = nullptr;
+  errno = 0;
+  out = std::strtod(p, &end);
+  if (end == p || errno == ERANGE || !std::isfinite(out)) return false;
+  while (*end == ' ' || *end == '\t') ++end;
+  return *end == '\0';
+}
+
+// x<i>, v<j>, u<j>, x<i>_next: the reserved names; returns the kind and the
+// 1-based index, or kind 0.
+struct Reserved {
+  char kind = 0;  // 'x', 'v', 'u', 'n' (x_next)
+  int index = 0;
+};
+
+Reserved reserved(const std::string& name) {
+  Reserved r;
+  if (name.size() < 2) return r;
+  const char k = name[0];
+  if (k != 'x' && k != 'v' && k != 'u') return r;
+  std::size_t i = 1;
+  if (name[i] == '0') return r;
+  long idx = 0;
+  while (i < name.size() && name[i] >= '0' && name[i] <= '9' && idx < 100000) idx = idx * 10 + (name[i++] - '0');
+  if (i == 1 || idx >= 100000) return r;
+  if (i == name.size()) {
+    r.kind = k;
+    r.index = static_cast<int>(idx);
+  } else if (k == 'x' && name.compare(i, std::string::npos, "_next") == 0) {
+    r.kind = 'n';
+    r.index = static_cast<int>(idx);
+  }
+  return r;
+}
+
+std::string range_text(char kind, const std::vector<int>& have) {
+  if (have.empty()) return std::string("no ") + kind + " column";
+  const std::string base = kind == 'n' ? "x" : std::string(1, kind);
+  const std::string tail = kind == 'n' ? "_next" : "";
+  std::string s;
+  for (std::size_t i = 0; i < have.size(); ++i) s += (i ? "," : "") + base + std::to_string(have[i]) + tail;
+  return s;
+}
+
+struct Row {
+  int line;
+  std::vector<double> x, v, u, xn;
+  std::string episode;
+  double t = 0;
+  bool after_skip = false;  // a skipped row lies between this row and the last good one
+};
+
+}  // namespace
 
 std::string datalog_header(int n, int m) {
   std::string h;
@@ -23,55 +130,253 @@ std::string datalog_header(int n, int m) {
   return h;
 }
 
-DataLog read_datalog(const std::string& path, int n, int m, int min_rows) {
-  std::ifstream in(path);
+DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double max_bad_share) {
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(path + ": cannot open data log");
-  const int cols = 2 * n + 2 * m;
-  std::string line;
-  if (!std::getline(in, line)) throw std::runtime_error(path + ":1: empty data log");
-  if (!line.empty() && line.back() == '\r') line.pop_back();
-  const std::string want = datalog_header(n, m);
-  if (line != want) throw std::runtime_error(path + ":1: header is '" + line + "', expected '" + want + "'");
-  std::vector<double> vals;
-  int lineno = 1;
-  while (std::getline(in, line)) {
-    ++lineno;
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::size_t pos = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
+  int lineno = 0;
+  const auto next_line = [&](std::string& line) {
+    if (pos >= text.size()) return false;
+    const std::size_t end = text.find('\n', pos);
+    line = text.substr(pos, end == std::string::npos ? std::string::npos : end - pos);
+    pos = end == std::string::npos ? text.size() : end + 1;
     if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty()) continue;
-    int count = 0;
-    const char* p = line.c_str();
-    while (true) {
-      char* end = nullptr;
-      errno = 0;
-      const double v = std::strtod(p, &end);
-      if (end == p || errno == ERANGE || !std::isfinite(v))
-        throw std::runtime_error(path + ":" + std::to_string(lineno) + ": field " + std::to_string(count + 1) +
-                                 " is not a finite number");
-      vals.push_back(v);
-      ++count;
-      while (*end == ' ' || *end == '\t') ++end;
-      if (*end == '\0') break;
-      if (*end != ',')
-        throw std::runtime_error(path + ":" + std::to_string(lineno) + ": field " + std::to_string(count) +
-                                 " is not a finite number");
-      p = end + 1;
+    ++lineno;
+    return true;
+  };
+  const auto skippable = [](const std::string& line) {
+    const std::string t = trim(line);
+    return t.empty() || t[0] == '#';
+  };
+
+  // The header: the first line that is neither blank nor a comment.
+  std::string line;
+  bool have_header = false;
+  while (next_line(line))
+    if (!skippable(line)) {
+      have_header = true;
+      break;
     }
-    if (count != cols)
-      throw std::runtime_error(path + ":" + std::to_string(lineno) + ": " + std::to_string(count) +
-                               " columns, expected " + std::to_string(cols));
+  if (!have_header) throw std::runtime_error(path + ": empty data log (no header line)");
+  if (line.find('\0') != std::string::npos) throw std::runtime_error(path + ":" + std::to_string(lineno) + ": not a text file");
+  const char sep = line.find(',') != std::string::npos   ? ','
+                   : line.find(';') != std::string::npos ? ';'
+                   : line.find('\t') != std::string::npos ? '\t'
+                                                          : ',';
+  const int header_line = lineno;
+  const std::vector<std::string> names = split_fields(line, sep);
+  const std::string where = path + ":" + std::to_string(header_line) + ": ";
+  std::map<std::string, std::size_t> seen;
+  for (std::size_t c = 0; c < names.size(); ++c) {
+    if (names[c].empty()) continue;
+    const auto it = seen.find(names[c]);
+    if (it != seen.end())
+      throw std::runtime_error(where + "column '" + names[c] + "' is named twice (columns " +
+                               std::to_string(it->second + 1) + " and " + std::to_string(c + 1) + ")");
+    seen.emplace(names[c], c);
   }
-  const Eigen::Index rows = static_cast<Eigen::Index>(vals.size() / static_cast<std::size_t>(cols));
-  if (rows < min_rows)
-    throw std::runtime_error(path + ": " + std::to_string(rows) + " data rows, at least " + std::to_string(min_rows) +
-                             " needed");
-  Eigen::Map<Eigen::MatrixXd> all(vals.data(), cols, rows);
+  // Where each needed column is.
+  std::vector<long> cx(static_cast<std::size_t>(n), -1), cv(static_cast<std::size_t>(m), -1),
+      cu(static_cast<std::size_t>(m), -1), cn(static_cast<std::size_t>(n), -1);
+  std::map<char, std::vector<int>> have;
+  long c_episode = -1, c_t = -1;
   DataLog log;
   log.n = n;
   log.m = m;
-  log.X = all.topRows(n);
-  log.V = all.middleRows(n, m);
-  log.U = all.middleRows(n + m, m);
-  log.Xnext = all.bottomRows(n);
+  DataLogInfo& info = log.info;
+  info.path = path;
+  for (std::size_t c = 0; c < names.size(); ++c) {
+    const std::string& nm = names[c];
+    const Reserved r = reserved(nm);
+    if (r.kind != 0) {
+      have[r.kind].push_back(r.index);
+      const int limit = (r.kind == 'x' || r.kind == 'n') ? n : m;
+      if (r.index <= limit) {
+        std::vector<long>& cols = r.kind == 'x' ? cx : r.kind == 'v' ? cv : r.kind == 'u' ? cu : cn;
+        cols[static_cast<std::size_t>(r.index - 1)] = static_cast<long>(c);
+      }
+    } else if (nm == "episode") {
+      c_episode = static_cast<long>(c);
+    } else if (nm == "t") {
+      c_t = static_cast<long>(c);
+    } else {
+      info.ignored_columns.push_back(nm.empty() ? "(unnamed column " + std::to_string(c + 1) + ")" : nm);
+    }
+  }
+  for (auto& [k, v] : have) std::sort(v.begin(), v.end());
+  const auto count_of = [&](char k) { return have.count(k) ? static_cast<int>(have[k].size()) : 0; };
+  const auto max_of = [&](char k) { return have.count(k) ? have[k].back() : 0; };
+  // Dimensions: the log's own, from its x and v/u columns, against the config's.
+  const int log_n = std::max(max_of('x'), max_of('n')), log_m = std::max(max_of('v'), max_of('u'));
+  if (log_n != n || log_m != m) {
+    throw std::runtime_error(where + "the data log has n=" + std::to_string(log_n) + " m=" + std::to_string(log_m) +
+                             " (columns " + range_text('x', have['x']) + "; " + range_text('v', have['v']) + "; " +
+                             range_text('u', have['u']) + "), the config's plant n=" + std::to_string(n) +
+                             " m=" + std::to_string(m));
+  }
+  const auto missing = [&](const std::vector<long>& cols, const std::string& base, const std::string& tail) {
+    for (std::size_t i = 0; i < cols.size(); ++i)
+      if (cols[i] < 0)
+        throw std::runtime_error(where + "no column '" + base + std::to_string(i + 1) + tail + "' (the header has " +
+                                 std::to_string(names.size()) + " columns: '" + line + "'; expected " +
+                                 datalog_header(n, m) + " or the same without the _next columns)");
+  };
+  missing(cx, "x", "");
+  missing(cv, "v", "");
+  missing(cu, "u", "");
+  const int n_next = count_of('n');
+  const bool per_tick = n_next == 0;
+  if (!per_tick) missing(cn, "x", "_next");
+  info.layout = per_tick ? "per_tick" : "transitions";
+  info.run_columns = c_episode >= 0 && c_t >= 0 ? "episode, t" : c_episode >= 0 ? "episode" : c_t >= 0 ? "t" : "none";
+
+  // Rows.
+  std::vector<Row> rows;
+  bool skipped_since_last = false;
+  const auto skip = [&](const std::string& why) {
+    ++info.skipped;
+    if (info.skipped_examples.size() < kSkippedExamples)
+      info.skipped_examples.push_back("line " + std::to_string(lineno) + ": " + why);
+    skipped_since_last = true;
+  };
+  while (next_line(line)) {
+    if (skippable(line)) continue;
+    ++info.rows;
+    const std::vector<std::string> f = split_fields(line, sep);
+    if (f.size() != names.size()) {
+      skip(std::to_string(f.size()) + " fields, the header has " + std::to_string(names.size()));
+      continue;
+    }
+    Row r;
+    r.line = lineno;
+    bool ok = true;
+    const auto get = [&](const std::vector<long>& cols, std::vector<double>& out) {
+      out.resize(cols.size());
+      for (std::size_t i = 0; i < cols.size() && ok; ++i) {
+        const std::size_t c = static_cast<std::size_t>(cols[i]);
+        if (!parse_finite(f[c], out[i])) {
+          skip("field " + std::to_string(c + 1) + " ('" + names[c] + "') is " +
+               (f[c].empty() ? std::string("missing") : "'" + f[c].substr(0, 40) + "', not a finite number"));
+          ok = false;
+        }
+      }
+    };
+    get(cx, r.x);
+    get(cv, r.v);
+    get(cu, r.u);
+    if (!per_tick) get(cn, r.xn);
+    if (ok && c_episode >= 0) {
+      r.episode = f[static_cast<std::size_t>(c_episode)];
+      if (r.episode.empty()) {
+        skip("field " + std::to_string(c_episode + 1) + " ('episode') is missing");
+        ok = false;
+      }
+    }
+    if (ok && c_t >= 0 && !parse_finite(f[static_cast<std::size_t>(c_t)], r.t)) {
+      skip("field " + std::to_string(c_t + 1) + " ('t') is not a finite number");
+      ok = false;
+    }
+    if (!ok) continue;
+    r.after_skip = skipped_since_last;
+    skipped_since_last = false;
+    rows.push_back(std::move(r));
+  }
+  if (info.rows > 0 && static_cast<double>(info.skipped) > max_bad_share * static_cast<double>(info.rows)) {
+    std::string ex;
+    for (const auto& e : info.skipped_examples) ex += (ex.empty() ? "" : "; ") + e;
+    char share[32];
+    std::snprintf(share, sizeof share, "%.1f%%", 100.0 * static_cast<double>(info.skipped) / static_cast<double>(info.rows));
+    throw std::runtime_error(path + ": " + std::to_string(info.skipped) + " of " + std::to_string(info.rows) +
+                             " data rows (" + share + ") have a missing or non-finite field, at most " +
+                             std::to_string(static_cast<int>(std::lround(100 * max_bad_share))) + "% may (" + ex + ")");
+  }
+
+  // Breaks between consecutive good rows: a skipped row, a new episode, a
+  // t that does not rise or leaps.
+  double median_step = std::numeric_limits<double>::infinity();
+  if (c_t >= 0) {
+    std::vector<double> steps;
+    for (std::size_t i = 1; i < rows.size(); ++i) {
+      const double d = rows[i].t - rows[i - 1].t;
+      if (d > 0 && (c_episode < 0 || rows[i].episode == rows[i - 1].episode)) steps.push_back(d);
+    }
+    if (!steps.empty()) {
+      std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
+      median_step = steps[steps.size() / 2];
+    }
+  }
+  const auto breaks_before = [&](std::size_t i) {
+    if (i == 0) return true;
+    if (rows[i].after_skip) return true;
+    if (c_episode >= 0 && rows[i].episode != rows[i - 1].episode) return true;
+    if (c_t >= 0) {
+      const double d = rows[i].t - rows[i - 1].t;
+      if (!(d > 0) || d > kGapFactor * median_step) return true;
+    }
+    return false;
+  };
+  const bool marked = c_episode >= 0 || c_t >= 0;
+
+  std::vector<std::size_t> from_row;  // per transition: its (first) row
+  std::vector<Eigen::Index> run;
+  std::vector<char> chained;
+  Eigen::Index current = -1;
+  if (per_tick) {
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      if (breaks_before(i)) {
+        ++current;
+        continue;  // the first row of a run starts no transition backwards
+      }
+      from_row.push_back(i - 1);
+      run.push_back(current);
+    }
+  } else {
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      const bool linked = i > 0 && !rows[i].after_skip && rows[i].x == rows[i - 1].xn;
+      if (marked ? breaks_before(i) : !linked) ++current;
+      from_row.push_back(i);
+      run.push_back(current);
+    }
+  }
+  const Eigen::Index T = static_cast<Eigen::Index>(from_row.size());
+  if (T < min_rows)
+    throw std::runtime_error(path + ": " + std::to_string(T) + " transitions" +
+                             (per_tick ? " (per-tick rows, consecutive within a run)" : "") + ", at least " +
+                             std::to_string(min_rows) + " needed");
+  log.X.resize(n, T);
+  log.V.resize(m, T);
+  log.U.resize(m, T);
+  log.Xnext.resize(n, T);
+  for (Eigen::Index k = 0; k < T; ++k) {
+    const Row& r = rows[from_row[static_cast<std::size_t>(k)]];
+    for (int i = 0; i < n; ++i) log.X(i, k) = r.x[static_cast<std::size_t>(i)];
+    for (int j = 0; j < m; ++j) {
+      log.V(j, k) = r.v[static_cast<std::size_t>(j)];
+      log.U(j, k) = r.u[static_cast<std::size_t>(j)];
+    }
+    const std::vector<double>& xn = per_tick ? rows[from_row[static_cast<std::size_t>(k)] + 1].x : r.xn;
+    for (int i = 0; i < n; ++i) log.Xnext(i, k) = xn[static_cast<std::size_t>(i)];
+  }
+  chained.assign(static_cast<std::size_t>(T), 0);
+  for (Eigen::Index k = 0; k + 1 < T; ++k) {
+    const std::size_t a = static_cast<std::size_t>(k), b = a + 1;
+    if (run[a] != run[b]) continue;
+    chained[a] = per_tick ? 1 : static_cast<char>(log.Xnext.col(k) == log.X.col(k + 1));
+    info.chained += chained[a];
+  }
+  // Runs numbered from 0 in file order (a per-tick run's first row starts no transition).
+  Eigen::Index renum = 0, previous = run.empty() ? 0 : run.front();
+  for (Eigen::Index& r : run) {
+    if (r != previous) {
+      ++renum;
+      previous = r;
+    }
+    r = renum;
+  }
+  info.runs = run.empty() ? 0 : renum + 1;
+  log.run = std::move(run);
+  log.chained = std::move(chained);
   return log;
 }
 
@@ -79,21 +384,39 @@ void write_text_atomic(const std::string& path, const std::string& text) {
   blobio::write_file_atomic(path, std::vector<std::uint8_t>(text.begin(), text.end()));
 }
 
-void write_datalog(const std::string& path, const DataLog& log) {
-  std::string s = datalog_header(log.n, log.m) + "\n";
+void write_datalog(const std::string& path, const DataLog& log, bool per_tick) {
+  std::string s;
   char buf[40];
-  for (Eigen::Index k = 0; k < log.size(); ++k) {
-    bool first = true;
-    auto put = [&](double v) {
-      std::snprintf(buf, sizeof buf, "%s%.17g", first ? "" : ",", v);
-      s += buf;
-      first = false;
-    };
-    for (int i = 0; i < log.n; ++i) put(log.X(i, k));
-    for (int j = 0; j < log.m; ++j) put(log.V(j, k));
-    for (int j = 0; j < log.m; ++j) put(log.U(j, k));
-    for (int i = 0; i < log.n; ++i) put(log.Xnext(i, k));
-    s += "\n";
+  bool first = true;
+  auto put = [&](double v) {
+    std::snprintf(buf, sizeof buf, "%s%.17g", first ? "" : ",", v);
+    s += buf;
+    first = false;
+  };
+  auto put_episode = [&](Eigen::Index run) { s += "," + std::to_string(run) + "\n"; };
+  if (!per_tick) {
+    s = datalog_header(log.n, log.m) + ",episode\n";
+    for (Eigen::Index k = 0; k < log.size(); ++k) {
+      first = true;
+      for (int i = 0; i < log.n; ++i) put(log.X(i, k));
+      for (int j = 0; j < log.m; ++j) put(log.V(j, k));
+      for (int j = 0; j < log.m; ++j) put(log.U(j, k));
+      for (int i = 0; i < log.n; ++i) put(log.Xnext(i, k));
+      put_episode(log.run_of(k));
+    }
+  } else {
+    std::string h;
+    for (int i = 1; i <= log.n; ++i) h += "x" + std::to_string(i) + ",";
+    for (int j = 1; j <= log.m; ++j) h += "v" + std::to_string(j) + ",";
+    for (int j = 1; j <= log.m; ++j) h += "u" + std::to_string(j) + ",";
+    s = h + "episode\n";
+    for (Eigen::Index k = 0; k < log.size(); ++k) {
+      first = true;
+      for (int i = 0; i < log.n; ++i) put(log.X(i, k));
+      for (int j = 0; j < log.m; ++j) put(log.V(j, k));
+      for (int j = 0; j < log.m; ++j) put(log.U(j, k));
+      put_episode(log.run_of(k));
+    }
   }
   write_text_atomic(path, s);
 }

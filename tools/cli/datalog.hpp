@@ -1,26 +1,72 @@
-// The input/output data log: one row per transition, header
-//   x1..xn, v1..vm, u1..um, x1_next..xn_next
-// (commands v, actuator outputs u). A real plant's logger writes the same
-// format; everything downstream of `collect` reads only this.
+// The input/output data log (the design's data-log contract): a CSV whose
+// columns are found by name, in any order, extra columns ignored:
+//
+//   x1..xn, v1..vm, u1..um, x1_next..xn_next   transition rows, or
+//   x1..xn, v1..vm, u1..um                     per-tick rows (a device's telemetry),
+//
+// the commands v, the actuator outputs u and, for transition rows, the
+// state one tick later. An optional `episode` column (any text) and an
+// optional `t` column (time, rising) cut the log into runs: a new episode,
+// a t that does not rise or jumps by more than 1.5 times the log's usual
+// step, or a skipped row starts a new run, and no transition is built
+// across a break. Per-tick rows give transitions from consecutive rows of
+// a run. Transition rows without either column form runs where each row's
+// x_next is the next row's x (a logger that writes the same reading
+// twice); otherwise every row is its own run of one transition.
+//
+// Accepted as files come: a UTF-8 byte-order mark, CRLF line ends, lines
+// starting with '#' (comments, a provenance line), blank lines, fields in
+// double quotes, ';' or tab as the separator when the header has no ','.
+// Rows with a missing or non-finite field (or the wrong field count) are
+// skipped and counted; above max_bad_share of the rows the log is refused.
 #pragma once
 
 #include <Eigen/Dense>
 #include <string>
+#include <vector>
 
 namespace adp::cli {
 
+struct DataLogInfo {
+  std::string path;
+  std::string layout = "transitions";  // or "per_tick"
+  std::string run_columns;             // "episode", "t", "episode, t" or "none"
+  Eigen::Index rows = 0;               // data rows in the file
+  Eigen::Index skipped = 0;            // rows with a missing or non-finite field
+  std::vector<std::string> skipped_examples;  // the first few, "line L: reason"
+  std::vector<std::string> ignored_columns;
+  Eigen::Index runs = 0;
+  Eigen::Index chained = 0;            // transitions followed by one that starts from their x_next reading
+};
+
 struct DataLog {
   int n = 0, m = 0;
-  Eigen::MatrixXd X, V, U, Xnext;  // columns are samples
+  Eigen::MatrixXd X, V, U, Xnext;  // columns are transitions, in file order
+  // run[k]: the run transition k belongs to (0-based, rising through the
+  // file); empty means every transition is its own run.
+  std::vector<Eigen::Index> run;
+  // chained[k]: transition k + 1 starts from the very reading transition k
+  // ended on (same run); empty means none does.
+  std::vector<char> chained;
+  DataLogInfo info;
   Eigen::Index size() const { return X.cols(); }
+  // The run of transition k (k itself when run is empty).
+  Eigen::Index run_of(Eigen::Index k) const { return run.empty() ? k : run[static_cast<std::size_t>(k)]; }
 };
 
 std::string datalog_header(int n, int m);
 
-// Strict reader: header must match the dimensions, every field a finite
-// number, at least `min_rows` rows. Errors name the file and line.
-DataLog read_datalog(const std::string& path, int n, int m, int min_rows);
-void write_datalog(const std::string& path, const DataLog& log);
+// Errors name the file and, where there is one, the line: a header without
+// the columns of n states and m inputs (naming what it has), a column named
+// twice, too many skipped rows (with the first examples), fewer than
+// min_rows transitions.
+DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double max_bad_share = 0.05);
+
+// Transition rows in time order with an `episode` column (the run of each
+// transition; every transition its own when log.run is empty); per_tick
+// writes x, v, u rows instead, one run after the other, so the last
+// transition of each run (whose next state no row holds) is not kept.
+void write_datalog(const std::string& path, const DataLog& log, bool per_tick = false);
 
 // Writes via a temporary file and a rename, so a failed write leaves nothing.
 void write_text_atomic(const std::string& path, const std::string& text);

@@ -23,7 +23,7 @@ namespace adp::cli {
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-json fixed_point_report(const Config& c, const std::vector<std::uint8_t>& bytes, const SilRun& float_run,
+json fixed_point_report(const Config& c, const std::vector<std::uint8_t>& bytes, const SilRun* float_sil,
                         int probes) {
   json out;
   const blobio::Decoded dec = blobio::read(bytes);
@@ -72,6 +72,8 @@ json fixed_point_report(const Config& c, const std::vector<std::uint8_t>& bytes,
     out["model_max_error"] = model_max;
     out["model_max_error_share_of_residual_limit"] = model_share;
     // The closed loop from x0 with the fixed backend, against the float run.
+    if (float_sil == nullptr) return;
+    const SilRun& float_run = *float_sil;
     const auto plant = sim::make_plant(c.plant);
     const auto with_fixed = sim::run_sil<S, FixedNetworks>(sil_setup(c, *plant, bytes, c.x0, c.steps));
     CommandAgreement commands;

@@ -13,6 +13,7 @@
 #include "adp/hdp/hdp.hpp"
 #include "adp/trainer/identify.hpp"
 #include "config.hpp"
+#include "coverage.hpp"
 #include "datalog.hpp"
 
 namespace adp::sim {
@@ -24,12 +25,23 @@ namespace adp::cli {
 
 using nlohmann::json;
 
-// Identification plus what the monitors need from the data: the largest
-// one-tick state change seen in the log.
+// Identification plus what the monitors need from the data (the largest
+// one-tick state change seen in the log), where the log covers the
+// envelope, and what the reader made of the log.
 struct IdentifyResult {
   trainer::Identification identification;
   Eigen::VectorXd max_increment;
+  Coverage coverage;
+  json data_log = json::object();
 };
+
+// Transitions a data log needs: identification's own minimum.
+constexpr int kMinLogTransitions = 100;
+
+// The data log of a config: read with the config's identify settings
+// (max_bad_rows) and identification's minimum of rows.
+DataLog read_log(const Config& c, const std::string& path);
+json data_log_json(const DataLogInfo& info);
 
 IdentifyResult identify_stage(const Config& c, const DataLog& log);
 json identify_report(const IdentifyResult& id);
@@ -39,7 +51,10 @@ IdentifyResult identified_from_json(const json& j, const Config& c);
 // HDP options from the config; the network input normalisation maps the
 // training envelope onto [-1, 1].
 hdp::Options hdp_options(const Config& c);
-// Training and held-out states are the log's own states.
+// Training and held-out states: the log's own states when its rows are
+// independent draws (every transition its own run, as `collect` in states
+// mode writes), else drawn uniformly over the cells the log covers
+// (id.coverage), the states the data supports.
 hdp::Result train_stage(const Config& c, const IdentifyResult& id, const DataLog& log);
 
 // The monitors' limits per state, from the model's held-out one-step RMS
@@ -86,19 +101,33 @@ json sil_summary(const Config& c, const SilRun& run);
 // from the config's x0 with the fixed backend against float_run (the same
 // SIL with the float backend, sil_stage): discounted costs, their relative
 // difference and the largest command difference.
-json fixed_point_report(const Config& c, const std::vector<std::uint8_t>& blob, const SilRun& float_run, int probes);
+// Without float_run (a config without a simulator) the SIL part is left out.
+json fixed_point_report(const Config& c, const std::vector<std::uint8_t>& blob, const SilRun* float_run, int probes);
 
 // Ground truth at the given initial states, plus eta over them when grid.
+// Each point says whether it lies in the region the log covers (coverage;
+// every point when null or unknown), whether the policy's run stayed
+// bounded (finite, inside the fault envelope) and whether it cost more than
+// zero control; a grid's eta and mean gap are given over all points and
+// over the covered and the uncovered ones apart.
 json verify_stage(const Config& c, const std::vector<std::uint8_t>& blob, const std::vector<Eigen::VectorXd>& x0s,
-                  bool grid);
+                  bool grid, const Coverage* coverage = nullptr);
 std::vector<Eigen::VectorXd> grid_states(const Config& c, int g);
 // verify_stage at x0 and, for grid > 0, over a grid x grid set too (with eta).
-json verify_at(const Config& c, const std::vector<std::uint8_t>& blob, const Eigen::VectorXd& x0, int grid);
+json verify_at(const Config& c, const std::vector<std::uint8_t>& blob, const Eigen::VectorXd& x0, int grid,
+               const Coverage* coverage = nullptr);
 // A cost for printing: "diverges" where it is null (not finite).
 std::string cost_text(const json& cost);
 
 // `adp run`: every stage, files under out_dir; prints a summary table.
-void run_all(const Config& c, const std::string& out_dir);
+// With log_path the data log is read from there instead of collected; sil,
+// verify and the fixed-point SIL need the config's simulator and are left
+// out (and said so) without one.
+void run_all(const Config& c, const std::string& out_dir, const std::string& log_path = "");
+// coverage.json of adp run (plot.py's coverage figure): the coverage grid,
+// the envelopes, the log's states (at most 4000, evenly through the log)
+// and the verify grid's points with their covered flags.
+json coverage_figure_json(const Config& c, const IdentifyResult& id, const DataLog& log, const json& verify);
 // adp run's report.json (identification, HDP history, SIL, fixed point,
 // verify at x0 and the grid's eta); the caller adds "timings".
 json run_report(const Config& c, const IdentifyResult& id, const hdp::Result& trained, const json& sil,

@@ -139,7 +139,7 @@ json retrain_study(const Config& c, int cases, std::uint64_t seed) {
   for (int r = 0; r < cases; ++r) {
     const double kb_l = draw(0.7, 1.3), kb_r = draw(0.7, 1.3), ks_l = draw(0.7, 1.3), ks_r = draw(0.7, 1.3);
     const Config d = with_dead_zone_scaled(c, kb_l, kb_r, ks_l, ks_r);
-    const DataLog log = collect(d, d.collect_samples, d.seed + 1000u * static_cast<unsigned>(r + 1));
+    const DataLog log = collect(d, d.collect.samples, d.seed + 1000u * static_cast<unsigned>(r + 1));
     const IdentifyResult id = identify_stage(d, log);
     const hdp::Result trained = train_stage(d, id, log);
     const auto blob = export_blob(d, id, trained);

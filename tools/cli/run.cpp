@@ -7,6 +7,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <stdexcept>
 #include <string>
 
@@ -38,8 +39,9 @@ std::string last_line(const std::filesystem::path& p) {
 
 }  // namespace
 
-void run_all(const Config& c, const std::string& out_dir) {
+void run_all(const Config& c, const std::string& out_dir, const std::string& log_path) {
   namespace fs = std::filesystem;
+  if (log_path.empty()) require_simulator(c, "adp run without --log");
   const fs::path final_dir(out_dir);
   const fs::path dir = fs::path(out_dir + ".partial");
   fs::remove_all(dir);
@@ -48,9 +50,18 @@ void run_all(const Config& c, const std::string& out_dir) {
   auto t_all = std::chrono::steady_clock::now();
 
   auto t = std::chrono::steady_clock::now();
-  const DataLog log = collect(c, c.collect_samples, c.seed);
-  write_datalog((dir / "log.csv").string(), log);
-  timings["collect"] = seconds_since(t);
+  DataLog log;
+  if (log_path.empty()) {
+    log = collect(c, c.collect.samples, c.seed);
+    write_datalog((dir / "log.csv").string(), log, c.collect.layout == "per_tick");
+    // What identification sees is what the file holds (a per-tick file
+    // drops each run's last transition).
+    if (c.collect.layout == "per_tick") log = read_log(c, (dir / "log.csv").string());
+    timings["collect"] = seconds_since(t);
+  } else {
+    log = read_log(c, log_path);
+    timings["read_log"] = seconds_since(t);
+  }
 
   t = std::chrono::steady_clock::now();
   const IdentifyResult id = identify_stage(c, log);
@@ -68,19 +79,25 @@ void run_all(const Config& c, const std::string& out_dir) {
   write_text_atomic((dir / header_file_name(c)).string(), export_header(c, bytes));
   timings["export"] = seconds_since(t);
 
-  t = std::chrono::steady_clock::now();
-  const SilRun run = sil_stage(c, bytes, c.x0, c.steps);
-  write_sil_csv((dir / "trajectory.csv").string(), run);
-  json sil = sil_summary(c, run);
-  write_json((dir / "sil.json").string(), sil);
-  timings["sil"] = seconds_since(t);
+  json sil = nullptr, verify = nullptr;
+  std::unique_ptr<SilRun> run;
+  if (c.has_simulator()) {
+    t = std::chrono::steady_clock::now();
+    run = std::make_unique<SilRun>(sil_stage(c, bytes, c.x0, c.steps));
+    write_sil_csv((dir / "trajectory.csv").string(), *run);
+    sil = sil_summary(c, *run);
+    write_json((dir / "sil.json").string(), sil);
+    timings["sil"] = seconds_since(t);
 
-  t = std::chrono::steady_clock::now();
-  json verify = verify_at(c, bytes, c.x0, c.grid > 1 ? c.grid : 0);
-  write_json((dir / "verify.json").string(), verify);
-  timings["verify"] = seconds_since(t);
+    t = std::chrono::steady_clock::now();
+    verify = verify_at(c, bytes, c.x0, c.grid > 1 ? c.grid : 0, &id.coverage);
+    write_json((dir / "verify.json").string(), verify);
+    timings["verify"] = seconds_since(t);
+  }
+  write_json((dir / "coverage.json").string(), coverage_figure_json(c, id, log, verify));
 
-  json report = run_report(c, id, trained, sil, fixed_point_report(c, bytes, run, 20000), verify);
+  json report = run_report(c, id, trained, sil, fixed_point_report(c, bytes, run.get(), 20000), verify);
+  if (!log_path.empty()) report["log"] = log_path;
   timings["total_before_figures"] = seconds_since(t_all);
   report["timings"] = timings;
   write_json((dir / "report.json").string(), report);
@@ -98,6 +115,29 @@ void run_all(const Config& c, const std::string& out_dir) {
   fs::remove_all(final_dir);
   fs::rename(dir, final_dir);
   print_run_summary(c, report, final_dir.string(), t_fig);
+}
+
+json coverage_figure_json(const Config& c, const IdentifyResult& id, const DataLog& log, const json& verify) {
+  // At most kFigureSamples states of the log, evenly spread through it.
+  constexpr Eigen::Index kFigureSamples = 4000;
+  const Eigen::Index N = log.size(), step = std::max<Eigen::Index>(1, (N + kFigureSamples - 1) / kFigureSamples);
+  json states = json::array();
+  for (Eigen::Index k = 0; k < N; k += step)
+    states.push_back(std::vector<double>(log.X.col(k).data(), log.X.col(k).data() + c.n));
+  json grid = json::array();
+  if (!verify.is_null() && verify.contains("grid"))
+    for (const json& p : verify["grid"]["points"])
+      grid.push_back(json{{"x0", p["x0"]}, {"covered", p["covered"]}, {"gap", p["gap"]},
+                          {"worse_than_zero_control", p["worse_than_zero_control"]}, {"bounded", p["bounded"]}});
+  return json{{"scenario", c.name},
+              {"coverage", coverage_to_json(id.coverage)},
+              {"train_min", std::vector<double>(c.train_min.data(), c.train_min.data() + c.n)},
+              {"train_max", std::vector<double>(c.train_max.data(), c.train_max.data() + c.n)},
+              {"fault_min", std::vector<double>(c.fault_min.data(), c.fault_min.data() + c.n)},
+              {"fault_max", std::vector<double>(c.fault_max.data(), c.fault_max.data() + c.n)},
+              {"states", states},
+              {"states_every", step},
+              {"verify_grid", grid}};
 }
 
 }  // namespace adp::cli

@@ -13,10 +13,10 @@ json run_report(const Config& c, const IdentifyResult& id, const hdp::Result& tr
                 const json& fixed_point, const json& verify) {
   bool monotone = true;
   for (const auto& it : trained.history) monotone = monotone && it.nondecreasing;
-  const json& p0 = verify["points"][0];
   const double critic_x0 = trained.value(c.x0, hdp_options(c));
   json report{{"scenario", c.name},
               {"config", c.path},
+              {"collect", c.collect.source == c.path ? json(nullptr) : json(c.collect.source)},
               {"identify", identify_report(id)},
               {"train",
                {{"optimizer", hdp::to_string(c.train_optimizer)},
@@ -26,19 +26,30 @@ json run_report(const Config& c, const IdentifyResult& id, const hdp::Result& tr
                 {"critic_value_x0", critic_x0},
                 {"history", hdp_to_json(trained)["history"]}}},
               {"sil", sil},
-              {"fixed_point", fixed_point},
-              {"verify",
-               {{"optimal_cost", p0["optimal_cost"]},
-                {"zero_control_cost", p0["zero_control_cost"]},
-                {"policy_cost", p0["policy_cost"]},
-                {"gap", p0["gap"]},
-                {"critic_error", critic_x0 / p0["optimal_cost"].get<double>() - 1.0}}}};
+              {"fixed_point", fixed_point}};
+  if (verify.is_null()) {
+    report["verify"] = nullptr;
+    report["verify_skipped"] = "the config names no simulator ([plant] model): sil and verify need one";
+    return report;
+  }
+  const json& p0 = verify["points"][0];
+  report["verify"] = json{{"optimal_cost", p0["optimal_cost"]},
+                          {"zero_control_cost", p0["zero_control_cost"]},
+                          {"policy_cost", p0["policy_cost"]},
+                          {"gap", p0["gap"]},
+                          {"x0_covered", p0["covered"]},
+                          {"critic_error", critic_x0 / p0["optimal_cost"].get<double>() - 1.0}};
   if (verify.contains("grid")) {
     const json& grid = verify["grid"];
     report["verify"]["eta"] = grid["eta"];
     report["verify"]["eta_points"] = grid["eta_points"];
     report["verify"]["grid"] = c.grid;
     report["verify"]["mean_gap"] = grid["mean_gap"];
+    report["verify"]["max_gap"] = grid["max_gap"];
+    report["verify"]["worse_than_zero_control"] = grid["worse_than_zero_control"];
+    report["verify"]["unbounded"] = grid["unbounded"];
+    report["verify"]["covered"] = grid["covered"];
+    report["verify"]["uncovered"] = grid["uncovered"];
   }
   return report;
 }
@@ -48,39 +59,75 @@ void print_run_summary(const Config& c, const json& report, const std::string& o
   const json& tr = report["train"];
   const json& ver = report["verify"];
   const json& timings = report["timings"];
-  auto pct = [](const json& v) { return 100.0 * v.get<double>(); };
-  fmt::print("adp run: {} ({}), results in {}\n", c.name, c.plant, out_dir);
+  auto pct = [](const json& v) { return v.is_null() ? std::string("n/a") : fmt::format("{:.4f}%", 100.0 * v.get<double>()); };
+  auto opt5 = [](const json& v) { return v.is_null() ? std::string("n/a") : fmt::format("{:.5f}", v.get<double>()); };
+  fmt::print("adp run: {} ({}), results in {}\n", c.name, c.has_simulator() ? c.plant : "no simulator", out_dir);
   fmt::print("  {:<34} {:>14}\n", "quantity", "value");
   for (std::size_t j = 0; j < dz.size(); ++j) {
-    const auto& truth = c.dead_zone[j];
-    fmt::print("  {:<34} {:>7.4f} (true {:.4f})\n", fmt::format("b_l[{}] identified", j), dz[j]["b_l"].get<double>(),
-               truth.b_l);
-    fmt::print("  {:<34} {:>7.4f} (true {:.4f})\n", fmt::format("b_r[{}] identified", j), dz[j]["b_r"].get<double>(),
-               truth.b_r);
+    const std::string truth_l = c.has_simulator() ? fmt::format(" (true {:.4f})", c.dead_zone[j].b_l) : "";
+    const std::string truth_r = c.has_simulator() ? fmt::format(" (true {:.4f})", c.dead_zone[j].b_r) : "";
+    const json& il = dz[j]["b_l_interval"];
+    const json& ir = dz[j]["b_r_interval"];
+    fmt::print("  {:<34} {:>7.4f} [{:.4f}, {:.4f}]{}\n", fmt::format("b_l[{}] identified", j), dz[j]["b_l"].get<double>(),
+               il[0].get<double>(), il[1].get<double>(), truth_l);
+    fmt::print("  {:<34} {:>7.4f} [{:.4f}, {:.4f}]{}\n", fmt::format("b_r[{}] identified", j), dz[j]["b_r"].get<double>(),
+               ir[0].get<double>(), ir[1].get<double>(), truth_r);
+    if (dz[j]["method"] == "noisy")
+      fmt::print("  {:<34} {:>14.4g}\n", fmt::format("output noise[{}] ({})", j,
+                                                   dz[j]["output_noise_estimated"].get<bool>() ? "estimated" : "given"),
+                 dz[j]["output_noise"].get<double>());
   }
-  fmt::print("  {:<34} {:>13.4f}%\n", "model held-out RMS / RMS increment",
-             pct(report["identify"]["model"]["holdout_relative"]));
+  const json& model = report["identify"]["model"];
+  fmt::print("  {:<34} {:>14}\n", "model held-out RMS / RMS increment", pct(model["holdout_relative"]));
+  if (!model["noise_floor"].is_null())
+    fmt::print("  {:<34} {:>14.4g}\n", "model held-out RMS / noise floor", model["holdout_over_noise_floor"].get<double>());
+  const json& cov = report["identify"]["coverage"];
+  fmt::print("  {:<34} {:>13.1f}%\n", "envelope covered by the log", 100.0 * cov["share"].get<double>());
   const int iterations = tr["iterations"].get<int>();
   fmt::print("  {:<34} {:>14d}\n", "HDP iterations", iterations);
   fmt::print("  {:<34} {:>14}\n", "V^i(x0) nondecreasing", tr["value_nondecreasing"].get<bool>() ? "yes" : "NO");
   fmt::print("  {:<34} {:>14.6g}\n", "critic V(x0)", tr["critic_value_x0"].get<double>());
-  fmt::print("  {:<34} {:>14.6g}\n", "V*(x0) (trajectory optimum)", ver["optimal_cost"].get<double>());
-  fmt::print("  {:<34} {:>13.4f}%\n", "critic error at x0", pct(ver["critic_error"]));
-  fmt::print("  {:<34} {:>14}\n", "J0(x0) (zero control)", cost_text(ver["zero_control_cost"]));
-  fmt::print("  {:<34} {:>14.6g}\n", "Jpi(x0) (exported policy, SIL)", ver["policy_cost"].get<double>());
-  fmt::print("  {:<34} {:>13.4f}%\n", "gap Jpi/V* - 1 at x0", pct(ver["gap"]));
-  if (ver.contains("eta_points")) {
-    fmt::print("  {:<34} {:>14}\n",
-               fmt::format("eta over {}x{} grid ({} with finite J0)", c.grid, c.grid, ver["eta_points"].get<int>()),
-               ver["eta"].is_null() ? std::string("n/a") : fmt::format("{:.5f}", ver["eta"].get<double>()));
-    fmt::print("  {:<34} {:>13.4f}%\n", "mean gap over grid", pct(ver["mean_gap"]));
+  if (ver.is_null()) {
+    fmt::print("  sil and verify skipped: {}\n", report["verify_skipped"].get<std::string>());
+  } else {
+    fmt::print("  {:<34} {:>14.6g}\n", "V*(x0) (trajectory optimum)", ver["optimal_cost"].get<double>());
+    fmt::print("  {:<34} {:>14}\n", "critic error at x0", pct(ver["critic_error"]));
+    fmt::print("  {:<34} {:>14}\n", "J0(x0) (zero control)", cost_text(ver["zero_control_cost"]));
+    fmt::print("  {:<34} {:>14.6g}\n", "Jpi(x0) (exported policy, SIL)", ver["policy_cost"].get<double>());
+    fmt::print("  {:<34} {:>14}{}\n", "gap Jpi/V* - 1 at x0", pct(ver["gap"]),
+               ver["x0_covered"].get<bool>() ? "" : " (x0 outside the covered region)");
+    if (ver.contains("eta_points")) {
+      fmt::print("  {:<34} {:>14}\n",
+                 fmt::format("eta over {}x{} grid ({} with finite J0)", c.grid, c.grid, ver["eta_points"].get<int>()),
+                 opt5(ver["eta"]));
+      fmt::print("  {:<34} {:>14}\n", "mean gap over grid", pct(ver["mean_gap"]));
+      const json& in = ver["covered"];
+      const json& out = ver["uncovered"];
+      if (out["points"].get<int>() > 0) {
+        fmt::print("  {:<34} {:>14}\n", fmt::format("covered ({} points): eta", in["points"].get<int>()), opt5(in["eta"]));
+        fmt::print("  {:<34} {:>14}\n", "  mean gap", pct(in["mean_gap"]));
+        fmt::print("  {:<34} {:>14}\n", "  largest gap", pct(in["max_gap"]));
+        fmt::print("  {:<34} {:>14}\n", fmt::format("uncovered ({} points): eta", out["points"].get<int>()),
+                   opt5(out["eta"]));
+        fmt::print("  {:<34} {:>14}\n", "  mean gap", pct(out["mean_gap"]));
+      }
+      if (ver["worse_than_zero_control"].get<int>() > 0)
+        fmt::print("  note: the policy costs more than zero control at {} grid states ({} of them outside the covered "
+                   "region)\n",
+                   ver["worse_than_zero_control"].get<int>(), out["worse_than_zero_control"].get<int>());
+      if (ver["unbounded"].get<int>() > 0)
+        fmt::print("  note: the policy's run leaves the fault envelope or diverges from {} grid states ({} outside the "
+                   "covered region)\n",
+                   ver["unbounded"].get<int>(), out["unbounded"].get<int>());
+    }
   }
-  auto sec = [&](const char* k) { return timings[k].get<double>(); };
+  auto sec = [&](const char* k) { return timings.contains(k) ? timings[k].get<double>() : 0.0; };
   fmt::print(
-      "  stage seconds: collect {:.2f}, identify {:.2f}, train {:.2f} ({:.3f}/iteration), export {:.2f}, sil {:.2f}, "
+      "  stage seconds: {} {:.2f}, identify {:.2f}, train {:.2f} ({:.3f}/iteration), export {:.2f}, sil {:.2f}, "
       "verify {:.2f}, figures {:.2f}\n",
-      sec("collect"), sec("identify"), sec("train"), sec("train") / std::max(1, iterations), sec("export"), sec("sil"),
-      sec("verify"), figure_seconds);
+      timings.contains("read_log") ? "read log" : "collect", timings.contains("read_log") ? sec("read_log") : sec("collect"),
+      sec("identify"), sec("train"), sec("train") / std::max(1, iterations), sec("export"), sec("sil"), sec("verify"),
+      figure_seconds);
 }
 
 }  // namespace adp::cli

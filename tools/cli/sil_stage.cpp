@@ -35,6 +35,7 @@ sim::SilSetup sil_setup(const Config& c, const sim::Plant& plant, const std::vec
 }
 
 SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const VectorXd& x0, int steps) {
+  require_simulator(c, "sil");
   const blobio::Decoded dec = blobio::read(bytes);
   if (dec.dims.n_states != c.n || dec.dims.m_inputs != c.m)
     throw std::runtime_error("parameter blob has " + dims_text(dec.dims) + ", the config's plant n=" +

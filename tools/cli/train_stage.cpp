@@ -36,12 +36,24 @@ hdp::Options hdp_options(const Config& c) {
 
 hdp::Result train_stage(const Config& c, const IdentifyResult& id, const DataLog& log) {
   const Eigen::Index holdout = std::max<Eigen::Index>(50, c.train_samples / 5);
-  if (log.size() < c.train_samples + holdout)
-    throw std::runtime_error("data log has " + std::to_string(log.size()) + " rows; training needs " +
-                             std::to_string(c.train_samples + holdout) + " (train.samples plus a fifth held out)");
-  // The log's rows are independent draws: the first rows train, the last are held out.
-  const MatrixXd train = log.X.leftCols(c.train_samples);
-  const MatrixXd hold = log.X.rightCols(holdout);
+  bool independent = true;
+  for (std::size_t k = 1; k < log.run.size() && independent; ++k) independent = log.run[k] != log.run[k - 1];
+  MatrixXd train, hold;
+  if (independent) {
+    if (log.size() < c.train_samples + holdout)
+      throw std::runtime_error("data log has " + std::to_string(log.size()) + " rows; training needs " +
+                               std::to_string(c.train_samples + holdout) + " (train.samples plus a fifth held out)");
+    // The log's rows are independent draws: the first rows train, the last are held out.
+    train = log.X.leftCols(c.train_samples);
+    hold = log.X.rightCols(holdout);
+  } else {
+    // Trajectories: their states crowd where the runs went. The states the
+    // data supports, evenly: uniform over the covered cells.
+    if (!id.coverage.known())
+      throw std::runtime_error("the identification has no coverage of the log (identify again with this version)");
+    train = id.coverage.draw(c.train_samples, c.seed + 50);
+    hold = id.coverage.draw(holdout, c.seed + 51);
+  }
   return hdp::train(hdp_problem(id.identification), hdp_options(c), train, hold, c.x0);
 }
 

@@ -4,6 +4,7 @@
 
 #include <fmt/core.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -19,10 +20,11 @@ using Eigen::VectorXd;
 
 std::vector<VectorXd> grid_states(const Config& c, int g) { return verify::grid_initial_states(g, c.n); }
 
-json verify_at(const Config& c, const std::vector<std::uint8_t>& blob, const VectorXd& x0, int grid) {
-  json out = verify_stage(c, blob, {x0}, false);
+json verify_at(const Config& c, const std::vector<std::uint8_t>& blob, const VectorXd& x0, int grid,
+               const Coverage* coverage) {
+  json out = verify_stage(c, blob, {x0}, false, coverage);
   if (grid > 0) {
-    json g = verify_stage(c, blob, grid_states(c, grid), true);
+    json g = verify_stage(c, blob, grid_states(c, grid), true, coverage);
     out["eta"] = g["eta"];
     out["mean_gap"] = g["mean_gap"];
     out["grid"] = std::move(g);
@@ -34,16 +36,56 @@ std::string cost_text(const json& cost) {
   return cost.is_null() ? std::string("diverges") : fmt::format("{:.10g}", cost.get<double>());
 }
 
+namespace {
+
+struct PointResult {
+  double j0, jpi, vstar, gap;
+  bool zero_finite, covered, bounded;
+};
+
+// eta and the mean gap over a set of points; eta only over those where
+// zero control stays finite, undefined where the optimum gains nothing.
+json summary(const std::vector<PointResult>& pts) {
+  std::vector<double> j0, jpi, vstar;
+  double sum_gap = 0, max_gap = -std::numeric_limits<double>::infinity();
+  int worse = 0, unbounded = 0;
+  for (const PointResult& p : pts) {
+    sum_gap += p.gap;
+    max_gap = std::max(max_gap, p.gap);
+    if (p.zero_finite) {
+      j0.push_back(p.j0);
+      jpi.push_back(p.jpi);
+      vstar.push_back(p.vstar);
+      if (p.jpi > p.j0) ++worse;
+    }
+    if (!p.bounded) ++unbounded;
+  }
+  double eta = std::numeric_limits<double>::quiet_NaN();
+  try {
+    if (!j0.empty()) eta = verify::eta(j0, jpi, vstar);
+  } catch (const std::invalid_argument&) {
+  }
+  return json{{"points", pts.size()},
+              {"eta", std::isfinite(eta) ? json(eta) : json(nullptr)},
+              {"eta_points", j0.size()},
+              {"mean_gap", pts.empty() ? json(nullptr) : json(sum_gap / static_cast<double>(pts.size()))},
+              {"max_gap", pts.empty() ? json(nullptr) : json(max_gap)},
+              {"worse_than_zero_control", worse},
+              {"unbounded", unbounded}};
+}
+
+}  // namespace
+
 json verify_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const std::vector<VectorXd>& x0s,
-                  bool grid) {
+                  bool grid, const Coverage* coverage) {
+  require_simulator(c, "verify");
   if (!(c.gamma < 1.0)) throw std::runtime_error("verify needs gamma < 1 (a finite horizon with gamma^N < 1e-12)");
   const auto plant = sim::make_plant(c.plant);
   const verify::Problem problem =
       verify::dead_zone_problem(c.Q, c.R.diagonal(), c.dead_zone, c.command_min, c.command_max, c.gamma);
   const int N = verify::horizon(c.gamma);
   json points = json::array();
-  std::vector<double> eta_j0, eta_jpi, eta_vstar;
-  double sum_gap = 0;
+  std::vector<PointResult> all, inside, outside;
   for (const VectorXd& x0 : x0s) {
     const verify::OptimalResult opt = verify::optimal_cost(*plant, problem, x0);
     const verify::Rollout zero = verify::policy_cost(*plant, problem, x0, [&](const VectorXd&) { return VectorXd::Zero(c.m); });
@@ -54,12 +96,18 @@ json verify_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const
     // Zero control can diverge (example 1 is an undamped oscillator in
     // explicit Euler form): such a point has no finite J0 and stays out of eta.
     const bool zero_finite = std::isfinite(zero.cost);
-    if (zero_finite) {
-      eta_j0.push_back(zero.cost);
-      eta_jpi.push_back(jpi);
-      eta_vstar.push_back(opt.cost);
+    // Bounded: the policy's run finite and inside the fault envelope throughout.
+    bool bounded = run.states.allFinite();
+    double max_abs = 0;
+    for (Eigen::Index k = 0; k < run.states.cols() && bounded; ++k) {
+      bounded = (run.states.col(k).array() >= c.fault_min.array()).all() &&
+                (run.states.col(k).array() <= c.fault_max.array()).all();
+      max_abs = std::max(max_abs, run.states.col(k).cwiseAbs().maxCoeff());
     }
-    sum_gap += gap;
+    const bool covered = coverage == nullptr || coverage->covered(x0);
+    const PointResult pr{zero.cost, jpi, opt.cost, gap, zero_finite, covered, bounded};
+    all.push_back(pr);
+    (covered ? inside : outside).push_back(pr);
     points.push_back(json{{"x0", std::vector<double>(x0.data(), x0.data() + x0.size())},
                           {"optimal_cost", opt.cost},
                           {"zero_control_cost", zero_finite ? json(zero.cost) : json(nullptr)},
@@ -67,23 +115,28 @@ json verify_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const
                           {"policy_cost", jpi},
                           {"critic_value", run.critic_value.front()},
                           {"gap", gap},
+                          {"covered", covered},
+                          {"bounded", bounded},
+                          {"max_abs_state", std::isfinite(max_abs) ? json(max_abs) : json(nullptr)},
+                          {"worse_than_zero_control", zero_finite && jpi > zero.cost},
                           {"optimal_first_control", std::vector<double>(opt.first_control.data(), opt.first_control.data() + c.m)},
                           {"policy_first_control", std::vector<double>(run.outputs.data(), run.outputs.data() + c.m)},
                           {"optimiser_converged", opt.converged},
                           {"optimiser_kkt_residual", opt.kkt_residual}});
   }
-  json out{{"scenario", c.name}, {"gamma", c.gamma}, {"horizon", N}, {"points", points}};
+  json out{{"scenario", c.name}, {"gamma", c.gamma}, {"horizon", N}, {"points", points},
+           {"coverage_known", coverage != nullptr && coverage->known()}};
   if (grid) {
-    // eta is undefined where the optimum gains nothing over zero control.
-    double eta = std::numeric_limits<double>::quiet_NaN();
-    try {
-      if (!eta_j0.empty()) eta = verify::eta(eta_j0, eta_jpi, eta_vstar);
-    } catch (const std::invalid_argument&) {
-    }
-    out["eta"] = std::isfinite(eta) ? json(eta) : json(nullptr);
-    out["eta_points"] = eta_j0.size();
-    out["mean_gap"] = sum_gap / static_cast<double>(x0s.size());
+    const json s = summary(all);
+    out["eta"] = s["eta"];
+    out["eta_points"] = s["eta_points"];
+    out["mean_gap"] = s["mean_gap"];
+    out["max_gap"] = s["max_gap"];
     out["grid_points"] = x0s.size();
+    out["worse_than_zero_control"] = s["worse_than_zero_control"];
+    out["unbounded"] = s["unbounded"];
+    out["covered"] = summary(inside);
+    out["uncovered"] = summary(outside);
   }
   return out;
 }

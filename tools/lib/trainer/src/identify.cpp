@@ -111,12 +111,56 @@ ModelIdentification identify_model(const Eigen::MatrixXd& X, const Eigen::Matrix
       std::clamp<Eigen::Index>(static_cast<Eigen::Index>(std::llround(opt.holdout_fraction * N)), 1, N - 1);
   const Eigen::Index n_train = N - n_hold;
 
-  // Shuffled split; the same seed gives the same split.
+  if (!opt.run.empty() && static_cast<Eigen::Index>(opt.run.size()) != N)
+    throw std::invalid_argument("model identification: run has " + std::to_string(opt.run.size()) + " entries for " +
+                                std::to_string(N) + " transitions");
+  if (!opt.chained.empty() && static_cast<Eigen::Index>(opt.chained.size()) != N)
+    throw std::invalid_argument("model identification: chained has " + std::to_string(opt.chained.size()) +
+                                " entries for " + std::to_string(N) + " transitions");
+  std::mt19937_64 rng(opt.split_seed);
   std::vector<Eigen::Index> order(static_cast<std::size_t>(N));
   for (Eigen::Index k = 0; k < N; ++k) order[static_cast<std::size_t>(k)] = k;
-  std::mt19937_64 rng(opt.split_seed);
-  for (std::size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[static_cast<std::size_t>(rng() % i)]);
-
+  bool single = true;
+  for (std::size_t k = 1; k < opt.run.size() && single; ++k) single = opt.run[k] != opt.run[k - 1];
+  std::string split = "rows";
+  Eigen::Index blocks_held = 0;
+  Eigen::Index n_hold_used = n_hold;
+  if (single) {
+    // Shuffled split; the same seed gives the same split.
+    for (std::size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[static_cast<std::size_t>(rng() % i)]);
+  } else {
+    // Runs cut into contiguous blocks; whole blocks, shuffled, are held
+    // out until the held-out share is reached.
+    const Eigen::Index B = opt.holdout_block > 0 ? opt.holdout_block : std::max<Eigen::Index>(20, N / 50);
+    std::vector<std::pair<Eigen::Index, Eigen::Index>> blocks;  // [begin, end)
+    for (Eigen::Index k = 0; k < N;) {
+      Eigen::Index e = k + 1;
+      while (e < N && e - k < B && opt.run[static_cast<std::size_t>(e)] == opt.run[static_cast<std::size_t>(k)]) ++e;
+      blocks.emplace_back(k, e);
+      k = e;
+    }
+    for (std::size_t i = blocks.size(); i > 1; --i) std::swap(blocks[i - 1], blocks[static_cast<std::size_t>(rng() % i)]);
+    std::vector<char> held(static_cast<std::size_t>(N), 0);
+    Eigen::Index taken = 0;
+    for (const auto& [b, e] : blocks) {
+      if (taken >= n_hold) break;
+      if (e - b >= N - taken) continue;  // keep something to train on
+      for (Eigen::Index k = b; k < e; ++k) held[static_cast<std::size_t>(k)] = 1;
+      taken += e - b;
+      ++blocks_held;
+    }
+    if (taken == 0 || taken >= N)
+      throw std::invalid_argument("model identification: the log's runs cannot be split into training and held-out "
+                                  "blocks (" + std::to_string(blocks.size()) + " blocks)");
+    std::size_t a = 0;
+    for (Eigen::Index k = 0; k < N; ++k)
+      if (held[static_cast<std::size_t>(k)]) order[a++] = k;
+    for (Eigen::Index k = 0; k < N; ++k)
+      if (!held[static_cast<std::size_t>(k)]) order[a++] = k;
+    n_hold_used = taken;
+    split = "blocks";
+  }
+  const Eigen::Index n_hold_final = n_hold_used, n_train_final = N - n_hold_used;
   Eigen::MatrixXd Z(n + m, N), D(n, N);
   Z << X, U;
   D = Xnext - X;
@@ -125,8 +169,8 @@ ModelIdentification identify_model(const Eigen::MatrixXd& X, const Eigen::Matrix
     for (Eigen::Index c = 0; c < count; ++c) out.col(c) = M.col(order[static_cast<std::size_t>(from + c)]);
     return out;
   };
-  const Eigen::MatrixXd Z_hold = take(Z, 0, n_hold), D_hold = take(D, 0, n_hold);
-  const Eigen::MatrixXd Z_train = take(Z, n_hold, n_train), D_train = take(D, n_hold, n_train);
+  const Eigen::MatrixXd Z_hold = take(Z, 0, n_hold_final), D_hold = take(D, 0, n_hold_final);
+  const Eigen::MatrixXd Z_train = take(Z, n_hold_final, n_train_final), D_train = take(D, n_hold_final, n_train_final);
 
   // Normalisation from the training part only.
   const Eigen::VectorXd in_offset = Z_train.rowwise().mean();
@@ -153,7 +197,35 @@ ModelIdentification identify_model(const Eigen::MatrixXd& X, const Eigen::Matrix
   const Eigen::MatrixXd E = model.predict_batch(X_hold, U_hold) - (X_hold + D_hold);
   const Eigen::VectorXd err = row_rms(E), inc = row_rms(D_hold);
   const double err_total = std::sqrt(err.squaredNorm() / n), inc_total = std::sqrt(inc.squaredNorm() / n);
-  return ModelIdentification{std::move(model), fit, n_train, n_hold, err, inc, err_total, inc_total};
+  const Eigen::VectorXd unknown = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::quiet_NaN());
+  ModelIdentification out{std::move(model), fit,   n_train_final, n_hold_final, err,    inc,
+                          err_total,        inc_total, split,      blocks_held,  unknown, unknown,
+                          std::numeric_limits<double>::quiet_NaN(), 0};
+  (void)n_train;
+
+  // The noise floor from the chained transitions' residuals.
+  std::vector<Eigen::Index> pairs;
+  for (std::size_t k = 0; k + 1 < opt.chained.size(); ++k)
+    if (opt.chained[k]) pairs.push_back(static_cast<Eigen::Index>(k));
+  out.noise_pairs = static_cast<Eigen::Index>(pairs.size());
+  if (out.noise_pairs >= kNoiseMinPairs) {
+    const Eigen::MatrixXd R = Xnext - out.net.predict_batch(X, U);
+    Eigen::VectorXd cross = Eigen::VectorXd::Zero(n), jdiag = Eigen::VectorXd::Zero(n);
+    Eigen::MatrixXd j2 = Eigen::MatrixXd::Zero(n, n);
+    for (const Eigen::Index k : pairs) {
+      const Eigen::MatrixXd J = out.net.jacobian_x(X.col(k + 1), U.col(k + 1));
+      cross += R.col(k).cwiseProduct(R.col(k + 1));
+      jdiag += J.diagonal();
+      j2 += J.cwiseAbs2();
+    }
+    j2 /= static_cast<double>(pairs.size());
+    Eigen::VectorXd var(n);
+    for (int i = 0; i < n; ++i) var(i) = jdiag(i) > 0 ? std::max(0.0, -cross(i) / jdiag(i)) : 0.0;
+    out.sensor_noise = var.cwiseSqrt();
+    out.noise_floor = (var + j2 * var).cwiseSqrt();
+    out.noise_floor_total = std::sqrt(out.noise_floor.squaredNorm() / n);
+  }
+  return out;
 }
 
 Identification identify(const Eigen::MatrixXd& X, const Eigen::MatrixXd& V, const Eigen::MatrixXd& U,
@@ -174,15 +246,31 @@ Identification identify(const Eigen::MatrixXd& X, const Eigen::MatrixXd& V, cons
     const double lo = v.minCoeff(), hi = v.maxCoeff(), slack = 0.02 * (hi - lo);
     const double vmin = opt.command_min.size() ? opt.command_min(j) : lo;
     const double vmax = opt.command_max.size() ? opt.command_max(j) : hi;
-    if (vmin < lo - slack || vmax > hi + slack)
+    if (vmin < lo - slack || vmax > hi + slack) {
+      // Outputs that span the command limits where the commands do not: the
+      // columns were most likely swapped.
+      const double ulo = u.minCoeff(), uhi = u.maxCoeff(), uslack = 0.02 * (uhi - ulo);
+      if (opt.command_min.size() && opt.command_max.size() && vmin >= ulo - uslack && vmax <= uhi + uslack)
+        throw std::invalid_argument("identification: channel " + std::to_string(j) + "'s commands v span only [" +
+                                    std::to_string(lo) + ", " + std::to_string(hi) + "] of the command limits [" +
+                                    std::to_string(vmin) + ", " + std::to_string(vmax) + "] while its outputs u span [" +
+                                    std::to_string(ulo) + ", " + std::to_string(uhi) +
+                                    "]: are the v and u columns swapped?");
       throw std::invalid_argument("identification: command limits [" + std::to_string(vmin) + ", " +
                                   std::to_string(vmax) + "] of channel " + std::to_string(j) +
                                   " reach beyond the logged commands [" + std::to_string(lo) + ", " +
                                   std::to_string(hi) + "]");
+    }
     dead_zone.push_back(
         identify_dead_zone(v, u, vmin, vmax, opt.r_diag(j), opt.dead_zone, static_cast<int>(j)));
   }
-  return Identification{std::move(dead_zone), identify_model(X, U, Xnext, opt.model)};
+  bool noisy = false;
+  for (const auto& d : dead_zone) noisy = noisy || !d.exact;
+  if (!noisy) return Identification{std::move(dead_zone), identify_model(X, U, Xnext, opt.model), false};
+  Eigen::MatrixXd U_hat(U.rows(), U.cols());
+  for (Eigen::Index j = 0; j < m; ++j)
+    for (Eigen::Index k = 0; k < U.cols(); ++k) U_hat(j, k) = dead_zone[static_cast<std::size_t>(j)].model.output(V(j, k));
+  return Identification{std::move(dead_zone), identify_model(X, U_hat, Xnext, opt.model), true};
 }
 
 }  // namespace adp::trainer

@@ -9,6 +9,8 @@
 
 #include <Eigen/Dense>
 #include <cstdint>
+#include <limits>
+#include <string>
 #include <vector>
 
 #include "adp/trainer/dead_zone.hpp"
@@ -50,9 +52,20 @@ class ModelNet {
 
 struct ModelIdentifyOptions {
   int hidden = 12;
-  double holdout_fraction = 0.2;  // share of the samples held out (shuffled split)
+  double holdout_fraction = 0.2;  // share of the samples held out
   std::uint64_t split_seed = 7;
   std::uint64_t init_seed = 13;
+  // Where the transitions come from: run[k] is the run of transition k (the
+  // transitions of a run in time order; empty: each its own run), and
+  // chained[k] says transition k + 1 starts from the very reading
+  // transition k ended on (empty: none does). When every run is a single
+  // transition the held-out samples are a shuffled subset; otherwise each
+  // run is cut into contiguous blocks of at most holdout_block transitions
+  // (0: max(20, N / 50)) and whole blocks are held out, never interleaved
+  // rows of one trajectory.
+  std::vector<Eigen::Index> run;
+  std::vector<char> chained;
+  Eigen::Index holdout_block = 0;
   LevenbergMarquardtOptions lm{};
 };
 
@@ -64,7 +77,25 @@ struct ModelIdentification {
   Eigen::VectorXd holdout_rms;    // RMS of x_next_hat - x_next
   Eigen::VectorXd increment_rms;  // RMS of x_next - x
   double holdout_rms_total, increment_rms_total;
+  // How the held-out set was drawn: "rows" (a shuffled subset of single-
+  // transition runs) or "blocks" (whole contiguous blocks of runs).
+  std::string holdout_split = "rows";
+  Eigen::Index holdout_blocks = 0;
+  // The noise floor from the log itself: with sensor noise e of sigma_i on
+  // every reading, a model's residual r_k = x_{k+1} - F(x_k, u_k) is
+  // e_{k+1} - J e_k (+ the model's own error), so consecutive residuals of
+  // chained transitions have covariance -J_ii sigma_i^2: sigma_i^2 =
+  // -sum r_k,i r_{k+1},i / sum J_ii (J = dF/dx at x_{k+1}, the model's),
+  // clamped at 0. The floor is the held-out RMS a perfect model would have
+  // under that noise, sqrt(sigma_i^2 + sum_j mean(J_ij^2) sigma_j^2). NaN
+  // (not estimable) when the log has fewer than noise_min_pairs chained
+  // transitions.
+  Eigen::VectorXd sensor_noise, noise_floor;
+  double noise_floor_total = std::numeric_limits<double>::quiet_NaN();
+  Eigen::Index noise_pairs = 0;
 };
+
+constexpr Eigen::Index kNoiseMinPairs = 50;
 
 // Throws std::invalid_argument on bad data (see identify) or options.
 ModelIdentification identify_model(const Eigen::MatrixXd& X, const Eigen::MatrixXd& U, const Eigen::MatrixXd& Xnext,
@@ -83,11 +114,16 @@ struct IdentifyOptions {
 struct Identification {
   std::vector<DeadZoneIdentification> dead_zone;  // one per input channel
   ModelIdentification model;
+  // The model learnt from the identified dead-zone's output for the logged
+  // command, Phi_hat(v), instead of the logged u: so when any channel's
+  // output is noisy (its noise would otherwise enter the model's input).
+  bool model_input_identified = false;
 };
 
 // Checks the log (consistent dimensions, at least min_samples columns, no
 // NaN or Inf: std::invalid_argument naming the matrix), then identifies every
-// dead-zone channel from (V, U) and the model from (X, U, Xnext).
+// dead-zone channel from (V, U) and the model from (X, U, Xnext), or from
+// (X, Phi_hat(V), Xnext) when an output is noisy (model_input_identified).
 Identification identify(const Eigen::MatrixXd& X, const Eigen::MatrixXd& V, const Eigen::MatrixXd& U,
                         const Eigen::MatrixXd& Xnext, const IdentifyOptions& opt);
 

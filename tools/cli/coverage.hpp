@@ -1,0 +1,44 @@
+// Where the data runs out: a grid of cells over the training envelope, a
+// cell covered when at least min_samples transitions start in it. HDP trains
+// on states of the covered cells, and verify marks the states outside them.
+#pragma once
+
+#include <Eigen/Dense>
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <vector>
+
+namespace adp::cli {
+
+struct Config;
+struct DataLog;
+
+struct Coverage {
+  int n = 0;
+  int cells = 0;        // per state; 0: no coverage known (every state counts as covered)
+  int min_samples = 0;
+  Eigen::VectorXd lo, hi;       // the grid's box (the training envelope)
+  std::vector<int> count;       // per cell, state 0 the fastest index
+  Eigen::Index samples = 0;     // transitions counted
+  Eigen::Index outside = 0;     // of them, starting outside the box
+
+  bool known() const { return cells > 0; }
+  Eigen::Index total_cells() const { return static_cast<Eigen::Index>(count.size()); }
+  Eigen::Index covered_cells() const;
+  double share() const;  // covered cells / cells (1 when unknown)
+  // x in the box and its cell covered (true when unknown).
+  bool covered(const Eigen::VectorXd& x) const;
+  // `count` states uniform over the covered region: a covered cell drawn
+  // uniformly, then a point uniform in it. Deterministic in the seed.
+  Eigen::MatrixXd draw(Eigen::Index count, std::uint64_t seed) const;
+};
+
+// From the transitions' starting states; cells per state from the config
+// (identify.coverage_cells), else floor((N / 10)^(1/n)) within [2, 32]: an
+// ideal log then has about ten samples a cell.
+Coverage coverage_of(const Config& c, const DataLog& log);
+
+nlohmann::json coverage_to_json(const Coverage& cov);
+Coverage coverage_from_json(const nlohmann::json& j);
+
+}  // namespace adp::cli
