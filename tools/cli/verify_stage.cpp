@@ -38,6 +38,12 @@ std::string cost_text(const json& cost) {
 
 namespace {
 
+// Worse than zero control: by more than this share of J0 (and 1e-9), so the
+// origin's rounding and a policy equal to zero control to 4 digits are not.
+constexpr double kWorseShare = 1e-3;
+
+bool worse_than_zero(double jpi, double j0) { return std::isfinite(j0) && jpi > j0 * (1 + kWorseShare) + 1e-9; }
+
 struct PointResult {
   double j0, jpi, vstar, gap;
   bool zero_finite, covered, bounded;
@@ -56,7 +62,7 @@ json summary(const std::vector<PointResult>& pts) {
       j0.push_back(p.j0);
       jpi.push_back(p.jpi);
       vstar.push_back(p.vstar);
-      if (p.jpi > p.j0) ++worse;
+      if (worse_than_zero(p.jpi, p.j0)) ++worse;
     }
     if (!p.bounded) ++unbounded;
   }
@@ -118,7 +124,7 @@ json verify_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const
                           {"covered", covered},
                           {"bounded", bounded},
                           {"max_abs_state", std::isfinite(max_abs) ? json(max_abs) : json(nullptr)},
-                          {"worse_than_zero_control", zero_finite && jpi > zero.cost},
+                          {"worse_than_zero_control", worse_than_zero(jpi, zero.cost)},
                           {"optimal_first_control", std::vector<double>(opt.first_control.data(), opt.first_control.data() + c.m)},
                           {"policy_first_control", std::vector<double>(run.outputs.data(), run.outputs.data() + c.m)},
                           {"optimiser_converged", opt.converged},

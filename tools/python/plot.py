@@ -5,7 +5,8 @@ Usage: /usr/bin/python3 tools/python/plot.py DIR
        /usr/bin/python3 tools/python/plot.py --scale SCALE_JSON [TRAINER_JSON] OUT.png
 
 DIR is the folder `adp run` writes: report.json (required), verify.json,
-sil.json, trajectory.csv, identified.json, trained.json, params.bin. Each
+sil.json, trajectory.csv, identified.json, trained.json, params.bin,
+coverage.json. Each
 figure is one PNG in DIR with a fixed name (FIGURES below). A figure whose
 input is missing or unusable is skipped and the reason printed; a missing DIR
 or a missing or malformed report.json is an error (one line on stderr, exit
@@ -15,7 +16,9 @@ The figures follow the seed paper: value iteration V^i(x0) (Figs 2, 5), the
 state trajectory (Figs 3, 7), the cost-to-go and control along it (Figs 4, 6),
 the dead-zone command and output (Figs 8, 9), plus the identified dead-zone
 against the true one, the learned policy against the optimal first control on
-the verification grid, and the grid's optimality gap.
+the verification grid, the grid's optimality gap (states outside the region
+the data log covers hatched) and the coverage itself (coverage.png: the log's
+states, the covered cells, the training and fault envelopes, the verify grid).
 
 With --scale, one figure of the scale study instead (fig_scale_study): the
 target's instruction counts against the number of weights from SCALE_JSON
@@ -60,6 +63,7 @@ FIGURES = (
     "dead_zone_identified.png",
     "policy_slice.png",
     "gap_grid.png",
+    "coverage.png",
 )
 
 # Discounted tails shorter than this fraction of the first term are not drawn
@@ -291,6 +295,7 @@ class Inputs:
         self.verify = self._optional("verify.json", load_json)
         self.sil = self._optional("sil.json", load_json)
         self.identified = self._optional("identified.json", load_json)
+        self.coverage = self._optional("coverage.json", load_json)
         self.trajectory = self._optional("trajectory.csv", load_trajectory)
         self.blob = self._optional("params.bin", load_blob)
         self._config = None
@@ -307,6 +312,7 @@ class Inputs:
             "verify.json": self.verify,
             "sil.json": self.sil,
             "identified.json": self.identified,
+            "coverage.json": self.coverage,
             "trajectory.csv": self.trajectory,
             "params.bin": self.blob,
         }[name]
@@ -835,6 +841,16 @@ def fig_gap_grid(inputs):
             ax.text(x1s[c], x2s[r], f"{g:.1e}", ha="center", va="center", fontsize=7, color="w" if dark else "k")
         else:
             ax.text(x1s[c], x2s[r], "n/a" if not np.isfinite(g) else "0", ha="center", va="center", fontsize=7)
+    # States outside the region the log covers: hatched, with their count.
+    outside = [(a, b) for (a, b), p in zip(x0[:, :2], points) if p.get("covered") is False]
+    dx = float(np.diff(edges(x1s)).min()) if x1s.size else 1.0
+    dy = float(np.diff(edges(x2s)).min()) if x2s.size else 1.0
+    for a, b in outside:
+        ax.add_patch(plt.Rectangle((a - 0.5 * dx, b - 0.5 * dy), dx, dy, fill=False, hatch="///", edgecolor="0.35",
+                                   lw=0))
+    if outside:
+        ax.text(0.0, -0.17, f"hatched: {len(outside)} of {len(points)} states outside the region the log covers",
+                transform=ax.transAxes, fontsize=8)
     bar = fig.colorbar(mesh, ax=ax)
     bar.set_label(f"gap $J_\\pi/V^* - 1$ ({scale})")
     ax.set_xlabel("$x_1(0)$")
@@ -848,6 +864,76 @@ def fig_gap_grid(inputs):
     return fig
 
 
+def fig_coverage(inputs):
+    """The log's states over the training envelope, the cells the log covers
+    (coverage.json: at least min_samples transitions starting in the cell),
+    the training box, the fault envelope and the verify grid (open where
+    covered, crosses where not; red where the policy costs more than zero
+    control)."""
+    cov = inputs.need("coverage.json")
+    try:
+        grid = field(cov, "coverage", "coverage.json")
+        lo = vector(field(grid, "box_min", "coverage"), "box_min")
+        hi = vector(field(grid, "box_max", "coverage"), "box_max")
+        cells = int(field(grid, "cells_per_state", "coverage"))
+        minimum = int(field(grid, "min_samples", "coverage"))
+        counts = np.array(field(grid, "counts", "coverage"), dtype=float)
+        states = np.array(field(cov, "states", "coverage.json"), dtype=float)
+        fmin = vector(field(cov, "fault_min", "coverage.json"), "fault_min")
+        fmax = vector(field(cov, "fault_max", "coverage.json"), "fault_max")
+    except (InputError, ValueError, TypeError) as e:
+        raise Skip(f"coverage.json: {e}") from e
+    n = len(lo)
+    if n < 2:
+        raise Skip("the coverage figure needs at least two states")
+    if counts.size != cells ** n:
+        raise Skip("coverage.json: cell counts do not match the grid")
+    # Cells over (x1, x2); for n > 2 a column counts as covered where any of its cells is.
+    covered = (counts.reshape([cells] * n, order="F") >= minimum)
+    if n > 2:
+        covered = covered.any(axis=tuple(range(2, n)))
+    share = float(grid.get("share", float("nan")))
+    fig, ax = plt.subplots(figsize=(7.5, 6.5))
+    ax.set_title(f"{inputs.scenario}: where the data log covers the envelope\n"
+                 f"{100 * share:.1f}% of {cells ** n} cells hold at least {minimum} transitions")
+    ax.grid(False)
+    xe = np.linspace(lo[0], hi[0], cells + 1)
+    ye = np.linspace(lo[1], hi[1], cells + 1)
+    ax.pcolormesh(xe, ye, np.where(covered.T, 1.0, np.nan), cmap=mcolors.ListedColormap(["#cfe8cf"]),
+                  shading="flat", zorder=0)
+    if states.ndim == 2 and states.shape[0] > 0 and states.shape[1] >= 2:
+        ax.plot(states[:, 0], states[:, 1], ".", ms=1.5, color="tab:blue", alpha=0.5, zorder=1,
+                label=f"log states ({states.shape[0]} shown)")
+    ax.add_patch(plt.Rectangle((lo[0], lo[1]), hi[0] - lo[0], hi[1] - lo[1], fill=False, lw=1.5, edgecolor="k",
+                               zorder=2, label="training envelope"))
+    ax.add_patch(plt.Rectangle((fmin[0], fmin[1]), fmax[0] - fmin[0], fmax[1] - fmin[1], fill=False, lw=1,
+                               ls="--", edgecolor="0.4", zorder=2, label="fault envelope"))
+    ax.add_patch(plt.Rectangle((0, 0), 0, 0, facecolor="#cfe8cf", edgecolor="none", label="covered cells"))
+    pts = cov.get("verify_grid") or []
+    inside = [p for p in pts if p.get("covered")]
+    outside = [p for p in pts if p.get("covered") is False]
+    for group, marker, label in ((inside, "o", "verify grid, covered"), (outside, "x", "verify grid, not covered")):
+        if group:
+            xy = np.array([p["x0"][:2] for p in group], dtype=float)
+            ax.plot(xy[:, 0], xy[:, 1], marker, ms=6, mfc="none", mec="k", color="k", ls="none", zorder=3, label=label)
+    worse = [p for p in pts if p.get("worse_than_zero_control")]
+    if worse:
+        xy = np.array([p["x0"][:2] for p in worse], dtype=float)
+        ax.plot(xy[:, 0], xy[:, 1], "s", ms=11, mfc="none", mec="tab:red", ls="none", zorder=3,
+                label="policy worse than zero control")
+    pad = 0.05 * max(fmax[0] - fmin[0], fmax[1] - fmin[1])
+    ax.set_xlim(min(fmin[0], lo[0]) - pad, max(fmax[0], hi[0]) + pad)
+    ax.set_ylim(min(fmin[1], lo[1]) - pad, max(fmax[1], hi[1]) + pad)
+    ax.set_xlabel("$x_1$")
+    ax.set_ylabel("$x_2$")
+    ax.legend(loc="upper right", fontsize=8, framealpha=0.9)
+    if n > 2:
+        ax.text(0.0, -0.12, "projection on (x1, x2): a cell is shaded where any cell above it is covered",
+                transform=ax.transAxes, fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
 DRAWERS = {
     "value_iterations.png": fig_value_iterations,
     "states.png": fig_states,
@@ -856,6 +942,7 @@ DRAWERS = {
     "dead_zone_identified.png": fig_dead_zone_identified,
     "policy_slice.png": fig_policy_slice,
     "gap_grid.png": fig_gap_grid,
+    "coverage.png": fig_coverage,
 }
 
 
