@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <random>
 #include <stdexcept>
@@ -440,4 +441,58 @@ TEST_CASE("dead-zones with breakpoints and slopes moved by 30% are identified", 
     }
   }
   CHECK(n == 8 + 2 + 12 + 2);
+}
+
+TEST_CASE("noisy outputs: breakpoints, inverse table and W against the truth", "[identify]") {
+  // 4000 commands uniform over each config's command range, the output read
+  // with noise of sigma 0.01 and 0.05 everywhere (no exact zeros in the
+  // band). Targets: breakpoints within 0.01 and 0.03; the inverse table,
+  // whose first node is the breakpoint, within 5e-3 and 2e-2 of the true
+  // inverse for |u| >= 0.1.
+  struct Noisy {
+    const char* name;
+    sim::DeadZone dz;
+    double v_min, v_max;
+  };
+  const Noisy cases[] = {{"linear", sim::DeadZone::paper_linear(), -2.1, 2.1},
+                         {"nonlinear", sim::DeadZone::paper_nonlinear(), -2.33, 2.58}};
+  for (const Noisy& c : cases)
+    for (const double sigma : {0.01, 0.05})
+      for (std::uint64_t seed = 41; seed < 43; ++seed) {
+        std::mt19937_64 rng(seed);
+        VectorXd v(4000), u(4000);
+        for (int k = 0; k < 4000; ++k) {
+          v(k) = uniform(rng, c.v_min, c.v_max);
+          const double a = uniform(rng, 0x1.0p-60, 1.0), b = uniform(rng, 0.0, 1.0);
+          u(k) = c.dz.output(v(k)) + sigma * std::sqrt(-2 * std::log(a)) * std::cos(6.283185307179586 * b);
+        }
+        const trainer::DeadZoneIdentification d = trainer::identify_dead_zone(v, u, c.v_min, c.v_max, kR);
+        const trainer::InverseTableData& t = d.table;
+        double inv = 0, inv_near = 0;
+        const double u_lo = std::max(c.dz.output(c.v_min), t.u_min), u_hi = std::min(c.dz.output(c.v_max), t.u_max);
+        for (int i = 0; i <= 4000; ++i) {
+          const double s = u_lo + (u_hi - u_lo) * i / 4000.0;
+          if (s == 0) continue;
+          const double e = std::abs(t.command(s) - c.dz.inverse(s, c.v_min, c.v_max));
+          (std::abs(s) >= 0.1 ? inv : inv_near) = std::max(std::abs(s) >= 0.1 ? inv : inv_near, e);
+        }
+        const double bp = std::max(std::abs(d.model.b_l() - c.dz.b_l), std::abs(d.model.b_r() - c.dz.b_r));
+        INFO(c.name << ", sigma " << sigma << ", seed " << seed << ": breakpoint error " << bp << ", inverse error "
+                    << inv << " for |u| >= 0.1, " << inv_near << " below; sigma estimate " << d.noise_sigma
+                    << ", gain fit " << d.fit.iterations << " steps");
+        std::printf("noisy identification, %s, sigma %.2g, seed %d: breakpoint error %.4f, inverse error %.2e "
+                    "(|u| >= 0.1), %.2e (|u| < 0.1)\n",
+                    c.name, sigma, static_cast<int>(seed), bp, inv, inv_near);
+        CHECK_FALSE(d.exact);
+        CHECK(d.noise_estimated);
+        CHECK(d.noise_sigma == Approx(sigma).epsilon(0.05));
+        CHECK(d.output_rms == Approx(sigma).epsilon(0.05));
+        CHECK(bp < (sigma < 0.02 ? 0.01 : 0.03));
+        CHECK(inv < (sigma < 0.02 ? 5e-3 : 2e-2));
+        // Near u = 0 the table starts at the identified breakpoint.
+        CHECK(inv_near < bp + (sigma < 0.02 ? 5e-3 : 2e-2));
+        CHECK(t.v_pos(0) == d.model.b_r());
+        CHECK(d.b_l_bracket[0] <= d.model.b_l());
+        CHECK(d.model.b_l() <= d.b_l_bracket[1]);
+      }
 }

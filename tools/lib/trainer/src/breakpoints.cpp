@@ -20,7 +20,7 @@ std::string num(double x) {
 
 // Grid points of the change-point search over the candidate range; between
 // neighbouring grid points golden-section search refines the minimum.
-constexpr int kGrid = 4001;
+constexpr int kGrid = 601;
 // The rough edges: running means of this share of the samples, and the
 // number of standard errors that makes a mean clearly non-zero.
 constexpr double kRoughShare = 1.0 / 40.0;
@@ -57,34 +57,34 @@ class HingeProfile {
       : c0_(c0), K_(degree + 1), v_(v.begin() + static_cast<std::ptrdiff_t>(from), v.begin() + static_cast<std::ptrdiff_t>(to)) {
     if (degree < 0 || K_ > kMaxBasis) throw std::invalid_argument("hinge gain degree must be in [0, 6]");
     const std::size_t n = v_.size();
-    const double lo = v_.front(), hi = v_.back(), half = 0.5 * (hi - lo), centre = 0.5 * (hi + lo);
-    const int P = K_ * K_;
-    AA_.assign((n + 1) * static_cast<std::size_t>(P), 0.0);
-    AB_ = BB_ = AA_;
-    Au_.assign((n + 1) * static_cast<std::size_t>(K_), 0.0);
-    Bu_ = Au_;
-    u2_.assign(n + 1, 0.0);
+    lo_ = v_.front();
+    hi_ = v_.back();
+    // Suffix sums, one row per starting sample: A'A, A'B, B'B (K x K each),
+    // A'u, B'u (K each), u'u; row n is all zeros.
+    stride_ = static_cast<std::size_t>(3 * K_ * K_ + 2 * K_ + 1);
+    sums_.assign((n + 1) * stride_, 0.0);
     double L[kMaxBasis], A[kMaxBasis];
-    for (std::size_t i = 0; i < n; ++i) {
-      const double x = half > 0 ? (v_[i] - centre) / half : 0.0, w = v_[i] - c0, y = u[from + i];
-      L[0] = 1;
-      if (K_ > 1) L[1] = x;
-      for (int j = 2; j < K_; ++j) L[j] = ((2 * j - 1) * x * L[j - 1] - (j - 1) * L[j - 2]) / j;
+    for (std::size_t i = n; i-- > 0;) {
+      const double x = scaled(v_[i]), w = v_[i] - c0, y = u[from + i];
+      legendre(x, L, nullptr);
       for (int j = 0; j < K_; ++j) A[j] = w * L[j];
-      const std::size_t o = i * static_cast<std::size_t>(P), o1 = o + static_cast<std::size_t>(P);
+      const double* next = &sums_[(i + 1) * stride_];
+      double* row = &sums_[i * stride_];
+      std::size_t o = 0;
       for (int a = 0; a < K_; ++a)
-        for (int b = 0; b < K_; ++b) {
-          AA_[o1 + static_cast<std::size_t>(a * K_ + b)] = AA_[o + static_cast<std::size_t>(a * K_ + b)] + A[a] * A[b];
-          AB_[o1 + static_cast<std::size_t>(a * K_ + b)] = AB_[o + static_cast<std::size_t>(a * K_ + b)] + A[a] * L[b];
-          BB_[o1 + static_cast<std::size_t>(a * K_ + b)] = BB_[o + static_cast<std::size_t>(a * K_ + b)] + L[a] * L[b];
+        for (int b = 0; b < K_; ++b, ++o) {
+          row[o] = next[o] + A[a] * A[b];
+          row[o + static_cast<std::size_t>(K_ * K_)] = next[o + static_cast<std::size_t>(K_ * K_)] + A[a] * L[b];
+          row[o + static_cast<std::size_t>(2 * K_ * K_)] = next[o + static_cast<std::size_t>(2 * K_ * K_)] + L[a] * L[b];
         }
-      const std::size_t q = i * static_cast<std::size_t>(K_), q1 = q + static_cast<std::size_t>(K_);
+      o = static_cast<std::size_t>(3 * K_ * K_);
       for (int a = 0; a < K_; ++a) {
-        Au_[q1 + static_cast<std::size_t>(a)] = Au_[q + static_cast<std::size_t>(a)] + A[a] * y;
-        Bu_[q1 + static_cast<std::size_t>(a)] = Bu_[q + static_cast<std::size_t>(a)] + L[a] * y;
+        row[o + static_cast<std::size_t>(a)] = next[o + static_cast<std::size_t>(a)] + A[a] * y;
+        row[o + static_cast<std::size_t>(K_ + a)] = next[o + static_cast<std::size_t>(K_ + a)] + L[a] * y;
       }
-      u2_[i + 1] = u2_[i] + y * y;
+      row[stride_ - 1] = next[stride_ - 1] + y * y;
     }
+    total_u2_ = sums_[stride_ - 1];
   }
 
   struct Point {
@@ -101,51 +101,37 @@ class HingeProfile {
     Point p;
     p.side = n - s;
     if (p.side < static_cast<std::size_t>(K_ + 2)) return p;
-    const int P = K_ * K_;
+    const double* row = &sums_[s * stride_];
+    const std::size_t KK = static_cast<std::size_t>(K_ * K_);
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxBasis, kMaxBasis> M(K_, K_);
     Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxBasis, 1> r(K_);
-    const auto at_ = [&](const std::vector<double>& X, int stride, int idx) {
-      return X[n * static_cast<std::size_t>(stride) + static_cast<std::size_t>(idx)] -
-             X[s * static_cast<std::size_t>(stride) + static_cast<std::size_t>(idx)];
-    };
     for (int a = 0; a < K_; ++a) {
-      r(a) = at_(Au_, K_, a) - beta * at_(Bu_, K_, a);
+      r(a) = row[3 * KK + static_cast<std::size_t>(a)] - beta * row[3 * KK + static_cast<std::size_t>(K_ + a)];
       for (int c = 0; c < K_; ++c)
-        M(a, c) = at_(AA_, P, a * K_ + c) - beta * (at_(AB_, P, a * K_ + c) + at_(AB_, P, c * K_ + a)) +
-                  beta * beta * at_(BB_, P, a * K_ + c);
+        M(a, c) = row[static_cast<std::size_t>(a * K_ + c)] -
+                  beta * (row[KK + static_cast<std::size_t>(a * K_ + c)] + row[KK + static_cast<std::size_t>(c * K_ + a)]) +
+                  beta * beta * row[2 * KK + static_cast<std::size_t>(a * K_ + c)];
     }
     Eigen::LDLT<decltype(M)> ldlt(M);
     if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 1e-12 * ldlt.vectorD().maxCoeff())) return p;
     const auto coef = ldlt.solve(r).eval();
     if (!coef.allFinite()) return p;
-    p.rss = std::max(0.0, u2_[n] - coef.dot(r));
+    // The samples before b are fitted by 0: their u'u stays in the RSS.
+    p.rss = std::max(0.0, total_u2_ - coef.dot(r));
     // The fitted side must rise: Phi' = g + (v - b) g' > 0 at the edge and
     // at kChecks points across the rest of the side; otherwise the
     // candidate is no dead-zone edge (its RSS stays infinite).
-    const double lo = v_.front(), hi = v_.back(), half = 0.5 * (hi - lo), centre = 0.5 * (hi + lo);
     constexpr int kChecks = 16;
     for (int c = 0; c <= kChecks; ++c) {
-      const double vc = b + (hi - b) * c / kChecks;
-      const double x = half > 0 ? (vc - centre) / half : 0.0;
-      // Legendre values and derivatives: P'_j = j (P_{j-1} - x P_j) / (1 - x^2)
-      // is singular at +-1, so the recurrence P'_j = P'_{j-2} + (2j - 1) P_{j-1}.
+      const double vc = b + (hi_ - b) * c / kChecks;
       double L[kMaxBasis], dL[kMaxBasis];
-      L[0] = 1;
-      dL[0] = 0;
-      if (K_ > 1) {
-        L[1] = x;
-        dL[1] = 1;
-      }
-      for (int j = 2; j < K_; ++j) {
-        L[j] = ((2 * j - 1) * x * L[j - 1] - (j - 1) * L[j - 2]) / j;
-        dL[j] = dL[j - 2] + (2 * j - 1) * L[j - 1];
-      }
+      legendre(scaled(vc), L, dL);
       double g = 0, dg = 0;
       for (int j = 0; j < K_; ++j) {
         g += coef(j) * L[j];
         dg += coef(j) * dL[j];
       }
-      if (half > 0) dg /= half;
+      if (hi_ > lo_) dg /= 0.5 * (hi_ - lo_);
       if (c == 0) p.slope = g;
       if (!(g + (vc - b) * dg > 0) || (c == 0 && !(g >= min_slope_))) {
         p.rss = std::numeric_limits<double>::infinity();
@@ -160,11 +146,32 @@ class HingeProfile {
   void set_min_slope(double s) { min_slope_ = s; }
 
  private:
+  // The window mapped onto [-1, 1].
+  double scaled(double v) const { return hi_ > lo_ ? (2 * v - (hi_ + lo_)) / (hi_ - lo_) : 0.0; }
+  // Legendre values (and derivatives in s, when dL is given) up to K_ - 1,
+  // by the recurrences (j P_j = (2j - 1) x P_{j-1} - (j - 1) P_{j-2},
+  // P'_j = P'_{j-2} + (2j - 1) P_{j-1}, which holds at x = +-1 too).
+  void legendre(double x, double* L, double* dL) const {
+    L[0] = 1;
+    if (dL) dL[0] = 0;
+    if (K_ > 1) {
+      L[1] = x;
+      if (dL) dL[1] = 1;
+    }
+    for (int j = 2; j < K_; ++j) {
+      L[j] = ((2 * j - 1) * x * L[j - 1] - (j - 1) * L[j - 2]) / j;
+      if (dL) dL[j] = dL[j - 2] + (2 * j - 1) * L[j - 1];
+    }
+  }
+
   double min_slope_ = 0;
   double c0_;
   int K_;
   std::vector<double> v_;
-  std::vector<double> AA_, AB_, BB_, Au_, Bu_, u2_;
+  double lo_ = 0, hi_ = 0;
+  std::size_t stride_ = 0;
+  std::vector<double> sums_;
+  double total_u2_ = 0;
 };
 
 // The right edge from sorted samples: the window runs from the band's
@@ -215,7 +222,7 @@ BreakpointFit fit_right_edge(const std::vector<double>& v, const std::vector<dou
   const double phi = 0.5 * (std::sqrt(5.0) - 1.0);
   double x1 = b - phi * (b - a), x2 = a + phi * (b - a);
   double f1 = prof.at(x1).rss, f2 = prof.at(x2).rss;
-  for (int it = 0; it < 200 && b - a > 1e-13 * (1.0 + std::abs(a)); ++it) {
+  for (int it = 0; it < 100 && b - a > 1e-10 * (1.0 + std::abs(a)); ++it) {
     if (f1 <= f2) {
       b = x2;
       x2 = x1;
@@ -242,7 +249,7 @@ BreakpointFit fit_right_edge(const std::vector<double>& v, const std::vector<dou
   // The profile-likelihood interval: where RSS stays within z^2 sigma^2.
   const double limit = p.rss + z2 * sigma * sigma;
   const auto crossing = [&](double inside, double outside) {
-    for (int it = 0; it < 100; ++it) {
+    for (int it = 0; it < 50; ++it) {
       const double m = 0.5 * (inside + outside);
       (prof.at(m).rss <= limit ? inside : outside) = m;
     }
@@ -408,7 +415,22 @@ BandEdges fit_band_edges(const SortedSamples& s, double sigma, const BandEdgeOpt
   if (il >= N - K) none("<", "left of the band");
   const double rough_r = ir < 0 ? s.v.front() : s.v[static_cast<std::size_t>(ir + K - 1)];
   const double rough_l = il < 0 ? s.v.back() : -nv[static_cast<std::size_t>(il + K - 1)];
-  const double mid = rough_l < rough_r ? 0.5 * (rough_l + rough_r) : 0.5 * (rough_l + rough_r);
+  const double mid = 0.5 * (rough_l + rough_r);
+  const auto too_few = [&](const char* sign, const std::string& where, Eigen::Index have) {
+    if (have < opt.min_side_samples)
+      throw std::invalid_argument(who + ": only " + std::to_string(have) + " samples with u " + sign + " 0 (" + where +
+                                  "), need " + std::to_string(opt.min_side_samples));
+  };
+  // Enough samples beyond the rough edges to fit the sides at all.
+  {
+    Eigen::Index beyond_r = 0, beyond_l = 0;
+    for (const double v : s.v) {
+      beyond_r += v > rough_r;
+      beyond_l += v < rough_l;
+    }
+    too_few(">", "v > " + num(rough_r) + ", the rough right edge", beyond_r);
+    too_few("<", "v < " + num(rough_l) + ", the rough left edge", beyond_l);
+  }
 
   BandEdges e;
   e.sigma = sigma;
@@ -443,13 +465,8 @@ BandEdges fit_band_edges(const SortedSamples& s, double sigma, const BandEdgeOpt
     e.band_mean = sum / e.band_mean_se;
     e.band_mean_se = sigma / std::sqrt(e.band_mean_se);
   }
-  const auto too_few = [&](const char* sign, const char* where, Eigen::Index have) {
-    if (have < opt.min_side_samples)
-      throw std::invalid_argument(who + ": only " + std::to_string(have) + " samples with u " + sign + " 0 (" + where +
-                                  "), need " + std::to_string(opt.min_side_samples));
-  };
-  too_few(">", ("v > b_r = " + num(b_r)).c_str(), e.positive_samples);
-  too_few("<", ("v < b_l = " + num(b_l)).c_str(), e.negative_samples);
+  too_few(">", "v > b_r = " + num(b_r), e.positive_samples);
+  too_few("<", "v < b_l = " + num(b_l), e.negative_samples);
   return e;
 }
 
