@@ -622,6 +622,88 @@ TEST_CASE("cli: the good path, one verb at a time") {
   CHECK(t.files() == std::set<std::string>{"traj.csv", "sil.json", "t10.csv", "verify.json"});
 }
 
+TEST_CASE("cli: log kinds, excitation, a closed loop on a blob, coverage in verify, verbs that need a simulator") {
+  const Artifacts& a = artifacts();
+  REQUIRE(a.exported.code == 0);
+  const std::string cfg = q(a / "small.toml");
+  TempDir t("logkinds");
+  SECTION("excite writes commands within the limits and the coverage they reach from rest") {
+    const Run r = adp(t, "excite --config " + cfg + " --ticks 3000 --out commands.csv --json excite.json");
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    CHECK_THAT(r.out, Contains("of the training envelope"));
+    const auto lines = csv_lines(read_text(t / "commands.csv"));
+    REQUIRE(lines.size() == 3001);
+    CHECK(lines[0] == "k,v1");
+    double lo = 1e9, hi = -1e9;
+    int switches = 0;
+    for (std::size_t i = 1; i < lines.size(); ++i) {
+      const double v = std::stod(split(lines[i], ',')[1]);
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+      if (i > 1 && lines[i].substr(lines[i].find(',')) != lines[i - 1].substr(lines[i - 1].find(','))) ++switches;
+    }
+    CHECK(lo >= -2.1);
+    CHECK(hi <= 2.1);
+    CHECK(lo < -1.9);  // levels stratified over the range: both ends reached
+    CHECK(hi > 1.9);
+    CHECK(switches > 3000 / 40);  // holds of 5 to 40 ticks
+    const json e = json::parse(read_text(t / "excite.json"));
+    CHECK(e.at("coverage").at("share").get<double>() > 0.0);
+    const Run again = adp(t, "excite --config " + cfg + " --ticks 3000 --out again.csv");
+    CHECK(read_text(t / "again.csv") == read_text(t / "commands.csv"));
+  }
+  SECTION("a closed-loop log under the firmware controller on a blob, plus dither") {
+    write_text(t / "closed.toml", "[collect]\nmode = \"closed_loop\"\ncontroller = \"blob\"\nparams = " +
+                                      q(a / "params.bin") + "\ndither = 0.5\nsamples = 600\nepisode_length = 100\n"
+                                      "sensor_noise = 1e-3\noutput_noise = 1e-2\n");
+    const Run r = adp(t, "collect --config " + cfg + " --collect closed.toml --out closed.csv");
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    CHECK_THAT(r.out, Contains("closed_loop"));
+    const auto lines = csv_lines(read_text(t / "closed.csv"));
+    REQUIRE(lines.size() == 601);
+    CHECK(lines[0] == "x1,x2,v1,u1,x1_next,x2_next,episode");
+    // Consecutive rows of an episode share the reading: x_next of one is x of the next.
+    const auto f1 = split(lines[1], ','), f2 = split(lines[2], ',');
+    CHECK(f1[4] == f2[0]);
+    CHECK(f1[6] == f2[6]);
+    write_text(t / "noblob.toml", "[collect]\nmode = \"closed_loop\"\ncontroller = \"blob\"\n");
+    expect_refused(t, "collect --config " + cfg + " --collect noblob.toml --out x.csv",
+                   {"noblob.toml", "controller = \"blob\" needs 'collect.params'"});
+    write_text(t / "badkey.toml", "[collect]\nmode = \"trajectory\"\nsensor_nois = 1e-3\n");
+    expect_refused(t, "collect --config " + cfg + " --collect badkey.toml --out x.csv",
+                   {"badkey.toml", "unknown key 'collect.sensor_nois'"});
+  }
+  SECTION("verify --identified marks the grid states outside the log's coverage") {
+    const Run r = adp(t, "verify --config " + cfg + " --params " + q(a / "params.bin") + " --grid 3 --identified " +
+                             q(a / "identified.json") + " --json v.json");
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    const json v = json::parse(read_text(t / "v.json"));
+    CHECK(v.at("coverage_known").get<bool>());
+    const json& g = v.at("grid");
+    CHECK(g.at("covered").at("points").get<int>() + g.at("uncovered").at("points").get<int>() == 9);
+    for (const json& p : g.at("points")) {
+      CHECK(p.at("covered").is_boolean());
+      CHECK(p.at("bounded").is_boolean());
+    }
+  }
+  SECTION("without a simulator, the verbs that need one say so") {
+    std::string text = small_config_text();
+    text = edit(text, "model = \"example1\"", "states = 2\ninputs = 1");
+    text = edit(text, "dead_zone = [{ preset = \"paper-linear\" }]\n", "");
+    write_text(t / "nosim.toml", text);
+    for (const std::string& verb : std::vector<std::string>{"collect --out x.csv", "sil --params " + q(a / "params.bin"),
+                                   "verify --params " + q(a / "params.bin"), "run --out r"})
+      expect_refused(t, verb.substr(0, verb.find(' ')) + " --config nosim.toml" + verb.substr(verb.find(' ')),
+                     {"needs the config's simulator ([plant] model)", "nosim.toml names none"});
+    std::string both = edit(small_config_text(), "model = \"example1\"", "model = \"example1\"\nstates = 2");
+    write_text(t / "both.toml", both);
+    expect_refused(t, "collect --config both.toml --out x.csv", {"both.toml", "'plant.states' and 'plant.inputs'"});
+  }
+}
+
 TEST_CASE("cli: robustness, drift without retraining and retraining on an unseen dead-zone") {
   const Artifacts& a = artifacts();
   REQUIRE(a.exported.code == 0);
