@@ -363,6 +363,7 @@ Config load_config(const std::string& path, const std::string& collect_file) {
     c.until_converged = t.get_bool("until_converged", c.until_converged);
     c.max_iterations = t.get_int("max_iterations", std::max(c.iterations, 50), c.iterations, 100000);
     c.train_samples = t.get_int("samples", c.train_samples, 20, 1000000);
+    c.coverage_margin = t.get_int("coverage_margin", c.coverage_margin, 0, 1000);
     t.finish();
     for (double lr : {c.critic_learning_rate, c.action_learning_rate})
       if (!(lr > 0.0 && lr < 10.0)) fail(path, nullptr, "learning rates must be in (0, 10)");

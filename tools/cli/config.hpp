@@ -98,6 +98,9 @@ struct Config {
   bool until_converged = false;  // go on until the Bellman residual stops falling
   int max_iterations = 50;
   int train_samples = 1000;
+  // Trajectory logs: HDP's states are drawn over the covered cells grown by
+  // this many cells (0: the covered cells alone).
+  int coverage_margin = 1;
 
   Eigen::VectorXd x0;
   int steps = 200;

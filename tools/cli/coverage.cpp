@@ -41,10 +41,32 @@ bool Coverage::covered(const Eigen::VectorXd& x) const {
   return k >= 0 && count[static_cast<std::size_t>(k)] >= min_samples;
 }
 
-Eigen::MatrixXd Coverage::draw(Eigen::Index want, std::uint64_t seed) const {
-  std::vector<Eigen::Index> cov;
-  for (std::size_t k = 0; k < count.size(); ++k)
-    if (count[k] >= min_samples) cov.push_back(static_cast<Eigen::Index>(k));
+std::vector<Eigen::Index> Coverage::grown(int margin) const {
+  std::vector<char> in(count.size(), 0);
+  for (std::size_t k = 0; k < count.size(); ++k) in[k] = count[k] >= min_samples;
+  // One cell at a time along each state: a separable dilation by `margin`.
+  for (int step = 0; step < margin; ++step) {
+    Eigen::Index stride = 1;
+    for (int i = 0; i < n; ++i) {
+      std::vector<char> next = in;
+      for (std::size_t k = 0; k < in.size(); ++k) {
+        if (!in[k]) continue;
+        const Eigen::Index ki = (static_cast<Eigen::Index>(k) / stride) % cells;
+        if (ki > 0) next[k - static_cast<std::size_t>(stride)] = 1;
+        if (ki + 1 < cells) next[k + static_cast<std::size_t>(stride)] = 1;
+      }
+      in.swap(next);
+      stride *= cells;
+    }
+  }
+  std::vector<Eigen::Index> out;
+  for (std::size_t k = 0; k < in.size(); ++k)
+    if (in[k]) out.push_back(static_cast<Eigen::Index>(k));
+  return out;
+}
+
+Eigen::MatrixXd Coverage::draw(Eigen::Index want, std::uint64_t seed, int margin) const {
+  const std::vector<Eigen::Index> cov = grown(margin);
   if (cov.empty()) throw std::runtime_error("the data log covers no cell of the training envelope");
   Uniform rng(seed);
   Eigen::MatrixXd X(n, want);

@@ -28,9 +28,12 @@ struct Coverage {
   double share() const;  // covered cells / cells (1 when unknown)
   // x in the box and its cell covered (true when unknown).
   bool covered(const Eigen::VectorXd& x) const;
-  // `count` states uniform over the covered region: a covered cell drawn
-  // uniformly, then a point uniform in it. Deterministic in the seed.
-  Eigen::MatrixXd draw(Eigen::Index count, std::uint64_t seed) const;
+  // `count` states uniform over the covered region grown by `margin` cells
+  // (any cell within margin cells of a covered one, in every state): a cell
+  // drawn uniformly, then a point uniform in it. Deterministic in the seed.
+  Eigen::MatrixXd draw(Eigen::Index count, std::uint64_t seed, int margin = 0) const;
+  // Cells within margin cells of a covered cell.
+  std::vector<Eigen::Index> grown(int margin) const;
 };
 
 // From the transitions' starting states; cells per state from the config

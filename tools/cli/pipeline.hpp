@@ -54,7 +54,8 @@ hdp::Options hdp_options(const Config& c);
 // Training and held-out states: the log's own states when its rows are
 // independent draws (every transition its own run, as `collect` in states
 // mode writes), else drawn uniformly over the cells the log covers
-// (id.coverage), the states the data supports.
+// (id.coverage) and a margin of train.coverage_margin cells around them,
+// the states the data supports.
 hdp::Result train_stage(const Config& c, const IdentifyResult& id, const DataLog& log);
 
 // The monitors' limits per state, from the model's held-out one-step RMS

@@ -48,11 +48,12 @@ hdp::Result train_stage(const Config& c, const IdentifyResult& id, const DataLog
     hold = log.X.rightCols(holdout);
   } else {
     // Trajectories: their states crowd where the runs went. The states the
-    // data supports, evenly: uniform over the covered cells.
+    // data supports, evenly: uniform over the covered cells and a margin of
+    // train.coverage_margin cells around them (the model's smooth reach).
     if (!id.coverage.known())
       throw std::runtime_error("the identification has no coverage of the log (identify again with this version)");
-    train = id.coverage.draw(c.train_samples, c.seed + 50);
-    hold = id.coverage.draw(holdout, c.seed + 51);
+    train = id.coverage.draw(c.train_samples, c.seed + 50, c.coverage_margin);
+    hold = id.coverage.draw(holdout, c.seed + 51, c.coverage_margin);
   }
   return hdp::train(hdp_problem(id.identification), hdp_options(c), train, hold, c.x0);
 }
