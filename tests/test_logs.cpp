@@ -11,6 +11,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -18,6 +19,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "blob_io.hpp"
 #include "collect.hpp"
 #include "config.hpp"
 #include "pipeline.hpp"
@@ -134,10 +136,30 @@ TEST_CASE("logs: adp run --log learns Example 1 from a noisy trajectory log, the
   for (const char* fig : {"coverage.png", "gap_grid.png", "dead_zone_identified.png"})
     CHECK(read_text(out / fig).compare(0, 8, "\x89PNG\r\n\x1a\n") == 0);
 
+  // The identification against the simulator's true dead-zone, as the report
+  // gives it: breakpoints within 0.01 and inside their intervals, the inverse
+  // table within 5e-3 of the true inverse for |u| >= 0.1 (targets) and, below,
+  // within the breakpoint bound (its first node is the breakpoint).
+  const json& truth = report.at("identify_vs_truth");
+  CHECK(truth.at("breakpoint_error").get<double>() == Approx(std::max(std::abs(b_l + 0.1), std::abs(b_r - 0.1))));
+  CHECK(truth.at("breakpoints_in_intervals").get<bool>());
+  CHECK(truth.at("inverse_error").get<double>() < 5e-3);
+  CHECK(truth.at("inverse_error_near_zero").get<double>() < 0.01);
+  CHECK(truth.at("inverse_error_near_zero").get<double>() >= truth.at("breakpoint_error").get<double>() * 0.5);
+
   // Noisy training widens the monitors: the residual limit comes from the
-  // held-out error (8 sigma of it plus the floor).
+  // held-out error (8 sigma of it plus the floor), and report.json gives the
+  // limits the blob carries.
   const json identified = read_json(out / "identified.json");
   CHECK(identified.at("model").at("holdout_rms_total").get<double>() > 1e-3);
+  const adp::blobio::Decoded blob = adp::blobio::read(adp::blobio::read_file((out / "params.bin").string()));
+  const std::vector<float>& limit = adp::blobio::at(blob.sections, adp::blob::Section::ResidualLimit);
+  const json& reported = report.at("monitor").at("residual_limit");
+  REQUIRE(reported.size() == limit.size());
+  for (std::size_t i = 0; i < limit.size(); ++i) {
+    CHECK(reported[i].get<double>() == Approx(limit[i]).epsilon(1e-6));
+    CHECK(reported[i].get<double>() >= c.residual_sigmas * 1e-3);  // at least 8 x the sensor noise
+  }
 
   const json& t = report.at("timings");
   std::printf("logs e2e example1 trajectory-low: b_l %.4f [%.4f, %.4f] b_r %.4f [%.4f, %.4f], output noise %.4g, model "

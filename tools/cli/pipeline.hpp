@@ -129,6 +129,10 @@ void run_all(const Config& c, const std::string& out_dir, const std::string& log
 // the envelopes, the log's states (at most 4000, evenly through the log)
 // and the verify grid's points with their covered flags.
 json coverage_figure_json(const Config& c, const IdentifyResult& id, const DataLog& log, const json& verify);
+// The identification against the simulator's true dead-zones: breakpoint
+// errors and whether the intervals hold the truth, the inverse table's
+// largest error for |u| >= 0.1 and below (its first node is the breakpoint).
+json identification_vs_truth(const Config& c, const IdentifyResult& id);
 // adp run's report.json (identification, HDP history, SIL, fixed point,
 // verify at x0 and the grid's eta); the caller adds "timings".
 json run_report(const Config& c, const IdentifyResult& id, const hdp::Result& trained, const json& sil,

@@ -2,12 +2,61 @@
 #include <fmt/core.h>
 
 #include <algorithm>
+#include <cmath>
 #include <string>
 
 #include "artifacts.hpp"
 #include "pipeline.hpp"
 
 namespace adp::cli {
+
+using Eigen::VectorXd;
+
+namespace {
+// Output grid points of the inverse-table comparison with the truth.
+constexpr int kTruthGrid = 4000;
+}  // namespace
+
+json identification_vs_truth(const Config& c, const IdentifyResult& id) {
+  require_simulator(c, "the identification's comparison with the truth");
+  json channels = json::array();
+  double worst_b = 0, worst_inv = 0, worst_near = 0;
+  bool all_inside = true;
+  for (int j = 0; j < c.m; ++j) {
+    const auto& d = id.identification.dead_zone[static_cast<std::size_t>(j)];
+    const sim::DeadZone& z = c.dead_zone[static_cast<std::size_t>(j)];
+    const double lo = c.command_min(j), hi = c.command_max(j);
+    // The table against the true inverse on a dense grid of the output range
+    // both cover, apart for |u| >= 0.1 and below (where the table starts at
+    // the identified breakpoint).
+    const double u_lo = std::max(z.output(lo), d.table.u_min), u_hi = std::min(z.output(hi), d.table.u_max);
+    double inv = 0, near = 0;
+    for (int i = 0; i <= kTruthGrid; ++i) {
+      const double u = u_lo + (u_hi - u_lo) * i / kTruthGrid;
+      if (u == 0) continue;
+      const double e = std::abs(d.table.command(u) - z.inverse(u, lo, hi));
+      (std::abs(u) >= 0.1 ? inv : near) = std::max(std::abs(u) >= 0.1 ? inv : near, e);
+    }
+    const double el = d.model.b_l() - z.b_l, er = d.model.b_r() - z.b_r;
+    const bool in_l = d.b_l_bracket[0] <= z.b_l && z.b_l <= d.b_l_bracket[1];
+    const bool in_r = d.b_r_bracket[0] <= z.b_r && z.b_r <= d.b_r_bracket[1];
+    channels.push_back(json{{"b_l_error", el},
+                            {"b_r_error", er},
+                            {"b_l_in_interval", in_l},
+                            {"b_r_in_interval", in_r},
+                            {"inverse_error", inv},
+                            {"inverse_error_near_zero", near}});
+    worst_b = std::max({worst_b, std::abs(el), std::abs(er)});
+    worst_inv = std::max(worst_inv, inv);
+    worst_near = std::max(worst_near, near);
+    all_inside = all_inside && in_l && in_r;
+  }
+  return json{{"breakpoint_error", worst_b},
+              {"breakpoints_in_intervals", all_inside},
+              {"inverse_error", worst_inv},
+              {"inverse_error_near_zero", worst_near},
+              {"channels", channels}};
+}
 
 json run_report(const Config& c, const IdentifyResult& id, const hdp::Result& trained, const json& sil,
                 const json& fixed_point, const json& verify) {
@@ -18,6 +67,7 @@ json run_report(const Config& c, const IdentifyResult& id, const hdp::Result& tr
               {"config", c.path},
               {"collect", c.collect.source == c.path ? json(nullptr) : json(c.collect.source)},
               {"identify", identify_report(id)},
+              {"identify_vs_truth", c.has_simulator() ? identification_vs_truth(c, id) : json(nullptr)},
               {"train",
                {{"optimizer", hdp::to_string(c.train_optimizer)},
                 {"iterations", trained.iterations},
@@ -27,6 +77,12 @@ json run_report(const Config& c, const IdentifyResult& id, const hdp::Result& tr
                 {"history", hdp_to_json(trained)["history"]}}},
               {"sil", sil},
               {"fixed_point", fixed_point}};
+  // The monitors' limits the blob carries: from the held-out error, so a
+  // noisy log widens them.
+  const MonitorLimits lim = monitor_limits(c, id.identification.model.holdout_rms, id.max_increment);
+  const auto list = [](const VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
+  report["monitor"] = json{{"residual_limit", list(lim.residual)}, {"spike_limit", list(lim.spike)},
+                           {"bias_limit", list(lim.bias)}};
   if (verify.is_null()) {
     report["verify"] = nullptr;
     report["verify_skipped"] = "the config names no simulator ([plant] model): sil and verify need one";
