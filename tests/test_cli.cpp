@@ -164,6 +164,15 @@ std::vector<std::string> csv_lines(const std::string& text) {
   return lines;
 }
 
+// The lines of a CSV adp wrote, without its '#' provenance line: the header
+// is line 0.
+std::vector<std::string> data_lines(const std::string& text) {
+  std::vector<std::string> lines;
+  for (const std::string& l : csv_lines(text))
+    if (l.empty() || l[0] != '#') lines.push_back(l);
+  return lines;
+}
+
 std::string join_lines(const std::vector<std::string>& lines) {
   std::string s;
   for (const auto& l : lines) s += l + "\n";
@@ -211,16 +220,23 @@ fs::path config(const TempDir& t, const std::string& text) {
   return p;
 }
 
+// Example 1's config with `from` replaced by `to` is refused by collect with
+// one line naming bad.toml, the line on which `at` starts, and `says`.
+void expect_edit_refused_at(const std::string& from, const std::string& to, const std::string& at,
+                            const std::string& says) {
+  TempDir t("edit");
+  const std::string text = edit(example1_text(), from, to);
+  config(t, text);
+  expect_refused(t, "collect --config bad.toml --out log.csv",
+                 {"bad.toml:" + std::to_string(line_starting(text, at)) + ":", says});
+}
+
 }  // namespace
 
 // ------------------------------------------------------------------ configs
 
 TEST_CASE("cli: malformed TOML is refused with its line") {
-  TempDir t("toml");
-  const std::string text = edit(example1_text(), "\ngamma = 0.35\n", "\ngamma = = 0.35\n");
-  config(t, text);
-  expect_refused(t, "collect --config bad.toml --out log.csv",
-                 {"bad.toml:" + std::to_string(line_starting(text, "gamma = = 0.35")) + ":", "malformed TOML"});
+  expect_edit_refused_at("\ngamma = 0.35\n", "\ngamma = = 0.35\n", "gamma = = 0.35", "malformed TOML");
 }
 
 TEST_CASE("cli: a missing key is refused and named") {
@@ -230,22 +246,14 @@ TEST_CASE("cli: a missing key is refused and named") {
 }
 
 TEST_CASE("cli: an unknown key is refused, named, with its line") {
-  TempDir t("unknown");
-  const std::string text = edit(example1_text(), "n_star = 1000\n", "n_star = 1000\nbogus_key = 2\n");
-  config(t, text);
-  expect_refused(t, "collect --config bad.toml --out log.csv",
-                 {"bad.toml:" + std::to_string(line_starting(text, "bogus_key")) + ":", "unknown key 'cost.bogus_key'"});
+  expect_edit_refused_at("n_star = 1000\n", "n_star = 1000\nbogus_key = 2\n", "bogus_key",
+                         "unknown key 'cost.bogus_key'");
 }
 
 TEST_CASE("cli: gamma outside (0, 1] is refused") {
-  for (const std::string g : {"0", "0.0", "1.5", "-0.35"}) {
-    TempDir t("gamma");
-    const std::string text = edit(example1_text(), "\ngamma = 0.35\n", "\ngamma = " + g + "\n");
-    config(t, text);
-    expect_refused(t, "collect --config bad.toml --out log.csv",
-                   {"bad.toml:" + std::to_string(line_starting(text, "gamma = " + g + "\n")) + ":",
-                    "'cost.gamma' must be in (0, 1]"});
-  }
+  for (const std::string g : {"0", "0.0", "1.5", "-0.35"})
+    expect_edit_refused_at("\ngamma = 0.35\n", "\ngamma = " + g + "\n", "gamma = " + g + "\n",
+                           "'cost.gamma' must be in (0, 1]");
 }
 
 TEST_CASE("cli: R that is not positive definite is refused") {
@@ -254,6 +262,17 @@ TEST_CASE("cli: R that is not positive definite is refused") {
     config(t, edit(example1_text(), "R = [[0.05]]", "R = " + r));
     expect_refused(t, "collect --config bad.toml --out log.csv", {"'cost.R' must be symmetric positive definite"});
   }
+}
+
+TEST_CASE("cli: a non-finite number where a finite one is meant is refused and named") {
+  expect_edit_refused_at("\ngamma = 0.35\n", "\ngamma = inf\n", "gamma = inf", "'cost.gamma' must be a finite number");
+  expect_edit_refused_at("report_only = [\"model_residual\"]", "report_only = [\"model_residual\"]\nresidual_floor = inf",
+                         "residual_floor", "'monitor.residual_floor' must be a finite number");
+  expect_edit_refused_at("dead_zone = [{ preset = \"paper-linear\" }]",
+                         "dead_zone = [{ preset = \"paper-linear\", b_r = nan }]", "dead_zone = [{",
+                         "'actuator.dead_zone[0].b_r' must be a finite number");
+  expect_edit_refused_at("x0 = [1.0, -1.0]", "x0 = [1.0, -inf]", "x0 = [1.0, -inf]",
+                         "'run.x0' entries must be finite numbers");
 }
 
 TEST_CASE("cli: a wrong-size Q is refused") {
@@ -297,7 +316,7 @@ TEST_CASE("cli: a config file that does not exist is refused") {
 TEST_CASE("cli: data logs with a few bad rows are read, the rows skipped and counted") {
   const Artifacts& a = artifacts();
   REQUIRE(a.collect.code == 0);
-  const std::vector<std::string> log = csv_lines(read_text(a / "log.csv"));
+  const std::vector<std::string> log = data_lines(read_text(a / "log.csv"));
   REQUIRE(log.size() == 1501);
   const std::string cfg = q(a / "small.toml");
   // Up to 5% of the rows may have a missing or non-finite field: NaN, inf, a
@@ -330,7 +349,7 @@ TEST_CASE("cli: data logs with a few bad rows are read, the rows skipped and cou
 TEST_CASE("cli: data logs that cannot be read are refused with the file, the line and the reason") {
   const Artifacts& a = artifacts();
   REQUIRE(a.collect.code == 0);
-  const std::vector<std::string> log = csv_lines(read_text(a / "log.csv"));
+  const std::vector<std::string> log = data_lines(read_text(a / "log.csv"));
   REQUIRE(log.size() == 1501);
   const std::string cfg = q(a / "small.toml");
   const auto refused = [&](const std::string& tag, const std::vector<std::string>& lines,
@@ -377,7 +396,7 @@ TEST_CASE("cli: data logs that cannot be read are refused with the file, the lin
 TEST_CASE("cli: train refuses a log too short for train.samples plus the held-out fifth") {
   const Artifacts& a = artifacts();
   REQUIRE(a.collect.code == 0);
-  const std::vector<std::string> log = csv_lines(read_text(a / "log.csv"));
+  const std::vector<std::string> log = data_lines(read_text(a / "log.csv"));
   TempDir t("trainfew");
   const std::vector<std::string> lines(log.begin(), log.begin() + 301);
   write_text(t / "short.csv", join_lines(lines));
@@ -389,7 +408,7 @@ TEST_CASE("cli: train refuses a log too short for train.samples plus the held-ou
 TEST_CASE("cli: dead-zone data that is not monotone is refused") {
   const Artifacts& a = artifacts();
   REQUIRE(a.collect.code == 0);
-  auto lines = csv_lines(read_text(a / "log.csv"));
+  auto lines = data_lines(read_text(a / "log.csv"));
   // The row whose command is nearest 0: inside the band (|v| < 0.1), u = 0.
   std::size_t at = 0;
   double best = 1e9;
@@ -414,7 +433,7 @@ TEST_CASE("cli: dead-zone data that is not monotone is refused") {
 TEST_CASE("cli: swapped v and u columns, and an output of reversed sign, are refused and named") {
   const Artifacts& a = artifacts();
   REQUIRE(a.collect.code == 0);
-  auto lines = csv_lines(read_text(a / "log.csv"));
+  auto lines = data_lines(read_text(a / "log.csv"));
   SECTION("v and u swapped in the header") {
     lines[0] = "x1,x2,u1,v1,x1_next,x2_next,episode";
     TempDir t("swapped");
@@ -493,7 +512,19 @@ TEST_CASE("cli: bad options and verbs are refused") {
   expect_refused(t, "collect --out log.csv", {"--config", "required"});
   expect_refused(t, "sil --config " + cfg, {"--params", "required"});
   expect_refused(t, "identify --config " + cfg + " --log missing.csv --out identified.json", {"missing.csv"});
-  expect_refused(t, "collect --config " + cfg + " --out log.csv --samples 3", {"--samples"});
+  expect_refused(t, "collect --config " + cfg + " --out log.csv --samples 3", {"--samples: 3 is outside [100, 10000000]"});
+  // Integer options: the value and the bounds as numbers of normal length,
+  // nothing saturated or rounded.
+  for (const std::string& seed : {"-1", "99999999999999999999", "1e308", "1.5"}) {
+    const Run r = adp(t, "collect --config " + cfg + " --out log.csv --seed " + seed);
+    check_refused(r, {"--seed"});
+    CHECK(r.err.size() < 120);
+    CHECK(!fs::exists(t.dir() / "log.csv"));
+  }
+  expect_refused(t, "collect --config " + cfg + " --out log.csv --seed -1", {"--seed: -1 is outside [0, "});
+  expect_refused(t, "collect --config " + cfg + " --out log.csv --seed 99999999999999999999",
+                 {"--seed: 1e+20 is outside [0, "});
+  expect_refused(t, "collect --config " + cfg + " --out log.csv --seed 1.5", {"--seed: 1.5 is not a whole number"});
   expect_refused(t, "sil --config " + cfg + " --params " + params + " --x0 1,2,3 --csv t.csv --json s.json",
                  {"--x0", "expected 2 values, got 3"});
   expect_refused(t, "sil --config " + cfg + " --params " + params + " --x0 1 --csv t.csv", {"--x0", "expected 2"});
@@ -530,7 +561,11 @@ TEST_CASE("cli: --help works for the program and every verb") {
     CHECK(r.code == 0);
     CHECK(r.err.empty());
     CHECK_THAT(r.out, Contains("--help"));
-    CHECK_THAT(r.out, Contains("--config"));
+    // Every verb reads a scenario config but inspect, which reads a blob alone, and the link's verbs, which
+    // talk to a running firmware.
+    CHECK_THAT(r.out, Contains(verb == "inspect"                       ? "params TEXT:FILE REQUIRED"
+                               : verb == "monitor" || verb == "update" ? "--connect"
+                                                                       : "--config"));
   }
   CHECK(t.files().empty());
 }
@@ -547,16 +582,17 @@ TEST_CASE("cli: the good path, one verb at a time") {
 
   // collect: the header and the row count asked for.
   const auto log = csv_lines(read_text(a / "log.csv"));
-  REQUIRE(log.size() == 1501);
-  CHECK(log[0] == "x1,x2,v1,u1,x1_next,x2_next,episode");
-  CHECK(split(log[1], ',').size() == 7);
+  REQUIRE(log.size() == 1502);
+  CHECK_THAT(log[0], StartsWith("# adp collect: config example1, settings "));
+  CHECK(log[1] == "x1,x2,v1,u1,x1_next,x2_next,episode");
+  CHECK(split(log[2], ',').size() == 7);
 
   // identify and train: JSON with what the next verbs read.
   const json id = json::parse(read_text(a / "identified.json"));
   REQUIRE(id.at("dead_zone").size() == 1);
   CHECK(id.at("dead_zone")[0].at("b_l").get<double>() == Approx(-0.1).margin(0.02));
   CHECK(id.at("dead_zone")[0].at("b_r").get<double>() == Approx(0.1).margin(0.02));
-  CHECK(id.at("model").at("holdout_samples").get<int>() == 300);  // collect.holdout 0.2 of 1500
+  CHECK(id.at("model").at("holdout_samples").get<int>() == 300);  // identify.holdout 0.2 of 1500
   const json tr = json::parse(read_text(a / "trained.json"));
   CHECK(tr.at("iterations").get<int>() == 5);
   CHECK(tr.at("history").size() == 5);
@@ -564,7 +600,8 @@ TEST_CASE("cli: the good path, one verb at a time") {
   // export: the blob and the header beside it.
   CHECK(fs::file_size(a / "params.bin") > 0);
   CHECK_THAT(read_text(a / "params_example1.hpp"), Contains("kParams["));
-  CHECK(!fs::exists(a / "params.bin.tmp"));
+  CHECK(a.t.files() == std::set<std::string>{"small.toml", "log.csv", "identified.json", "trained.json",
+                                             "params.bin", "params_example1.hpp"});
 
   // sil
   TempDir t("sil");
@@ -572,14 +609,30 @@ TEST_CASE("cli: the good path, one verb at a time") {
   const Run sil = adp(t, "sil --config " + cfg + " --params " + params + " --csv traj.csv --json sil.json");
   INFO("sil stderr: " << sil.err);
   REQUIRE(sil.code == 0);
-  const auto traj = csv_lines(read_text(t / "traj.csv"));
+  const auto traj = data_lines(read_text(t / "traj.csv"));
   REQUIRE(traj.size() == 201);  // header + run.steps rows
-  CHECK(traj[0] == "k,x1,x2,v,u");
+  // The contract's columns, then the utility, the critic and the cost-to-go per tick.
+  CHECK(traj[0] == "k,x1,x2,v,u,utility,critic_value,cost_to_go");
   CHECK(split(traj[1], ',')[0] == "0");
   CHECK(split(traj[200], ',')[0] == "199");
   const json sj = json::parse(read_text(t / "sil.json"));
   REQUIRE(sj.contains("discounted_cost"));
   CHECK(sj.at("discounted_cost").get<double>() > 0.0);
+  {
+    const double gamma = sj.at("gamma").get<double>();
+    double to_go = 0.0;
+    for (std::size_t k = 200; k >= 1; --k) {
+      const auto f = split(traj[k], ',');
+      REQUIRE(f.size() == 8);
+      const double utility = std::stod(f[5]), critic = std::stod(f[6]), cost_to_go = std::stod(f[7]);
+      CHECK(utility >= 0.0);
+      CHECK(std::isfinite(critic));
+      to_go = utility + gamma * to_go;
+      CHECK(cost_to_go == Approx(to_go).epsilon(1e-12));
+    }
+    // The first tick's cost-to-go is the run's discounted cost.
+    CHECK(to_go == Approx(sj.at("discounted_cost").get<double>()).epsilon(1e-12));
+  }
   REQUIRE(sj.at("final_state").size() == 2);
   // The state has moved towards the origin from x0 = [1, -1].
   const double xf = std::hypot(sj["final_state"][0].get<double>(), sj["final_state"][1].get<double>());
@@ -588,7 +641,7 @@ TEST_CASE("cli: the good path, one verb at a time") {
   // sil with another x0 and step count
   const Run sil2 = adp(t, "sil --config " + cfg + " --params " + params + " --x0 0.5,0.25 --steps 10 --csv t10.csv");
   REQUIRE(sil2.code == 0);
-  const auto t10 = csv_lines(read_text(t / "t10.csv"));
+  const auto t10 = data_lines(read_text(t / "t10.csv"));
   REQUIRE(t10.size() == 11);
   CHECK(std::stod(split(t10[1], ',')[1]) == 0.5);
   CHECK(std::stod(split(t10[1], ',')[2]) == 0.25);
@@ -632,7 +685,8 @@ TEST_CASE("cli: log kinds, excitation, a closed loop on a blob, coverage in veri
     INFO(r.err);
     REQUIRE(r.code == 0);
     CHECK_THAT(r.out, Contains("of the training envelope"));
-    const auto lines = csv_lines(read_text(t / "commands.csv"));
+    CHECK_THAT(read_text(t / "commands.csv"), StartsWith("# adp excite: config example1, settings "));
+    const auto lines = data_lines(read_text(t / "commands.csv"));
     REQUIRE(lines.size() == 3001);
     CHECK(lines[0] == "k,v1");
     double lo = 1e9, hi = -1e9;
@@ -650,8 +704,16 @@ TEST_CASE("cli: log kinds, excitation, a closed loop on a blob, coverage in veri
     CHECK(switches > 3000 / 40);  // holds of 5 to 40 ticks
     const json e = json::parse(read_text(t / "excite.json"));
     CHECK(e.at("coverage").at("share").get<double>() > 0.0);
+    CHECK(e.at("provenance").at("made_by") == "adp excite");
     const Run again = adp(t, "excite --config " + cfg + " --ticks 3000 --out again.csv");
     CHECK(read_text(t / "again.csv") == read_text(t / "commands.csv"));
+    // Its outputs are checked like every verb's: never over an input, over
+    // a file adp did not make only with --force.
+    write_text(t / "mine.csv", "k,v1\n0,0\n");
+    expect_refused(t, "excite --config " + cfg + " --ticks 10 --out mine.csv", {"--out", "mine.csv", "--force"});
+    CHECK(read_text(t / "mine.csv") == "k,v1\n0,0\n");
+    expect_refused(t, "excite --config " + cfg + " --ticks 10 --out " + cfg, {"--out", "--config"});
+    CHECK(adp(t, "excite --config " + cfg + " --ticks 10 --out commands.csv").code == 0);
   }
   SECTION("a closed-loop log under the firmware controller on a blob, plus dither") {
     write_text(t / "closed.toml", "[collect]\nmode = \"closed_loop\"\ncontroller = \"blob\"\nparams = " +
@@ -661,7 +723,7 @@ TEST_CASE("cli: log kinds, excitation, a closed loop on a blob, coverage in veri
     INFO(r.err);
     REQUIRE(r.code == 0);
     CHECK_THAT(r.out, Contains("closed_loop"));
-    const auto lines = csv_lines(read_text(t / "closed.csv"));
+    const auto lines = data_lines(read_text(t / "closed.csv"));
     REQUIRE(lines.size() == 601);
     CHECK(lines[0] == "x1,x2,v1,u1,x1_next,x2_next,episode");
     // Consecutive rows of an episode share the reading: x_next of one is x of the next.

@@ -17,6 +17,7 @@
 #include "config.hpp"
 #include "coverage.hpp"
 #include "datalog.hpp"
+#include "json_in.hpp"
 #include "support/files.hpp"
 
 namespace fs = std::filesystem;
@@ -121,11 +122,30 @@ TEST_CASE("coverage: from a log's starting states, and through its JSON") {
   CHECK(c.covered(Eigen::Vector2d(-1, -1)));
   CHECK_FALSE(c.covered(Eigen::Vector2d(1, 1)));
   CHECK_FALSE(c.covered(Eigen::Vector2d(3, 0)));
-  const Coverage back = adp::cli::coverage_from_json(adp::cli::coverage_to_json(c));
+  const nlohmann::json j = adp::cli::coverage_to_json(c);
+  const Coverage back = adp::cli::coverage_from_json(adp::cli::JsonIn(j, "identified.json"), 2);
   CHECK(back.count == c.count);
   CHECK(back.cells == c.cells);
   CHECK(back.min_samples == c.min_samples);
   CHECK(as_set(back.grown(1)) == as_set(c.grown(1)));
+  // A damaged record is one error naming the file and the key.
+  const auto refused = [](nlohmann::json bad, int n, const std::string& says) {
+    CHECK_THROWS_WITH(adp::cli::coverage_from_json(adp::cli::JsonIn(bad, "identified.json"), n),
+                      Catch::Matchers::Contains("identified.json") && Catch::Matchers::Contains(says));
+  };
+  nlohmann::json bad = j;
+  bad["counts"].push_back(1);
+  refused(bad, 2, "5 cell counts for 2 cells per state and 2 states");
+  bad = j;
+  bad["counts"][0] = -1;
+  refused(bad, 2, "counts[0]");
+  bad = j;
+  bad["box_max"][0] = -3;
+  refused(bad, 2, "box_max");
+  bad = j;
+  bad["cells_per_state"] = 0;
+  refused(bad, 2, "cells_per_state");
+  refused(j, 3, "box_min");
 }
 
 TEST_CASE("coverage: train.coverage_margin in the config") {

@@ -217,7 +217,7 @@ TEST_CASE("datalog: what the writer writes is read back exactly, in both layouts
   log.run = {0, 0, 0, 1, 1};
   const TempFile f("");
   const std::string path = (f.dir() / "written.csv").string();
-  adp::cli::write_datalog(path, log);
+  test_support::write_text(path, adp::cli::datalog_csv(log, "# adp collect: a provenance line\n"));
   const DataLog a = read_datalog(path, 2, 1, 1);
   CHECK(a.X == log.X);
   CHECK(a.V == log.V);
@@ -226,7 +226,7 @@ TEST_CASE("datalog: what the writer writes is read back exactly, in both layouts
   CHECK(a.run == log.run);
   // Within a run each row starts from the last one's x_next (the same expression, the same double).
   CHECK(a.chained == std::vector<char>{1, 1, 0, 1, 0});
-  adp::cli::write_datalog(path, log, true);
+  test_support::write_text(path, adp::cli::datalog_csv(log, "# adp collect: a provenance line\n", true));
   const DataLog b = read_datalog(path, 2, 1, 1);
   // Per-tick rows: each run loses its last transition, whose next state no row holds.
   REQUIRE(b.size() == 3);

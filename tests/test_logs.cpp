@@ -71,7 +71,7 @@ std::string user_file(const adp::cli::DataLog& log, int* bad_rows) {
 TEST_CASE("logs: adp run --log learns Example 1 from a noisy trajectory log, the shipped config unchanged") {
   const fs::path src = env("ADP_SOURCE_DIR");
   TempDir tmp("e2e");
-  const adp::cli::Config c = adp::cli::load_config((src / "configs" / "example1.toml").string(),
+  const adp::cli::Config c = adp::cli::load_config((src / "configs" / "example1.toml").string(), {},
                                                    (src / "configs" / "logs" / "trajectory-low.toml").string());
   REQUIRE(c.collect.mode == "trajectory");
   const adp::cli::DataLog truth_log = adp::cli::collect(c, c.collect.samples, c.seed);
@@ -152,7 +152,8 @@ TEST_CASE("logs: adp run --log learns Example 1 from a noisy trajectory log, the
   // limits the blob carries.
   const json identified = read_json(out / "identified.json");
   CHECK(identified.at("model").at("holdout_rms_total").get<double>() > 1e-3);
-  const adp::blobio::Decoded blob = adp::blobio::read(adp::blobio::read_file((out / "params.bin").string()));
+  const std::string blob_text = read_text(out / "params.bin");
+  const adp::blobio::Decoded blob = adp::blobio::read(std::vector<std::uint8_t>(blob_text.begin(), blob_text.end()));
   const std::vector<float>& limit = adp::blobio::at(blob.sections, adp::blob::Section::ResidualLimit);
   const json& reported = report.at("monitor").at("residual_limit");
   REQUIRE(reported.size() == limit.size());
@@ -190,10 +191,10 @@ TEST_CASE("logs: a config without a simulator learns from a log; sil and verify 
   REQUIRE_FALSE(c.has_simulator());
   CHECK_THROWS_WITH(adp::cli::collect(c, 100, 1), Catch::Matchers::Contains("collect needs the config's simulator"));
 
-  const adp::cli::Config sim = adp::cli::load_config((src / "configs" / "example1.toml").string(),
+  const adp::cli::Config sim = adp::cli::load_config((src / "configs" / "example1.toml").string(), {},
                                                      (src / "configs" / "logs" / "trajectory-low.toml").string());
   const adp::cli::DataLog log = adp::cli::collect(sim, 1500, 3);
-  adp::cli::write_datalog((tmp.path / "log.csv").string(), log, true);
+  test_support::write_text(tmp.path / "log.csv", adp::cli::datalog_csv(log, "", true));
   const fs::path out = tmp.path / "run";
   adp::cli::run_all(c, out.string(), (tmp.path / "log.csv").string());
   const json report = read_json(out / "report.json");

@@ -132,5 +132,94 @@ if(ADP_PYTHON3)
   set_tests_properties(target_pil_vs_sil PROPERTIES LABELS pil TIMEOUT 600)
 endif()
 
+# The real-time application (app/) in closed loop with the plant on the
+# target: tests/target/app_scenarios.py runs its scenarios (docs/realtime.md).
+# Armv7-M parts (the AN386 and AN500 boards of the issue).
+if(NOT ADP_ARMV6M)
+  adp_add_target_image(app_image RUNTIME minimal SOURCES app_image.cpp)
+  target_include_directories(app_image PRIVATE ${PROJECT_SOURCE_DIR}/sim/include)
+  target_link_libraries(app_image PRIVATE adp_app_mps2 adp_firmware_strict m)
+  # The tick interrupt's instruction counts (timing.json, perf.cmake).
+  adp_add_target_image(app_timing RUNTIME minimal SOURCES app_timing.cpp)
+  target_link_libraries(app_timing PRIVATE adp_app_mps2 adp_firmware_strict)
+  # The application's footprint (app_footprint.json, perf.cmake).
+  adp_add_target_image(app_footprint RUNTIME minimal SOURCES app_footprint.cpp STACK_BYTES 2048)
+  target_link_libraries(app_footprint PRIVATE adp_app_mps2 adp_firmware_strict)
+  target_compile_options(app_footprint PRIVATE -fcallgraph-info=su)
+endif()
+
+# The firmware as another project consumes it (tests/package): installed and
+# found with find_package(adp), and through add_subdirectory, each linked
+# into an image with a header `adp export` generates and run under QEMU.
+# Needs the host CLI too; built for the Cortex-M4 only.
+if(ADP_PYTHON3 AND ADP_QEMU AND ADP_TARGET STREQUAL "cortex-m4")
+  add_test(NAME target_package
+    COMMAND ${ADP_PYTHON3} ${PROJECT_SOURCE_DIR}/tests/package/package_test.py
+      --source-dir ${PROJECT_SOURCE_DIR}
+      --host-build-dir ${ADP_HOST_BUILD_DIR}
+      --build-dir ${PROJECT_BINARY_DIR}
+      --toolchain ${CMAKE_TOOLCHAIN_FILE}
+      --scratch ${CMAKE_CURRENT_BINARY_DIR}/package
+      --cmake ${CMAKE_COMMAND}
+      --qemu ${ADP_QEMU}
+      --machine ${ADP_QEMU_MACHINE}
+      "--launcher=${CMAKE_CXX_COMPILER_LAUNCHER}")
+  set_tests_properties(target_package PROPERTIES LABELS pil TIMEOUT 600)
+endif()
+
 # Performance and footprint (timing, footprint, image symbol checks).
 include(${CMAKE_CURRENT_SOURCE_DIR}/perf.cmake)
+
+# The application's scenarios under QEMU (app_scenarios.py; docs/realtime.md):
+# reports/app.json from their figures. The blobs fixture trains A, B and W
+# with the host CLI (into the host build, shared by the presets, made again
+# when a config or the CLI changes); every scenario needs it. The Cortex-M4 runs all of
+# them, the Cortex-M7 the closed loop, the update, the bad input, one
+# watchdog case and the bit flip.
+if(TARGET app_image AND ADP_QEMU AND ADP_PYTHON3)
+  set(app_scenario_command ${ADP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/app_scenarios.py
+    --source-dir ${PROJECT_SOURCE_DIR} --host-build-dir ${ADP_HOST_BUILD_DIR}
+    --scratch ${CMAKE_CURRENT_BINARY_DIR}/app --blobs ${ADP_HOST_BUILD_DIR}/tests/app_blobs
+    --reports ${PROJECT_BINARY_DIR}/reports --qemu ${ADP_QEMU} --machine ${ADP_QEMU_MACHINE}
+    --image $<TARGET_FILE:app_image> --target ${ADP_TARGET})
+  add_test(NAME target_app_blobs COMMAND ${CMAKE_COMMAND} -E rm -rf ${PROJECT_BINARY_DIR}/reports/app)
+  add_test(NAME target_app_blobs_train COMMAND ${app_scenario_command} --scenario blobs)
+  set_tests_properties(target_app_blobs PROPERTIES FIXTURES_SETUP app_blobs LABELS "pil;unit")
+  set_tests_properties(target_app_blobs_train PROPERTIES FIXTURES_SETUP app_blobs DEPENDS target_app_blobs
+    LABELS "pil;unit" TIMEOUT 600)
+  if(ADP_TARGET STREQUAL "cortex-m4")
+    set(app_pil_scenarios pil budget update link socket)
+    set(app_unit_scenarios watchdog_main watchdog_isr watchdog_nvic power_cut bitflip)
+  else()
+    set(app_pil_scenarios pil update link)
+    set(app_unit_scenarios watchdog_nvic bitflip)
+  endif()
+  set(app_scenario_tests)
+  foreach(s IN LISTS app_pil_scenarios app_unit_scenarios)
+    add_test(NAME target_app_${s} COMMAND ${app_scenario_command} --scenario ${s})
+    if(s IN_LIST app_pil_scenarios)
+      set(label pil)
+    else()
+      set(label unit)
+    endif()
+    set_tests_properties(target_app_${s} PROPERTIES FIXTURES_REQUIRED app_blobs LABELS ${label} TIMEOUT 300
+      DEPENDS target_timing)
+    list(APPEND app_scenario_tests target_app_${s})
+  endforeach()
+  list(JOIN app_pil_scenarios "," expect_pil)
+  list(JOIN app_unit_scenarios "," expect_unit)
+  add_test(NAME target_app_report COMMAND ${app_scenario_command} --scenario report --expect "${expect_pil},${expect_unit}")
+  set_tests_properties(target_app_report PROPERTIES FIXTURES_REQUIRED app_blobs DEPENDS "${app_scenario_tests}"
+    LABELS pil TIMEOUT 60)
+endif()
+
+# The QEMU facts the real-time application relies on (docs/qemu.md).
+adp_add_target_image(target_qemu_facts RUNTIME minimal SOURCES qemu_facts.cpp)
+target_link_libraries(target_qemu_facts PRIVATE adp_board adp_firmware_strict)
+if(ADP_QEMU AND ADP_PYTHON3)
+  add_test(NAME target_qemu_facts
+    COMMAND ${ADP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/qemu_facts.py --qemu ${ADP_QEMU}
+      --machine ${ADP_QEMU_MACHINE} --image $<TARGET_FILE:target_qemu_facts>
+      --scratch ${CMAKE_CURRENT_BINARY_DIR}/qemu_facts)
+  set_tests_properties(target_qemu_facts PROPERTIES LABELS unit TIMEOUT 120)
+endif()

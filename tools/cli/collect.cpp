@@ -7,12 +7,14 @@
 #include <string>
 
 #include "adp/blob_reader.hpp"
+#include "adp/files/files.hpp"
 #include "adp/controller.hpp"
 #include "adp/hal/interfaces.hpp"
 #include "adp/telemetry.hpp"
 #include "blob_io.hpp"
 #include "excite.hpp"
 #include "random.hpp"
+#include "resources.hpp"
 #include "shapes.hpp"
 
 namespace adp::cli {
@@ -74,7 +76,9 @@ struct LoggingHal {
 using Policy = std::function<VectorXd(const VectorXd& x_measured, bool reset)>;
 
 Policy blob_policy(const Config& c) {
-  auto bytes = std::make_shared<std::vector<std::uint8_t>>(blobio::read_file(c.collect.params));
+  const std::string text =
+      files::read_file(c.collect.params, input_limits().blob, "parameter blob (collect.params)", input_limit_hint());
+  auto bytes = std::make_shared<std::vector<std::uint8_t>>(text.begin(), text.end());
   const blobio::Decoded dec = blobio::read(*bytes);
   if (dec.dims.n_states != c.n || dec.dims.m_inputs != c.m)
     throw std::runtime_error(c.collect.params + ": the closed-loop controller's blob has " + dims_text(dec.dims) +

@@ -6,151 +6,35 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
-#include <toml++/toml.h>
+
+#include "adp/files/files.hpp"
+#include "adp/format.hpp"
+#include "coverage.hpp"
+#include "resources.hpp"
+#include "shapes.hpp"
+#include "text.hpp"
+#include "toml_read.hpp"
 
 namespace adp::cli {
 
 namespace {
 
-[[noreturn]] void fail(const std::string& file, const toml::node* node, const std::string& msg) {
-  std::ostringstream os;
-  os << file;
-  if (node != nullptr && node->source().begin.line > 0) os << ":" << node->source().begin.line;
-  os << ": " << msg;
-  throw std::runtime_error(os.str());
+using toml_read::fail;
+using toml_read::Table;
+
+// A number for every entry, or an array of `count` numbers; each finite and >= 0.
+Eigen::VectorXd get_nonnegative(Table& t, const std::string& key, int count) {
+  const toml::node* n = t.find(key);
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(count);
+  if (n == nullptr) return v;
+  if (n->as_array() != nullptr)
+    v = t.vector(key, n, count);
+  else
+    v.setConstant(t.number(key, n));
+  if (!v.allFinite() || (v.array() < 0).any())
+    fail(t.file(), n, "'" + t.qualified(key) + "' must be >= 0 (a number, or an array of " + std::to_string(count) + ")");
+  return v;
 }
-
-// A table whose keys must all be consumed: anything left over is unknown.
-class Table {
- public:
-  Table(const std::string& file, const toml::table& t, std::string where)
-      : file_(file), t_(t), where_(std::move(where)) {}
-
-  const toml::node* find(const std::string& key) {
-    used_.insert(key);
-    return t_.get(key);
-  }
-  const toml::node* need(const std::string& key) {
-    const toml::node* n = find(key);
-    if (n == nullptr) fail(file_, &t_, "missing key '" + qualified(key) + "'");
-    return n;
-  }
-  std::string qualified(const std::string& key) const { return where_.empty() ? key : where_ + "." + key; }
-
-  double number(const std::string& key, const toml::node* n) const {
-    if (auto v = n->value<double>()) return *v;
-    fail(file_, n, "'" + qualified(key) + "' must be a number");
-  }
-  double get_number(const std::string& key, double fallback) {
-    const toml::node* n = find(key);
-    return n == nullptr ? fallback : number(key, n);
-  }
-  double need_number(const std::string& key) { return number(key, need(key)); }
-  int get_int(const std::string& key, int fallback, int lo, int hi) {
-    const toml::node* n = find(key);
-    if (n == nullptr) return fallback;
-    auto v = n->value_exact<std::int64_t>();
-    if (!v) fail(file_, n, "'" + qualified(key) + "' must be an integer");
-    if (*v < lo || *v > hi)
-      fail(file_, n, "'" + qualified(key) + "' = " + std::to_string(*v) + " is outside [" + std::to_string(lo) +
-                         ", " + std::to_string(hi) + "]");
-    return static_cast<int>(*v);
-  }
-  bool get_bool(const std::string& key, bool fallback) {
-    const toml::node* n = find(key);
-    if (n == nullptr) return fallback;
-    auto v = n->value_exact<bool>();
-    if (!v) fail(file_, n, "'" + qualified(key) + "' must be true or false");
-    return *v;
-  }
-  std::string get_string(const std::string& key, const std::string& fallback, const std::set<std::string>& allowed) {
-    const toml::node* n = find(key);
-    return n == nullptr ? fallback : string(key, n, allowed);
-  }
-  // An array of strings, each one of `allowed` (any if empty), no repeats.
-  std::vector<std::string> get_strings(const std::string& key, const std::set<std::string>& allowed) {
-    const toml::node* n = find(key);
-    if (n == nullptr) return {};
-    const toml::array* a = n->as_array();
-    if (a == nullptr) fail(file_, n, "'" + qualified(key) + "' must be an array of strings");
-    std::vector<std::string> out;
-    for (const auto& e : *a) {
-      std::string s = string(key, &e, allowed);
-      if (std::find(out.begin(), out.end(), s) != out.end())
-        fail(file_, &e, "'" + qualified(key) + "' lists '" + s + "' twice");
-      out.push_back(std::move(s));
-    }
-    return out;
-  }
-  std::string string(const std::string& key, const toml::node* n, const std::set<std::string>& allowed) const {
-    auto v = n->value_exact<std::string>();
-    if (!v) fail(file_, n, "'" + qualified(key) + "' must be a string");
-    if (!allowed.empty() && allowed.count(*v) == 0) {
-      std::string list;
-      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      fail(file_, n, "'" + qualified(key) + "' = '" + *v + "' is not one of: " + list);
-    }
-    return *v;
-  }
-  Eigen::VectorXd vector(const std::string& key, const toml::node* n, int expected) const {
-    const toml::array* a = n->as_array();
-    if (a == nullptr) fail(file_, n, "'" + qualified(key) + "' must be an array of numbers");
-    if (expected >= 0 && static_cast<int>(a->size()) != expected)
-      fail(file_, n, "'" + qualified(key) + "' has " + std::to_string(a->size()) + " entries, expected " +
-                         std::to_string(expected));
-    Eigen::VectorXd v(static_cast<Eigen::Index>(a->size()));
-    for (std::size_t i = 0; i < a->size(); ++i) {
-      auto x = (*a)[i].value<double>();
-      if (!x || !std::isfinite(*x)) fail(file_, &(*a)[i], "'" + qualified(key) + "' entries must be finite numbers");
-      v(static_cast<Eigen::Index>(i)) = *x;
-    }
-    return v;
-  }
-  Eigen::VectorXd need_vector(const std::string& key, int expected) { return vector(key, need(key), expected); }
-  // A number for every entry, or an array of `count` numbers; each >= 0.
-  Eigen::VectorXd get_nonnegative(const std::string& key, int count) {
-    const toml::node* n = find(key);
-    Eigen::VectorXd v = Eigen::VectorXd::Zero(count);
-    if (n == nullptr) return v;
-    if (n->as_array() != nullptr)
-      v = vector(key, n, count);
-    else
-      v.setConstant(number(key, n));
-    if (!v.allFinite() || (v.array() < 0).any())
-      fail(file_, n, "'" + qualified(key) + "' must be >= 0 (a number, or an array of " + std::to_string(count) + ")");
-    return v;
-  }
-  Eigen::MatrixXd need_matrix(const std::string& key, int rows, int cols) {
-    const toml::node* n = need(key);
-    const toml::array* a = n->as_array();
-    if (a == nullptr || static_cast<int>(a->size()) != rows)
-      fail(file_, n, "'" + qualified(key) + "' must be a " + std::to_string(rows) + "x" + std::to_string(cols) +
-                         " array of arrays");
-    Eigen::MatrixXd M(rows, cols);
-    for (int r = 0; r < rows; ++r) M.row(r) = vector(key, &(*a)[static_cast<std::size_t>(r)], cols).transpose();
-    return M;
-  }
-  Table sub(const std::string& key, bool required) {
-    const toml::node* n = required ? need(key) : find(key);
-    static const toml::table empty;
-    if (n == nullptr) return Table(file_, empty, qualified(key));
-    const toml::table* t = n->as_table();
-    if (t == nullptr) fail(file_, n, "'" + qualified(key) + "' must be a table");
-    return Table(file_, *t, qualified(key));
-  }
-  void finish() const {
-    for (const auto& [k, v] : t_)
-      if (used_.count(std::string(k.str())) == 0) fail(file_, &v, "unknown key '" + qualified(std::string(k.str())) + "'");
-  }
-  const std::string& file() const { return file_; }
-  const toml::table& raw() const { return t_; }
-
- private:
-  std::string file_;
-  const toml::table& t_;
-  std::string where_;
-  std::set<std::string> used_;
-};
 
 sim::DeadZone read_dead_zone(const std::string& file, const toml::node& node, const std::string& where) {
   const toml::table* t = node.as_table();
@@ -176,7 +60,7 @@ CollectSettings read_collect(Table& t, int n, int m, const std::string& file) {
   CollectSettings k;
   k.source = file;
   k.mode = t.get_string("mode", k.mode, {"states", "trajectory", "closed_loop"});
-  k.samples = t.get_int("samples", k.samples, 50, 10000000);
+  k.samples = t.get_int("samples", k.samples, kMinLogRows, 10000000);
   k.episode_length = t.get_int("episode_length", k.episode_length, 2, 100000000);
   k.start = t.get_string("start", k.start, {"rest", "random"});
   k.signal = t.get_string("signal", k.signal, {"hold", "prbs", "multisine"});
@@ -194,10 +78,10 @@ CollectSettings read_collect(Table& t, int n, int m, const std::string& file) {
   }
   k.dither = t.get_number("dither", k.dither);
   if (!(k.dither >= 0 && k.dither <= 1)) fail(file, t.find("dither"), "'collect.dither' must be in [0, 1]");
-  k.sensor_noise = t.get_nonnegative("sensor_noise", n);
-  k.sensor_resolution = t.get_nonnegative("sensor_resolution", n);
-  k.output_noise = t.get_nonnegative("output_noise", m);
-  k.output_resolution = t.get_nonnegative("output_resolution", m);
+  k.sensor_noise = get_nonnegative(t, "sensor_noise", n);
+  k.sensor_resolution = get_nonnegative(t, "sensor_resolution", n);
+  k.output_noise = get_nonnegative(t, "output_noise", m);
+  k.output_resolution = get_nonnegative(t, "output_resolution", m);
   k.layout = t.get_string("layout", k.layout, {"transitions", "per_tick"});
   t.finish();
   if (k.mode == "closed_loop") {
@@ -210,29 +94,112 @@ CollectSettings read_collect(Table& t, int n, int m, const std::string& file) {
   return k;
 }
 
+// The node at a dotted path, for the line of an error (nullptr if absent).
+const toml::node* node_at(const toml::table& root, const char* path) { return root.at_path(path).node(); }
+
+std::string num(double v) { return number_text(v); }
+
+// Values each stage can take, checked across keys once everything is read.
+void check_limits(const Config& c, const toml::table& root, const ConfigUse& use) {
+  const std::string& path = c.path;
+  // The stage cost over the fault envelope and the command limits.
+  double xqx = 0.0, w = 0.0;
+  for (int i = 0; i < c.n; ++i)
+    for (int k = 0; k < c.n; ++k) {
+      const double xi = std::max(std::fabs(c.fault_min(i)), std::fabs(c.fault_max(i)));
+      const double xk = std::max(std::fabs(c.fault_min(k)), std::fabs(c.fault_max(k)));
+      xqx += std::fabs(c.Q(i, k)) * xi * xk;
+      if (std::fabs(c.Q(i, k)) > 1e30) fail(path, node_at(root, "cost.Q"), "'cost.Q' entries must lie within +-1e30");
+    }
+  for (int j = 0; j < c.m; ++j) {
+    const double v = std::max(std::fabs(c.command_min(j)), std::fabs(c.command_max(j)));
+    // Without a simulator the actuator's output is bounded by the command's
+    // magnitude here (the identified dead-zone is not known at load).
+    double u = v;
+    if (c.has_simulator()) {
+      const auto& z = c.dead_zone[static_cast<std::size_t>(j)];
+      u = std::max(std::fabs(z.output(c.command_min(j))), std::fabs(z.output(c.command_max(j))));
+    }
+    if (!(c.R(j, j) >= 1e-30 && c.R(j, j) <= 1e30))
+      fail(path, node_at(root, "cost.R"), "'cost.R' diagonal entries must lie in [1e-30, 1e30] (float32 in the blob)");
+    w += 2.0 * c.R(j, j) * u * v;
+  }
+  if (!(xqx + w <= kMaxStageCost))
+    fail(path, node_at(root, "cost.Q"),
+         "the stage cost x'Qx + W(u) reaches " + num(xqx + w) +
+             " over the fault envelope and the command limits, more than the 1e30 float32 carries safely: "
+             "cost.Q, cost.R or the envelope is too large");
+  for (int i = 0; i < c.n; ++i)
+    if (!(c.x0(i) >= c.fault_min(i) && c.x0(i) <= c.fault_max(i)))
+      fail(path, node_at(root, "run.x0"),
+           "'run.x0' lies outside the fault envelope (envelope.fault_min/max) in state " + std::to_string(i + 1) +
+               ": the controller would hold its safe state from the first tick");
+  if (use.verify || use.run) {
+    const toml::node* g = node_at(root, "cost.gamma");
+    if (!(c.gamma < 1.0))
+      fail(path, g, "'cost.gamma' = 1: verify needs gamma < 1 (its horizon is the N with gamma^N < 1e-12)");
+    int N = 0;
+    for (double p = 1.0; p >= 1e-12 && N <= kMaxVerifyHorizon; p *= c.gamma) ++N;
+    if (N > kMaxVerifyHorizon)
+      fail(path, g, "'cost.gamma' = " + num(c.gamma) + ": verify's horizon (gamma^N < 1e-12) would be more than " +
+                        std::to_string(kMaxVerifyHorizon) + " steps; verify takes gamma up to 0.99972");
+  }
+  if (use.controller || use.run) {
+    const blob::Dims d{static_cast<std::uint16_t>(c.n),           static_cast<std::uint16_t>(c.m),
+                       static_cast<std::uint16_t>(c.action_hidden), static_cast<std::uint16_t>(c.critic_hidden),
+                       static_cast<std::uint16_t>(c.model_hidden),  static_cast<std::uint16_t>(c.lut_points)};
+    if (!shipped(d)) {
+      const toml::node* at = node_at(root, "networks.lut_points");
+      if (at == nullptr) at = node_at(root, "networks");
+      fail(path, at, "no controller is compiled into adp for the networks and table of this config (" + dims_text(d) +
+                         "); the shapes compiled: " + shipped_text() + " (tools/cli/shapes.hpp)");
+    }
+  }
+  if (use.run && !use.log) {
+    const int holdout = train_holdout_rows(c.train_samples);
+    const int need = std::max(kMinLogRows, c.train_samples + holdout);
+    if (c.collect.samples < need) {
+      const toml::node* at = c.collect.source == path ? node_at(root, "collect.samples") : nullptr;
+      fail(c.collect.source, at, "'collect.samples' = " + std::to_string(c.collect.samples) +
+                         " is too few for adp run: training takes train.samples = " + std::to_string(c.train_samples) +
+                         " rows and holds out " + std::to_string(holdout) + " more, so it needs at least " +
+                         std::to_string(need));
+    }
+  }
+}
+
 }  // namespace
+
+bool plain_name(const std::string& name) {
+  if (name.empty() || name.size() >= 64 || name[0] == '.') return false;
+  return std::all_of(name.begin(), name.end(), [](char ch) {
+    return (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') || ch == '-' ||
+           ch == '_' || ch == '.';
+  });
+}
 
 void require_simulator(const Config& c, const std::string& verb) {
   if (!c.has_simulator())
-    throw std::runtime_error(verb + " needs the config's simulator ([plant] model); " + c.path + " names none");
+    throw std::runtime_error(verb + " needs the config's simulator ([plant] model); " + printable(c.path) + " names none");
 }
 
-Config load_config(const std::string& path, const std::string& collect_file) {
-  if (!std::filesystem::is_regular_file(path)) throw std::runtime_error(path + ": no such config file");
-  toml::table root;
-  try {
-    root = toml::parse_file(path);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream os;
-    os << path << ":" << e.source().begin.line << ": malformed TOML: " << e.description();
-    throw std::runtime_error(os.str());
-  }
+Config load_config(const std::string& path, const ConfigUse& use, const std::string& collect_file) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw std::runtime_error(printable(path) + ": no such config file");
+  const std::string text = files::read_file(path, input_limits().config, "config", input_limit_hint());
+  const toml::table root = toml_read::parse(text, path);
   Config c;
   c.path = path;
   Table top(path, root, "");
+  const bool named = top.find("name") != nullptr;
   c.name = top.get_string("name", std::filesystem::path(path).stem().string(), {});
-  if (c.name.empty() || c.name.find_first_of("/\\ ") != std::string::npos)
-    fail(path, top.find("name"), "'name' must be a non-empty word without slashes or spaces");
+  if (!plain_name(c.name)) {
+    const std::string rule = "a plain file name (letters, digits, '-', '_', '.', not starting with a dot, at most 63 "
+                             "bytes): it names the output folder and the header";
+    if (named) fail(path, top.find("name"), "'name' = '" + printable(c.name) + "' is not " + rule);
+    fail(path, nullptr, "the config's name '" + printable(c.name) + "' (from its file name) is not " + rule +
+                            "; add name = \"...\" to the config");
+  }
   c.seed = static_cast<std::uint64_t>(top.get_int("seed", 1, 0, 2147483647));
 
   {
@@ -280,6 +247,12 @@ Config load_config(const std::string& path, const std::string& collect_file) {
     Table t = top.sub("actuator", true);
     c.command_min = t.need_vector("command_min", m);
     c.command_max = t.need_vector("command_max", m);
+    for (int j = 0; j < m; ++j) {
+      if (!(c.command_min(j) < c.command_max(j)))
+        fail(path, t.find("command_min"), "command_min must be below command_max (channel " + std::to_string(j) + ")");
+      if (std::max(std::fabs(c.command_min(j)), std::fabs(c.command_max(j))) > kMaxMagnitude)
+        fail(path, t.find("command_min"), "command limits must lie within +-1e6 (channel " + std::to_string(j) + ")");
+    }
     const toml::node* dz = c.has_simulator() ? t.need("dead_zone") : t.find("dead_zone");
     if (!c.has_simulator() && dz != nullptr)
       fail(path, dz, "'actuator.dead_zone' describes a simulator's actuator; this config has no plant.model");
@@ -292,8 +265,6 @@ Config load_config(const std::string& path, const std::string& collect_file) {
     }
     t.finish();
     for (int j = 0; j < m; ++j) {
-      if (!(c.command_min(j) < c.command_max(j)))
-        fail(path, t.find("command_min"), "command_min must be below command_max on channel " + std::to_string(j));
       if (!c.has_simulator()) continue;
       const auto& z = c.dead_zone[static_cast<std::size_t>(j)];
       if (!(c.command_min(j) < z.b_l && z.b_r < c.command_max(j)))
@@ -310,13 +281,17 @@ Config load_config(const std::string& path, const std::string& collect_file) {
     c.fault_max = t.need_vector("fault_max", n);
     t.finish();
     for (int i = 0; i < n; ++i) {
-      if (!(c.train_min(i) < c.train_max(i))) fail(path, t.find("train_min"), "training envelope is empty");
+      if (!(c.train_min(i) < c.train_max(i)))
+        fail(path, t.find("train_min"), "train_min must be below train_max (state " + std::to_string(i + 1) + ")");
       if (!(c.fault_min(i) <= c.train_min(i) && c.train_max(i) <= c.fault_max(i)))
         fail(path, t.find("fault_min"), "the fault envelope must contain the training envelope");
+      if (std::max(std::fabs(c.fault_min(i)), std::fabs(c.fault_max(i))) > kMaxMagnitude)
+        fail(path, t.find("fault_min"), "envelope bounds must lie within +-1e6");
     }
   }
   {
     Table t = top.sub("collect", false);
+    c.collect_max_transitions = t.get_int("max_transitions", c.collect_max_transitions, kMinLogRows, 10000000);
     c.collect = read_collect(t, n, m, path);
   }
   {
@@ -340,7 +315,11 @@ Config load_config(const std::string& path, const std::string& collect_file) {
     d.max_bad_rows = t.get_number("max_bad_rows", d.max_bad_rows);
     if (!(d.max_bad_rows >= 0 && d.max_bad_rows < 0.5))
       fail(path, t.find("max_bad_rows"), "'identify.max_bad_rows' must be in [0, 0.5)");
-    d.coverage_cells = t.get_int("coverage_cells", d.coverage_cells, 0, 1000);
+    d.coverage_cells = t.get_int("coverage_cells", d.coverage_cells, 0, kMaxCellsPerState);
+    if (d.coverage_cells > 0 && std::pow(static_cast<double>(d.coverage_cells), n) > kMaxCells)
+      fail(path, t.find("coverage_cells"),
+           "'identify.coverage_cells' = " + std::to_string(d.coverage_cells) + " makes " +
+               std::to_string(d.coverage_cells) + "^" + std::to_string(n) + " cells, more than " + num(kMaxCells));
     d.coverage_min_samples = t.get_int("coverage_min_samples", d.coverage_min_samples, 1, 1000000);
     t.finish();
   }
@@ -373,6 +352,15 @@ Config load_config(const std::string& path, const std::string& collect_file) {
     c.x0 = t.need_vector("x0", n);
     c.steps = t.get_int("steps", c.steps, 1, 10000000);
     c.grid = t.get_int("grid", c.grid, 1, 101);
+    c.sample_period = t.need_number("sample_period");
+    if (!(c.sample_period >= 1e-5 && c.sample_period <= 10.0))
+      fail(path, t.find("sample_period"), "'run.sample_period' must be in [1e-5, 10] seconds");
+    t.finish();
+  }
+  {
+    Table t = top.sub("link", false);
+    c.link_baud = t.get_int("baud", c.link_baud, 1200, 10000000);
+    c.telemetry_decimation = t.get_int("telemetry_decimation", c.telemetry_decimation, 1, 1000000);
     t.finish();
   }
   {
@@ -393,21 +381,25 @@ Config load_config(const std::string& path, const std::string& collect_file) {
   }
   top.finish();
   if (!collect_file.empty()) {
-    if (!std::filesystem::is_regular_file(collect_file)) throw std::runtime_error(collect_file + ": no such log-kind file");
-    toml::table lroot;
-    try {
-      lroot = toml::parse_file(collect_file);
-    } catch (const toml::parse_error& e) {
-      std::ostringstream os;
-      os << collect_file << ":" << e.source().begin.line << ": malformed TOML: " << e.description();
-      throw std::runtime_error(os.str());
-    }
+    if (!std::filesystem::exists(collect_file, ec))
+      throw std::runtime_error(printable(collect_file) + ": no such log-kind file");
+    const std::string ltext = files::read_file(collect_file, input_limits().config, "log-kind file", input_limit_hint());
+    const toml::table lroot = toml_read::parse(ltext, collect_file);
     Table lt(collect_file, lroot, "");
     Table t = lt.sub("collect", true);
     c.collect = read_collect(t, c.n, c.m, collect_file);
     lt.finish();
   }
+  check_limits(c, root, use);
   return c;
+}
+
+void check_in_envelope(const Config& c, const Eigen::VectorXd& x, const std::string& what) {
+  for (int i = 0; i < c.n; ++i)
+    if (!(x(i) >= c.fault_min(i) && x(i) <= c.fault_max(i)))
+      throw std::runtime_error(what + ": x" + std::to_string(i + 1) + " = " + num(x(i)) +
+                               " lies outside the fault envelope [" + num(c.fault_min(i)) + ", " + num(c.fault_max(i)) +
+                               "] (envelope.fault_min/max of " + c.name + ")");
 }
 
 Eigen::VectorXd parse_vector(const std::string& text, int expected, const std::string& what) {
@@ -420,10 +412,10 @@ Eigen::VectorXd parse_vector(const std::string& text, int expected, const std::s
     try {
       v = std::stod(item, &used);
     } catch (const std::exception&) {
-      throw std::runtime_error(what + ": '" + text + "' is not a comma-separated list of numbers");
+      throw std::runtime_error(what + ": '" + printable(text) + "' is not a comma-separated list of numbers");
     }
     if (used != item.size() || !std::isfinite(v))
-      throw std::runtime_error(what + ": '" + text + "' is not a comma-separated list of finite numbers");
+      throw std::runtime_error(what + ": '" + printable(text) + "' is not a comma-separated list of finite numbers");
     vals.push_back(v);
   }
   if (expected >= 0 && static_cast<int>(vals.size()) != expected)

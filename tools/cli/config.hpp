@@ -85,6 +85,10 @@ struct Config {
 
   CollectSettings collect;
   IdentifySettings identify;
+  // Identification uses at most this many transitions of a log, evenly
+  // spaced (a long real log is subsampled, and the report says so). Read
+  // from the config's [collect] table; a log-kind file does not set it.
+  int collect_max_transitions = 20000;
 
   int model_hidden = 12, dead_zone_hidden = 12, critic_hidden = 8, action_hidden = 8;
   int lut_points = 97;  // the firmware's default (adp::Shape)
@@ -105,6 +109,15 @@ struct Config {
   Eigen::VectorXd x0;
   int steps = 200;
   int grid = 7;
+  // The plant's sample period in seconds ([run] sample_period): the
+  // control timer's period on the target, carried in the blob.
+  double sample_period = 0.0;
+
+  // The serial link of the real-time application ([link]): its baud rate
+  // and one telemetry frame every `telemetry_decimation` ticks; `adp export`
+  // refuses a blob whose telemetry the line cannot carry (app/realtime.hpp).
+  int link_baud = 115200;
+  int telemetry_decimation = 1;
 
   // Monitor settings carried into the blob.
   int residual_persist = 3, fault_clear = 20, stuck_window = 1, tick_budget = 100000;
@@ -120,12 +133,47 @@ struct Config {
   double bias_sigmas = 3.0;  // measured: no false positive under sensor noise up to sigma 6e-4 (adp faults)
 };
 
+// What a verb does with the config beyond identify and train, so that a
+// value a later stage could not take is refused at load, with its key and
+// line: `verify` needs gamma < 1 and a horizon it can afford, `controller`
+// a shape adp has a compiled controller for, `run` enough collected samples
+// for identify and train (unless it reads a log).
+struct ConfigUse {
+  bool verify = false;
+  bool controller = false;
+  bool run = false;
+  bool log = false;  // run --log: the run learns from a log instead of collecting one
+};
+
+// The longest verify horizon (gamma^N < 1e-12) adp accepts: gamma <= 0.99972.
+inline constexpr int kMaxVerifyHorizon = 100000;
+// Rows a data log needs: identification's own minimum.
+inline constexpr int kMinLogRows = 100;
+// Largest magnitude of a command limit or an envelope bound.
+inline constexpr double kMaxMagnitude = 1e6;
+// Largest stage cost x'Qx + W(u) over the fault envelope and the command
+// limits: far inside float32 (the firmware's critic and cost), so no sum of
+// a run overflows.
+inline constexpr double kMaxStageCost = 1e30;
+
 // collect_file: a log-kind file whose [collect] table replaces the
 // config's (empty: none).
-Config load_config(const std::string& path, const std::string& collect_file = "");
+Config load_config(const std::string& path, const ConfigUse& use = {}, const std::string& collect_file = "");
 
 // Throws "<verb> needs the config's simulator ([plant] model); <path> names none".
 void require_simulator(const Config& c, const std::string& verb);
+
+// The log rows training holds out beyond train.samples.
+inline int train_holdout_rows(int train_samples) { return train_samples / 5 > 50 ? train_samples / 5 : 50; }
+
+// A config name is a plain file name: letters, digits, '-', '_', '.', not
+// starting with a dot, at most 63 bytes (it names the output folder, the
+// header file and the blob's provenance).
+bool plain_name(const std::string& name);
+
+// Refuses a state x (named what, say "--x0") outside the fault envelope
+// (envelope.fault_min/max), naming the state and its bounds.
+void check_in_envelope(const Config& c, const Eigen::VectorXd& x, const std::string& what);
 
 Eigen::VectorXd parse_vector(const std::string& text, int expected, const std::string& what);
 

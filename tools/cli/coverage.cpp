@@ -6,6 +6,7 @@
 
 #include "config.hpp"
 #include "datalog.hpp"
+#include "json_in.hpp"
 #include "random.hpp"
 
 namespace adp::cli {
@@ -94,7 +95,7 @@ Coverage coverage_of(const Config& c, const DataLog& log) {
                   : std::clamp(static_cast<int>(std::floor(std::pow(N / 10.0, 1.0 / c.n) + 1e-9)), 2, 32);
   double total = 1;
   for (int i = 0; i < c.n; ++i) total *= cov.cells;
-  if (total > 4e6) throw std::runtime_error("coverage grid of " + std::to_string(cov.cells) + "^" + std::to_string(c.n) +
+  if (total > kMaxCells) throw std::runtime_error("coverage grid of " + std::to_string(cov.cells) + "^" + std::to_string(c.n) +
                                             " cells is too large (identify.coverage_cells)");
   cov.count.assign(static_cast<std::size_t>(total), 0);
   for (Eigen::Index k = 0; k < log.size(); ++k) {
@@ -121,22 +122,26 @@ nlohmann::json coverage_to_json(const Coverage& cov) {
                         {"counts", cov.count}};
 }
 
-Coverage coverage_from_json(const nlohmann::json& j) {
+Coverage coverage_from_json(const JsonIn& j, int n) {
   Coverage cov;
-  cov.cells = j.at("cells_per_state").get<int>();
-  cov.min_samples = j.at("min_samples").get<int>();
-  const auto lo = j.at("box_min").get<std::vector<double>>(), hi = j.at("box_max").get<std::vector<double>>();
-  cov.n = static_cast<int>(lo.size());
-  cov.lo = Eigen::Map<const Eigen::VectorXd>(lo.data(), static_cast<Eigen::Index>(lo.size()));
-  cov.hi = Eigen::Map<const Eigen::VectorXd>(hi.data(), static_cast<Eigen::Index>(hi.size()));
-  cov.samples = j.at("samples").get<Eigen::Index>();
-  cov.outside = j.at("samples_outside").get<Eigen::Index>();
-  cov.count = j.at("counts").get<std::vector<int>>();
+  cov.n = n;
+  cov.cells = j["cells_per_state"].integer_int(1, kMaxCellsPerState);
+  cov.min_samples = j["min_samples"].integer_int(1, 1000000000);
+  cov.lo = j["box_min"].vector(n);
+  cov.hi = j["box_max"].vector(n);
+  if (!(cov.lo.array() < cov.hi.array()).all()) j["box_max"].fail("must lie above box_min in every state");
+  cov.samples = j["samples"].integer(0, 1LL << 40);
+  cov.outside = j["samples_outside"].integer(0, cov.samples);
   double total = 1;
-  for (int i = 0; i < cov.n; ++i) total *= cov.cells;
-  if (cov.cells < 1 || hi.size() != lo.size() || static_cast<double>(cov.count.size()) != total)
-    throw std::runtime_error("malformed coverage: " + std::to_string(cov.count.size()) + " cell counts for " +
-                             std::to_string(cov.cells) + " cells per state and " + std::to_string(cov.n) + " states");
+  for (int i = 0; i < n; ++i) total *= cov.cells;
+  if (total > kMaxCells) j["cells_per_state"].fail("gives more than " + std::to_string(kMaxCells) + " cells");
+  const JsonIn counts = j["counts"];
+  const std::size_t size = counts.size();
+  if (static_cast<double>(size) != total)
+    counts.fail(std::to_string(size) + " cell counts for " + std::to_string(cov.cells) + " cells per state and " +
+                std::to_string(n) + " states");
+  cov.count.resize(size);
+  for (std::size_t k = 0; k < size; ++k) cov.count[k] = counts[k].integer_int(0, 2000000000);
   return cov;
 }
 

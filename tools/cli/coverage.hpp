@@ -12,6 +12,11 @@ namespace adp::cli {
 
 struct Config;
 struct DataLog;
+class JsonIn;
+
+// Bounds of the grid: identify.coverage_cells per state, and cells in all.
+inline constexpr int kMaxCellsPerState = 1000;
+inline constexpr double kMaxCells = 4e6;
 
 struct Coverage {
   int n = 0;
@@ -42,6 +47,8 @@ struct Coverage {
 Coverage coverage_of(const Config& c, const DataLog& log);
 
 nlohmann::json coverage_to_json(const Coverage& cov);
-Coverage coverage_from_json(const nlohmann::json& j);
+// Checked (json_in.hpp) against n states: a damaged record is one error
+// naming the file and the key.
+Coverage coverage_from_json(const JsonIn& j, int n);
 
 }  // namespace adp::cli

@@ -1,6 +1,6 @@
 #include "datalog.hpp"
 
-#include "blob_io.hpp"
+#include "text.hpp"
 
 #include <algorithm>
 #include <cerrno>
@@ -380,12 +380,9 @@ DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double
   return log;
 }
 
-void write_text_atomic(const std::string& path, const std::string& text) {
-  blobio::write_file_atomic(path, std::vector<std::uint8_t>(text.begin(), text.end()));
-}
-
-void write_datalog(const std::string& path, const DataLog& log, bool per_tick) {
+std::string datalog_csv(const DataLog& log, const std::string& comment, bool per_tick) {
   std::string s;
+  s.reserve(comment.size() + static_cast<std::size_t>(log.size()) * static_cast<std::size_t>(2 * (log.n + log.m) + 1) * 24);
   char buf[40];
   bool first = true;
   auto put = [&](double v) {
@@ -395,7 +392,7 @@ void write_datalog(const std::string& path, const DataLog& log, bool per_tick) {
   };
   auto put_episode = [&](Eigen::Index run) { s += "," + std::to_string(run) + "\n"; };
   if (!per_tick) {
-    s = datalog_header(log.n, log.m) + ",episode\n";
+    s = comment + datalog_header(log.n, log.m) + ",episode\n";
     for (Eigen::Index k = 0; k < log.size(); ++k) {
       first = true;
       for (int i = 0; i < log.n; ++i) put(log.X(i, k));
@@ -409,7 +406,7 @@ void write_datalog(const std::string& path, const DataLog& log, bool per_tick) {
     for (int i = 1; i <= log.n; ++i) h += "x" + std::to_string(i) + ",";
     for (int j = 1; j <= log.m; ++j) h += "v" + std::to_string(j) + ",";
     for (int j = 1; j <= log.m; ++j) h += "u" + std::to_string(j) + ",";
-    s = h + "episode\n";
+    s = comment + h + "episode\n";
     for (Eigen::Index k = 0; k < log.size(); ++k) {
       first = true;
       for (int i = 0; i < log.n; ++i) put(log.X(i, k));
@@ -418,7 +415,38 @@ void write_datalog(const std::string& path, const DataLog& log, bool per_tick) {
       put_episode(log.run_of(k));
     }
   }
-  write_text_atomic(path, s);
+  return s;
+}
+
+DataLog subsample(const DataLog& log, Eigen::Index max_rows) {
+  const Eigen::Index N = log.size();
+  if (max_rows <= 0 || N <= max_rows) return log;
+  DataLog out;
+  out.n = log.n;
+  out.m = log.m;
+  out.X.resize(log.n, max_rows);
+  out.V.resize(log.m, max_rows);
+  out.U.resize(log.m, max_rows);
+  out.Xnext.resize(log.n, max_rows);
+  for (Eigen::Index i = 0; i < max_rows; ++i) {
+    const Eigen::Index k = i * N / max_rows;
+    out.X.col(i) = log.X.col(k);
+    out.V.col(i) = log.V.col(k);
+    out.U.col(i) = log.U.col(k);
+    out.Xnext.col(i) = log.Xnext.col(k);
+    if (!log.run.empty()) out.run.push_back(log.run[static_cast<std::size_t>(k)]);
+  }
+  // A kept transition stays chained to the next kept one only where that is
+  // the transition right after it in the log.
+  if (!log.chained.empty()) {
+    out.chained.assign(static_cast<std::size_t>(max_rows), 0);
+    for (Eigen::Index i = 0; i + 1 < max_rows; ++i) {
+      const Eigen::Index k = i * N / max_rows, k1 = (i + 1) * N / max_rows;
+      out.chained[static_cast<std::size_t>(i)] = k1 == k + 1 ? log.chained[static_cast<std::size_t>(k)] : 0;
+    }
+  }
+  out.info = log.info;
+  return out;
 }
 
 }  // namespace adp::cli

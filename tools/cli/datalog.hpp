@@ -62,13 +62,17 @@ std::string datalog_header(int n, int m);
 // min_rows transitions.
 DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double max_bad_share = 0.05);
 
-// Transition rows in time order with an `episode` column (the run of each
-// transition; every transition its own when log.run is empty); per_tick
-// writes x, v, u rows instead, one run after the other, so the last
-// transition of each run (whose next state no row holds) is not kept.
-void write_datalog(const std::string& path, const DataLog& log, bool per_tick = false);
+// The log as CSV text: `comment` (a '#' line, see provenance.hpp) first,
+// then the header and transition rows in time order, at full precision,
+// with an `episode` column (the run of each transition; every transition
+// its own when log.run is empty); per_tick writes x, v, u rows instead, one
+// run after the other, so the last transition of each run (whose next state
+// no row holds) is not kept.
+std::string datalog_csv(const DataLog& log, const std::string& comment, bool per_tick = false);
 
-// Writes via a temporary file and a rename, so a failed write leaves nothing.
-void write_text_atomic(const std::string& path, const std::string& text);
+// At most max_rows transitions of log, evenly spaced (row floor(i N / K)),
+// all of them when it has no more; each keeps its run, and stays chained
+// only to a kept neighbour.
+DataLog subsample(const DataLog& log, Eigen::Index max_rows);
 
 }  // namespace adp::cli

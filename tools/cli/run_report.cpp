@@ -7,6 +7,7 @@
 
 #include "artifacts.hpp"
 #include "pipeline.hpp"
+#include "provenance.hpp"
 
 namespace adp::cli {
 
@@ -63,7 +64,8 @@ json run_report(const Config& c, const IdentifyResult& id, const hdp::Result& tr
   bool monotone = true;
   for (const auto& it : trained.history) monotone = monotone && it.nondecreasing;
   const double critic_x0 = trained.value(c.x0, hdp_options(c));
-  json report{{"scenario", c.name},
+  json report{{"provenance", provenance(c, "run", Stage::Export)},
+              {"scenario", c.name},
               {"config", c.path},
               {"collect", c.collect.source == c.path ? json(nullptr) : json(c.collect.source)},
               {"identify", identify_report(id)},

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "artifacts.hpp"
+#include "resources.hpp"
 
 namespace adp::cli {
 
@@ -35,7 +36,8 @@ hdp::Options hdp_options(const Config& c) {
 }
 
 hdp::Result train_stage(const Config& c, const IdentifyResult& id, const DataLog& log) {
-  const Eigen::Index holdout = std::max<Eigen::Index>(50, c.train_samples / 5);
+  const Eigen::Index holdout = train_holdout_rows(c.train_samples);
+  refuse_degenerate(log);
   bool independent = true;
   for (std::size_t k = 1; k < log.run.size() && independent; ++k) independent = log.run[k] != log.run[k - 1];
   MatrixXd train, hold;
@@ -55,7 +57,10 @@ hdp::Result train_stage(const Config& c, const IdentifyResult& id, const DataLog
     train = id.coverage.draw(c.train_samples, c.seed + 50, c.coverage_margin);
     hold = id.coverage.draw(holdout, c.seed + 51, c.coverage_margin);
   }
-  return hdp::train(hdp_problem(id.identification), hdp_options(c), train, hold, c.x0);
+  Progress progress("train");
+  hdp::Options o = hdp_options(c);
+  o.on_iteration = [&](int i, int limit) { progress.update(fmt::format("HDP iteration {}/{}", i, limit)); };
+  return hdp::train(hdp_problem(id.identification), o, train, hold, c.x0);
 }
 
 }  // namespace adp::cli

@@ -11,7 +11,10 @@
 #include <string>
 
 #include "adp/sim/sil.hpp"
+#include "adp/verify/costs.hpp"
+#include "adp/verify/grid.hpp"
 #include "adp/verify/optimal.hpp"
+#include "provenance.hpp"
 
 namespace adp::cli {
 
@@ -23,9 +26,11 @@ std::vector<VectorXd> grid_states(const Config& c, int g) { return verify::grid_
 json verify_at(const Config& c, const std::vector<std::uint8_t>& blob, const VectorXd& x0, int grid,
                const Coverage* coverage) {
   json out = verify_stage(c, blob, {x0}, false, coverage);
+  out["provenance"] = provenance(c, "verify", Stage::Export);
   if (grid > 0) {
     json g = verify_stage(c, blob, grid_states(c, grid), true, coverage);
     out["eta"] = g["eta"];
+    if (g.contains("eta_undefined")) out["eta_undefined"] = g["eta_undefined"];
     out["mean_gap"] = g["mean_gap"];
     out["grid"] = std::move(g);
   }
@@ -66,18 +71,26 @@ json summary(const std::vector<PointResult>& pts) {
     }
     if (!p.bounded) ++unbounded;
   }
+  // eta is null, and the reason said, where it is undefined or the policy diverges.
   double eta = std::numeric_limits<double>::quiet_NaN();
-  try {
-    if (!j0.empty()) eta = verify::eta(j0, jpi, vstar);
-  } catch (const std::invalid_argument&) {
+  std::string undefined;
+  if (j0.empty())
+    undefined = "no grid point has a finite zero-control cost";
+  else if (!verify::eta_defined(j0, vstar))
+    undefined = "the optimal control gains nothing over zero control at the grid points";
+  else {
+    eta = verify::eta(j0, jpi, vstar);
+    if (!std::isfinite(eta)) undefined = "the policy diverges from a grid point";
   }
-  return json{{"points", pts.size()},
+  json out{{"points", pts.size()},
               {"eta", std::isfinite(eta) ? json(eta) : json(nullptr)},
               {"eta_points", j0.size()},
               {"mean_gap", pts.empty() ? json(nullptr) : json(sum_gap / static_cast<double>(pts.size()))},
               {"max_gap", pts.empty() ? json(nullptr) : json(max_gap)},
               {"worse_than_zero_control", worse},
               {"unbounded", unbounded}};
+  if (!undefined.empty()) out["eta_undefined"] = undefined;
+  return out;
 }
 
 }  // namespace
@@ -135,6 +148,7 @@ json verify_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const
   if (grid) {
     const json s = summary(all);
     out["eta"] = s["eta"];
+    if (s.contains("eta_undefined")) out["eta_undefined"] = s["eta_undefined"];
     out["eta_points"] = s["eta_points"];
     out["mean_gap"] = s["mean_gap"];
     out["max_gap"] = s["max_gap"];

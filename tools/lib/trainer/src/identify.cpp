@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "adp/format.hpp"
+
 namespace adp::trainer {
 
 namespace {
@@ -252,14 +254,14 @@ Identification identify(const Eigen::MatrixXd& X, const Eigen::MatrixXd& V, cons
       const double ulo = u.minCoeff(), uhi = u.maxCoeff(), uslack = 0.02 * (uhi - ulo);
       if (opt.command_min.size() && opt.command_max.size() && vmin >= ulo - uslack && vmax <= uhi + uslack)
         throw std::invalid_argument("identification: channel " + std::to_string(j) + "'s commands v span only [" +
-                                    std::to_string(lo) + ", " + std::to_string(hi) + "] of the command limits [" +
-                                    std::to_string(vmin) + ", " + std::to_string(vmax) + "] while its outputs u span [" +
-                                    std::to_string(ulo) + ", " + std::to_string(uhi) +
+                                    number_text(lo) + ", " + number_text(hi) + "] of the command limits [" +
+                                    number_text(vmin) + ", " + number_text(vmax) + "] while its outputs u span [" +
+                                    number_text(ulo) + ", " + number_text(uhi) +
                                     "]: are the v and u columns swapped?");
-      throw std::invalid_argument("identification: command limits [" + std::to_string(vmin) + ", " +
-                                  std::to_string(vmax) + "] of channel " + std::to_string(j) +
-                                  " reach beyond the logged commands [" + std::to_string(lo) + ", " +
-                                  std::to_string(hi) + "]");
+      throw std::invalid_argument("identification: command limits [" + number_text(vmin) + ", " +
+                                  number_text(vmax) + "] of channel " + std::to_string(j) +
+                                  " reach beyond the logged commands [" + number_text(lo) + ", " +
+                                  number_text(hi) + "]");
     }
     dead_zone.push_back(
         identify_dead_zone(v, u, vmin, vmax, opt.r_diag(j), opt.dead_zone, static_cast<int>(j)));
