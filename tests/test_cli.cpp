@@ -313,68 +313,96 @@ TEST_CASE("cli: a config file that does not exist is refused") {
 
 // ------------------------------------------------------------------ data logs
 
-TEST_CASE("cli: data logs with bad rows or headers are refused with the line") {
+TEST_CASE("cli: data logs with a few bad rows are read, the rows skipped and counted") {
   const Artifacts& a = artifacts();
   REQUIRE(a.collect.code == 0);
   const std::vector<std::string> log = data_lines(read_text(a / "log.csv"));
   REQUIRE(log.size() == 1501);
   const std::string cfg = q(a / "small.toml");
+  // Up to 5% of the rows may have a missing or non-finite field: NaN, inf, a
+  // number out of range, text, an empty field, a short row.
+  TempDir t("badrows");
+  auto lines = log;
+  const std::vector<std::string> bad{"nan", "inf", "1e999", "abc", ""};
+  for (std::size_t i = 0; i < bad.size(); ++i) {
+    auto f = split(lines[5 + 10 * i], ',');
+    f[i % 4] = bad[i];
+    lines[5 + 10 * i] = join(f, ',');
+  }
+  auto f = split(lines[77], ',');
+  f.pop_back();
+  lines[77] = join(f, ',');
+  write_text(t / "some_bad.csv", join_lines(lines));
+  const Run r = adp(t, "identify --config " + cfg + " --log some_bad.csv --out identified.json");
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  const json id = json::parse(read_text(t / "identified.json"));
+  const json& info = id.at("data_log");
+  CHECK(info.at("rows").get<int>() == 1500);
+  CHECK(info.at("rows_skipped").get<int>() == 6);
+  CHECK_THAT(info.at("rows_skipped_examples")[0].get<std::string>(),
+             Contains("line 6: field 1 ('x1') is 'nan', not a finite number"));
+  CHECK_THAT(info.at("rows_skipped_examples")[1].get<std::string>(), Contains("line 16: field 2 ('x2') is 'inf'"));
+  CHECK(id.at("model").at("train_samples").get<int>() + id.at("model").at("holdout_samples").get<int>() == 1494);
+}
 
-  SECTION("a NaN names its line and field") {
-    TempDir t("nan");
-    auto lines = log;
-    auto f = split(lines[4], ',');  // line 5 of the file
-    f[2] = "nan";
-    lines[4] = join(f, ',');
+TEST_CASE("cli: data logs that cannot be read are refused with the file, the line and the reason") {
+  const Artifacts& a = artifacts();
+  REQUIRE(a.collect.code == 0);
+  const std::vector<std::string> log = data_lines(read_text(a / "log.csv"));
+  REQUIRE(log.size() == 1501);
+  const std::string cfg = q(a / "small.toml");
+  const auto refused = [&](const std::string& tag, const std::vector<std::string>& lines,
+                           const std::vector<std::string>& mentions) {
+    TempDir t(tag);
     write_text(t / "bad.csv", join_lines(lines));
-    expect_refused(t, "identify --config " + cfg + " --log bad.csv --out identified.json",
-                   {"bad.csv:5:", "field 3 is not a finite number"});
-  }
-  SECTION("an infinity and a non-number likewise") {
-    for (const std::string bad : {"inf", "1e999", "abc", ""}) {
-      TempDir t("inf");
-      auto lines = log;
-      auto f = split(lines[9], ',');  // line 10
-      f[0] = bad;
-      lines[9] = join(f, ',');
-      write_text(t / "bad.csv", join_lines(lines));
-      expect_refused(t, "identify --config " + cfg + " --log bad.csv --out identified.json",
-                     {"bad.csv:10:", "field 1 is not a finite number"});
+    expect_refused(t, "identify --config " + cfg + " --log bad.csv --out identified.json", mentions);
+  };
+  SECTION("more than 5% bad rows: the count and the first lines") {
+    auto lines = log;
+    for (std::size_t i = 1; i <= 80; ++i) {
+      auto f = split(lines[10 * i], ',');
+      f[2] = "nan";
+      lines[10 * i] = join(f, ',');
     }
+    refused("many", lines, {"bad.csv", "80 of 1500 data rows (5.3%)", "at most 5%", "line 11: field 3 ('v1')"});
   }
-  SECTION("a wrong column count names its line") {
-    TempDir t("cols");
+  SECTION("a header without a needed column names it") {
     auto lines = log;
-    auto f = split(lines[6], ',');  // line 7
-    f.pop_back();
-    lines[6] = join(f, ',');
-    write_text(t / "bad.csv", join_lines(lines));
-    expect_refused(t, "identify --config " + cfg + " --log bad.csv --out identified.json",
-                   {"bad.csv:7:", "5 columns, expected 6"});
+    lines[0] = "x1,x2,v1,u1,x1_next,x2next,episode";
+    refused("header", lines, {"bad.csv:1:", "no column 'x2_next'", "x1,x2,v1,u1,x1_next,x2_next"});
   }
-  SECTION("a bad header is line 1") {
-    TempDir t("header");
+  SECTION("a column named twice") {
     auto lines = log;
-    lines[0] = "x1,x2,v1,u1,x1_next,x2next";
-    write_text(t / "bad.csv", join_lines(lines));
-    expect_refused(t, "identify --config " + cfg + " --log bad.csv --out identified.json",
-                   {"bad.csv:1:", "header", "x1,x2,v1,u1,x1_next,x2_next"});
+    lines[0] = "x1,x2,v1,u1,x1_next,x2_next,x1";
+    refused("twice", lines, {"bad.csv:1:", "column 'x1' is named twice (columns 1 and 7)"});
   }
-  SECTION("too few rows") {
-    TempDir t("few");
+  SECTION("dimensions that differ from the config's, naming both") {
+    auto lines = log;
+    lines[0] = "x1,x2,v1,u1,x1_next,x2_next,x3";
+    refused("dims", lines, {"bad.csv:1:", "the data log has n=3 m=1", "x1,x2,x3", "the config's plant n=2 m=1"});
+    lines[0] = "x1,x2,v1,u1,x1_next,x2_next,v2";
+    refused("dims2", lines, {"bad.csv:1:", "the data log has n=2 m=2", "the config's plant n=2 m=1"});
+  }
+  SECTION("too few transitions") {
     const std::vector<std::string> lines(log.begin(), log.begin() + 51);
-    write_text(t / "bad.csv", join_lines(lines));
-    expect_refused(t, "identify --config " + cfg + " --log bad.csv --out identified.json",
-                   {"bad.csv", "50 data rows, at least 100"});
+    refused("few", lines, {"bad.csv", "50 transitions, at least 100 needed"});
   }
-  SECTION("train refuses a log too short for train.samples plus the held-out fifth") {
-    TempDir t("trainfew");
-    const std::vector<std::string> lines(log.begin(), log.begin() + 301);
-    write_text(t / "short.csv", join_lines(lines));
-    expect_refused(t, "train --config " + cfg + " --log short.csv --identified " + q(a / "identified.json") +
-                          " --out trained.json",
-                   {"300 rows", "360"});
+  SECTION("an empty file, or only comments") {
+    refused("empty", {"# adp collect", ""}, {"bad.csv", "empty data log"});
   }
+}
+
+TEST_CASE("cli: train refuses a log too short for train.samples plus the held-out fifth") {
+  const Artifacts& a = artifacts();
+  REQUIRE(a.collect.code == 0);
+  const std::vector<std::string> log = data_lines(read_text(a / "log.csv"));
+  TempDir t("trainfew");
+  const std::vector<std::string> lines(log.begin(), log.begin() + 301);
+  write_text(t / "short.csv", join_lines(lines));
+  expect_refused(t, "train --config " + q(a / "small.toml") + " --log short.csv --identified " +
+                        q(a / "identified.json") + " --out trained.json",
+                 {"300 rows", "360"});
 }
 
 TEST_CASE("cli: dead-zone data that is not monotone is refused") {
@@ -400,6 +428,30 @@ TEST_CASE("cli: dead-zone data that is not monotone is refused") {
   write_text(t / "bad.csv", join_lines(lines));
   expect_refused(t, "identify --config " + q(a / "small.toml") + " --log bad.csv --out identified.json",
                  {"dead-zone data is not monotone", "channel 0"});
+}
+
+TEST_CASE("cli: swapped v and u columns, and an output of reversed sign, are refused and named") {
+  const Artifacts& a = artifacts();
+  REQUIRE(a.collect.code == 0);
+  auto lines = data_lines(read_text(a / "log.csv"));
+  SECTION("v and u swapped in the header") {
+    lines[0] = "x1,x2,u1,v1,x1_next,x2_next,episode";
+    TempDir t("swapped");
+    write_text(t / "bad.csv", join_lines(lines));
+    expect_refused(t, "identify --config " + q(a / "small.toml") + " --log bad.csv --out identified.json",
+                   {"channel 0", "commands v span only", "are the v and u columns swapped?"});
+  }
+  SECTION("u read with the wrong sign") {
+    for (std::size_t i = 1; i < lines.size(); ++i) {
+      auto f = split(lines[i], ',');
+      f[3] = f[3] == "0" ? "0" : (f[3][0] == '-' ? f[3].substr(1) : "-" + f[3]);
+      lines[i] = join(f, ',');
+    }
+    TempDir t("sign");
+    write_text(t / "bad.csv", join_lines(lines));
+    expect_refused(t, "identify --config " + q(a / "small.toml") + " --log bad.csv --out identified.json",
+                   {"dead-zone data is not monotone", "channel 0", "is its sign reversed?"});
+  }
 }
 
 // ------------------------------------------------------------------ blobs
@@ -532,15 +584,15 @@ TEST_CASE("cli: the good path, one verb at a time") {
   const auto log = csv_lines(read_text(a / "log.csv"));
   REQUIRE(log.size() == 1502);
   CHECK_THAT(log[0], StartsWith("# adp collect: config example1, settings "));
-  CHECK(log[1] == "x1,x2,v1,u1,x1_next,x2_next");
-  CHECK(split(log[2], ',').size() == 6);
+  CHECK(log[1] == "x1,x2,v1,u1,x1_next,x2_next,episode");
+  CHECK(split(log[2], ',').size() == 7);
 
   // identify and train: JSON with what the next verbs read.
   const json id = json::parse(read_text(a / "identified.json"));
   REQUIRE(id.at("dead_zone").size() == 1);
   CHECK(id.at("dead_zone")[0].at("b_l").get<double>() == Approx(-0.1).margin(0.02));
   CHECK(id.at("dead_zone")[0].at("b_r").get<double>() == Approx(0.1).margin(0.02));
-  CHECK(id.at("model").at("holdout_samples").get<int>() == 300);  // collect.holdout 0.2 of 1500
+  CHECK(id.at("model").at("holdout_samples").get<int>() == 300);  // identify.holdout 0.2 of 1500
   const json tr = json::parse(read_text(a / "trained.json"));
   CHECK(tr.at("iterations").get<int>() == 5);
   CHECK(tr.at("history").size() == 5);
@@ -621,6 +673,97 @@ TEST_CASE("cli: the good path, one verb at a time") {
   std::printf("cli good path: V*(x0) = %.6f, Jpi = %.6f, eta(2x2) = %.5f\n", p["optimal_cost"].get<double>(),
               p["policy_cost"].get<double>(), vj["eta"].get<double>());
   CHECK(t.files() == std::set<std::string>{"traj.csv", "sil.json", "t10.csv", "verify.json"});
+}
+
+TEST_CASE("cli: log kinds, excitation, a closed loop on a blob, coverage in verify, verbs that need a simulator") {
+  const Artifacts& a = artifacts();
+  REQUIRE(a.exported.code == 0);
+  const std::string cfg = q(a / "small.toml");
+  TempDir t("logkinds");
+  SECTION("excite writes commands within the limits and the coverage they reach from rest") {
+    const Run r = adp(t, "excite --config " + cfg + " --ticks 3000 --out commands.csv --json excite.json");
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    CHECK_THAT(r.out, Contains("of the training envelope"));
+    CHECK_THAT(read_text(t / "commands.csv"), StartsWith("# adp excite: config example1, settings "));
+    const auto lines = data_lines(read_text(t / "commands.csv"));
+    REQUIRE(lines.size() == 3001);
+    CHECK(lines[0] == "k,v1");
+    double lo = 1e9, hi = -1e9;
+    int switches = 0;
+    for (std::size_t i = 1; i < lines.size(); ++i) {
+      const double v = std::stod(split(lines[i], ',')[1]);
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+      if (i > 1 && lines[i].substr(lines[i].find(',')) != lines[i - 1].substr(lines[i - 1].find(','))) ++switches;
+    }
+    CHECK(lo >= -2.1);
+    CHECK(hi <= 2.1);
+    CHECK(lo < -1.9);  // levels stratified over the range: both ends reached
+    CHECK(hi > 1.9);
+    CHECK(switches > 3000 / 40);  // holds of 5 to 40 ticks
+    const json e = json::parse(read_text(t / "excite.json"));
+    CHECK(e.at("coverage").at("share").get<double>() > 0.0);
+    CHECK(e.at("provenance").at("made_by") == "adp excite");
+    const Run again = adp(t, "excite --config " + cfg + " --ticks 3000 --out again.csv");
+    CHECK(read_text(t / "again.csv") == read_text(t / "commands.csv"));
+    // Its outputs are checked like every verb's: never over an input, over
+    // a file adp did not make only with --force.
+    write_text(t / "mine.csv", "k,v1\n0,0\n");
+    expect_refused(t, "excite --config " + cfg + " --ticks 10 --out mine.csv", {"--out", "mine.csv", "--force"});
+    CHECK(read_text(t / "mine.csv") == "k,v1\n0,0\n");
+    expect_refused(t, "excite --config " + cfg + " --ticks 10 --out " + cfg, {"--out", "--config"});
+    CHECK(adp(t, "excite --config " + cfg + " --ticks 10 --out commands.csv").code == 0);
+  }
+  SECTION("a closed-loop log under the firmware controller on a blob, plus dither") {
+    write_text(t / "closed.toml", "[collect]\nmode = \"closed_loop\"\ncontroller = \"blob\"\nparams = " +
+                                      q(a / "params.bin") + "\ndither = 0.5\nsamples = 600\nepisode_length = 100\n"
+                                      "sensor_noise = 1e-3\noutput_noise = 1e-2\n");
+    const Run r = adp(t, "collect --config " + cfg + " --collect closed.toml --out closed.csv");
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    CHECK_THAT(r.out, Contains("closed_loop"));
+    const auto lines = data_lines(read_text(t / "closed.csv"));
+    REQUIRE(lines.size() == 601);
+    CHECK(lines[0] == "x1,x2,v1,u1,x1_next,x2_next,episode");
+    // Consecutive rows of an episode share the reading: x_next of one is x of the next.
+    const auto f1 = split(lines[1], ','), f2 = split(lines[2], ',');
+    CHECK(f1[4] == f2[0]);
+    CHECK(f1[6] == f2[6]);
+    write_text(t / "noblob.toml", "[collect]\nmode = \"closed_loop\"\ncontroller = \"blob\"\n");
+    expect_refused(t, "collect --config " + cfg + " --collect noblob.toml --out x.csv",
+                   {"noblob.toml", "controller = \"blob\" needs 'collect.params'"});
+    write_text(t / "badkey.toml", "[collect]\nmode = \"trajectory\"\nsensor_nois = 1e-3\n");
+    expect_refused(t, "collect --config " + cfg + " --collect badkey.toml --out x.csv",
+                   {"badkey.toml", "unknown key 'collect.sensor_nois'"});
+  }
+  SECTION("verify --identified marks the grid states outside the log's coverage") {
+    const Run r = adp(t, "verify --config " + cfg + " --params " + q(a / "params.bin") + " --grid 3 --identified " +
+                             q(a / "identified.json") + " --json v.json");
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    const json v = json::parse(read_text(t / "v.json"));
+    CHECK(v.at("coverage_known").get<bool>());
+    const json& g = v.at("grid");
+    CHECK(g.at("covered").at("points").get<int>() + g.at("uncovered").at("points").get<int>() == 9);
+    for (const json& p : g.at("points")) {
+      CHECK(p.at("covered").is_boolean());
+      CHECK(p.at("bounded").is_boolean());
+    }
+  }
+  SECTION("without a simulator, the verbs that need one say so") {
+    std::string text = small_config_text();
+    text = edit(text, "model = \"example1\"", "states = 2\ninputs = 1");
+    text = edit(text, "dead_zone = [{ preset = \"paper-linear\" }]\n", "");
+    write_text(t / "nosim.toml", text);
+    for (const std::string& verb : std::vector<std::string>{"collect --out x.csv", "sil --params " + q(a / "params.bin"),
+                                   "verify --params " + q(a / "params.bin"), "run --out r"})
+      expect_refused(t, verb.substr(0, verb.find(' ')) + " --config nosim.toml" + verb.substr(verb.find(' ')),
+                     {"needs the config's simulator ([plant] model)", "nosim.toml names none"});
+    std::string both = edit(small_config_text(), "model = \"example1\"", "model = \"example1\"\nstates = 2");
+    write_text(t / "both.toml", both);
+    expect_refused(t, "collect --config both.toml --out x.csv", {"both.toml", "'plant.states' and 'plant.inputs'"});
+  }
 }
 
 TEST_CASE("cli: robustness, drift without retraining and retraining on an unseen dead-zone") {

@@ -167,10 +167,12 @@ TEST_CASE("a seed of -1 is one short line", "[sil]") {
   CHECK(err.size() < 160);
 }
 
-TEST_CASE("a byte-order mark in a log header is shown", "[sil][needs:chain]") {
+TEST_CASE("a control byte in a log header is shown", "[sil][needs:chain]") {
+  // (A UTF-8 byte-order mark is part of the data-log contract and read:
+  // test_datalog.)
   const std::string log = read_text(chain() / "log.csv");  // its first line is the provenance
-  const std::string err = identify_refused("\xEF\xBB\xBF" + log.substr(log.find('\n') + 1));
-  CHECK_THAT(err, Contains("header is '<BOM>x1,x2"));
+  const std::string err = identify_refused("\x01" + log.substr(log.find('\n') + 1));
+  CHECK_THAT(err, Contains("'\\x01x1,x2,v1"));
 }
 
 TEST_CASE("a binary file as a config is one readable line", "[sil]") {

@@ -60,7 +60,7 @@ Result sil_with(const Sandbox& s, const std::string& config, const std::vector<s
 
 }  // namespace
 
-TEST_CASE("the settings hash leaves out the plant and the dead-zone and the run settings", "[unit]") {
+TEST_CASE("the settings hash leaves out the plant and the dead-zone and the run and collect settings", "[unit]") {
   Sandbox s("ignored");
   const adp::cli::Config base = config_of(s, small_config_text());
   std::string t = small_config_text();
@@ -69,6 +69,13 @@ TEST_CASE("the settings hash leaves out the plant and the dead-zone and the run 
   t = edit(t, "x0 = [1.0, -1.0]", "x0 = [0.5, 0.25]");
   t = edit(t, "steps = 200", "steps = 50");
   t = edit(t, "grid = 2", "grid = 3");
+  // How the simulator is logged ([collect] but max_transitions) is not a
+  // setting of identification: the log is its input.
+  t = edit(t, "[collect]\nsamples = 1500",
+           "[collect]\nsamples = 1600\nmode = \"trajectory\"\nepisode_length = 50\nsignal = \"prbs\"\n"
+           "sensor_noise = 0.001\noutput_noise = 0.01\nlayout = \"per_tick\"");
+  // Nor is the share of bad rows a log may have: it only refuses.
+  t = edit(t, "[networks]\n", "[identify]\nmax_bad_rows = 0.1\n\n[networks]\n");
   const adp::cli::Config moved = config_of(s, t, "moved.toml");
   for (Stage st : {Stage::Identify, Stage::Train, Stage::Export}) CHECK(hash(moved, st) == hash(base, st));
 }
@@ -90,8 +97,14 @@ TEST_CASE("the settings hash follows every setting identify and train and export
       {"model_hidden = 12", "model_hidden = 10", Stage::Identify},
       {"dead_zone_hidden = 12", "dead_zone_hidden = 10", Stage::Identify},
       {"[networks]\n", "[networks]\nlut_points = 65\n", Stage::Identify},
-      {"[collect]\n", "[collect]\nholdout = 0.25\n", Stage::Identify},
       {"[collect]\n", "[collect]\nmax_transitions = 1000\n", Stage::Identify},
+      {"[networks]\n", "[identify]\nholdout = 0.25\n\n[networks]\n", Stage::Identify},
+      {"[networks]\n", "[identify]\noutput_noise = 0.01\n\n[networks]\n", Stage::Identify},
+      {"[networks]\n", "[identify]\nconfidence = 0.9\n\n[networks]\n", Stage::Identify},
+      {"[networks]\n", "[identify]\nholdout_block = 40\n\n[networks]\n", Stage::Identify},
+      {"[networks]\n", "[identify]\ncoverage_cells = 8\n\n[networks]\n", Stage::Identify},
+      {"[networks]\n", "[identify]\ncoverage_min_samples = 4\n\n[networks]\n", Stage::Identify},
+      {"samples = 300", "samples = 300\ncoverage_margin = 2", Stage::Train},
       {"\ngamma = 0.35", "\ngamma = 0.4", Stage::Train},
       {"Q = [[1.0, 0.0], [0.0, 1.0]]", "Q = [[2.0, 0.0], [0.0, 1.0]]", Stage::Train},
       {"critic_hidden = 8", "critic_hidden = 9", Stage::Train},

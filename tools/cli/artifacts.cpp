@@ -1,5 +1,7 @@
 #include "artifacts.hpp"
 
+#include <cmath>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 
@@ -28,6 +30,24 @@ auto checked(const JsonIn& at, F&& f) -> decltype(f()) {
   } catch (const std::invalid_argument& e) {
     at.fail(e.what());
   }
+}
+
+// Vectors and numbers that may be unknown (NaN): null in JSON.
+json maybe(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
+json maybe_vec(const Eigen::VectorXd& v) {
+  json a = json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(maybe(v(i)));
+  return a;
+}
+double maybe_from(const JsonIn& j) { return j.is_null() ? std::numeric_limits<double>::quiet_NaN() : j.number(); }
+// `count` entries (or none, nothing measured, where may_be_empty).
+Eigen::VectorXd maybe_vec_from(const JsonIn& j, Eigen::Index count, bool may_be_empty = true) {
+  const std::size_t size = j.size();
+  if ((size != 0 || !may_be_empty) && size != static_cast<std::size_t>(count))
+    j.fail("expected " + std::to_string(count) + " entries, found " + std::to_string(size));
+  Eigen::VectorXd v(static_cast<Eigen::Index>(size));
+  for (std::size_t i = 0; i < size; ++i) v(static_cast<Eigen::Index>(i)) = maybe_from(j[i]);
+  return v;
 }
 
 json fit_json(const trainer::FitReport& f) {
@@ -110,6 +130,13 @@ json identified_to_json(const IdentifyResult& id) {
                       {"positive_samples", d.positive_samples},
                       {"negative_samples", d.negative_samples},
                       {"output_rms", d.output_rms},
+                      {"exact", d.exact},
+                      {"noise_sigma", d.noise_sigma},
+                      {"noise_estimated", d.noise_estimated},
+                      {"confidence", d.confidence},
+                      {"band_mean", d.band_mean},
+                      {"band_mean_se", d.band_mean_se},
+                      {"edge_slopes", {d.b_l_slope, d.b_r_slope}},
                       {"fit", fit_json(d.fit)},
                       {"table", table_json(d.table)}});
   }
@@ -128,11 +155,20 @@ json identified_to_json(const IdentifyResult& id) {
              {"increment_rms", vec(mi.increment_rms)},
              {"holdout_rms_total", mi.holdout_rms_total},
              {"increment_rms_total", mi.increment_rms_total},
-             {"holdout_relative", mi.holdout_rms_total / mi.increment_rms_total}};
+             {"holdout_relative", mi.holdout_rms_total / mi.increment_rms_total},
+             {"holdout_split", mi.holdout_split},
+             {"holdout_blocks", mi.holdout_blocks},
+             {"sensor_noise", maybe_vec(mi.sensor_noise)},
+             {"noise_floor", maybe_vec(mi.noise_floor)},
+             {"noise_floor_total", maybe(mi.noise_floor_total)},
+             {"noise_pairs", mi.noise_pairs}};
   return json{{"dead_zone", dz},
               {"model", model},
+              {"model_input_identified", id.identification.model_input_identified},
               {"max_increment", vec(id.max_increment)},
-              {"data", {{"log_transitions", id.log_transitions}, {"used_transitions", id.used_transitions}}}};
+              {"data", {{"log_transitions", id.log_transitions}, {"used_transitions", id.used_transitions}}},
+              {"coverage", coverage_to_json(id.coverage)},
+              {"data_log", id.data_log}};
 }
 
 IdentifyResult identified_from_json(const JsonIn& j, const Config& c) {
@@ -162,6 +198,15 @@ IdentifyResult identified_from_json(const JsonIn& j, const Config& c) {
     di.positive_samples = d["positive_samples"].integer(0, kMaxCount);
     di.negative_samples = d["negative_samples"].integer(0, kMaxCount);
     di.output_rms = d["output_rms"].number();
+    di.exact = d["exact"].boolean();
+    di.noise_sigma = d["noise_sigma"].number(0.0, 1e300);
+    di.noise_estimated = d["noise_estimated"].boolean();
+    di.confidence = d["confidence"].number(0.0, 1.0);
+    di.band_mean = maybe_from(d["band_mean"]);
+    di.band_mean_se = maybe_from(d["band_mean_se"]);
+    const Eigen::VectorXd slopes = maybe_vec_from(d["edge_slopes"], 2, false);
+    di.b_l_slope = slopes(0);
+    di.b_r_slope = slopes(1);
     out_dz.push_back(std::move(di));
   }
   const JsonIn mj = j["model"];
@@ -183,13 +228,25 @@ IdentifyResult identified_from_json(const JsonIn& j, const Config& c) {
                                   mj["holdout_rms"].vector(n),
                                   mj["increment_rms"].vector(n),
                                   mj["holdout_rms_total"].number(),
-                                  mj["increment_rms_total"].number()};
+                                  mj["increment_rms_total"].number(),
+                                  mj["holdout_split"].string(),
+                                  mj["holdout_blocks"].integer(0, kMaxCount),
+                                  maybe_vec_from(mj["sensor_noise"], n),
+                                  maybe_vec_from(mj["noise_floor"], n),
+                                  maybe_from(mj["noise_floor_total"]),
+                                  mj["noise_pairs"].integer(0, kMaxCount)};
   if (!(mi.holdout_rms.minCoeff() >= 0.0)) mj["holdout_rms"].fail("must not be negative");
-  IdentifyResult out{trainer::Identification{std::move(out_dz), std::move(mi)}, j["max_increment"].vector(n), 0, 0};
+  IdentifyResult out{trainer::Identification{std::move(out_dz), std::move(mi), j["model_input_identified"].boolean()},
+                     j["max_increment"].vector(n), 0, 0, Coverage(), json::object()};
   if (!(out.max_increment.minCoeff() >= 0.0)) j["max_increment"].fail("must not be negative");
   if (j.has("data")) {
     out.log_transitions = j["data"]["log_transitions"].integer(0, kMaxCount);
     out.used_transitions = j["data"]["used_transitions"].integer(0, kMaxCount);
+  }
+  if (j.has("coverage")) out.coverage = coverage_from_json(j["coverage"], n);
+  if (j.has("data_log")) {
+    if (!j["data_log"].raw().is_object()) j["data_log"].fail("must be an object");
+    out.data_log = j["data_log"].raw();
   }
   return out;
 }

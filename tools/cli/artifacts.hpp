@@ -14,6 +14,7 @@
 
 #include "adp/hdp/hdp.hpp"
 #include "adp/trainer/identify.hpp"
+#include "coverage.hpp"
 #include "json_in.hpp"
 
 namespace adp::cli {
@@ -22,12 +23,15 @@ struct Config;
 using nlohmann::json;
 
 // Identification plus what the monitors need from the data (the largest
-// one-tick state change seen in the log) and how much of the log it used.
+// one-tick state change seen in the log), how much of the log it used, where
+// the log covers the envelope, and what the reader made of the log.
 struct IdentifyResult {
   trainer::Identification identification;
   Eigen::VectorXd max_increment;
   long long log_transitions = 0;   // rows of the log
   long long used_transitions = 0;  // rows identification used (evenly spaced when fewer)
+  Coverage coverage;
+  json data_log = json::object();
 };
 
 json to_json(const trainer::Network& net);

@@ -9,6 +9,7 @@
 
 #include "adp/files/files.hpp"
 #include "adp/format.hpp"
+#include "coverage.hpp"
 #include "resources.hpp"
 #include "shapes.hpp"
 #include "text.hpp"
@@ -20,6 +21,20 @@ namespace {
 
 using toml_read::fail;
 using toml_read::Table;
+
+// A number for every entry, or an array of `count` numbers; each finite and >= 0.
+Eigen::VectorXd get_nonnegative(Table& t, const std::string& key, int count) {
+  const toml::node* n = t.find(key);
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(count);
+  if (n == nullptr) return v;
+  if (n->as_array() != nullptr)
+    v = t.vector(key, n, count);
+  else
+    v.setConstant(t.number(key, n));
+  if (!v.allFinite() || (v.array() < 0).any())
+    fail(t.file(), n, "'" + t.qualified(key) + "' must be >= 0 (a number, or an array of " + std::to_string(count) + ")");
+  return v;
+}
 
 sim::DeadZone read_dead_zone(const std::string& file, const toml::node& node, const std::string& where) {
   const toml::table* t = node.as_table();
@@ -41,6 +56,44 @@ sim::DeadZone read_dead_zone(const std::string& file, const toml::node& node, co
   return z;
 }
 
+CollectSettings read_collect(Table& t, int n, int m, const std::string& file) {
+  CollectSettings k;
+  k.source = file;
+  k.mode = t.get_string("mode", k.mode, {"states", "trajectory", "closed_loop"});
+  k.samples = t.get_int("samples", k.samples, kMinLogRows, 10000000);
+  k.episode_length = t.get_int("episode_length", k.episode_length, 2, 100000000);
+  k.start = t.get_string("start", k.start, {"rest", "random"});
+  k.signal = t.get_string("signal", k.signal, {"hold", "prbs", "multisine"});
+  k.hold_min = t.get_int("hold_min", k.hold_min, 1, 1000000);
+  k.hold_max = t.get_int("hold_max", std::max(k.hold_max, k.hold_min), k.hold_min, 1000000);
+  k.amplitude = t.get_number("amplitude", k.amplitude);
+  if (!(k.amplitude > 0 && k.amplitude <= 1)) fail(file, t.find("amplitude"), "'collect.amplitude' must be in (0, 1]");
+  k.controller = t.get_string("controller", k.controller, {"linear", "blob"});
+  if (t.find("feedback") != nullptr) k.feedback = t.need_matrix("feedback", m, n);
+  if (const toml::node* p = t.find("params")) {
+    k.params = t.string("params", p, {});
+    if (k.params.empty()) fail(file, p, "'collect.params' must name a params.bin");
+    const std::filesystem::path rel(k.params);
+    if (rel.is_relative()) k.params = (std::filesystem::path(file).parent_path() / rel).string();
+  }
+  k.dither = t.get_number("dither", k.dither);
+  if (!(k.dither >= 0 && k.dither <= 1)) fail(file, t.find("dither"), "'collect.dither' must be in [0, 1]");
+  k.sensor_noise = get_nonnegative(t, "sensor_noise", n);
+  k.sensor_resolution = get_nonnegative(t, "sensor_resolution", n);
+  k.output_noise = get_nonnegative(t, "output_noise", m);
+  k.output_resolution = get_nonnegative(t, "output_resolution", m);
+  k.layout = t.get_string("layout", k.layout, {"transitions", "per_tick"});
+  t.finish();
+  if (k.mode == "closed_loop") {
+    if (k.controller == "linear" && k.feedback.size() == 0)
+      fail(file, nullptr, "collect.mode = \"closed_loop\" with controller = \"linear\" needs 'collect.feedback' (" +
+                             std::to_string(m) + "x" + std::to_string(n) + ", v = -feedback x)");
+    if (k.controller == "blob" && k.params.empty())
+      fail(file, nullptr, "collect.mode = \"closed_loop\" with controller = \"blob\" needs 'collect.params'");
+  }
+  return k;
+}
+
 // The node at a dotted path, for the line of an error (nullptr if absent).
 const toml::node* node_at(const toml::table& root, const char* path) { return root.at_path(path).node(); }
 
@@ -59,9 +112,14 @@ void check_limits(const Config& c, const toml::table& root, const ConfigUse& use
       if (std::fabs(c.Q(i, k)) > 1e30) fail(path, node_at(root, "cost.Q"), "'cost.Q' entries must lie within +-1e30");
     }
   for (int j = 0; j < c.m; ++j) {
-    const auto& z = c.dead_zone[static_cast<std::size_t>(j)];
     const double v = std::max(std::fabs(c.command_min(j)), std::fabs(c.command_max(j)));
-    const double u = std::max(std::fabs(z.output(c.command_min(j))), std::fabs(z.output(c.command_max(j))));
+    // Without a simulator the actuator's output is bounded by the command's
+    // magnitude here (the identified dead-zone is not known at load).
+    double u = v;
+    if (c.has_simulator()) {
+      const auto& z = c.dead_zone[static_cast<std::size_t>(j)];
+      u = std::max(std::fabs(z.output(c.command_min(j))), std::fabs(z.output(c.command_max(j))));
+    }
     if (!(c.R(j, j) >= 1e-30 && c.R(j, j) <= 1e30))
       fail(path, node_at(root, "cost.R"), "'cost.R' diagonal entries must lie in [1e-30, 1e30] (float32 in the blob)");
     w += 2.0 * c.R(j, j) * u * v;
@@ -97,12 +155,12 @@ void check_limits(const Config& c, const toml::table& root, const ConfigUse& use
                          "); the shapes compiled: " + shipped_text() + " (tools/cli/shapes.hpp)");
     }
   }
-  if (use.run) {
+  if (use.run && !use.log) {
     const int holdout = train_holdout_rows(c.train_samples);
     const int need = std::max(kMinLogRows, c.train_samples + holdout);
-    if (c.collect_samples < need) {
-      const toml::node* at = node_at(root, "collect.samples");
-      fail(path, at, "'collect.samples' = " + std::to_string(c.collect_samples) +
+    if (c.collect.samples < need) {
+      const toml::node* at = c.collect.source == path ? node_at(root, "collect.samples") : nullptr;
+      fail(c.collect.source, at, "'collect.samples' = " + std::to_string(c.collect.samples) +
                          " is too few for adp run: training takes train.samples = " + std::to_string(c.train_samples) +
                          " rows and holds out " + std::to_string(holdout) + " more, so it needs at least " +
                          std::to_string(need));
@@ -120,7 +178,12 @@ bool plain_name(const std::string& name) {
   });
 }
 
-Config load_config(const std::string& path, const ConfigUse& use) {
+void require_simulator(const Config& c, const std::string& verb) {
+  if (!c.has_simulator())
+    throw std::runtime_error(verb + " needs the config's simulator ([plant] model); " + printable(c.path) + " names none");
+}
+
+Config load_config(const std::string& path, const ConfigUse& use, const std::string& collect_file) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw std::runtime_error(printable(path) + ": no such config file");
   const std::string text = files::read_file(path, input_limits().config, "config", input_limit_hint());
@@ -144,11 +207,23 @@ Config load_config(const std::string& path, const ConfigUse& use) {
     std::set<std::string> names;
     for (const auto& nm : sim::plant_names()) names.insert(nm);
     c.plant = t.get_string("model", "", names);
-    if (c.plant.empty()) fail(path, t.need("model"), "missing key 'plant.model'");
+    const toml::node* states = t.find("states");
+    const toml::node* inputs = t.find("inputs");
+    if (!c.plant.empty()) {
+      if (states != nullptr || inputs != nullptr)
+        fail(path, states != nullptr ? states : inputs,
+             "'plant.states' and 'plant.inputs' are for a config without a simulator: plant.model fixes them");
+      auto p = sim::make_plant(c.plant);
+      c.n = p->n();
+      c.m = p->m();
+    } else {
+      if (states == nullptr || inputs == nullptr)
+        fail(path, nullptr, "[plant] needs 'model' (a simulator) or 'states' and 'inputs' (the dimensions of a plant "
+                            "known only from its log)");
+      c.n = t.get_int("states", 0, 1, 64);
+      c.m = t.get_int("inputs", 0, 1, 16);
+    }
     t.finish();
-    auto p = sim::make_plant(c.plant);
-    c.n = p->n();
-    c.m = p->m();
   }
   const int n = c.n, m = c.m;
   {
@@ -178,14 +253,19 @@ Config load_config(const std::string& path, const ConfigUse& use) {
       if (std::max(std::fabs(c.command_min(j)), std::fabs(c.command_max(j))) > kMaxMagnitude)
         fail(path, t.find("command_min"), "command limits must lie within +-1e6 (channel " + std::to_string(j) + ")");
     }
-    const toml::node* dz = t.need("dead_zone");
-    const toml::array* a = dz->as_array();
-    if (a == nullptr || static_cast<int>(a->size()) != m)
-      fail(path, dz, "'actuator.dead_zone' must be an array of " + std::to_string(m) + " tables");
-    for (std::size_t j = 0; j < a->size(); ++j)
-      c.dead_zone.push_back(read_dead_zone(path, (*a)[j], "actuator.dead_zone[" + std::to_string(j) + "]"));
+    const toml::node* dz = c.has_simulator() ? t.need("dead_zone") : t.find("dead_zone");
+    if (!c.has_simulator() && dz != nullptr)
+      fail(path, dz, "'actuator.dead_zone' describes a simulator's actuator; this config has no plant.model");
+    if (dz != nullptr) {
+      const toml::array* a = dz->as_array();
+      if (a == nullptr || static_cast<int>(a->size()) != m)
+        fail(path, dz, "'actuator.dead_zone' must be an array of " + std::to_string(m) + " tables");
+      for (std::size_t j = 0; j < a->size(); ++j)
+        c.dead_zone.push_back(read_dead_zone(path, (*a)[j], "actuator.dead_zone[" + std::to_string(j) + "]"));
+    }
     t.finish();
     for (int j = 0; j < m; ++j) {
+      if (!c.has_simulator()) continue;
       const auto& z = c.dead_zone[static_cast<std::size_t>(j)];
       if (!(c.command_min(j) < z.b_l && z.b_r < c.command_max(j)))
         fail(path, t.find("command_min"), "command limits must lie outside the dead band of channel " + std::to_string(j));
@@ -211,10 +291,36 @@ Config load_config(const std::string& path, const ConfigUse& use) {
   }
   {
     Table t = top.sub("collect", false);
-    c.collect_samples = t.get_int("samples", c.collect_samples, kMinLogRows, 10000000);
     c.collect_max_transitions = t.get_int("max_transitions", c.collect_max_transitions, kMinLogRows, 10000000);
-    c.collect_holdout = t.get_number("holdout", c.collect_holdout);
-    if (!(c.collect_holdout > 0.0 && c.collect_holdout < 0.9)) fail(path, t.find("holdout"), "'collect.holdout' must be in (0, 0.9)");
+    c.collect = read_collect(t, n, m, path);
+  }
+  {
+    Table t = top.sub("identify", false);
+    IdentifySettings& d = c.identify;
+    if (const toml::node* o = t.find("output_noise")) {
+      if (o->is_string()) {
+        t.string("output_noise", o, {"estimate"});
+        d.output_noise = -1;
+      } else {
+        d.output_noise = t.number("output_noise", o);
+        if (!(d.output_noise >= 0) || !std::isfinite(d.output_noise))
+          fail(path, o, "'identify.output_noise' must be \"estimate\" or a sigma >= 0");
+      }
+    }
+    d.confidence = t.get_number("confidence", d.confidence);
+    if (!(d.confidence >= 0.5 && d.confidence < 1)) fail(path, t.find("confidence"), "'identify.confidence' must be in [0.5, 1)");
+    d.holdout = t.get_number("holdout", d.holdout);
+    if (!(d.holdout > 0.0 && d.holdout < 0.9)) fail(path, t.find("holdout"), "'identify.holdout' must be in (0, 0.9)");
+    d.holdout_block = t.get_int("holdout_block", d.holdout_block, 0, 100000000);
+    d.max_bad_rows = t.get_number("max_bad_rows", d.max_bad_rows);
+    if (!(d.max_bad_rows >= 0 && d.max_bad_rows < 0.5))
+      fail(path, t.find("max_bad_rows"), "'identify.max_bad_rows' must be in [0, 0.5)");
+    d.coverage_cells = t.get_int("coverage_cells", d.coverage_cells, 0, kMaxCellsPerState);
+    if (d.coverage_cells > 0 && std::pow(static_cast<double>(d.coverage_cells), n) > kMaxCells)
+      fail(path, t.find("coverage_cells"),
+           "'identify.coverage_cells' = " + std::to_string(d.coverage_cells) + " makes " +
+               std::to_string(d.coverage_cells) + "^" + std::to_string(n) + " cells, more than " + num(kMaxCells));
+    d.coverage_min_samples = t.get_int("coverage_min_samples", d.coverage_min_samples, 1, 1000000);
     t.finish();
   }
   {
@@ -236,6 +342,7 @@ Config load_config(const std::string& path, const ConfigUse& use) {
     c.until_converged = t.get_bool("until_converged", c.until_converged);
     c.max_iterations = t.get_int("max_iterations", std::max(c.iterations, 50), c.iterations, 100000);
     c.train_samples = t.get_int("samples", c.train_samples, 20, 1000000);
+    c.coverage_margin = t.get_int("coverage_margin", c.coverage_margin, 0, 1000);
     t.finish();
     for (double lr : {c.critic_learning_rate, c.action_learning_rate})
       if (!(lr > 0.0 && lr < 10.0)) fail(path, nullptr, "learning rates must be in (0, 10)");
@@ -273,6 +380,16 @@ Config load_config(const std::string& path, const ConfigUse& use) {
     t.finish();
   }
   top.finish();
+  if (!collect_file.empty()) {
+    if (!std::filesystem::exists(collect_file, ec))
+      throw std::runtime_error(printable(collect_file) + ": no such log-kind file");
+    const std::string ltext = files::read_file(collect_file, input_limits().config, "log-kind file", input_limit_hint());
+    const toml::table lroot = toml_read::parse(ltext, collect_file);
+    Table lt(collect_file, lroot, "");
+    Table t = lt.sub("collect", true);
+    c.collect = read_collect(t, c.n, c.m, collect_file);
+    lt.finish();
+  }
   check_limits(c, root, use);
   return c;
 }

@@ -68,8 +68,15 @@ std::vector<std::pair<std::string, std::string>> stage_settings(const Config& c,
       {"networks.model_hidden", std::to_string(c.model_hidden)},
       {"networks.dead_zone_hidden", std::to_string(c.dead_zone_hidden)},
       {"networks.lut_points", std::to_string(c.lut_points)},
-      {"collect.holdout", num(c.collect_holdout)},
       {"collect.max_transitions", std::to_string(c.collect_max_transitions)},
+      // identify.max_bad_rows only decides whether a log is refused, so it
+      // is left out: it never changes an identification.
+      {"identify.output_noise", c.identify.output_noise < 0 ? "estimate" : num(c.identify.output_noise)},
+      {"identify.confidence", num(c.identify.confidence)},
+      {"identify.holdout", num(c.identify.holdout)},
+      {"identify.holdout_block", std::to_string(c.identify.holdout_block)},
+      {"identify.coverage_cells", std::to_string(c.identify.coverage_cells)},
+      {"identify.coverage_min_samples", std::to_string(c.identify.coverage_min_samples)},
   };
   if (s == Stage::Identify) return out;
   const std::vector<std::pair<std::string, std::string>> train{
@@ -86,6 +93,7 @@ std::vector<std::pair<std::string, std::string>> stage_settings(const Config& c,
       {"train.until_converged", c.until_converged ? "true" : "false"},
       {"train.max_iterations", std::to_string(c.max_iterations)},
       {"train.samples", std::to_string(c.train_samples)},
+      {"train.coverage_margin", std::to_string(c.coverage_margin)},
   };
   out.insert(out.end(), train.begin(), train.end());
   if (s == Stage::Train) return out;

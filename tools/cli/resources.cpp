@@ -133,10 +133,27 @@ Estimate estimate_faults(const Config& c, long long runs, long long steps) {
   return e;
 }
 
-std::vector<Estimate> estimate_run(const Config& c) {
+long long rows_of_log(std::uint64_t bytes, const Config& c) {
+  const std::uint64_t row_bytes = std::uint64_t{40} * static_cast<std::uint64_t>(c.n + c.m);  // 20 characters a number
+  const std::uint64_t rows = bytes / row_bytes + 1;
+  return static_cast<long long>(rows);
+}
+
+std::vector<Estimate> estimate_run(const Config& c, long long log_bytes) {
   const long long points = 1 + (c.grid > 1 ? static_cast<long long>(c.grid) * c.grid : 0);
-  return {estimate_collect(c, c.collect_samples), estimate_identify(c, c.collect_samples), estimate_train(c),
-          estimate_sil(c, c.steps), estimate_verify(c, points)};
+  std::vector<Estimate> out;
+  if (log_bytes < 0) {
+    out = {estimate_collect(c, c.collect.samples), estimate_identify(c, c.collect.samples)};
+  } else {
+    out = {estimate_read_log(static_cast<std::uint64_t>(log_bytes)),
+           estimate_identify(c, rows_of_log(static_cast<std::uint64_t>(log_bytes), c))};
+  }
+  out.push_back(estimate_train(c));
+  if (c.has_simulator()) {
+    out.push_back(estimate_sil(c, c.steps));
+    out.push_back(estimate_verify(c, points));
+  }
+  return out;
 }
 
 double available_memory_bytes() {

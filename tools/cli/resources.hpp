@@ -44,7 +44,11 @@ Estimate estimate_sil(const Config& c, long long steps);
 Estimate estimate_verify(const Config& c, long long points);
 Estimate estimate_faults(const Config& c, long long runs, long long steps);
 // Every stage of adp run.
-std::vector<Estimate> estimate_run(const Config& c);
+// Rows a CSV data log of `bytes` holds, roughly (about 20 bytes a field),
+// for the estimates before reading it.
+long long rows_of_log(std::uint64_t bytes, const Config& c);
+// log_bytes: the size of the data log adp run --log reads (-1: it collects).
+std::vector<Estimate> estimate_run(const Config& c, long long log_bytes = -1);
 
 // The memory adp may use: $ADP_MEMORY_AVAILABLE_MB, else MemAvailable of
 // /proc/meminfo; 0 if unknown (then nothing is refused).

@@ -150,7 +150,7 @@ json retrain_study(const Config& c, int cases, std::uint64_t seed) {
     progress.update(fmt::format("retraining on unseen dead-zone {}/{}", r + 1, cases));
     const double kb_l = draw(0.7, 1.3), kb_r = draw(0.7, 1.3), ks_l = draw(0.7, 1.3), ks_r = draw(0.7, 1.3);
     const Config d = with_dead_zone_scaled(c, kb_l, kb_r, ks_l, ks_r);
-    const DataLog log = collect(d, d.collect_samples, d.seed + std::uint64_t{1000} * static_cast<unsigned>(r + 1));
+    const DataLog log = collect(d, d.collect.samples, d.seed + std::uint64_t{1000} * static_cast<unsigned>(r + 1));
     const IdentifyResult id = identify_stage(d, log);
     const hdp::Result trained = train_stage(d, id, log);
     const auto blob = export_blob(d, id, trained);
@@ -212,6 +212,7 @@ void register_robustness_verb(CLI::App& app) {
   s->callback([a] {
     if (a->max_input_mb > 0) raise_input_limits(a->max_input_mb);
     const Config c = load_config(a->config, ConfigUse{true, true, a->retrain > 0});
+    require_simulator(c, "robustness");
     Outputs outputs({{"--config", a->config}, {"--params", a->params}}, a->force);
     if (!a->json_out.empty()) outputs.declare("--json", a->json_out, OutputKind::Json);
     const auto bytes = read_blob(a->params, c, a->force);

@@ -6,12 +6,17 @@
 #include <limits>
 #include <memory>
 #include <string>
+#include <vector>
+
+#include <Eigen/Dense>
 
 #include "adp/files/files.hpp"
+#include "adp/sim/plant.hpp"
 #include "artifacts.hpp"
 #include "collect.hpp"
 #include "config.hpp"
 #include "datalog.hpp"
+#include "excite.hpp"
 #include "faults.hpp"
 #include "inspect.hpp"
 #include "link_verbs.hpp"
@@ -27,12 +32,28 @@ namespace adp::cli {
 namespace {
 
 struct Args {
-  std::string config, out, log, identified, trained, params, header, csv, json_out, x0;
-  int samples = 0, steps = 0, grid = 0;
+  std::string config, collect, out, log, identified, trained, params, header, csv, json_out, x0;
+  int samples = 0, steps = 0, grid = 0, ticks = 0;
   long long seed = -1;
   bool force = false;
   std::uint64_t max_input_mb = 0;
 };
+
+Config load(const Args& a, const ConfigUse& use) { return load_config(a.config, use, a.collect); }
+
+// The verb's inputs, with the log-kind file and the closed-loop
+// controller's blob where there are.
+std::vector<Input> inputs(const Args& a, const Config& c, std::vector<Input> in) {
+  if (!a.collect.empty()) in.push_back({"--collect", a.collect});
+  if (!c.collect.params.empty()) in.push_back({"collect.params", c.collect.params});
+  return in;
+}
+
+CLI::Option* collect_option(CLI::App* s, Args& a) {
+  return s->add_option("--collect", a.collect,
+                       "Log-kind file: a TOML file whose [collect] table replaces the config's (configs/logs/)")
+      ->check(CLI::ExistingFile);
+}
 
 CLI::Option* config_option(CLI::App* s, Args& a) {
   return s->add_option("--config", a.config, "Scenario config (TOML)")->required();
@@ -55,21 +76,15 @@ void begin(const Args& a) {
   if (a.max_input_mb > 0) raise_input_limits(a.max_input_mb);
 }
 
-// Rows a CSV of `bytes` holds, roughly (for the estimates before reading it).
-long long rows_of(std::uint64_t bytes, const Config& c) {
-  const std::uint64_t rows = bytes / static_cast<std::uint64_t>(2 * (c.n + c.m) * 20) + 1;
-  return static_cast<long long>(rows);
-}
-
 DataLog read_log(const Args& a, const Config& c, const std::vector<Estimate>& also) {
   const std::uint64_t bytes = files::check_input_file(a.log, input_limits().log, "data log", input_limit_hint());
   std::vector<Estimate> all{estimate_read_log(bytes)};
   for (Estimate e : also) {
-    if (e.stage == "identify") e = estimate_identify(c, rows_of(bytes, c));
+    if (e.stage == "identify") e = estimate_identify(c, rows_of_log(bytes, c));
     all.push_back(e);
   }
   check_resources(all);
-  return read_datalog(a.log, c.n, c.m, kMinLogRows);
+  return read_log(c, a.log);
 }
 
 Eigen::VectorXd initial_state(const Args& a, const Config& c) {
@@ -83,23 +98,95 @@ std::string bytes_view(const std::vector<std::uint8_t>& b) { return std::string(
 
 void verb_collect(const Args& a) {
   begin(a);
-  const Config c = load_config(a.config);
-  Outputs out({{"--config", a.config}}, a.force);
+  const Config c = load(a, {});
+  Outputs out(inputs(a, c, {{"--config", a.config}}), a.force);
   out.declare("--out", a.out, OutputKind::Csv);
-  const int samples = a.samples > 0 ? a.samples : c.collect_samples;
+  const int samples = a.samples > 0 ? a.samples : c.collect.samples;
   const std::uint64_t seed = a.seed >= 0 ? static_cast<std::uint64_t>(a.seed) : c.seed;
   check_resources({estimate_collect(c, samples)});
   const DataLog log = collect(c, samples, seed);
-  out.write(a.out, datalog_csv(log, csv_provenance_line(c, "collect", fmt::format("{} transitions, seed {}",
-                                                                                 log.size(), seed))));
+  out.write(a.out, datalog_csv(log,
+                               csv_provenance_line(c, "collect", fmt::format("{} {} transitions, seed {}", c.collect.mode,
+                                                                            log.size(), seed)),
+                               c.collect.layout == "per_tick"));
   out.commit();
-  fmt::print("collect: {} transitions of {} -> {}\n", log.size(), c.plant, a.out);
+  fmt::print("collect: {} transitions of {} ({}, {} runs, {} rows) -> {}\n", log.size(), c.plant, c.collect.mode,
+             log.info.runs, c.collect.layout == "per_tick" ? "per-tick" : "transition", a.out);
+}
+
+// The commands a user plays on a real plant; with a simulator, the envelope
+// coverage they reach from rest (restarting from rest where the state
+// leaves the training envelope).
+void verb_excite(const Args& a) {
+  begin(a);
+  const Config c = load(a, {});
+  Outputs files_out(inputs(a, c, {{"--config", a.config}}), a.force);
+  files_out.declare("--out", a.out, OutputKind::Csv);
+  if (!a.json_out.empty()) files_out.declare("--json", a.json_out, OutputKind::Json);
+  const std::uint64_t seed = a.seed >= 0 ? static_cast<std::uint64_t>(a.seed) : c.seed;
+  check_resources({estimate_collect(c, a.ticks)});
+  const Eigen::MatrixXd v = excitation(c, a.ticks, seed + 1);
+  std::string text = csv_provenance_line(c, "excite", fmt::format("{} ticks of {}, seed {}", a.ticks, c.collect.signal, seed));
+  text += "k";
+  for (int j = 1; j <= c.m; ++j) text += ",v" + std::to_string(j);
+  text += "\n";
+  for (Eigen::Index k = 0; k < v.cols(); ++k) {
+    text += std::to_string(k);
+    for (int j = 0; j < c.m; ++j) text += fmt::format(",{:.17g}", v(j, k));
+    text += "\n";
+  }
+  const Eigen::VectorXd vlo = v.rowwise().minCoeff(), vhi = v.rowwise().maxCoeff();
+  json out{{"scenario", c.name},
+           {"ticks", a.ticks},
+           {"signal", c.collect.signal},
+           {"hold_min", c.collect.hold_min},
+           {"hold_max", c.collect.hold_max},
+           {"amplitude", c.collect.amplitude},
+           {"command_min", std::vector<double>(vlo.data(), vlo.data() + c.m)},
+           {"command_max", std::vector<double>(vhi.data(), vhi.data() + c.m)}};
+  std::string reach = "no simulator in the config, so no coverage";
+  if (c.has_simulator()) {
+    const auto plant = sim::make_plant(c.plant);
+    DataLog log;
+    log.n = c.n;
+    log.m = c.m;
+    log.X.resize(c.n, a.ticks);
+    log.V = v;
+    log.U.resize(c.m, a.ticks);
+    log.Xnext.resize(c.n, a.ticks);
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(c.n);
+    int restarts = 0;
+    for (int k = 0; k < a.ticks; ++k) {
+      Eigen::VectorXd u(c.m);
+      for (int j = 0; j < c.m; ++j) u(j) = c.dead_zone[static_cast<std::size_t>(j)].output(v(j, k));
+      const Eigen::VectorXd xn = plant->step(x, u);
+      log.X.col(k) = x;
+      log.U.col(k) = u;
+      log.Xnext.col(k) = xn;
+      const bool out_of = !xn.allFinite() || (xn.array() < c.train_min.array()).any() ||
+                          (xn.array() > c.train_max.array()).any();
+      if (out_of) ++restarts;
+      x = out_of ? Eigen::VectorXd::Zero(c.n) : xn;
+    }
+    const Coverage cov = coverage_of(c, log);
+    out["coverage"] = coverage_to_json(cov);
+    out["restarts_from_rest"] = restarts;
+    reach = fmt::format("on the simulator from rest it covers {:.1f}% of the training envelope ({} of {} cells, {} "
+                        "restarts where the state left it)",
+                        100.0 * cov.share(), cov.covered_cells(), cov.total_cells(), restarts);
+  }
+  out["summary"] = reach;
+  out["provenance"] = provenance(c, "excite", Stage::Identify);
+  files_out.write(a.out, text);
+  if (!a.json_out.empty()) files_out.write(a.json_out, json_text(out));
+  files_out.commit();
+  fmt::print("excite: {} ticks of '{}' -> {}; {}\n", a.ticks, c.collect.signal, a.out, reach);
 }
 
 void verb_identify(const Args& a) {
   begin(a);
-  const Config c = load_config(a.config);
-  Outputs out({{"--config", a.config}, {"--log", a.log}}, a.force);
+  const Config c = load(a, {});
+  Outputs out(inputs(a, c, {{"--config", a.config}, {"--log", a.log}}), a.force);
   out.declare("--out", a.out, OutputKind::Json);
   const DataLog log = read_log(a, c, {Estimate{"identify", "", 0, 0}});
   const IdentifyResult id = identify_stage(c, log);
@@ -116,8 +203,8 @@ void verb_identify(const Args& a) {
 
 void verb_train(const Args& a) {
   begin(a);
-  const Config c = load_config(a.config);
-  Outputs out({{"--config", a.config}, {"--log", a.log}, {"--identified", a.identified}}, a.force);
+  const Config c = load(a, {});
+  Outputs out(inputs(a, c, {{"--config", a.config}, {"--log", a.log}, {"--identified", a.identified}}), a.force);
   out.declare("--out", a.out, OutputKind::Json);
   const IdentifyResult id = read_identified(a.identified, c, a.force);
   const DataLog log = read_log(a, c, {estimate_train(c)});
@@ -170,28 +257,50 @@ void verb_sil(const Args& a) {
 void verb_verify(const Args& a) {
   begin(a);
   const Config c = load_config(a.config, ConfigUse{true, true, false});
-  Outputs out({{"--config", a.config}, {"--params", a.params}}, a.force);
+  require_simulator(c, "verify");
+  std::vector<Input> ins{{"--config", a.config}, {"--params", a.params}};
+  if (!a.identified.empty()) ins.push_back({"--identified", a.identified});
+  Outputs out(ins, a.force);
   if (!a.json_out.empty()) out.declare("--json", a.json_out, OutputKind::Json);
   const Eigen::VectorXd x0 = initial_state(a, c);
   check_resources({estimate_verify(c, 1 + static_cast<long long>(a.grid) * a.grid)});
   const auto bytes = read_blob(a.params, c, a.force);
-  const json result = verify_at(c, bytes, x0, a.grid);
+  std::unique_ptr<IdentifyResult> id;
+  if (!a.identified.empty()) id = std::make_unique<IdentifyResult>(read_identified(a.identified, c, a.force));
+  const json result = verify_at(c, bytes, x0, a.grid, id ? &id->coverage : nullptr);
   if (!a.json_out.empty()) out.write(a.json_out, json_text(result));
   out.commit();
   const json& p = result["points"][0];
   fmt::print("verify: V*(x0) = {:.10g}, J0 = {}, Jpi = {:.10g}, gap = {:.4f}%, critic = {:.10g}\n",
              p["optimal_cost"].get<double>(), cost_text(p["zero_control_cost"]), p["policy_cost"].get<double>(),
              100.0 * p["gap"].get<double>(), p["critic_value"].get<double>());
-  if (a.grid > 0)
+  if (a.grid > 0) {
     fmt::print("verify: {}x{} grid: eta = {} over {} points with finite J0, mean gap = {:.4f}%\n", a.grid, a.grid,
                result["eta"].is_null() ? std::string("n/a") : fmt::format("{:.5f}", result["eta"].get<double>()),
                result["grid"]["eta_points"].get<int>(), 100.0 * result["mean_gap"].get<double>());
+    for (const char* part : {"covered", "uncovered"}) {
+      const json& g = result["grid"][part];
+      if (!id || g["points"].get<int>() == 0) continue;
+      fmt::print("verify: {} ({} points): eta = {}, mean gap = {}, {} worse than zero control, {} unbounded\n", part,
+                 g["points"].get<int>(), g["eta"].is_null() ? std::string("n/a") : fmt::format("{:.5f}", g["eta"].get<double>()),
+                 g["mean_gap"].is_null() ? std::string("n/a") : fmt::format("{:.4f}%", 100.0 * g["mean_gap"].get<double>()),
+                 g["worse_than_zero_control"].get<int>(), g["unbounded"].get<int>());
+    }
+  }
 }
 
 void verb_run(const Args& a) {
   begin(a);
-  const Config c = load_config(a.config, ConfigUse{true, true, true});
-  run_all(c, a.out.empty() ? "out/" + c.name : a.out);
+  ConfigUse use{true, true, true};
+  use.log = !a.log.empty();
+  const Config c = load(a, use);
+  std::string out = a.out;
+  if (out.empty()) {
+    out = "out/" + c.name;
+    if (!a.collect.empty()) out += "-" + std::filesystem::path(a.collect).stem().string();
+    if (!a.log.empty()) out += "-" + std::filesystem::path(a.log).stem().string();
+  }
+  run_all(c, out, a.log, a.collect);
 }
 
 }  // namespace
@@ -205,7 +314,8 @@ void register_verbs(CLI::App& app) {
   {
     auto [s, a] = add("collect", "Excite the simulated plant and actuator and write a data log (CSV)");
     config_option(s, *a);
-    s->add_option("--out", a->out, "Data log to write (x1..xn,v1..vm,u1..um,x1_next..xn_next)")->required();
+    collect_option(s, *a);
+    s->add_option("--out", a->out, "Data log to write (x1..xn,v1..vm,u1..um,x1_next..xn_next,episode)")->required();
     s->add_option("--samples", a->samples, "Number of transitions (default: config collect.samples)")
         ->check(integer_in(kMinLogRows, 10000000));
     s->add_option("--seed", a->seed, "Random seed (default: config seed)")->check(integer_in(0, std::numeric_limits<long long>::max()));
@@ -216,6 +326,7 @@ void register_verbs(CLI::App& app) {
   {
     auto [s, a] = add("identify", "Fit the dead-zone and model networks to a data log; build the inverse table");
     config_option(s, *a);
+    collect_option(s, *a);
     s->add_option("--log", a->log, "Data log (CSV) from collect or a real plant")->required()->check(CLI::ExistingFile);
     s->add_option("--out", a->out, "Identification to write (JSON)")->required();
     force_option(s, *a);
@@ -225,6 +336,7 @@ void register_verbs(CLI::App& app) {
   {
     auto [s, a] = add("train", "Iterative HDP on the identified model: critic and action networks");
     config_option(s, *a);
+    collect_option(s, *a);
     s->add_option("--log", a->log, "Data log whose states train the critic")->required()->check(CLI::ExistingFile);
     s->add_option("--identified", a->identified, "Identification (JSON) from identify")->required()->check(CLI::ExistingFile);
     s->add_option("--out", a->out, "Trained networks and per-iteration diagnostics to write (JSON)")->required();
@@ -262,6 +374,9 @@ void register_verbs(CLI::App& app) {
     s->add_option("--x0", a->x0, "Initial state, comma-separated, inside the fault envelope (default: config run.x0)");
     s->add_option("--grid", a->grid, "Also a GxG grid of initial states on [-1.5, 1.5]^2, with eta")
         ->check(integer_in(2, 101));
+    s->add_option("--identified", a->identified,
+                  "Identification (JSON): marks the states outside the region its log covers, and reports them apart")
+        ->check(CLI::ExistingFile);
     s->add_option("--json", a->json_out, "Results JSON to write");
     force_option(s, *a);
     input_option(s, *a);
@@ -270,10 +385,30 @@ void register_verbs(CLI::App& app) {
   {
     auto [s, a] = add("run", "Every stage end to end: collect, identify, train, export, sil, verify, figures");
     config_option(s, *a);
+    CLI::Option* k = collect_option(s, *a);
+    s->add_option("--log", a->log, "Learn from this recorded data log instead of collecting one")
+        ->check(CLI::ExistingFile)
+        ->excludes(k);
     s->add_option("--out", a->out,
-                  "Output folder: new, or one an earlier adp run made (default: out/<config name>)");
+                  "Output folder: new, or one an earlier adp run made (default: out/<config name>, with -<log-kind> "
+                  "or -<log> appended for --collect, --log)");
     input_option(s, *a);
     s->callback([a = a] { verb_run(*a); });
+  }
+  {
+    auto [s, a] = add("excite",
+                      "Write the command sequence to play on a plant ([collect] signal); with a simulator, the "
+                      "envelope coverage it reaches");
+    config_option(s, *a);
+    collect_option(s, *a);
+    s->add_option("--ticks", a->ticks, "Commands to write")->required()->check(integer_in(1, 100000000));
+    s->add_option("--out", a->out, "Command sequence to write (CSV: k,v1..vm)")->required();
+    s->add_option("--seed", a->seed, "Random seed (default: config seed)")
+        ->check(integer_in(0, std::numeric_limits<long long>::max()));
+    s->add_option("--json", a->json_out, "Summary JSON to write (the signal, and the coverage it reaches)");
+    force_option(s, *a);
+    input_option(s, *a);
+    s->callback([a = a] { verb_excite(*a); });
   }
   {
     // faults: the fault-injection campaign (tools/cli/faults.cpp).
