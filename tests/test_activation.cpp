@@ -25,9 +25,7 @@ constexpr double kMaxDrop = 8.0 * 0x1.0p-23;
 constexpr double kRangeLimit = 1.0;
 
 // i-th point of a uniform grid over [lo, hi], rounded once to float.
-float grid_point(double lo, double hi, int i) {
-  return static_cast<float>(lo + (hi - lo) * i / (kGridPoints - 1));
-}
+float grid_point(double lo, double hi, int i) { return static_cast<float>(lo + (hi - lo) * i / (kGridPoints - 1)); }
 
 std::uint32_t bits(float f) {
   std::uint32_t u;
@@ -67,9 +65,10 @@ TEST_CASE("fast_tanh: max abs error, oddness, bounded jitter and range on [-10, 
     out_of_range += !(std::fabs(static_cast<double>(y)) <= kRangeLimit);
     prev = y;
   }
-  std::printf("fast_tanh: max abs error %.3e at x = %.7g over %d points on [-10, 10] (budget %.1e); "
-              "largest drop %.2g ulp of 1\n",
-              max_err, static_cast<double>(worst_x), kGridPoints, kBudget, max_drop / 0x1.0p-23);
+  std::printf(
+      "fast_tanh: max abs error %.3e at x = %.7g over %d points on [-10, 10] (budget %.1e); "
+      "largest drop %.2g ulp of 1\n",
+      max_err, static_cast<double>(worst_x), kGridPoints, kBudget, max_drop / 0x1.0p-23);
   INFO("max abs error " << max_err << " at x = " << worst_x << ", largest drop " << max_drop);
   CHECK(max_err <= kBudget);
   CHECK(max_drop <= kMaxDrop);
@@ -90,8 +89,12 @@ TEST_CASE("fast_tanh: exact points") {
     CHECK(std::fabs(static_cast<double>(yc) - std::tanh(static_cast<double>(c))) <= kBudget);
     CHECK(std::fabs(1.0 - static_cast<double>(yc)) <= kBudget);
     CHECK(static_cast<double>(yc) <= kRangeLimit);
-    const float beyond[] = {std::nextafter(c, 20.0f), 10.0f, 87.5f, 1e30f,
-                            std::numeric_limits<float>::max(), std::numeric_limits<float>::infinity()};
+    const float beyond[] = {std::nextafter(c, 20.0f),
+                            10.0f,
+                            87.5f,
+                            1e30f,
+                            std::numeric_limits<float>::max(),
+                            std::numeric_limits<float>::infinity()};
     for (float x : beyond) {
       INFO("x = " << x);
       CHECK(bits(tanh_rt(x)) == bits(yc));
@@ -103,8 +106,7 @@ TEST_CASE("fast_tanh: exact points") {
   }
 
   SECTION("tiny arguments keep relative accuracy") {
-    const float tiny[] = {std::numeric_limits<float>::min(), 1e-30f, 1e-20f, 1e-10f, 1e-6f,
-                          1.0f / 4096.0f, 0.01f};
+    const float tiny[] = {std::numeric_limits<float>::min(), 1e-30f, 1e-20f, 1e-10f, 1e-6f, 1.0f / 4096.0f, 0.01f};
     for (float x : tiny) {
       for (float s : {x, -x}) {
         const double ref = std::tanh(static_cast<double>(s));
@@ -163,8 +165,8 @@ TEST_CASE("act::Logistic: max abs error, bounded jitter and range on [-20, 20]")
     out_of_range += !(std::fabs(static_cast<double>(y) - 0.5) <= 0.5 * kRangeLimit);
     prev = y;
   }
-  std::printf("logistic: max abs error %.3e at x = %.7g over %d points on [-20, 20] (budget %.1e)\n",
-              max_err, static_cast<double>(worst_x), kGridPoints, kBudget);
+  std::printf("logistic: max abs error %.3e at x = %.7g over %d points on [-20, 20] (budget %.1e)\n", max_err,
+              static_cast<double>(worst_x), kGridPoints, kBudget);
   INFO("max abs error " << max_err << " at x = " << worst_x << ", largest drop " << max_drop);
   CHECK(max_err <= kBudget);
   CHECK(max_drop <= kMaxDrop);

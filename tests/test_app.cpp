@@ -179,8 +179,8 @@ TEST_CASE("a refused or interrupted update leaves the running parameters untouch
 
   SECTION("a blob for another shape is refused at its first chunk, before it is written") {
     using Wide = adp::Shape<2, 1, 16, 16, 12>;
-    const Bytes w = adp::test::reference_blob(
-        adp::test::reference_params<Wide>(adp::sim::DeadZone::paper_linear(), -2.1, 2.1, 3u));
+    const Bytes w =
+        adp::test::reference_blob(adp::test::reference_params<Wide>(adp::sim::DeadZone::paper_linear(), -2.1, 2.1, 3u));
     const Ack a = h.update(w);
     CHECK(a.acked == static_cast<std::uint8_t>(Type::UpdateChunk));
     CHECK(a.result == static_cast<std::uint8_t>(Result::Refused));
@@ -245,7 +245,8 @@ TEST_CASE("a refused or interrupted update leaves the running parameters untouch
     Bytes junk(5000);
     for (auto& x : junk) x = static_cast<std::uint8_t>((lcg = lcg * 1664525u + 1013904223u) >> 24);
     for (std::size_t at = 0; at < junk.size(); at += 64) {
-      h.receive(Bytes(junk.begin() + static_cast<long>(at), junk.begin() + static_cast<long>(std::min(at + 64, junk.size()))));
+      h.receive(Bytes(junk.begin() + static_cast<long>(at),
+                      junk.begin() + static_cast<long>(std::min(at + 64, junk.size()))));
       h.tick();
     }
     CHECK(h.app->status().link_errors > 0u);

@@ -19,15 +19,15 @@
 
 namespace {
 
-using adp::Params;
 using adp::PaperShape;
+using adp::Params;
 using adp::Shape;
 using adp::blob::Section;
 using adp::blob::Status;
 using Bytes = std::vector<std::uint8_t>;
 
 using WideShape = Shape<2, 1, 16, 16, 12>;
-using MultiShape = Shape<3, 2, 6, 5, 7, 9>;   // m = 2, n = 3
+using MultiShape = Shape<3, 2, 6, 5, 7, 9>;  // m = 2, n = 3
 using OddShape = Shape<4, 3, 5, 11, 3, 17>;
 
 template <class S>
@@ -51,14 +51,13 @@ void put_u32(Bytes& b, std::size_t at, std::uint32_t v) {
   for (int k = 0; k < 4; ++k) b[at + k] = static_cast<std::uint8_t>(v >> (8 * k));
 }
 
-void reseal(Bytes& b) {
-  put_u32(b, b.size() - 4, adp::blob::crc32(b.data(), b.size() - 4));
-}
+void reseal(Bytes& b) { put_u32(b, b.size() - 4, adp::blob::crc32(b.data(), b.size() - 4)); }
 
 // Offset in the blob of float `index` of section `s`.
 std::size_t float_offset(const adp::blob::Dims& d, Section s, std::size_t index) {
   std::size_t k = 0;
-  for (std::size_t i = 0; i < static_cast<std::size_t>(s); ++i) k += adp::blob::section_size(static_cast<Section>(i), d);
+  for (std::size_t i = 0; i < static_cast<std::size_t>(s); ++i)
+    k += adp::blob::section_size(static_cast<Section>(i), d);
   return adp::blob::kHeaderBytes + 4 * (k + index);
 }
 
@@ -245,7 +244,8 @@ TEST_CASE("A NaN or Inf in any float, CRC recomputed, is refused as NonFinite", 
         ++tried;
         if (got != Status::NonFinite) {
           ++wrong;
-          UNSCOPED_INFO(adp::blobio::section_name(id) << "[" << i << "] = " << x << ": " << adp::blob::status_name(got));
+          UNSCOPED_INFO(adp::blobio::section_name(id)
+                        << "[" << i << "] = " << x << ": " << adp::blob::status_name(got));
         }
       }
     }
@@ -276,8 +276,11 @@ TEST_CASE("Semantic checks: non-monotone tables and inconsistent limits", "[blob
       CHECK(refused_as([j](P& p) { std::swap(p.table[j].w_neg[5], p.table[j].w_neg[6]); }) == Status::NotMonotone);
       CHECK(refused_as([j](P& p) { p.table[j].w_pos[0] = 1e-3f; }) == Status::NotMonotone);
       // Band edges on the wrong side of 0, or the neutral command outside the band.
-      CHECK(refused_as([j](P& p) { p.table[j].v_pos[0] = -0.01f; p.table[j].v_neg[0] = -0.02f; p.command_neutral[j] = -0.015f; }) ==
-            Status::NotMonotone);
+      CHECK(refused_as([j](P& p) {
+              p.table[j].v_pos[0] = -0.01f;
+              p.table[j].v_neg[0] = -0.02f;
+              p.command_neutral[j] = -0.015f;
+            }) == Status::NotMonotone);
       CHECK(refused_as([j](P& p) { p.command_neutral[j] = 0.5f; }) == Status::NotMonotone);
     }
   }
@@ -297,8 +300,9 @@ TEST_CASE("Semantic checks: non-monotone tables and inconsistent limits", "[blob
     CHECK(refused_as([](P& p) { p.critic_out_scale = 0.0f; }) == Status::BadRange);
     CHECK(refused_as([](P& p) { p.critic_out_offset = 1.0f; }) == Status::BadRange);
     CHECK(refused_as([](P& p) { p.critic_out_offset = -0.1f; }) == Status::BadRange);
-    CHECK(refused_as([](P& p) { p.fault_report_only = static_cast<float>(adp::fault_bit(adp::FaultCode::NonFiniteState)); }) ==
-          Status::BadRange);
+    CHECK(refused_as([](P& p) {
+            p.fault_report_only = static_cast<float>(adp::fault_bit(adp::FaultCode::NonFiniteState));
+          }) == Status::BadRange);
     CHECK(refused_as([](P& p) { p.fault_report_only = 32.5f; }) == Status::BadRange);
     CHECK(refused_as([](P& p) { p.fault_report_only = -1.0f; }) == Status::BadRange);
     CHECK(refused_as([](P& p) {
@@ -312,8 +316,10 @@ TEST_CASE("Semantic checks: non-monotone tables and inconsistent limits", "[blob
     CHECK(refused_as([](P& p) { p.monitor_ticks[adp::kFaultClear] = 2.5f; }) == Status::BadRange);
     CHECK(refused_as([](P& p) { p.monitor_ticks[adp::kTickBudget] = 0.0f; }) == Status::BadRange);
     CHECK(refused_as([](P& p) { p.monitor_ticks[adp::kStuckWindow] = 1e8f; }) == Status::BadRange);
-    CHECK(refused_as([](P& p) { p.command_neutral[0] = p.command_min[0] - 1.0f; p.table[0].v_neg[0] = p.command_neutral[0]; }) ==
-          Status::BadRange);
+    CHECK(refused_as([](P& p) {
+            p.command_neutral[0] = p.command_min[0] - 1.0f;
+            p.table[0].v_neg[0] = p.command_neutral[0];
+          }) == Status::BadRange);
   }
   SECTION("the edits above are the only reason: boundary values still load") {
     CHECK(refused_as([](P& p) { p.gamma = 1.0f; }) == Status::Ok);

@@ -102,10 +102,11 @@ Run over_seeds(const Case& c, double sigma) {
 }
 
 void report(const Case& c, double sigma, const Run& r) {
-  std::printf("breakpoints, %s dead-zone, output noise %.3g, %d seeds: b_l bias %+.2e sd %.2e max %.4f covered %d; "
-              "b_r bias %+.2e sd %.2e max %.4f covered %d; sigma_hat / sigma %.4f\n",
-              c.name, sigma, kSeeds, r.left.mean(), r.left.sd(), r.left.max_abs(), r.left.covered, r.right.mean(),
-              r.right.sd(), r.right.max_abs(), r.right.covered, r.sigma_ratio_mean);
+  std::printf(
+      "breakpoints, %s dead-zone, output noise %.3g, %d seeds: b_l bias %+.2e sd %.2e max %.4f covered %d; "
+      "b_r bias %+.2e sd %.2e max %.4f covered %d; sigma_hat / sigma %.4f\n",
+      c.name, sigma, kSeeds, r.left.mean(), r.left.sd(), r.left.max_abs(), r.left.covered, r.right.mean(), r.right.sd(),
+      r.right.max_abs(), r.right.covered, r.sigma_ratio_mean);
 }
 
 // Bias small against the spread, the interval covering at about its

@@ -84,8 +84,8 @@ struct Run {
 // given, so paths in them must be quoted by the caller (see q()).
 Run adp(const TempDir& t, const std::string& args) {
   const fs::path out = t.capture() / "stdout", err = t.capture() / "stderr";
-  const std::string cmd = "cd " + quote(t.dir().string()) + " && " + quote(adp_binary().string()) + " " + args +
-                          " > " + quote(out.string()) + " 2> " + quote(err.string());
+  const std::string cmd = "cd " + quote(t.dir().string()) + " && " + quote(adp_binary().string()) + " " + args + " > " +
+                          quote(out.string()) + " 2> " + quote(err.string());
   const int status = std::system(cmd.c_str());
   Run r;
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
@@ -203,7 +203,8 @@ struct Artifacts {
     collect = adp(t, "collect --config small.toml --out log.csv");
     identify = adp(t, "identify --config small.toml --log log.csv --out identified.json");
     train = adp(t, "train --config small.toml --log log.csv --identified identified.json --out trained.json");
-    exported = adp(t, "export --config small.toml --identified identified.json --trained trained.json --out params.bin");
+    exported =
+        adp(t, "export --config small.toml --identified identified.json --trained trained.json --out params.bin");
   }
   fs::path operator/(const std::string& name) const { return t / name; }
 };
@@ -266,8 +267,9 @@ TEST_CASE("cli: R that is not positive definite is refused") {
 
 TEST_CASE("cli: a non-finite number where a finite one is meant is refused and named") {
   expect_edit_refused_at("\ngamma = 0.35\n", "\ngamma = inf\n", "gamma = inf", "'cost.gamma' must be a finite number");
-  expect_edit_refused_at("report_only = [\"model_residual\"]", "report_only = [\"model_residual\"]\nresidual_floor = inf",
-                         "residual_floor", "'monitor.residual_floor' must be a finite number");
+  expect_edit_refused_at("report_only = [\"model_residual\"]",
+                         "report_only = [\"model_residual\"]\nresidual_floor = inf", "residual_floor",
+                         "'monitor.residual_floor' must be a finite number");
   expect_edit_refused_at("dead_zone = [{ preset = \"paper-linear\" }]",
                          "dead_zone = [{ preset = \"paper-linear\", b_r = nan }]", "dead_zone = [{",
                          "'actuator.dead_zone[0].b_r' must be a finite number");
@@ -277,7 +279,8 @@ TEST_CASE("cli: a non-finite number where a finite one is meant is refused and n
 
 TEST_CASE("cli: a wrong-size Q is refused") {
   TempDir t("q");
-  config(t, edit(example1_text(), "Q = [[1.0, 0.0], [0.0, 1.0]]", "Q = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]"));
+  config(t, edit(example1_text(), "Q = [[1.0, 0.0], [0.0, 1.0]]",
+                 "Q = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]"));
   expect_refused(t, "collect --config bad.toml --out log.csv", {"'cost.Q' must be a 2x2"});
   TempDir t2("q-row");
   config(t2, edit(example1_text(), "Q = [[1.0, 0.0], [0.0, 1.0]]", "Q = [[1.0, 0.0], [0.0, 1.0, 2.0]]"));
@@ -287,7 +290,8 @@ TEST_CASE("cli: a wrong-size Q is refused") {
 TEST_CASE("cli: an unknown plant is refused and the known ones listed") {
   TempDir t("plant");
   config(t, edit(example1_text(), "model = \"example1\"", "model = \"no_such_plant\""));
-  expect_refused(t, "collect --config bad.toml --out log.csv", {"'plant.model' = 'no_such_plant' is not one of", "example1"});
+  expect_refused(t, "collect --config bad.toml --out log.csv",
+                 {"'plant.model' = 'no_such_plant' is not one of", "example1"});
 }
 
 TEST_CASE("cli: an unknown optimizer is refused") {
@@ -388,9 +392,7 @@ TEST_CASE("cli: data logs that cannot be read are refused with the file, the lin
     const std::vector<std::string> lines(log.begin(), log.begin() + 51);
     refused("few", lines, {"bad.csv", "50 transitions, at least 100 needed"});
   }
-  SECTION("an empty file, or only comments") {
-    refused("empty", {"# adp collect", ""}, {"bad.csv", "empty data log"});
-  }
+  SECTION("an empty file, or only comments") { refused("empty", {"# adp collect", ""}, {"bad.csv", "empty data log"}); }
 }
 
 TEST_CASE("cli: train refuses a log too short for train.samples plus the held-out fifth") {
@@ -400,8 +402,9 @@ TEST_CASE("cli: train refuses a log too short for train.samples plus the held-ou
   TempDir t("trainfew");
   const std::vector<std::string> lines(log.begin(), log.begin() + 301);
   write_text(t / "short.csv", join_lines(lines));
-  expect_refused(t, "train --config " + q(a / "small.toml") + " --log short.csv --identified " +
-                        q(a / "identified.json") + " --out trained.json",
+  expect_refused(t,
+                 "train --config " + q(a / "small.toml") + " --log short.csv --identified " + q(a / "identified.json") +
+                     " --out trained.json",
                  {"300 rows", "360"});
 }
 
@@ -512,7 +515,8 @@ TEST_CASE("cli: bad options and verbs are refused") {
   expect_refused(t, "collect --out log.csv", {"--config", "required"});
   expect_refused(t, "sil --config " + cfg, {"--params", "required"});
   expect_refused(t, "identify --config " + cfg + " --log missing.csv --out identified.json", {"missing.csv"});
-  expect_refused(t, "collect --config " + cfg + " --out log.csv --samples 3", {"--samples: 3 is outside [100, 10000000]"});
+  expect_refused(t, "collect --config " + cfg + " --out log.csv --samples 3",
+                 {"--samples: 3 is outside [100, 10000000]"});
   // Integer options: the value and the bounds as numbers of normal length,
   // nothing saturated or rounded.
   for (const std::string& seed : {"-1", "99999999999999999999", "1e308", "1.5"}) {
@@ -600,8 +604,8 @@ TEST_CASE("cli: the good path, one verb at a time") {
   // export: the blob and the header beside it.
   CHECK(fs::file_size(a / "params.bin") > 0);
   CHECK_THAT(read_text(a / "params_example1.hpp"), Contains("kParams["));
-  CHECK(a.t.files() == std::set<std::string>{"small.toml", "log.csv", "identified.json", "trained.json",
-                                             "params.bin", "params_example1.hpp"});
+  CHECK(a.t.files() == std::set<std::string>{"small.toml", "log.csv", "identified.json", "trained.json", "params.bin",
+                                             "params_example1.hpp"});
 
   // sil
   TempDir t("sil");
@@ -716,9 +720,10 @@ TEST_CASE("cli: log kinds, excitation, a closed loop on a blob, coverage in veri
     CHECK(adp(t, "excite --config " + cfg + " --ticks 10 --out commands.csv").code == 0);
   }
   SECTION("a closed-loop log under the firmware controller on a blob, plus dither") {
-    write_text(t / "closed.toml", "[collect]\nmode = \"closed_loop\"\ncontroller = \"blob\"\nparams = " +
-                                      q(a / "params.bin") + "\ndither = 0.5\nsamples = 600\nepisode_length = 100\n"
-                                      "sensor_noise = 1e-3\noutput_noise = 1e-2\n");
+    write_text(t / "closed.toml",
+               "[collect]\nmode = \"closed_loop\"\ncontroller = \"blob\"\nparams = " + q(a / "params.bin") +
+                   "\ndither = 0.5\nsamples = 600\nepisode_length = 100\n"
+                   "sensor_noise = 1e-3\noutput_noise = 1e-2\n");
     const Run r = adp(t, "collect --config " + cfg + " --collect closed.toml --out closed.csv");
     INFO(r.err);
     REQUIRE(r.code == 0);
@@ -756,8 +761,9 @@ TEST_CASE("cli: log kinds, excitation, a closed loop on a blob, coverage in veri
     text = edit(text, "model = \"example1\"", "states = 2\ninputs = 1");
     text = edit(text, "dead_zone = [{ preset = \"paper-linear\" }]\n", "");
     write_text(t / "nosim.toml", text);
-    for (const std::string& verb : std::vector<std::string>{"collect --out x.csv", "sil --params " + q(a / "params.bin"),
-                                   "verify --params " + q(a / "params.bin"), "run --out r"})
+    for (const std::string& verb :
+         std::vector<std::string>{"collect --out x.csv", "sil --params " + q(a / "params.bin"),
+                                  "verify --params " + q(a / "params.bin"), "run --out r"})
       expect_refused(t, verb.substr(0, verb.find(' ')) + " --config nosim.toml" + verb.substr(verb.find(' ')),
                      {"needs the config's simulator ([plant] model)", "nosim.toml names none"});
     std::string both = edit(small_config_text(), "model = \"example1\"", "model = \"example1\"\nstates = 2");
@@ -805,7 +811,8 @@ TEST_CASE("cli: robustness, drift without retraining and retraining on an unseen
   CHECK(cases[4].at("case") == "b_r +30%");
   CHECK(cases[4].at("control_law").at("cost_rise").get<double>() != 0.0);
   CHECK(cases[4].at("shipped").at("faulted_ticks").get<long long>() > 0);
-  CHECK(cases[4].at("control_law").at("faulted_ticks").get<long long>() < cases[4].at("shipped").at("faulted_ticks").get<long long>());
+  CHECK(cases[4].at("control_law").at("faulted_ticks").get<long long>() <
+        cases[4].at("shipped").at("faulted_ticks").get<long long>());
   // The unseen dead-zone is identified from its own data.
   const json& rc = j.at("retrain").at("cases");
   REQUIRE(rc.size() == 1);

@@ -23,8 +23,8 @@ namespace {
 
 using adp::Controller;
 using adp::FaultCode;
-using adp::Params;
 using adp::PaperShape;
+using adp::Params;
 using adp::Shape;
 using adp::blob::Status;
 using Bytes = std::vector<std::uint8_t>;
@@ -80,7 +80,8 @@ float hostile(std::mt19937& rng) {
     case 2: return -std::numeric_limits<float>::infinity();
     case 3: return (rng() & 1u ? 1.0f : -1.0f) * std::numeric_limits<float>::max();
     case 4: return (rng() & 1u ? 1.0f : -1.0f) * std::ldexp(mant(rng), expo(rng));  // any magnitude
-    case 5: return (rng() & 1u ? 1.0f : -1.0f) * std::numeric_limits<float>::denorm_min() * static_cast<float>(rng() % 1000u);
+    case 5:
+      return (rng() & 1u ? 1.0f : -1.0f) * std::numeric_limits<float>::denorm_min() * static_cast<float>(rng() % 1000u);
     case 6: return rng() & 1u ? 5.0001f : -5.0001f;  // just outside
     case 7: return rng() & 1u ? 0.0f : -0.0f;
     case 8: {  // any bit pattern
@@ -101,9 +102,10 @@ template <class S>
 double utility_linear(const Params<S>& p, const adp::Telemetry<S::n, S::m>& t) {
   double xs[S::n];
   for (int i = 0; i < S::n; ++i)
-    xs[i] = std::isfinite(t.x[i]) ? std::min(std::max(static_cast<double>(t.x[i]), static_cast<double>(p.envelope_min[i])),
-                                             static_cast<double>(p.envelope_max[i]))
-                                  : 0.0;
+    xs[i] = std::isfinite(t.x[i])
+                ? std::min(std::max(static_cast<double>(t.x[i]), static_cast<double>(p.envelope_min[i])),
+                           static_cast<double>(p.envelope_max[i]))
+                : 0.0;
   double xqx = 0.0;
   for (int i = 0; i < S::n; ++i)
     for (int k = 0; k < S::n; ++k) xqx += xs[i] * static_cast<double>(p.q[i * S::n + k]) * xs[k];

@@ -44,7 +44,8 @@ std::set<Eigen::Index> as_set(const std::vector<Eigen::Index>& v) { return {v.be
 Eigen::Index at(int cells, int i, int j) { return i + static_cast<Eigen::Index>(cells) * j; }
 
 std::string example1_with_train_line(const std::string& line) {
-  std::string text = test_support::read_text(fs::path(test_support::env("ADP_SOURCE_DIR")) / "configs" / "example1.toml");
+  std::string text =
+      test_support::read_text(fs::path(test_support::env("ADP_SOURCE_DIR")) / "configs" / "example1.toml");
   const std::string from = "samples = 1000\n";
   const auto k = text.find(from);
   REQUIRE(k != std::string::npos);
@@ -70,9 +71,9 @@ TEST_CASE("coverage: the covered region grown by a margin of cells") {
   // At a corner and an edge the margin is cut by the grid, not wrapped
   // around to the far side.
   const Coverage corner = grid(5, {{0, 0}, {4, 2}});
-  CHECK(as_set(corner.grown(1)) ==
-        std::set<Eigen::Index>{at(5, 0, 0), at(5, 1, 0), at(5, 0, 1), at(5, 1, 1), at(5, 3, 1), at(5, 4, 1),
-                               at(5, 3, 2), at(5, 4, 2), at(5, 3, 3), at(5, 4, 3)});
+  CHECK(as_set(corner.grown(1)) == std::set<Eigen::Index>{at(5, 0, 0), at(5, 1, 0), at(5, 0, 1), at(5, 1, 1),
+                                                          at(5, 3, 1), at(5, 4, 1), at(5, 3, 2), at(5, 4, 2),
+                                                          at(5, 3, 3), at(5, 4, 3)});
   // Growing leaves the counts, and so the reported share, as they were.
   CHECK(corner.covered_cells() == 2);
   CHECK(corner.share() == Approx(2.0 / 25.0));

@@ -62,8 +62,7 @@ std::string key_of(const json::json_pointer& p) {
 
 // Each damage of each place of `good` is read back by `read`: the result is
 // either a success or a std::runtime_error naming the file and the key.
-void damage_everywhere(const json& good, const std::string& file,
-                       const std::function<void(const json&)>& read) {
+void damage_everywhere(const json& good, const std::string& file, const std::function<void(const json&)>& read) {
   std::vector<json::json_pointer> all;
   places(good, json::json_pointer(), all);
   REQUIRE(all.size() > 20);
@@ -129,8 +128,8 @@ TEST_CASE("an empty b_l_bracket is one error naming the file and the key", "[sil
   fs::copy_file(chain() / "trained.json", s / "trained.json");
   fs::copy_file(chain() / "log.csv", s / "log.csv");
   check_refused(export_in(s), {"identified.json: dead_zone[0].b_l_bracket: expected 2 numbers, found 0"});
-  check_refused(run_adp(s, {"train", "--config", (chain() / "small.toml").string(), "--log", "log.csv",
-                            "--identified", "identified.json", "--out", "t.json"}),
+  check_refused(run_adp(s, {"train", "--config", (chain() / "small.toml").string(), "--log", "log.csv", "--identified",
+                            "identified.json", "--out", "t.json"}),
                 {"identified.json: dead_zone[0].b_l_bracket"});
   CHECK(!fs::exists(s / "params.bin"));
   CHECK(!fs::exists(s / "t.json"));
@@ -199,7 +198,8 @@ TEST_CASE("an identification for another plant is refused naming the dimensions"
 
 TEST_CASE("every damage to identified.json is an error naming the key or harmless", "[unit][needs:chain]") {
   damage_everywhere(chain_json("identified.json"), "identified.json", [](const json& j) {
-    const adp::cli::IdentifyResult id = adp::cli::identified_from_json(adp::cli::JsonIn(j, "identified.json"), config());
+    const adp::cli::IdentifyResult id =
+        adp::cli::identified_from_json(adp::cli::JsonIn(j, "identified.json"), config());
     // What was accepted can be used: the functions the trainer calls.
     const auto p = adp::cli::hdp_problem(id.identification);
     Eigen::VectorXd x = Eigen::VectorXd::Constant(2, 0.5), u = Eigen::VectorXd::Constant(1, 0.3);

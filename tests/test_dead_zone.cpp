@@ -43,8 +43,7 @@ std::vector<Case> cases() {
 // the library's own quadrature).
 template <class F>
 double gauss5(F&& f, double a, double b, int panels) {
-  static const double x[5] = {-0.9061798459386640, -0.5384693101056831, 0.0, 0.5384693101056831,
-                              0.9061798459386640};
+  static const double x[5] = {-0.9061798459386640, -0.5384693101056831, 0.0, 0.5384693101056831, 0.9061798459386640};
   static const double w[5] = {0.2369268850561891, 0.4786286704993665, 0.5688888888888889, 0.4786286704993665,
                               0.2369268850561891};
   const double h = (b - a) / panels;
@@ -170,8 +169,7 @@ TEST_CASE("W of nonlinear dead-zones matches direct quadrature of the inverse") 
     for (double frac : {0.001, 0.1, 0.37, 0.8, 1.0}) {
       for (double u : {frac * u_hi, frac * u_lo}) {
         // int_0^u Phi^-1(s) ds directly in s (Phi^-1 is smooth on each side).
-        const double direct =
-            2 * r * gauss5([&](double s) { return c.dz.inverse(s, c.v_min, c.v_max); }, 0.0, u, 200);
+        const double direct = 2 * r * gauss5([&](double s) { return c.dz.inverse(s, c.v_min, c.v_max); }, 0.0, u, 200);
         INFO("u = " << u);
         CHECK(std::fabs(c.dz.utility(u, r, c.v_min, c.v_max) - direct) < 1e-12);
       }
@@ -195,8 +193,7 @@ TEST_CASE("W is zero at zero, positive, increasing in |u|, and dW/du = 2 r Phi^-
     }
     const double h = 1e-6;
     for (double u : {0.3 * u_hi, 0.9 * u_hi, 0.3 * u_lo, 0.9 * u_lo}) {
-      const double fd =
-          (c.dz.utility(u + h, r, c.v_min, c.v_max) - c.dz.utility(u - h, r, c.v_min, c.v_max)) / (2 * h);
+      const double fd = (c.dz.utility(u + h, r, c.v_min, c.v_max) - c.dz.utility(u - h, r, c.v_min, c.v_max)) / (2 * h);
       CHECK(c.dz.utility_derivative(u, r, c.v_min, c.v_max) == Approx(fd).margin(1e-8));
     }
   }

@@ -75,7 +75,8 @@ std::string log_with(const std::function<void(std::vector<std::string>&)>& f) {
 std::string identify_refused(const std::string& log) {
   Sandbox s("identify");
   write_text(s / "log.csv", log);
-  return refused(s, {"identify", "--config", (chain() / "small.toml").string(), "--log", "log.csv", "--out", "id.json"});
+  return refused(s,
+                 {"identify", "--config", (chain() / "small.toml").string(), "--log", "log.csv", "--out", "id.json"});
 }
 
 }  // namespace
@@ -177,7 +178,9 @@ TEST_CASE("a control byte in a log header is shown", "[sil][needs:chain]") {
 
 TEST_CASE("a binary file as a config is one readable line", "[sil]") {
   Sandbox s("binary");
-  std::string junk = "\x7f" "ELF\x02\x01\x01";
+  std::string junk =
+      "\x7f"
+      "ELF\x02\x01\x01";
   for (int i = 0; i < 200; ++i) junk += static_cast<char>((i * 37) & 0xFF);
   write_text(s / "c.toml", junk);
   const std::string err = refused(s, {"collect", "--config", "c.toml", "--out", "l.csv"});

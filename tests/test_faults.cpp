@@ -71,7 +71,8 @@ std::vector<std::uint8_t> fitted_blob(const Config& c) {
       u << 2.0 * rng.symmetric();
       const Eigen::VectorXd d = plant->step(x, u) - x;
       max_inc = max_inc.cwiseMax(d.cwiseAbs());
-      const float z[3] = {0.5f * static_cast<float>(x(0)), 0.5f * static_cast<float>(x(1)), 0.5f * static_cast<float>(u(0))};
+      const float z[3] = {0.5f * static_cast<float>(x(0)), 0.5f * static_cast<float>(x(1)),
+                          0.5f * static_cast<float>(u(0))};
       for (int j = 0; j < h; ++j) {
         double a = p.model.layer.b[j];
         for (int i = 0; i < 3; ++i) a += static_cast<double>(p.model.layer.w[j * 3 + i]) * z[i];
@@ -233,7 +234,8 @@ TEST_CASE("Fault schedules: malformed, unknown or out-of-run entries are one-lin
       {"[[fault]]\ntype = \"actuator_gain\"\nchannel = 1\n", "'fault.channel' = 1 is outside [0, 0]"},
       {"[[fault]]\ntype = \"clock_overrun\"\n", "clock_overrun needs a magnitude"},
       {"[campaign]\nnoise_sigma = [1e-3]\n", "has 1 entries, expected 2"},
-      {"[campaign]\ninitial_states = [[9.0, 0.0]]\n[[fault]]\ntype = \"sensor_nan\"\n", "outside the firmware envelope"},
+      {"[campaign]\ninitial_states = [[9.0, 0.0]]\n[[fault]]\ntype = \"sensor_nan\"\n",
+       "outside the firmware envelope"},
       {"[campaign]\nfault_free_runs = 0\n", "no runs"},
       {"[trials]\n", "unknown key 'trials'"},
       // The same rules as the config reader: a non-finite number is refused, naming the key.

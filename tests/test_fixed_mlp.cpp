@@ -98,7 +98,8 @@ TEST_CASE("Integer tanh and logistic against std::tanh, std::exp and fast_tanh",
     worst = std::max(worst, std::fabs(q16(y) - std::tanh(x)));
     worst_fast = std::max(worst_fast, std::fabs(q16(y) - static_cast<double>(adp::fast_tanh(static_cast<float>(x)))));
     // logistic(2h) for the argument h = s (the layer halves by its shift)
-    worst_logistic = std::max(worst_logistic, std::fabs(q16(fx::logistic_q16_of_half(s)) - 1.0 / (1.0 + std::exp(-2.0 * x))));
+    worst_logistic =
+        std::max(worst_logistic, std::fabs(q16(fx::logistic_q16_of_half(s)) - 1.0 / (1.0 + std::exp(-2.0 * x))));
     odd = odd && fx::tanh_q16(-s) == -y;
     monotone = monotone && y >= prev;
     prev = y;

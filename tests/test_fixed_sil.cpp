@@ -92,15 +92,17 @@ TEST_CASE("Fixed-point backend on the trained Example 1 networks", "[fixed][sil]
   // The model's error as the residual monitor sees it: times the output
   // scale, against the residual limit.
   const double residual_share = report.at("model_max_error_share_of_residual_limit").get<double>();
-  std::printf("fixed, trained example1: action max |error| %.3g, model max |error| %.3g (normalised; %.3g of the "
-              "residual limit)\n",
-              action, model, residual_share);
+  std::printf(
+      "fixed, trained example1: action max |error| %.3g, model max |error| %.3g (normalised; %.3g of the "
+      "residual limit)\n",
+      action, model, residual_share);
   CHECK(action <= kTrainedActionBudget);
   CHECK(model <= kTrainedModelBudget);
   CHECK(residual_share <= kResidualShareBudget);
 }
 
-TEST_CASE("Fixed-point backend in closed loop on Example 1: commands and cost follow the float backend", "[fixed][sil]") {
+TEST_CASE("Fixed-point backend in closed loop on Example 1: commands and cost follow the float backend",
+          "[fixed][sil]") {
   // Compared per tick: the actuator output the policy aims for (telemetry
   // u_pred, before the inverse table), and the command where both lie on
   // the same side of the dead band (at u = 0 the inverse jumps across the
@@ -119,7 +121,8 @@ TEST_CASE("Fixed-point backend in closed loop on Example 1: commands and cost fo
     const auto q = run<adp::FixedNetworks>(x0);
     REQUIRE(f.trajectory.rows.size() == q.trajectory.rows.size());
     for (std::size_t k = 0; k < f.trajectory.rows.size(); ++k) {
-      worst_output = std::max(worst_output, std::fabs(static_cast<double>(q.telemetry[k].u_pred[0]) - f.telemetry[k].u_pred[0]));
+      worst_output =
+          std::max(worst_output, std::fabs(static_cast<double>(q.telemetry[k].u_pred[0]) - f.telemetry[k].u_pred[0]));
       commands.add(q.trajectory.rows[k].v, f.trajectory.rows[k].v, S::m);
       faults_float += f.telemetry[k].fault != 0;
       faults_fixed += q.telemetry[k].fault != 0;
@@ -128,12 +131,12 @@ TEST_CASE("Fixed-point backend in closed loop on Example 1: commands and cost fo
     worst_cost_abs = std::max(worst_cost_abs, d);
     if (f.discounted_cost >= 0.01) worst_cost = std::max(worst_cost, d / f.discounted_cost);
   }
-  std::printf("fixed, closed loop example1 (%zu starts x %d ticks): max |u_pred difference| %.3g, max |command "
-              "difference| %.3g (%d of %d ticks across the band), discounted cost max relative difference %.3g, "
-              "absolute %.3g; fault ticks float %d, fixed %d\n",
-              starts.size(), c.steps, worst_output, commands.max_same_side, commands.across_band, commands.ticks,
-              worst_cost, worst_cost_abs,
-              faults_float, faults_fixed);
+  std::printf(
+      "fixed, closed loop example1 (%zu starts x %d ticks): max |u_pred difference| %.3g, max |command "
+      "difference| %.3g (%d of %d ticks across the band), discounted cost max relative difference %.3g, "
+      "absolute %.3g; fault ticks float %d, fixed %d\n",
+      starts.size(), c.steps, worst_output, commands.max_same_side, commands.across_band, commands.ticks, worst_cost,
+      worst_cost_abs, faults_float, faults_fixed);
   CHECK(worst_output <= kOutputBudget);
   CHECK(commands.max_same_side <= kCommandBudget);
   CHECK(commands.across_band <= commands.ticks / 500);

@@ -145,13 +145,13 @@ const Trained& trained() {
 
 // Relative tolerances (see the top of the file).
 struct Tolerance {
-  double value;         // |V/V* - 1| at x0 and three states with |x| ~ 0.8
-  double value_near;    // the same at a state near the origin (|x| = 0.36)
-  double value_rms;     // RMS of V/V* - 1 over the grid states with 0.5 <= |x| <= 1
-  double greedy_rms;    // RMS of u - u* over RMS of u* there, greedy control of the critic
-  double action_rms;    // the same for the action network
-  double track;         // |V^i(x0) / exact V^i(x0) - 1| at every iteration
-  double drop;          // largest fall of V^i(x0) per iteration, over V*(x0)
+  double value;       // |V/V* - 1| at x0 and three states with |x| ~ 0.8
+  double value_near;  // the same at a state near the origin (|x| = 0.36)
+  double value_rms;   // RMS of V/V* - 1 over the grid states with 0.5 <= |x| <= 1
+  double greedy_rms;  // RMS of u - u* over RMS of u* there, greedy control of the critic
+  double action_rms;  // the same for the action network
+  double track;       // |V^i(x0) / exact V^i(x0) - 1| at every iteration
+  double drop;        // largest fall of V^i(x0) per iteration, over V*(x0)
 };
 
 Tolerance tolerance(const adp::hdp::Result&) { return {0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 1e-3}; }
@@ -235,9 +235,11 @@ TEST_CASE("HDP on a linear plant reaches the discounted Riccati value and gain")
     const double want = (-K * x)(0);
     const double greedy = adp::hdp::greedy_control(t.id, t.o, gradV, x, Vec::Zero(1))(0);
     const double action = t.r.policy(x, t.o)(0);
-    std::printf("hdp linear: x = [%+.2f %+.2f]  V/V* - 1 = %+.4f%%  -Kx = %+.5f  greedy %+.5f (%+.2f%%)  action %+.5f (%+.2f%%)\n",
-                x(0), x(1), 100.0 * (v / vs - 1.0), want, greedy, 100.0 * (greedy / want - 1.0), action,
-                100.0 * (action / want - 1.0));
+    std::printf(
+        "hdp linear: x = [%+.2f %+.2f]  V/V* - 1 = %+.4f%%  -Kx = %+.5f  greedy %+.5f (%+.2f%%)  action %+.5f "
+        "(%+.2f%%)\n",
+        x(0), x(1), 100.0 * (v / vs - 1.0), want, greedy, 100.0 * (greedy / want - 1.0), action,
+        100.0 * (action / want - 1.0));
     CHECK(std::abs(v / vs - 1.0) <= (x.norm() < 0.5 ? tol.value_near : tol.value));
   }
 
@@ -257,9 +259,10 @@ TEST_CASE("HDP on a linear plant reaches the discounted Riccati value and gain")
     }
   REQUIRE(count > 200);
   const double v_rms = std::sqrt(v2 / count), g_rms = std::sqrt(g2 / u2), a_rms = std::sqrt(a2 / u2);
-  std::printf("hdp linear: over %d states with 0.5 <= |x| <= 1: V/V* - 1 RMS %.3f%%, greedy control error %.3f%%, "
-              "action error %.3f%% (RMS relative to u*)\n",
-              count, 100.0 * v_rms, 100.0 * g_rms, 100.0 * a_rms);
+  std::printf(
+      "hdp linear: over %d states with 0.5 <= |x| <= 1: V/V* - 1 RMS %.3f%%, greedy control error %.3f%%, "
+      "action error %.3f%% (RMS relative to u*)\n",
+      count, 100.0 * v_rms, 100.0 * g_rms, 100.0 * a_rms);
   CHECK(v_rms <= tol.value_rms);
   CHECK(g_rms <= tol.greedy_rms);
   CHECK(a_rms <= tol.action_rms);
@@ -292,7 +295,8 @@ TEST_CASE("HDP's V^i(x0) follows the exact value iteration and is nondecreasing 
     prev = it.value_x0;
     prev_exact = exact;
   }
-  std::printf("hdp linear (critic output %s): V^i(x0) within %.3f%% of the exact recursion; %d decreases over %zu "
-              "iterations, the largest %.3f%% of V*\n",
-              critic_output(t.r).c_str(), 100.0 * worst_track, decreases, t.r.history.size(), 100.0 * worst_drop / vstar);
+  std::printf(
+      "hdp linear (critic output %s): V^i(x0) within %.3f%% of the exact recursion; %d decreases over %zu "
+      "iterations, the largest %.3f%% of V*\n",
+      critic_output(t.r).c_str(), 100.0 * worst_track, decreases, t.r.history.size(), 100.0 * worst_drop / vstar);
 }

@@ -117,8 +117,7 @@ void check_identification(const Case& c, const Log& log) {
     inv_err = std::max(inv_err, std::abs(t.command(u) - c.dz.inverse(u, c.v_min, c.v_max)));
     w_err = std::max(w_err, std::abs(t.utility(u) - c.dz.utility(u, kR, c.v_min, c.v_max)));
   }
-  INFO("inverse table max error " << inv_err << ", W max error " << w_err << ", dead-zone output rms "
-                                  << d.output_rms);
+  INFO("inverse table max error " << inv_err << ", W max error " << w_err << ", dead-zone output rms " << d.output_rms);
   CHECK(inv_err < 1e-3);
   CHECK(w_err < 1e-4);
   CHECK(d.output_rms < 1e-3);
@@ -294,8 +293,7 @@ double table_floor(const sim::DeadZone& dz, double v_min, double v_max, int L) {
     const auto node = [&](double i) {
       return i == 0 ? (u_end > 0 ? dz.b_r : dz.b_l) : dz.inverse(u_end * i / (L - 1), v_min, v_max);
     };
-    for (int i = 0; i + 1 < L; ++i)
-      worst = std::max(worst, std::abs(0.5 * (node(i) + node(i + 1)) - node(i + 0.5)));
+    for (int i = 0; i + 1 < L; ++i) worst = std::max(worst, std::abs(0.5 * (node(i) + node(i + 1)) - node(i + 0.5)));
   }
   return worst;
 }
@@ -347,9 +345,9 @@ void check_channel(const sim::DeadZone& dz, int N, std::uint64_t seed) {
   const DeadZoneErrors e = identify_channel(dz, N, seed);
   INFO("b_l " << dz.b_l << " b_r " << dz.b_r << " s_l " << dz.s_l << " a_l " << dz.a_l << " c_l " << dz.c_l << " s_r "
               << dz.s_r << " a_r " << dz.a_r << " c_r " << dz.c_r);
-  INFO("breakpoint errors " << e.b_l << ", " << e.b_r << "; output range error " << e.range
-                            << "; inverse error: model " << e.model_inv << ", table " << e.table_inv << "; W error "
-                            << e.table_w << "; output rms " << e.output_rms);
+  INFO("breakpoint errors " << e.b_l << ", " << e.b_r << "; output range error " << e.range << "; inverse error: model "
+                            << e.model_inv << ", table " << e.table_inv << "; W error " << e.table_w << "; output rms "
+                            << e.output_rms);
   CHECK(e.b_l < 0.01);
   CHECK(e.b_r < 0.01);
   CHECK(e.range < 1e-3);
@@ -480,9 +478,10 @@ TEST_CASE("noisy outputs: breakpoints, inverse table and W against the truth", "
         INFO(c.name << ", sigma " << sigma << ", seed " << seed << ": breakpoint error " << bp << ", inverse error "
                     << inv << " for |u| >= 0.1, " << inv_near << " below; sigma estimate " << d.noise_sigma
                     << ", gain fit " << d.fit.iterations << " steps");
-        std::printf("noisy identification, %s, sigma %.2g, seed %d: breakpoint error %.4f, inverse error %.2e "
-                    "(|u| >= 0.1), %.2e (|u| < 0.1)\n",
-                    c.name, sigma, static_cast<int>(seed), bp, inv, inv_near);
+        std::printf(
+            "noisy identification, %s, sigma %.2g, seed %d: breakpoint error %.4f, inverse error %.2e "
+            "(|u| >= 0.1), %.2e (|u| < 0.1)\n",
+            c.name, sigma, static_cast<int>(seed), bp, inv, inv_near);
         CHECK_FALSE(d.exact);
         CHECK(d.noise_estimated);
         CHECK(d.noise_sigma == Approx(sigma).epsilon(0.05));

@@ -51,8 +51,8 @@ struct Scratch {
   // `adp <args>` in dir/work, its output captured beside it.
   Run adp(const std::string& args) const {
     const fs::path bin = fs::path(test_support::env("ADP_BUILD_DIR")) / "tools" / "adp";
-    const std::string cmd = "cd " + quote((dir / "work").string()) + " && " + quote(bin.string()) + " " + args +
-                            " > " + quote((dir / "stdout").string()) + " 2> " + quote((dir / "stderr").string());
+    const std::string cmd = "cd " + quote((dir / "work").string()) + " && " + quote(bin.string()) + " " + args + " > " +
+                            quote((dir / "stdout").string()) + " 2> " + quote((dir / "stderr").string());
     const int status = std::system(cmd.c_str());
     return Run{WIFEXITED(status) ? WEXITSTATUS(status) : 128, read_text(dir / "stdout"), read_text(dir / "stderr")};
   }

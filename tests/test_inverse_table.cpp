@@ -63,9 +63,7 @@ double phi(const Case& c, double v) { return adp::sim::models::dead_zone_output(
 // closed-form inverse (independent of the simulator's Newton inverse).
 Case linear_case() {
   adp::sim::models::DeadZoneParams<double> dz{-0.1, 0.1, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0};
-  return Case{"paper linear", dz, -2.1, 2.1, [](double u) {
-                return u > 0.0 ? u + 0.1 : (u < 0.0 ? u - 0.1 : 0.0);
-              }};
+  return Case{"paper linear", dz, -2.1, 2.1, [](double u) { return u > 0.0 ? u + 0.1 : (u < 0.0 ? u - 0.1 : 0.0); }};
 }
 
 // The paper's nonlinear dead-zone, inverted by the simulator.
@@ -150,7 +148,8 @@ TEST_CASE("Inverse table round trip Phi(lookup(u).v) = u", "[inverse_table]") {
         double cell_worst = 0.0;
         for_grid(h * i, h * (i + 1), 201, [&](double u) {
           const float uf = static_cast<float>(u);
-          cell_worst = std::max(cell_worst, std::abs(phi(c, static_cast<double>(t.lookup(uf).v)) - static_cast<double>(uf)));
+          cell_worst =
+              std::max(cell_worst, std::abs(phi(c, static_cast<double>(t.lookup(uf).v)) - static_cast<double>(uf)));
         });
         INFO("side " << (side == 0 ? "+" : "-") << " cell " << i << ": error " << cell_worst << ", bound " << bound);
         CHECK(cell_worst <= bound);

@@ -16,8 +16,8 @@
 #include <unistd.h>
 
 #include <atomic>
-#include <csignal>
 #include <chrono>
+#include <csignal>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -191,8 +191,9 @@ TEST_CASE("adp update sends a blob to the running application, which switches to
 
   // A blob for another shape: the firmware's reason, as one line.
   using Wide = adp::Shape<2, 1, 16, 16, 12>;
-  write_bytes(s / "wide.bin", adp::test::reference_blob(adp::test::reference_params<Wide>(
-                                  adp::sim::DeadZone::paper_linear(), -2.1, 2.1, 3u)));
+  write_bytes(s / "wide.bin",
+              adp::test::reference_blob(
+                  adp::test::reference_params<Wide>(adp::sim::DeadZone::paper_linear(), -2.1, 2.1, 3u)));
   const Run w = run_adp(s, {"update", "--connect", (s / "link.sock").string(), (s / "wide.bin").string()});
   check_one_line_error(w, "network shapes do not match the firmware");
   CHECK_THAT(w.output, Contains("action 16"));
@@ -200,7 +201,7 @@ TEST_CASE("adp update sends a blob to the running application, which switches to
 
   // adp monitor over the same socket: a count of records, the status.
   const Run m = run_adp(s, {"monitor", "--connect", (s / "link.sock").string(), "--count", "20", "--json",
-                        (s / "m.json").string()});
+                            (s / "m.json").string()});
   INFO(m.output);
   REQUIRE(m.code == 0);
   const auto j = nlohmann::json::parse(test_support::read_text(s / "m.json"));
@@ -223,7 +224,7 @@ TEST_CASE("adp monitor decodes a capture into data-log columns, record by record
   }
   write_bytes(s / "capture.bin", h.board.wire);
   const Run r = run_adp(s, {"monitor", "--connect", (s / "capture.bin").string(), "--csv", (s / "t.csv").string(),
-                        "--json", (s / "t.json").string()});
+                            "--json", (s / "t.json").string()});
   INFO(r.output);
   REQUIRE(r.code == 0);
   std::istringstream csv(test_support::read_text(s / "t.csv"));
@@ -272,16 +273,16 @@ TEST_CASE("adp monitor and adp update: one-line errors on a wrong socket, a wron
                        "is not a socket");
   check_one_line_error(run_adp(s, {"update", "--connect", "tcp:no-port", (s / "b.bin").string()}), "tcp:HOST:PORT");
   check_one_line_error(run_adp(s, {"monitor", "--connect", (s / "junk.bin").string()}), "carried no telemetry frame");
-  check_one_line_error(
-      run_adp(s, {"monitor", "--connect", (s / "junk.bin").string(), "--csv", (s / "junk.bin").string()}),
-      "is also the input --connect");
+  check_one_line_error(run_adp(s,
+                               {"monitor", "--connect", (s / "junk.bin").string(), "--csv", (s / "junk.bin").string()}),
+                       "is also the input --connect");
   CHECK(fs::file_size(s / "junk.bin") == 300);  // the input is untouched
   {
     AppServer silent(s / "silent.sock", true);
     check_one_line_error(run_adp(s, {"update", "--connect", (s / "silent.sock").string(), (s / "junk.bin").string()}),
                          "not a parameter blob");
     check_one_line_error(run_adp(s, {"update", "--connect", (s / "silent.sock").string(), (s / "b.bin").string(),
-                                 "--timeout", "0.2", "--retries", "1"}),
+                                     "--timeout", "0.2", "--retries", "1"}),
                          "timeout");
     check_one_line_error(run_adp(s, {"monitor", "--connect", (s / "silent.sock").string(), "--timeout", "0.2"}),
                          "timeout");

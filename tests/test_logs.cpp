@@ -163,15 +163,16 @@ TEST_CASE("logs: adp run --log learns Example 1 from a noisy trajectory log, the
   }
 
   const json& t = report.at("timings");
-  std::printf("logs e2e example1 trajectory-low: b_l %.4f [%.4f, %.4f] b_r %.4f [%.4f, %.4f], output noise %.4g, model "
-              "held-out / noise floor %.3f, coverage %.1f%%, eta %.5f (covered %s, uncovered %s), stage s: read %.2f "
-              "identify %.2f train %.2f export %.2f sil %.2f verify %.2f\n",
-              b_l, dz.at("b_l_interval")[0].get<double>(), dz.at("b_l_interval")[1].get<double>(), b_r,
-              dz.at("b_r_interval")[0].get<double>(), dz.at("b_r_interval")[1].get<double>(),
-              dz.at("output_noise").get<double>(), over_floor, 100 * share, eta, grid.at("covered").at("eta").dump().c_str(),
-              grid.at("uncovered").at("eta").dump().c_str(), t.at("read_log").get<double>(), t.at("identify").get<double>(),
-              t.at("train").get<double>(), t.at("export").get<double>(), t.at("sil").get<double>(),
-              t.at("verify").get<double>());
+  std::printf(
+      "logs e2e example1 trajectory-low: b_l %.4f [%.4f, %.4f] b_r %.4f [%.4f, %.4f], output noise %.4g, model "
+      "held-out / noise floor %.3f, coverage %.1f%%, eta %.5f (covered %s, uncovered %s), stage s: read %.2f "
+      "identify %.2f train %.2f export %.2f sil %.2f verify %.2f\n",
+      b_l, dz.at("b_l_interval")[0].get<double>(), dz.at("b_l_interval")[1].get<double>(), b_r,
+      dz.at("b_r_interval")[0].get<double>(), dz.at("b_r_interval")[1].get<double>(),
+      dz.at("output_noise").get<double>(), over_floor, 100 * share, eta, grid.at("covered").at("eta").dump().c_str(),
+      grid.at("uncovered").at("eta").dump().c_str(), t.at("read_log").get<double>(), t.at("identify").get<double>(),
+      t.at("train").get<double>(), t.at("export").get<double>(), t.at("sil").get<double>(),
+      t.at("verify").get<double>());
 }
 
 TEST_CASE("logs: a config without a simulator learns from a log; sil and verify are left out and said so") {

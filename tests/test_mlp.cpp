@@ -160,8 +160,8 @@ TEST_CASE("Dense forward is W x + b through the activation, row-major", "[mlp]")
   const float x[3] = {1.0f, -2.0f, 4.0f};
   float y[2] = {0.0f, 0.0f};
   d.forward(x, y);
-  CHECK(y[0] == 1.0f * 1 + 2.0f * -2 + 3.0f * 4 + 0.5f);      // 9.5
-  CHECK(y[1] == -4.0f * 1 + 5.0f * -2 + -6.0f * 4 - 1.0f);    // -39
+  CHECK(y[0] == 1.0f * 1 + 2.0f * -2 + 3.0f * 4 + 0.5f);    // 9.5
+  CHECK(y[1] == -4.0f * 1 + 5.0f * -2 + -6.0f * 4 - 1.0f);  // -39
 }
 
 TEST_CASE("Network forward matches the double reference", "[mlp]") {

@@ -19,11 +19,11 @@
 namespace {
 
 using adp::Controller;
+using adp::fault_bit;
 using adp::FaultCode;
 using adp::FaultManager;
 using adp::PaperShape;
 using adp::Params;
-using adp::fault_bit;
 using adp::blob::Status;
 using Bytes = std::vector<std::uint8_t>;
 using S = PaperShape;
@@ -274,7 +274,8 @@ TEST_CASE("Report-only: a fault that holds is not hidden by a latched report-onl
   CHECK(r.hal.last.fault == static_cast<std::uint32_t>(FaultCode::DeadlineMiss));
 }
 
-TEST_CASE("Model residual: a persistent mismatch under the one-step limit adds up in the filtered residual", "[monitors]") {
+TEST_CASE("Model residual: a persistent mismatch under the one-step limit adds up in the filtered residual",
+          "[monitors]") {
   // Residual limit 0.01, filtered-residual limit 0.03 over a window of 8
   // (b_k = 0.875 b_{k-1} + r_k).
   auto p = still_model_params();
@@ -501,8 +502,12 @@ TEST_CASE("Commands stay finite and inside the limits under every monitor", "[mo
   auto p = still_model_params();
   Rig r(p);
   adp::test::SplitMix64 rng(4);
-  const float specials[] = {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity(),
-                            -std::numeric_limits<float>::infinity(), 1e30f, -1e30f, 0.0f};
+  const float specials[] = {std::numeric_limits<float>::quiet_NaN(),
+                            std::numeric_limits<float>::infinity(),
+                            -std::numeric_limits<float>::infinity(),
+                            1e30f,
+                            -1e30f,
+                            0.0f};
   for (int k = 0; k < 5000; ++k) {
     const auto kind = rng.next() % 8u;
     float x0 = static_cast<float>(4.9 * rng.symmetric()), x1 = static_cast<float>(4.9 * rng.symmetric());

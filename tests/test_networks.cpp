@@ -223,7 +223,8 @@ TEST_CASE("dead-zone model derivative matches finite differences on both sides",
   CHECK(dz.output(-0.2) == 0.0);
   CHECK(dz.output_max() == dz.output(2.5));
   // inverse undoes output on both sides and clamps outside the range.
-  for (const double v : {-2.2, -0.7, -0.21, 0.2001, 0.9, 2.45}) CHECK(dz.inverse(dz.output(v)) == Approx(v).margin(1e-11));
+  for (const double v : {-2.2, -0.7, -0.21, 0.2001, 0.9, 2.45})
+    CHECK(dz.inverse(dz.output(v)) == Approx(v).margin(1e-11));
   CHECK(dz.inverse(10.0) == Approx(2.5).margin(1e-11));
   CHECK(dz.inverse(0.0) == 0.0);
   CHECK_THROWS_AS(dz.inverse(std::nan("")), std::invalid_argument);

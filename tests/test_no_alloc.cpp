@@ -211,8 +211,8 @@ struct FixedBackend {
 
 // Built outside the guarded region: the test's own vectors allocate.
 const std::vector<std::uint8_t>& good_blob() {
-  static const std::vector<std::uint8_t> b = adp::test::reference_blob(
-      adp::test::reference_params<S>(adp::sim::DeadZone::paper_nonlinear(), -2.33, 2.58, 3u));
+  static const std::vector<std::uint8_t> b =
+      adp::test::reference_blob(adp::test::reference_params<S>(adp::sim::DeadZone::paper_nonlinear(), -2.33, 2.58, 3u));
   return b;
 }
 
@@ -253,9 +253,7 @@ TEST_CASE("The allocation guard sees every route", "[no_alloc]") {
     sink = v.data();
   }
   CHECK(g_new_calls + g_malloc_calls >= 1);
-  {
-    Guard g;
-  }
+  { Guard g; }
   CHECK(g_new_calls + g_malloc_calls == 0);
 }
 

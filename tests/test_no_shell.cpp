@@ -79,14 +79,14 @@ TEST_CASE("the child starts with no signal blocked and none of the files adp hol
   sigaddset(&block, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &block, &old);  // as adp's main thread runs
   const fs::path log = s / "child.log";
-  const adp::cli::ChildExit e = adp::cli::run_program(
-      {"python3", "-S", "-c",
-       "import os\n"
-       "print([l.split()[1] for l in open('/proc/self/status') if l.startswith('SigBlk')][0])\n"
-       "for fd in os.listdir('/proc/self/fd'):\n"
-       "    try: print(os.readlink('/proc/self/fd/' + fd))\n"
-       "    except OSError: pass\n"},
-      log);
+  const adp::cli::ChildExit e =
+      adp::cli::run_program({"python3", "-S", "-c",
+                             "import os\n"
+                             "print([l.split()[1] for l in open('/proc/self/status') if l.startswith('SigBlk')][0])\n"
+                             "for fd in os.listdir('/proc/self/fd'):\n"
+                             "    try: print(os.readlink('/proc/self/fd/' + fd))\n"
+                             "    except OSError: pass\n"},
+                            log);
   pthread_sigmask(SIG_SETMASK, &old, nullptr);
   REQUIRE(e.ok());
   const std::string out = read_text(log);
@@ -171,11 +171,11 @@ TEST_CASE("adp run with shell metacharacters in its paths changes nothing outsid
   write_text(cfg_dir / "c $(touch PWNED).toml", small_config_text());
   const std::string out = "out $(touch PWNED) `touch PWNED` ;touch PWNED; " + kMeta + "/res";
   const auto before = snapshot(s.dir());
-  const Result r = run_adp({"run", "--config", (cfg_dir / "c $(touch PWNED).toml").string(), "--out", out},
-                           s / "cwd", s.capture(),
-                           {{"HOME", (s / "home").string()},
-                            // matplotlib's own font cache, which it keeps under $HOME otherwise
-                            {"MPLCONFIGDIR", (s.capture() / "mpl").string()}});
+  const Result r =
+      run_adp({"run", "--config", (cfg_dir / "c $(touch PWNED).toml").string(), "--out", out}, s / "cwd", s.capture(),
+              {{"HOME", (s / "home").string()},
+               // matplotlib's own font cache, which it keeps under $HOME otherwise
+               {"MPLCONFIGDIR", (s.capture() / "mpl").string()}});
   INFO("stderr: " << r.err);
   REQUIRE(r.code == 0);
   const std::string out_top = "cwd/out $(touch PWNED) `touch PWNED` ;touch PWNED; " + kMeta;

@@ -67,7 +67,8 @@ void copy_chain(const Sandbox& s, const std::vector<std::string>& files) {
 
 TEST_CASE("the shared chain of artifacts is built", "[sil][setup:chain]") {
   build_chain(fixture_dir("chain"));
-  for (const char* f : {"small.toml", "log.csv", "identified.json", "trained.json", "params.bin", "params_example1.hpp"})
+  for (const char* f :
+       {"small.toml", "log.csv", "identified.json", "trained.json", "params.bin", "params_example1.hpp"})
     CHECK(fs::is_regular_file(fixture_dir("chain") / f));
 }
 
@@ -192,9 +193,10 @@ TEST_CASE("run replaces an earlier result only once the new one is complete", "[
   // The figure step stands in for plot.py and records what it sees at the
   // end of the run: the earlier result must still be there, whole.
   const fs::path stub = s.capture() / "check-python";
-  write_text(stub, "#!/usr/bin/python3\nimport os, sys\n"
-                   "seen = os.path.isfile('res/adp-manifest.json') and os.path.isfile('res/params.bin')\n"
-                   "open(os.path.join(sys.argv[2], 'earlier.txt'), 'w').write('yes' if seen else 'no')\n");
+  write_text(stub,
+             "#!/usr/bin/python3\nimport os, sys\n"
+             "seen = os.path.isfile('res/adp-manifest.json') and os.path.isfile('res/params.bin')\n"
+             "open(os.path.join(sys.argv[2], 'earlier.txt'), 'w').write('yes' if seen else 'no')\n");
   fs::permissions(stub, fs::perms::owner_all);
   const std::vector<std::pair<std::string, std::string>> env{{"ADP_PYTHON", stub.string()}};
   const Result first = run_adp(s, {"run", "--config", "small.toml", "--out", "res/"}, env);
@@ -213,8 +215,8 @@ TEST_CASE("run replaces an earlier result only once the new one is complete", "[
   for (const auto& e : fs::directory_iterator(s / "res")) present.insert(e.path().filename().string());
   present.erase("adp-manifest.json");
   CHECK(listed == present);
-  for (const char* f : {"params.bin", "params_example1.hpp", "report.json", "verify.json", "trajectory.csv",
-                        "sil.json", "log.csv", "identified.json", "trained.json"})
+  for (const char* f : {"params.bin", "params_example1.hpp", "report.json", "verify.json", "trajectory.csv", "sil.json",
+                        "log.csv", "identified.json", "trained.json"})
     CHECK(present.count(f) == 1);
   std::set<std::string> top;
   for (const auto& e : fs::directory_iterator(s.dir())) top.insert(e.path().filename().string());

@@ -25,8 +25,8 @@
 #include "adp/blob_reader.hpp"
 #include "adp/params.hpp"
 #include "config.hpp"
-#include "support/files.hpp"
 #include "pipeline.hpp"
+#include "support/files.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;

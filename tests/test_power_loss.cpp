@@ -102,9 +102,10 @@ TEST_CASE("a power cut at any flash operation of an update boots the old or the 
       CHECK_FALSE(h.app->selection().fell_back);  // an interrupted update is not a corruption
     }
   }
-  std::printf("power-loss campaign: %ld cut points over %u flash operations of one update: %ld armed old, %ld armed "
-              "new, %ld mixed, %ld disarmed\n",
-              cut_points, operations, old_, new_, mixed, disarmed);
+  std::printf(
+      "power-loss campaign: %ld cut points over %u flash operations of one update: %ld armed old, %ld armed "
+      "new, %ld mixed, %ld disarmed\n",
+      cut_points, operations, old_, new_, mixed, disarmed);
   CHECK(mixed == 0);
   CHECK(disarmed == 0);
   CHECK(old_ + new_ == cut_points);

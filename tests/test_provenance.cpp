@@ -44,7 +44,9 @@ std::vector<std::uint8_t> bytes_of(const fs::path& p) {
   return std::vector<std::uint8_t>(s.begin(), s.end());
 }
 
-void write_bytes(const fs::path& p, const std::vector<std::uint8_t>& b) { write_text(p, std::string(b.begin(), b.end())); }
+void write_bytes(const fs::path& p, const std::vector<std::uint8_t>& b) {
+  write_text(p, std::string(b.begin(), b.end()));
+}
 
 void reseal(std::vector<std::uint8_t>& b) {
   const std::uint32_t crc = adp::blob::crc32(b.data(), b.size() - 4);
@@ -52,8 +54,8 @@ void reseal(std::vector<std::uint8_t>& b) {
 }
 
 Result sil_with(const Sandbox& s, const std::string& config, const std::vector<std::string>& extra = {}) {
-  std::vector<std::string> args{"sil", "--config", config, "--params", (chain() / "params.bin").string(), "--steps",
-                                "20"};
+  std::vector<std::string> args{"sil",     "--config", config, "--params", (chain() / "params.bin").string(),
+                                "--steps", "20"};
   args.insert(args.end(), extra.begin(), extra.end());
   return run_adp(s, args);
 }
@@ -194,7 +196,8 @@ TEST_CASE("a blob from other settings is refused naming both configs", "[sil][ne
 
 TEST_CASE("with force a blob from other settings runs with one warning", "[sil][needs:chain]") {
   Sandbox s("forced");
-  write_text(s / "heavier.toml", edit(small_config_text(), "Q = [[1.0, 0.0], [0.0, 1.0]]", "Q = [[5.0, 0.0], [0.0, 1.0]]"));
+  write_text(s / "heavier.toml",
+             edit(small_config_text(), "Q = [[1.0, 0.0], [0.0, 1.0]]", "Q = [[5.0, 0.0], [0.0, 1.0]]"));
   const Result r = sil_with(s, "heavier.toml", {"--force"});
   INFO("stderr: " << r.err);
   CHECK(r.code == 0);
@@ -230,8 +233,14 @@ TEST_CASE("an artifact without provenance is refused and force takes it with a w
   json tr = json::parse(read_text(chain() / "trained.json"));
   tr.erase("provenance");
   write_text(s / "trained.json", tr.dump());
-  const std::vector<std::string> args{"export", "--config", (chain() / "small.toml").string(), "--identified",
-                                      (chain() / "identified.json").string(), "--trained", "trained.json", "--out",
+  const std::vector<std::string> args{"export",
+                                      "--config",
+                                      (chain() / "small.toml").string(),
+                                      "--identified",
+                                      (chain() / "identified.json").string(),
+                                      "--trained",
+                                      "trained.json",
+                                      "--out",
                                       "p.bin"};
   const Result r = run_adp(s, args);
   INFO("stderr: " << r.err);

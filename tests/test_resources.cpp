@@ -98,8 +98,8 @@ TEST_CASE("a device or a FIFO is refused as an input", "[sil][needs:chain]") {
 TEST_CASE("a long log is subsampled for identification and the output says so", "[sil][needs:chain]") {
   Sandbox s("subsample");
   write_text(s / "c.toml", edit(small_config_text(), "[collect]\n", "[collect]\nmax_transitions = 600\n"));
-  const Result r = run_adp(s, {"identify", "--config", "c.toml", "--log", (chain() / "log.csv").string(), "--out",
-                               "id.json"});
+  const Result r =
+      run_adp(s, {"identify", "--config", "c.toml", "--log", (chain() / "log.csv").string(), "--out", "id.json"});
   INFO("stderr: " << r.err);
   REQUIRE(r.code == 0);
   CHECK_THAT(r.out, Contains("the log has 1500 transitions; identification used 600 of them"));
@@ -137,12 +137,14 @@ TEST_CASE("a setting that would take hours is warned about before the work start
 
 TEST_CASE("long stages show progress on a terminal and nothing otherwise", "[sil][needs:chain]") {
   Sandbox s("progress");
-  const std::vector<std::string> args{"identify", "--config", (chain() / "small.toml").string(), "--log",
-                                      (chain() / "log.csv").string(), "--out", "id.json"};
+  const std::vector<std::string> args{
+      "identify", "--config", (chain() / "small.toml").string(), "--log", (chain() / "log.csv").string(),
+      "--out",    "id.json"};
   const std::string tty = on_terminal(args, s.dir());
   // (The linear dead-zone's gain fits before a first step, so only the model shows.)
   CHECK_THAT(tty, Contains("\r\x1b[Kidentify: model fit, step 1/200"));
-  CHECK_THAT(tty, Contains("\r\x1b[K" "identify: {"));  // the line is cleared before the verb's own output
+  CHECK_THAT(tty, Contains("\r\x1b[K"
+                           "identify: {"));  // the line is cleared before the verb's own output
   fs::remove(s / "id.json");
   const Result r = run_adp(s, args);
   CHECK(r.code == 0);

@@ -118,9 +118,10 @@ TEST_CASE("at the budgeted rate the link drops nothing over 10^5 ticks; the marg
     double slow = 1.0;
     while (slow < 1000.0 && simulate(100000, c.period, c.decimation, line / (slow * 1.05)) == 0u) slow *= 1.05;
     const double needed = b.frames_per_second * static_cast<double>(frame);
-    std::printf("ring at the budgeted rate (%s): %g frames/s of %zu bytes = %.0f bytes/s of %.0f on the line "
-                "(%.0f%%); drops start with a consumer %.2fx slower than the UART\n",
-                c.name, static_cast<double>(b.frames_per_second), frame, needed, line, 100.0 * needed / line, slow);
+    std::printf(
+        "ring at the budgeted rate (%s): %g frames/s of %zu bytes = %.0f bytes/s of %.0f on the line "
+        "(%.0f%%); drops start with a consumer %.2fx slower than the UART\n",
+        c.name, static_cast<double>(b.frames_per_second), frame, needed, line, 100.0 * needed / line, slow);
     CHECK(slow >= 1.05);
     // Beyond the budget's rate it does drop: the check can fail.
     CHECK(simulate(100000, c.period, c.decimation, line / (slow * 1.2)) > 0u);

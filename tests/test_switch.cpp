@@ -64,7 +64,7 @@ TEST_CASE("adopt switches the parameters between two ticks and restarts the runn
   REQUIRE(a.c.adopt(next) == Status::Ok);
   CHECK(std::memcmp(&a.c.params(), &next, sizeof next) == 0);
   a.c.tick();
-  CHECK(a.hal.last.tick == tick_before + 1u);  // the tick count goes on
+  CHECK(a.hal.last.tick == tick_before + 1u);            // the tick count goes on
   CHECK(a.hal.last.running_cost == a.hal.last.utility);  // the cost restarts at the switch
   CHECK(a.c.armed());
   // The command is the new parameters' (a fresh controller on them agrees).

@@ -221,9 +221,7 @@ TEST_CASE("a target lock refuses a second holder and is taken over from a dead o
   int st = 0;
   ::waitpid(child, &st, 0);
   CHECK(fs::exists(s / ".res.adp-lock"));  // what SIGKILL leaves
-  {
-    adp::files::TargetLock taken(s / "res");
-  }
+  { adp::files::TargetLock taken(s / "res"); }
   CHECK(!fs::exists(s / ".res.adp-lock"));
   ::close(ready[0]);
   ::close(ready[1]);
@@ -237,7 +235,7 @@ TEST_CASE("export with an unwritable header path replaces nothing", "[sil][needs
   const std::string blob = read_text(s / "params.bin");
   const auto before = snapshot(s.dir());
   const Result r = run_adp(s, {"export", "--config", "small.toml", "--identified", "identified.json", "--trained",
-                           "trained.json", "--out", "params.bin", "--header", "notafolder/params.hpp"});
+                               "trained.json", "--out", "params.bin", "--header", "notafolder/params.hpp"});
   CHECK(r.code != 0);
   check_one_error_line(r);
   CHECK_THAT(r.err, Contains("notafolder"));
@@ -248,7 +246,7 @@ TEST_CASE("export with an unwritable header path replaces nothing", "[sil][needs
 TEST_CASE("sil with an unwritable json path writes no csv", "[sil][needs:chain]") {
   Sandbox s("sil");
   const Result r = run_adp(s, {"sil", "--config", (chain() / "small.toml").string(), "--params",
-                           (chain() / "params.bin").string(), "--csv", "t.csv", "--json", "missing/s.json"});
+                               (chain() / "params.bin").string(), "--csv", "t.csv", "--json", "missing/s.json"});
   CHECK(r.code != 0);
   check_one_error_line(r);
   CHECK_THAT(r.err, Contains("missing"));
@@ -262,7 +260,7 @@ TEST_CASE("the outputs of a verb are replaced together", "[sil][needs:chain]") {
     fs::copy_file(chain() / f, s / f);
   write_text(s / "params.bin", read_text(s / "params.bin").substr(0, 100));  // an adp blob, damaged: still adp's
   const Result r = run_adp(s, {"export", "--config", "small.toml", "--identified", "identified.json", "--trained",
-                           "trained.json", "--out", "params.bin"});
+                               "trained.json", "--out", "params.bin"});
   INFO("stderr: " << r.err);
   REQUIRE(r.code == 0);
   CHECK(read_text(s / "params.bin") == read_text(chain() / "params.bin"));
@@ -290,8 +288,9 @@ TEST_CASE("SIGINT during the figures stops the figure script and removes everyth
   write_text(s / "small.toml", small_config_text());
   // A figure script that records its pid and waits, standing in for plot.py.
   const fs::path stub = s.capture() / "slow-python";
-  write_text(stub, "#!/usr/bin/python3\nimport os, sys, time\n"
-                   "open(sys.argv[2] + '/started', 'w').write(str(os.getpid()))\ntime.sleep(60)\n");
+  write_text(stub,
+             "#!/usr/bin/python3\nimport os, sys, time\n"
+             "open(sys.argv[2] + '/started', 'w').write(str(os.getpid()))\ntime.sleep(60)\n");
   fs::permissions(stub, fs::perms::owner_all);
   const auto before = snapshot(s.dir());
   Process p({"run", "--config", "small.toml", "--out", "res"}, s.dir(), s.capture(), {{"ADP_PYTHON", stub.string()}});

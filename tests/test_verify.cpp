@@ -73,30 +73,24 @@ class InputGainPlant : public adp::sim::Plant {
     return y;
   }
   Mat g(const Vec& x) const override {
-    return (Mat(2, 2) << 0.0, 0.1 * (1.0 + 0.3 * std::sin(x(1))), 0.1 * (1.0 + 0.5 * x(0) * x(0)),
-            0.0)
-        .finished();
+    return (Mat(2, 2) << 0.0, 0.1 * (1.0 + 0.3 * std::sin(x(1))), 0.1 * (1.0 + 0.5 * x(0) * x(0)), 0.0).finished();
   }
-  Mat df_dx(const Vec& x) const override {
-    return (Mat(2, 2) << 1.0, 0.1, -0.3 * std::cos(x(0)), 0.9).finished();
-  }
+  Mat df_dx(const Vec& x) const override { return (Mat(2, 2) << 1.0, 0.1, -0.3 * std::cos(x(0)), 0.9).finished(); }
   std::vector<Mat> dg_dx(const Vec& x) const override {
     Mat d1 = Mat::Zero(2, 2), d2 = Mat::Zero(2, 2);
-    d1(1, 0) = 0.1 * x(0);                  // d g_{1,0} / d x1
-    d2(0, 1) = 0.03 * std::cos(x(1));       // d g_{0,1} / d x2
+    d1(1, 0) = 0.1 * x(0);             // d g_{1,0} / d x1
+    d2(0, 1) = 0.03 * std::cos(x(1));  // d g_{0,1} / d x2
     return {d1, d2};
   }
 };
 
 // Discounted DARE by fixed-point iteration.
-Mat discounted_riccati(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, double gamma,
-                       Mat* K = nullptr) {
+Mat discounted_riccati(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, double gamma, Mat* K = nullptr) {
   Mat P = Q;
   for (int i = 0; i < 200000; ++i) {
     const Mat G = R + gamma * B.transpose() * P * B;
     const Mat BtPA = B.transpose() * P * A;
-    const Mat Pn = Q + gamma * A.transpose() * P * A -
-                   gamma * gamma * BtPA.transpose() * G.inverse() * BtPA;
+    const Mat Pn = Q + gamma * A.transpose() * P * A - gamma * gamma * BtPA.transpose() * G.inverse() * BtPA;
     const double change = (Pn - P).cwiseAbs().maxCoeff();
     P = 0.5 * (Pn + Pn.transpose());
     if (change < 1e-14 * P.cwiseAbs().maxCoeff()) break;
@@ -134,8 +128,7 @@ Vec x_start() { return (Vec(2) << 1.0, -1.0).finished(); }
 // First-order conditions at every variable, in current-value units: for an
 // interior nonzero u the gradient vanishes; at a bound it points outward; at
 // u = 0 both one-sided derivatives point away from 0.
-void require_kkt(const adp::sim::Plant& plant, const Problem& p, const Vec& x0, const Mat& U,
-                 double tol) {
+void require_kkt(const adp::sim::Plant& plant, const Problem& p, const Vec& x0, const Mat& U, double tol) {
   const verify::Evaluation e = verify::evaluate(plant, p, x0, U);
   double d = 1.0;
   for (Eigen::Index k = 0; k < U.cols(); ++k, d *= p.gamma) {
@@ -188,8 +181,7 @@ TEST_CASE("linear plant, quadratic cost: V* equals the discounted Riccati value"
       CHECK(r.states.cols() == 540);
       CHECK(r.kkt_residual < 1e-8);
       // The LQR policy is optimal here, and its cost agrees on equal terms.
-      const double jpi =
-          verify::policy_cost(plant, p, x0, [&K](const Vec& x) { return Vec(-K * x); }).cost;
+      const double jpi = verify::policy_cost(plant, p, x0, [&K](const Vec& x) { return Vec(-K * x); }).cost;
       CHECK(jpi == Approx(r.cost).epsilon(1e-9));
     }
   }
@@ -252,17 +244,14 @@ TEST_CASE("the adjoint gradient matches finite differences", "[verify]") {
       }
   };
 
-  SECTION("cubic plant, dead-band utility") {
-    check_plant(CubicPlant(), dead_band_problem(0.35), x_start());
-  }
+  SECTION("cubic plant, dead-band utility") { check_plant(CubicPlant(), dead_band_problem(0.35), x_start()); }
   SECTION("state-dependent input gains, two inputs") {
     const InputGainPlant plant;
     check_plant(plant, dead_band_problem(0.6, 2), x_start());
   }
 }
 
-TEST_CASE("with bounds active the optimum satisfies KKT and no feasible move improves it",
-          "[verify]") {
+TEST_CASE("with bounds active the optimum satisfies KKT and no feasible move improves it", "[verify]") {
   const LinearPlant plant(example_A(), example_B());
   const Problem p = quadratic_problem(Mat::Identity(2, 2), Vec::Constant(1, 0.05), 0.5, 0.95);
   const Vec x0 = (Vec(2) << 2.0, 1.5).finished();
@@ -292,9 +281,10 @@ TEST_CASE("with bounds active the optimum satisfies KKT and no feasible move imp
   CHECK(r.cost < clipped - 1e-3);
 }
 
-TEST_CASE("with the dead-band utility the optimum has exact zeros where the costate is inside "
-          "the kink",
-          "[verify]") {
+TEST_CASE(
+    "with the dead-band utility the optimum has exact zeros where the costate is inside "
+    "the kink",
+    "[verify]") {
   const double kink = 2 * 0.05 * 0.1;  // W'(0+) = -W'(0-) = 2 R b
   auto check = [&](const adp::sim::Plant& plant, const Problem& p, const Vec& x0) {
     const verify::OptimalResult r = verify::optimal_cost(plant, p, x0);
@@ -320,13 +310,14 @@ TEST_CASE("with the dead-band utility the optimum has exact zeros where the cost
     CHECK(nonzeros > 0);
     require_kkt(plant, p, x0, r.controls, 1e-8);
   };
-  SECTION("linear plant, gamma = 0.95") { check(LinearPlant(example_A(), example_B()), dead_band_problem(0.95), x_start()); }
+  SECTION("linear plant, gamma = 0.95") {
+    check(LinearPlant(example_A(), example_B()), dead_band_problem(0.95), x_start());
+  }
   SECTION("cubic plant, gamma = 0.35") { check(CubicPlant(), dead_band_problem(0.35), x_start()); }
   SECTION("cubic plant, gamma = 0.95") { check(CubicPlant(), dead_band_problem(0.95), x_start()); }
 }
 
-TEST_CASE("nonlinear plants: the best start wins, KKT holds, results are deterministic",
-          "[verify]") {
+TEST_CASE("nonlinear plants: the best start wins, KKT holds, results are deterministic", "[verify]") {
   const InputGainPlant plant;
   const Problem p = dead_band_problem(0.9, 2);
   const Vec x0 = (Vec(2) << 1.2, 0.8).finished();
@@ -390,11 +381,11 @@ TEST_CASE("the simulator's dead-zones give the true utility W", "[verify]") {
     CHECK(p.u_max(0) == dz.output(1.5));
     CHECK(p.u_min(0) < 0.0);
     CHECK(p.u_max(0) > 0.0);
-    CHECK_THROWS_AS(verify::dead_zone_problem(Mat::Identity(2, 2), Vec::Constant(2, 0.05), {dz},
-                                              Vec::Constant(1, -1.5), Vec::Constant(1, 1.5), 0.95),
+    CHECK_THROWS_AS(verify::dead_zone_problem(Mat::Identity(2, 2), Vec::Constant(2, 0.05), {dz}, Vec::Constant(1, -1.5),
+                                              Vec::Constant(1, 1.5), 0.95),
                     std::invalid_argument);
-    CHECK_THROWS_AS(verify::dead_zone_problem(Mat::Identity(2, 2), Vec::Constant(1, 0.05), {dz},
-                                              Vec::Constant(1, -1.5), Vec::Constant(1, 1.5), 1.0),
+    CHECK_THROWS_AS(verify::dead_zone_problem(Mat::Identity(2, 2), Vec::Constant(1, 0.05), {dz}, Vec::Constant(1, -1.5),
+                                              Vec::Constant(1, 1.5), 1.0),
                     std::invalid_argument);
   }
 }
@@ -403,9 +394,8 @@ TEST_CASE("V* on the simulator's plants", "[verify]") {
   using adp::sim::DeadZone;
   SECTION("example 1 with the linear dead-zone equals the same equations written here") {
     const auto plant = adp::sim::make_plant("example1");
-    const Problem p = verify::dead_zone_problem(Mat::Identity(2, 2), Vec::Constant(1, 0.05),
-                                                {DeadZone::paper_linear()}, Vec::Constant(1, -2.1),
-                                                Vec::Constant(1, 2.1), 0.35);
+    const Problem p = verify::dead_zone_problem(Mat::Identity(2, 2), Vec::Constant(1, 0.05), {DeadZone::paper_linear()},
+                                                Vec::Constant(1, -2.1), Vec::Constant(1, 2.1), 0.35);
     CHECK(p.u_min(0) == Approx(-2.0));
     CHECK(p.u_max(0) == Approx(2.0));
     const verify::OptimalResult sim = verify::optimal_cost(*plant, p, x_start());
@@ -417,9 +407,9 @@ TEST_CASE("V* on the simulator's plants", "[verify]") {
   }
   SECTION("pendulum with the nonlinear dead-zone") {
     const auto plant = adp::sim::make_plant("pendulum");
-    const Problem p = verify::dead_zone_problem(Mat::Identity(2, 2), Vec::Constant(1, 0.05),
-                                                {DeadZone::paper_nonlinear()}, Vec::Constant(1, -1.5),
-                                                Vec::Constant(1, 1.5), 0.95);
+    const Problem p =
+        verify::dead_zone_problem(Mat::Identity(2, 2), Vec::Constant(1, 0.05), {DeadZone::paper_nonlinear()},
+                                  Vec::Constant(1, -1.5), Vec::Constant(1, 1.5), 0.95);
     const verify::OptimalResult r = verify::optimal_cost(*plant, p, x_start());
     REQUIRE(r.converged);
     CHECK(r.kkt_residual < 1e-8);
@@ -452,8 +442,7 @@ TEST_CASE("a start or a zero-control run that diverges is handled", "[verify]") 
   CHECK(g.eta == Approx((j0 - g.points[0].policy_cost) / (j0 - g.points[0].optimal.cost)));
   CHECK(g.points[1].optimal.cost <= g.points[1].policy_cost);
   CHECK(verify::eta({1.0}, {std::numeric_limits<double>::infinity()}, {0.5}) < 0.0);
-  CHECK_THROWS_AS(verify::eta({std::numeric_limits<double>::infinity()}, {1.0}, {0.5}),
-                  std::invalid_argument);
+  CHECK_THROWS_AS(verify::eta({std::numeric_limits<double>::infinity()}, {1.0}, {0.5}), std::invalid_argument);
 }
 
 TEST_CASE("policy, trajectory and zero-control costs", "[verify]") {
@@ -468,8 +457,7 @@ TEST_CASE("policy, trajectory and zero-control costs", "[verify]") {
     x = plant.f(x);
   }
   CHECK(verify::zero_control_cost(plant, p, x0) == Approx(j0).epsilon(1e-14));
-  const verify::Rollout r =
-      verify::policy_cost(plant, p, x0, [](const Vec& s) { return Vec::Constant(1, -s(1)); });
+  const verify::Rollout r = verify::policy_cost(plant, p, x0, [](const Vec& s) { return Vec::Constant(1, -s(1)); });
   double jpi = 0.0;
   d = 1.0;
   for (int k = 0; k < 27; ++k, d *= 0.35) {
@@ -478,8 +466,7 @@ TEST_CASE("policy, trajectory and zero-control costs", "[verify]") {
   }
   CHECK(r.cost == Approx(jpi).epsilon(1e-14));
   CHECK(verify::trajectory_cost(p, r.states, r.controls) == r.cost);
-  CHECK_THROWS_AS(verify::trajectory_cost(p, r.states.leftCols(26), r.controls.leftCols(26)),
-                  std::invalid_argument);
+  CHECK_THROWS_AS(verify::trajectory_cost(p, r.states.leftCols(26), r.controls.leftCols(26)), std::invalid_argument);
   CHECK_THROWS_AS(verify::policy_cost(plant, p, x0, [](const Vec&) { return Vec::Zero(2).eval(); }),
                   std::invalid_argument);
 }
@@ -515,13 +502,11 @@ TEST_CASE("grid of initial states and eta", "[verify]") {
   Mat K;
   discounted_riccati(example_A(), example_B(), p.Q, Mat::Constant(1, 1, 0.05), 0.95, &K);
   const std::vector<Vec> x0s = verify::grid_initial_states(3, 2);
-  const verify::GridResult lqr =
-      verify::evaluate_grid(plant, p, x0s, [&K](const Vec& s) { return Vec(-K * s); });
+  const verify::GridResult lqr = verify::evaluate_grid(plant, p, x0s, [&K](const Vec& s) { return Vec(-K * s); });
   CHECK(lqr.eta == Approx(1.0).epsilon(1e-6));
   REQUIRE(lqr.points.size() == 9);
   CHECK(lqr.points[0].policy_first_control(0) == Approx(lqr.points[0].optimal.first_control(0)).epsilon(1e-6));
-  const verify::GridResult none =
-      verify::evaluate_grid(plant, p, x0s, [](const Vec&) { return Vec::Zero(1).eval(); });
+  const verify::GridResult none = verify::evaluate_grid(plant, p, x0s, [](const Vec&) { return Vec::Zero(1).eval(); });
   CHECK(none.eta == Approx(0.0).margin(1e-12));
 }
 
@@ -568,10 +553,9 @@ TEST_CASE("timing of V* on the cubic plant and of a 7 x 7 grid", "[.][bench]") {
     const verify::OptimalResult r = verify::optimal_cost(plant, p, x_start());
     const double ms = std::chrono::duration<double, std::milli>(clock::now() - t0).count();
     REQUIRE(r.converged);
-    std::cout << "gamma " << gamma << ": N " << r.controls.cols() << ", V* " << r.cost
-              << ", u*_0 " << r.first_control(0) << ", iterations " << r.iterations << " (all starts "
-              << r.total_iterations << "), start " << r.start << ", KKT " << r.kkt_residual
-              << ", time " << ms << " ms\n";
+    std::cout << "gamma " << gamma << ": N " << r.controls.cols() << ", V* " << r.cost << ", u*_0 "
+              << r.first_control(0) << ", iterations " << r.iterations << " (all starts " << r.total_iterations
+              << "), start " << r.start << ", KKT " << r.kkt_residual << ", time " << ms << " ms\n";
   }
   const Problem p = dead_band_problem(0.95);
   const std::vector<Vec> x0s = verify::grid_initial_states(7, 2);
@@ -590,14 +574,14 @@ TEST_CASE("timing of V* on the cubic plant and of a 7 x 7 grid", "[.][bench]") {
     worst_kkt = std::max(worst_kkt, pt.optimal.kkt_residual);
   }
   std::cout << "7x7 grid, gamma 0.95: " << ms << " ms, iterations " << iterations << " (max per point "
-            << max_iterations << "), worst KKT " << worst_kkt << ", eta of u = -2 x1 - 3 x2: "
-            << grid.eta << " over " << grid.eta_points << " states with finite J0\n";
+            << max_iterations << "), worst KKT " << worst_kkt << ", eta of u = -2 x1 - 3 x2: " << grid.eta << " over "
+            << grid.eta_points << " states with finite J0\n";
 
   // The simulator's pendulum with the nonlinear dead-zone (W by quadrature).
   const auto pendulum = adp::sim::make_plant("pendulum");
-  const Problem pn = verify::dead_zone_problem(Mat::Identity(2, 2), Vec::Constant(1, 0.05),
-                                               {adp::sim::DeadZone::paper_nonlinear()},
-                                               Vec::Constant(1, -1.5), Vec::Constant(1, 1.5), 0.95);
+  const Problem pn =
+      verify::dead_zone_problem(Mat::Identity(2, 2), Vec::Constant(1, 0.05), {adp::sim::DeadZone::paper_nonlinear()},
+                                Vec::Constant(1, -1.5), Vec::Constant(1, 1.5), 0.95);
   const auto t1 = clock::now();
   const verify::GridResult pg = verify::evaluate_grid(*pendulum, pn, x0s, [](const Vec& x) {
     return Vec::Constant(1, std::clamp(-1.0 * x(0) - 1.0 * x(1), -0.9, 0.9));
@@ -611,6 +595,6 @@ TEST_CASE("timing of V* on the cubic plant and of a 7 x 7 grid", "[.][bench]") {
     it1 += pt.optimal.total_iterations;
     kkt1 = std::max(kkt1, pt.optimal.kkt_residual);
   }
-  std::cout << "pendulum, nonlinear dead-zone, 7x7 grid, gamma 0.95: " << ms1 << " ms, iterations "
-            << it1 << ", worst KKT " << kkt1 << "\n";
+  std::cout << "pendulum, nonlinear dead-zone, 7x7 grid, gamma 0.95: " << ms1 << " ms, iterations " << it1
+            << ", worst KKT " << kkt1 << "\n";
 }

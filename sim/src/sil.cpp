@@ -27,16 +27,17 @@ void validate(const SilSetup& s, int n, int m) {
   const auto mm = static_cast<std::size_t>(m);
   if (s.plant == nullptr) throw std::invalid_argument("SIL setup has no plant");
   if (s.plant->n() != n || s.plant->m() != m)
-    throw std::invalid_argument("plant '" + s.plant->name() + "' has " + std::to_string(s.plant->n()) +
-                                " states and " + std::to_string(s.plant->m()) + " inputs, the controller " +
-                                std::to_string(n) + " and " + std::to_string(m));
+    throw std::invalid_argument("plant '" + s.plant->name() + "' has " + std::to_string(s.plant->n()) + " states and " +
+                                std::to_string(s.plant->m()) + " inputs, the controller " + std::to_string(n) +
+                                " and " + std::to_string(m));
   if (s.dead_zones.size() != mm || s.v_min.size() != mm || s.v_max.size() != mm)
-    throw std::invalid_argument("SIL setup needs one dead-zone and one command range per input (" +
-                                std::to_string(m) + ")");
+    throw std::invalid_argument("SIL setup needs one dead-zone and one command range per input (" + std::to_string(m) +
+                                ")");
   if (s.boot_must_succeed && (s.blob == nullptr || s.blob_size == 0))
     throw std::invalid_argument("SIL setup has no parameter blob");
-  if (s.x0.size() != n) throw std::invalid_argument("initial state has " + std::to_string(s.x0.size()) +
-                                                    " entries, expected " + std::to_string(n));
+  if (s.x0.size() != n)
+    throw std::invalid_argument("initial state has " + std::to_string(s.x0.size()) + " entries, expected " +
+                                std::to_string(n));
   if (!s.x0.allFinite()) throw std::invalid_argument("initial state is not finite");
   if (s.steps < 0) throw std::invalid_argument("SIL steps must not be negative");
   if (!(s.gamma > 0.0 && s.gamma <= 1.0)) throw std::invalid_argument("gamma must lie in (0, 1]");
@@ -56,8 +57,8 @@ void validate(const SilSetup& s, int n, int m) {
       throw std::invalid_argument(input_name(j) + ": command range [" + num(s.v_min[j]) + ", " + num(s.v_max[j]) +
                                   "] does not contain the dead band [" + num(d.b_l) + ", " + num(d.b_r) + "]");
     if (!d.monotone_on(s.v_min[j], s.v_max[j]))
-      throw std::invalid_argument(input_name(j) + ": the true dead-zone is not monotone on [" + num(s.v_min[j]) +
-                                  ", " + num(s.v_max[j]) + "]");
+      throw std::invalid_argument(input_name(j) + ": the true dead-zone is not monotone on [" + num(s.v_min[j]) + ", " +
+                                  num(s.v_max[j]) + "]");
   }
 }
 
@@ -105,8 +106,8 @@ std::string trajectory_csv(const Trajectory& t) {
   for (std::size_t row = 0; row < t.rows.size(); ++row) {
     const TrajectoryRow& r = t.rows[row];
     if (r.x.size() != t.n || r.v.size() != t.m || r.u.size() != t.m)
-      throw std::invalid_argument("trajectory row " + std::to_string(r.k) + " does not match n = " +
-                                  std::to_string(t.n) + ", m = " + std::to_string(t.m));
+      throw std::invalid_argument("trajectory row " + std::to_string(r.k) +
+                                  " does not match n = " + std::to_string(t.n) + ", m = " + std::to_string(t.m));
     s += std::to_string(r.k);
     for (const Vec* v : {&r.x, &r.v, &r.u})
       for (Eigen::Index i = 0; i < v->size(); ++i) {

@@ -19,15 +19,15 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
-#include <sstream>
 #include <map>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "adp/controller.hpp"
+#include "adp/files/files.hpp"
 #include "adp/params.hpp"
 #include "perf_params.hpp"
-#include "adp/files/files.hpp"
 
 namespace {
 
@@ -92,7 +92,8 @@ struct PlainNet {
       z.assign(static_cast<std::size_t>(l.out), 0.0f);
       for (int o = 0; o < l.out; ++o) {
         float s = l.b[static_cast<std::size_t>(o)];
-        for (int i = 0; i < l.in; ++i) s += l.w[static_cast<std::size_t>(o * l.in + i)] * a[static_cast<std::size_t>(i)];
+        for (int i = 0; i < l.in; ++i)
+          s += l.w[static_cast<std::size_t>(o * l.in + i)] * a[static_cast<std::size_t>(i)];
         z[static_cast<std::size_t>(o)] = l.tanh_out ? std::tanh(s) : s;
       }
       a.swap(z);
@@ -127,8 +128,7 @@ struct Plain {
   const Params* p;
   PlainNet action;
   explicit Plain(const Params& params)
-      : p(&params),
-        action{{plain_layer(params.action.layer, true), plain_layer(params.action.rest.layer, true)}} {}
+      : p(&params), action{{plain_layer(params.action.layer, true), plain_layer(params.action.rest.layer, true)}} {}
 
   void policy(Backend& hal) const {
     float x[n], xn[n], y[m], v[m];
@@ -332,8 +332,8 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::printf("ns per call, CPU time, least of %zu repetitions (median in brackets):\n", repeats);
-  std::printf("network:     %.2f ns (%.2f)  baseline %.2f ns (%.2f)  ratio %.2fx\n", net,
-              median("BM_network_firmware"), net_base, median("BM_network_baseline"), net_base / net);
+  std::printf("network:     %.2f ns (%.2f)  baseline %.2f ns (%.2f)  ratio %.2fx\n", net, median("BM_network_firmware"),
+              net_base, median("BM_network_baseline"), net_base / net);
   std::printf("policy tick: %.2f ns (%.2f)  baseline %.2f ns (%.2f)  ratio %.2fx  (targets: < 30 ns, >= 2x)\n", pol,
               median("BM_policy_tick_firmware"), pol_base, median("BM_policy_tick_baseline"), pol_base / pol);
   std::printf("full tick:   %.2f ns (%.2f)\n", full, median("BM_full_tick_firmware"));
@@ -350,14 +350,16 @@ int main(int argc, char** argv) {
     << "  \"time\": \"CPU time per call (ns), the least of the repetitions; that repetition's wall time in "
        "wall_ns, the median CPU time in median_ns\",\n"
     << "  \"repetitions\": " << repeats << ",\n"
-    << "  \"median_ns\": {\"network\": " << median("BM_network_firmware") << ", \"network_baseline\": "
-    << median("BM_network_baseline") << ", \"policy_tick\": " << median("BM_policy_tick_firmware")
-    << ", \"policy_tick_baseline\": " << median("BM_policy_tick_baseline") << ", \"full_tick\": "
-    << median("BM_full_tick_firmware") << "},\n"
-    << "  \"wall_ns\": {\"network\": " << wall("BM_network_firmware") << ", \"network_baseline\": "
-    << wall("BM_network_baseline") << ", \"policy_tick\": " << wall("BM_policy_tick_firmware")
-    << ", \"policy_tick_baseline\": " << wall("BM_policy_tick_baseline") << ", \"full_tick\": "
-    << wall("BM_full_tick_firmware") << "},\n"
+    << "  \"median_ns\": {\"network\": " << median("BM_network_firmware")
+    << ", \"network_baseline\": " << median("BM_network_baseline")
+    << ", \"policy_tick\": " << median("BM_policy_tick_firmware")
+    << ", \"policy_tick_baseline\": " << median("BM_policy_tick_baseline")
+    << ", \"full_tick\": " << median("BM_full_tick_firmware") << "},\n"
+    << "  \"wall_ns\": {\"network\": " << wall("BM_network_firmware")
+    << ", \"network_baseline\": " << wall("BM_network_baseline")
+    << ", \"policy_tick\": " << wall("BM_policy_tick_firmware")
+    << ", \"policy_tick_baseline\": " << wall("BM_policy_tick_baseline")
+    << ", \"full_tick\": " << wall("BM_full_tick_firmware") << "},\n"
     << "  \"compiler_flags\": \"" << ADP_BENCH_FLAGS << "\",\n"
     << "  \"simd\": \"" << kSimd << "\",\n"
     << "  \"targets\": {\"policy_tick_ns_below\": 30, \"speedup_at_least\": 2}\n"

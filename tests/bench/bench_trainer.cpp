@@ -36,8 +36,8 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
-#include <exception>
 #include <ctime>
+#include <exception>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -47,9 +47,9 @@
 #include <Eigen/Eigenvalues>
 #include <nlohmann/json.hpp>
 
+#include "adp/files/files.hpp"
 #include "adp/hdp/hdp.hpp"
 #include "adp/trainer/identify.hpp"
-#include "adp/files/files.hpp"
 
 namespace {
 
@@ -152,8 +152,7 @@ Timing best_of(F&& f) {
     const auto w0 = std::chrono::steady_clock::now();
     f();
     const double cpu = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
-    if (cpu < best.cpu)
-      best = {cpu, std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count()};
+    if (cpu < best.cpu) best = {cpu, std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count()};
   }
   return best;
 }
@@ -196,10 +195,11 @@ nlohmann::json run_case(int n, int hidden) {
                              ": non-positive time per HDP iteration (" + std::to_string(per_iteration) +
                              " s) or per LM step (" + std::to_string(per_step) +
                              " s); the machine was too busy to measure, rerun on an idle machine");
-  std::printf("n=%d hidden=%-2d  HDP %.4f s/iteration (critic+action %ld weights; 1-iteration run %.3f s, "
-              "%d-iteration run %.3f s CPU)  model identification %.4f s/LM step (%ld weights, %d steps)\n",
-              n, hidden, per_iteration, static_cast<long>(critic_weights + action_weights), t1.cpu, kIterations, tk.cpu,
-              per_step, static_cast<long>(model_weights), model_steps);
+  std::printf(
+      "n=%d hidden=%-2d  HDP %.4f s/iteration (critic+action %ld weights; 1-iteration run %.3f s, "
+      "%d-iteration run %.3f s CPU)  model identification %.4f s/LM step (%ld weights, %d steps)\n",
+      n, hidden, per_iteration, static_cast<long>(critic_weights + action_weights), t1.cpu, kIterations, tk.cpu,
+      per_step, static_cast<long>(model_weights), model_steps);
   std::fflush(stdout);
   return nlohmann::json{
       {"n", n},
@@ -286,9 +286,10 @@ int main(int argc, char** argv) {
   }
   exponents["hdp_vs_weights"] = log_slope(w_all, t_all);
   exponents["identify_vs_weights"] = log_slope(mw_all, mt_all);
-  std::printf("growth exponents (log-log slopes): HDP s/iteration vs critic+action weights %.2f; model "
-              "identification s/LM step vs model weights %.2f\n",
-              exponents["hdp_vs_weights"].get<double>(), exponents["identify_vs_weights"].get<double>());
+  std::printf(
+      "growth exponents (log-log slopes): HDP s/iteration vs critic+action weights %.2f; model "
+      "identification s/LM step vs model weights %.2f\n",
+      exponents["hdp_vs_weights"].get<double>(), exponents["identify_vs_weights"].get<double>());
 
   const nlohmann::json report{
       {"cases", cases},
@@ -297,7 +298,8 @@ int main(int argc, char** argv) {
        "CPU seconds. HDP: adp::hdp::train (LM) on a damped spring chain x' = A x + B u (identity dead-zone), "
        "1000 training and 200 held-out states on [-1,1]^n, gamma 0.35, Q = I, R = 0.1, critic and action n-h-1; "
        "s/iteration = (CPU of a 5-iteration run - CPU of a 1-iteration run) / 4 (steady-state iterations, 20 LM "
-       "steps per network at most). Each CPU time the least of 3 runs. Identification: adp::trainer::identify_model, (n+1)-h-n model on 800 of 1000 random "
+       "steps per network at most). Each CPU time the least of 3 runs. Identification: adp::trainer::identify_model, "
+       "(n+1)-h-n model on 800 of 1000 random "
        "transitions, 10 LM steps, stopping tests off; s per LM step. The dead-zone network does not scale with n "
        "or h and is left out. glibc's mmap and trim thresholds fixed at 64 and 256 MiB (a warm heap; "
        "tests/bench/bench_trainer.cpp)"},

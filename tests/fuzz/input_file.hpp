@@ -2,13 +2,13 @@
 // system's temporary folder (one name per process) for the call, then removed.
 #pragma once
 
+#include <unistd.h>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
-#include <unistd.h>
 
 namespace adp::fuzz {
 

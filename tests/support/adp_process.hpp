@@ -60,8 +60,8 @@ class Sandbox {
 };
 
 struct Result {
-  int code = -1;    // exit status, or -1 if killed
-  int signal = 0;   // the signal that killed it
+  int code = -1;   // exit status, or -1 if killed
+  int signal = 0;  // the signal that killed it
   std::string out, err;
 };
 
@@ -70,7 +70,8 @@ class Process {
  public:
   Process(const std::vector<std::string>& args, const fs::path& cwd, const fs::path& capture,
           const std::vector<std::pair<std::string, std::string>>& env_set = {})
-      : out_(capture / ("stdout-" + std::to_string(counter()))), err_(capture / ("stderr-" + std::to_string(counter()))) {
+      : out_(capture / ("stdout-" + std::to_string(counter()))),
+        err_(capture / ("stderr-" + std::to_string(counter()))) {
     std::vector<std::string> argv{adp_binary().string()};
     argv.insert(argv.end(), args.begin(), args.end());
     pid_ = ::fork();
@@ -132,12 +133,12 @@ class Process {
 
 // Runs adp with args in cwd, waits.
 inline Result run_adp(const std::vector<std::string>& args, const fs::path& cwd, const fs::path& capture,
-                  const std::vector<std::pair<std::string, std::string>>& env_set = {}) {
+                      const std::vector<std::pair<std::string, std::string>>& env_set = {}) {
   Process p(args, cwd, capture, env_set);
   return p.wait();
 }
 inline Result run_adp(const Sandbox& s, const std::vector<std::string>& args,
-                  const std::vector<std::pair<std::string, std::string>>& env_set = {}) {
+                      const std::vector<std::pair<std::string, std::string>>& env_set = {}) {
   return run_adp(args, s.dir(), s.capture(), env_set);
 }
 
@@ -222,13 +223,14 @@ inline void build_chain(const fs::path& dir) {
   write_text(tmp / "small.toml", small_config_text());
   const fs::path capture = tmp / "capture";
   fs::create_directories(capture);
-  const std::vector<std::vector<std::string>> steps{
-      {"collect", "--config", "small.toml", "--out", "log.csv"},
-      {"identify", "--config", "small.toml", "--log", "log.csv", "--out", "identified.json"},
-      {"train", "--config", "small.toml", "--log", "log.csv", "--identified", "identified.json", "--out",
-       "trained.json"},
-      {"export", "--config", "small.toml", "--identified", "identified.json", "--trained", "trained.json", "--out",
-       "params.bin"}};
+  const std::vector<std::vector<std::string>> steps{{"collect", "--config", "small.toml", "--out", "log.csv"},
+                                                    {"identify", "--config", "small.toml", "--log", "log.csv", "--out",
+                                                     "identified.json"},
+                                                    {"train", "--config", "small.toml", "--log", "log.csv",
+                                                     "--identified", "identified.json", "--out", "trained.json"},
+                                                    {"export", "--config", "small.toml", "--identified",
+                                                     "identified.json", "--trained", "trained.json", "--out",
+                                                     "params.bin"}};
   for (const auto& s : steps) {
     const Result r = run_adp(s, tmp, capture);
     if (r.code != 0) throw std::runtime_error("fixture: adp " + s[0] + " failed: " + r.err);

@@ -70,9 +70,8 @@ class AppHost {
     std::vector<std::uint8_t> scratch(app::frame::kHeaderBytes + payload.size() + app::frame::kCrcBytes);
     std::vector<std::uint8_t> wire(1 + app::frame::wire_bytes(payload.size()));
     wire[0] = 0u;
-    const std::size_t n =
-        app::frame::encode(static_cast<std::uint8_t>(type), sequence, payload.data(), payload.size(), scratch.data(),
-                           wire.data() + 1);
+    const std::size_t n = app::frame::encode(static_cast<std::uint8_t>(type), sequence, payload.data(), payload.size(),
+                                             scratch.data(), wire.data() + 1);
     wire.resize(1 + n);
     return wire;
   }

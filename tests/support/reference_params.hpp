@@ -122,8 +122,8 @@ Params<S> reference_params(const sim::DeadZone& dz, double v_min, double v_max, 
   fill(p.action.rest.layer.w, m * ha, 0.5);
   fill(p.action.rest.layer.b, m, 0.1);
   for (int j = 0; j < m && j < ha; ++j) {
-    p.action.layer.w[j * n + (n - 1)] += 1.0f;    // hidden unit j follows the last state
-    p.action.rest.layer.w[j * ha + j] -= 1.5f;    // output j pushes against it
+    p.action.layer.w[j * n + (n - 1)] += 1.0f;  // hidden unit j follows the last state
+    p.action.rest.layer.w[j * ha + j] -= 1.5f;  // output j pushes against it
   }
 
   fill(p.critic.layer.w, hc * n, 0.5);

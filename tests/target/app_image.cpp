@@ -340,11 +340,10 @@ class Feeder {
         type = link::Type::UpdateCommit;
         stage_ = Stage::Done;
         break;
-      case Stage::Done:
-        return false;
+      case Stage::Done: return false;
     }
-    const std::size_t wire = adp::app::frame::encode(static_cast<std::uint8_t>(type), sequence_++, payload, bytes,
-                                                     scratch_, out_);
+    const std::size_t wire =
+        adp::app::frame::encode(static_cast<std::uint8_t>(type), sequence_++, payload, bytes, scratch_, out_);
     // A delimiter first, as adp update sends it: whatever half frame the
     // receiver holds ends there.
     app.on_uart_rx(0u);
@@ -462,8 +461,15 @@ int main(int argc, char** argv) {
   adp::app::Application<Shape, AppBoard>::Options options;
   if (a.stress_hz != 0u) options.stress_period = 1.0f / static_cast<float>(a.stress_hz);
   const std::uint32_t phase = record.user[kPhase];
-  out.put("app_image: ").put(adp::hal::board::kName).put(" boot ").put_uint(record.boots).put(" phase ")
-      .put_uint(phase).put(" cause ").put_uint(record.cause).put('\n');
+  out.put("app_image: ")
+      .put(adp::hal::board::kName)
+      .put(" boot ")
+      .put_uint(record.boots)
+      .put(" phase ")
+      .put_uint(phase)
+      .put(" cause ")
+      .put_uint(record.cause)
+      .put('\n');
   out.flush();
 
   if (phase == 0u && a.provision) {
@@ -524,7 +530,8 @@ int main(int argc, char** argv) {
           for (int i = 0; i < n; ++i) {
             std::uint64_t bits;
             std::memcpy(&bits, &g_world.history[at % 64u][i], sizeof bits);
-            out.put(i == 0 ? " x1_bits=" : " x2_bits=").put_hex(static_cast<std::uint32_t>(bits >> 32))
+            out.put(i == 0 ? " x1_bits=" : " x2_bits=")
+                .put_hex(static_cast<std::uint32_t>(bits >> 32))
                 .put_hex(static_cast<std::uint32_t>(bits));
           }
           out.put('\n');
@@ -538,8 +545,7 @@ int main(int argc, char** argv) {
         if (a.flip && g_app.status().updates != updates_before) {
           // One bit of the new slot's payload, then a reset.
           const int newest = g_app.store().select().order[0];
-          std::uint8_t* slot =
-              const_cast<std::uint8_t*>(g_board.flash().read(static_cast<std::size_t>(newest)).data);
+          std::uint8_t* slot = const_cast<std::uint8_t*>(g_board.flash().read(static_cast<std::size_t>(newest)).data);
           slot[adp::app::SlotStore<adp::app::mps2::Flash>::kHeaderBytes + a.flip_byte] ^= 0x10u;
           record.user[kPhase] = 2u;
           record.pending_cause = static_cast<std::uint32_t>(retained::ResetCause::Software);
@@ -558,8 +564,13 @@ int main(int argc, char** argv) {
     if (a.hang != Hang::None && k >= a.hang_at && !g_hang_now) {
       record.user[kPhase] = 2u;
       g_hang_now = true;
-      out.put("app_image: hang ").put(a.hang == Hang::Main ? "main" : a.hang == Hang::Isr ? "isr" : "nvic")
-          .put(" at tick ").put_uint(k).put('\n');
+      out.put("app_image: hang ")
+          .put(a.hang == Hang::Main  ? "main"
+               : a.hang == Hang::Isr ? "isr"
+                                     : "nvic")
+          .put(" at tick ")
+          .put_uint(k)
+          .put('\n');
       out.flush();
       if (a.hang == Hang::Main) {
         for (;;) asm volatile("" ::: "memory");

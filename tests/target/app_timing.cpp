@@ -237,8 +237,15 @@ int main() {
     irq_to_command.add(static_cast<std::uint32_t>(to_stamp + 1));
   }
   const adp::app::link::Status s = g_app.status();
-  g_out.put("app_isr states=").put_uint(kStates).put(" seed=").put_uint(kSeed).put(" ticks=").put_uint(s.ticks)
-      .put(" frames_dropped=").put_uint(s.frames_dropped).put('\n');
+  g_out.put("app_isr states=")
+      .put_uint(kStates)
+      .put(" seed=")
+      .put_uint(kSeed)
+      .put(" ticks=")
+      .put_uint(s.ticks)
+      .put(" frames_dropped=")
+      .put_uint(s.frames_dropped)
+      .put('\n');
   g_out.put("isr min=").put_uint(isr.min).put(" max=").put_uint(isr.max).put('\n');
   g_out.put("irq_to_command min=").put_uint(irq_to_command.min).put(" max=").put_uint(irq_to_command.max).put('\n');
   if (harness::g_invalid) {

@@ -12,8 +12,8 @@
 #include <cstdint>
 
 #include "adp/controller.hpp"
-#include "adp/params.hpp"
 #include "adp/hal/cortex_m/systick_clock.hpp"
+#include "adp/params.hpp"
 #if ADP_FOOTPRINT_FIXED
 #include "adp/fixed_networks.hpp"
 #endif

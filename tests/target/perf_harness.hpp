@@ -112,12 +112,14 @@ __attribute__((noinline)) inline void empty_call() noexcept { asm volatile("" ::
 using Fn = void (*)() noexcept;
 inline Fn volatile g_fn = empty_call;
 
-inline volatile std::uint32_t& cvr() noexcept { return adp::hal::cortex_m::reg::word(adp::hal::cortex_m::reg::kSystCvr); }
+inline volatile std::uint32_t& cvr() noexcept {
+  return adp::hal::cortex_m::reg::word(adp::hal::cortex_m::reg::kSystCvr);
+}
 
 struct Window {
-  std::uint32_t steps;       // SysTick steps between the two synchronising steps
-  std::uint32_t turns;       // counting spin turns
-  std::int32_t sync_phase;   // index of the first straddling load that saw the next step
+  std::uint32_t steps;      // SysTick steps between the two synchronising steps
+  std::uint32_t turns;      // counting spin turns
+  std::int32_t sync_phase;  // index of the first straddling load that saw the next step
   std::int32_t count_phase;
   bool valid;
 };
@@ -157,9 +159,9 @@ __attribute__((noinline)) inline Window window(std::uint32_t reps, std::uint32_t
   }
 }
 
-inline std::uint32_t g_k = 40;               // instructions per SysTick step (calibrated)
-inline std::int32_t g_empty_window = 0;      // instructions of the empty function's window
-inline bool g_invalid = false;               // a window whose phase could not be read
+inline std::uint32_t g_k = 40;           // instructions per SysTick step (calibrated)
+inline std::int32_t g_empty_window = 0;  // instructions of the empty function's window
+inline bool g_invalid = false;           // a window whose phase could not be read
 
 // Instructions from the first synchronising step to the second, less the
 // counting spin, up to a constant: exact (see the top of the file).
@@ -186,13 +188,23 @@ inline bool calibrate(Console& g_out) noexcept {
   const std::int32_t rest = -4 * (static_cast<std::int32_t>(with.turns) - static_cast<std::int32_t>(without.turns)) +
                             (with.sync_phase - without.sync_phase) - (with.count_phase - without.count_phase);
   // instructions = k dsteps + rest
-  const std::int32_t k_x1000 = static_cast<std::int32_t>(
-      (static_cast<std::int64_t>(instructions) - rest) * 1000 / dsteps);
+  const std::int32_t k_x1000 =
+      static_cast<std::int32_t>((static_cast<std::int64_t>(instructions) - rest) * 1000 / dsteps);
   const bool exact = (instructions - rest) % dsteps == 0;
   g_k = static_cast<std::uint32_t>((instructions - rest) / dsteps);
-  g_out.put("calibration known_loop_instructions=").put_int(instructions).put(" systick_steps=").put_int(dsteps)
-      .put(" spin_and_phase_instructions=").put_int(rest).put(" instructions_per_step_x1000=").put_int(k_x1000)
-      .put(" instructions_per_step=").put_uint(g_k).put(" exact=").put(exact ? "true" : "false").put('\n');
+  g_out.put("calibration known_loop_instructions=")
+      .put_int(instructions)
+      .put(" systick_steps=")
+      .put_int(dsteps)
+      .put(" spin_and_phase_instructions=")
+      .put_int(rest)
+      .put(" instructions_per_step_x1000=")
+      .put_int(k_x1000)
+      .put(" instructions_per_step=")
+      .put_uint(g_k)
+      .put(" exact=")
+      .put(exact ? "true" : "false")
+      .put('\n');
   // The empty function's window from many start phases: it must not move.
   std::int32_t lo = 0x7fffffff, hi = -0x7fffffff;
   for (std::uint32_t i = 0; i < 64; ++i) {
@@ -202,8 +214,13 @@ inline bool calibrate(Console& g_out) noexcept {
     hi = w > hi ? w : hi;
   }
   g_empty_window = lo;
-  g_out.put("calibration empty_window_min=").put_int(lo).put(" empty_window_max=").put_int(hi)
-      .put(" phases_read=").put(g_invalid ? "false" : "true").put('\n');
+  g_out.put("calibration empty_window_min=")
+      .put_int(lo)
+      .put(" empty_window_max=")
+      .put_int(hi)
+      .put(" phases_read=")
+      .put(g_invalid ? "false" : "true")
+      .put('\n');
   return exact && g_k == 40u && lo == hi && with.valid && without.valid && !g_invalid;
 }
 

@@ -20,9 +20,7 @@ struct Lcg {
   std::uint32_t state;
   std::uint32_t next() noexcept { return state = state * 1664525u + 1013904223u; }
   // Uniform in [-1, 1).
-  float symmetric() noexcept {
-    return static_cast<float>(static_cast<std::int32_t>(next())) * (1.0f / 2147483648.0f);
-  }
+  float symmetric() noexcept { return static_cast<float>(static_cast<std::int32_t>(next())) * (1.0f / 2147483648.0f); }
 };
 
 template <class S>
@@ -99,7 +97,8 @@ void serialise(Params<S> params, std::uint8_t* out) noexcept {
   put_le(out + 4, blob::kVersion, 2);
   put_le(out + 6, blob::kHeaderBytes, 2);
   put_le(out + 8, static_cast<std::uint32_t>(total), 4);
-  const std::uint16_t dims[6] = {d.n_states, d.m_inputs, d.action_hidden, d.critic_hidden, d.model_hidden, d.lut_points};
+  const std::uint16_t dims[6] = {d.n_states,      d.m_inputs,     d.action_hidden,
+                                 d.critic_hidden, d.model_hidden, d.lut_points};
   for (int i = 0; i < 6; ++i) put_le(out + 12 + 2 * i, dims[i], 2);
   std::uint8_t* p = out + blob::kHeaderBytes;
   params.for_each_float([&](blob::Section, int, float& v) {

@@ -11,9 +11,9 @@
 #include "adp/blob_layout.hpp"
 #include "adp/blob_reader.hpp"
 #include "adp/controller.hpp"
+#include "adp/hal/cortex_m/systick_clock.hpp"
 #include "adp/params.hpp"
 #include "adp/telemetry.hpp"
-#include "adp/hal/cortex_m/systick_clock.hpp"
 
 namespace adp::perf {
 

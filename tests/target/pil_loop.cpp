@@ -26,10 +26,10 @@
 #include "adp/blob_layout.hpp"
 #include "adp/controller.hpp"
 #include "adp/fault.hpp"
+#include "adp/hal/cortex_m/systick_clock.hpp"
 #include "adp/params.hpp"
 #include "adp/sim/models.hpp"
 #include "adp/telemetry.hpp"
-#include "adp/hal/cortex_m/systick_clock.hpp"
 
 namespace {
 
@@ -100,8 +100,8 @@ void run(const models::DeadZoneParams<double>& dead_zone, long steps) {
   for (long k = 0; k < steps; ++k) {
     g_controller.tick();
     const double u[m] = {models::dead_zone_output(dead_zone, static_cast<double>(g_backend.v[0]))};
-    std::printf("%ld,%.17g,%.17g,%.9g,%.17g\n", k, g_backend.x[0], g_backend.x[1],
-                static_cast<double>(g_backend.v[0]), u[0]);
+    std::printf("%ld,%.17g,%.17g,%.9g,%.17g\n", k, g_backend.x[0], g_backend.x[1], static_cast<double>(g_backend.v[0]),
+                u[0]);
     double x_next[n];
     Plant::step(g_backend.x, u, x_next);
     for (int i = 0; i < n; ++i) g_backend.x[i] = x_next[i];
@@ -112,8 +112,9 @@ void run(const models::DeadZoneParams<double>& dead_zone, long steps) {
 
 int main(int argc, char** argv) {
   if (argc != 6) {
-    std::fprintf(stderr, "usage: pil_loop <params.bin> <example1|pendulum> <b_l,b_r,s_l,a_l,c_l,s_r,a_r,c_r> "
-                         "<x1,x2> <steps>\n");
+    std::fprintf(stderr,
+                 "usage: pil_loop <params.bin> <example1|pendulum> <b_l,b_r,s_l,a_l,c_l,s_r,a_r,c_r> "
+                 "<x1,x2> <steps>\n");
     return kUsage;
   }
   const char* path = argv[1];

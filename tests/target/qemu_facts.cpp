@@ -164,13 +164,12 @@ int main() {
     const std::uint32_t w1 = kWatchdog.value();
     quirk(out, "watchdog_counts_from_reset_with_inten_off", w1 < w0, "counts", w0 - w1);
     // Peripheral IDs: the part number of each CMSDK block at its address.
-    fact(out, "timer0_at_0x40000000", cmsdk::part_number(board::kTimer0Base) == cmsdk::ApbTimer::kPartNumber,
-         "pid0", cmsdk::part_number(board::kTimer0Base));
-    fact(out, "timer1_at_0x40001000", cmsdk::part_number(board::kTimer1Base) == cmsdk::ApbTimer::kPartNumber,
-         "pid0", cmsdk::part_number(board::kTimer1Base));
-    fact(out, "dual_timer_at_0x40002000",
-         cmsdk::part_number(board::kDualTimerBase) == cmsdk::DualTimer::kPartNumber, "pid0",
-         cmsdk::part_number(board::kDualTimerBase));
+    fact(out, "timer0_at_0x40000000", cmsdk::part_number(board::kTimer0Base) == cmsdk::ApbTimer::kPartNumber, "pid0",
+         cmsdk::part_number(board::kTimer0Base));
+    fact(out, "timer1_at_0x40001000", cmsdk::part_number(board::kTimer1Base) == cmsdk::ApbTimer::kPartNumber, "pid0",
+         cmsdk::part_number(board::kTimer1Base));
+    fact(out, "dual_timer_at_0x40002000", cmsdk::part_number(board::kDualTimerBase) == cmsdk::DualTimer::kPartNumber,
+         "pid0", cmsdk::part_number(board::kDualTimerBase));
     for (int u = 0; u < 5; ++u) {
       char name[] = "uartN_present";
       name[4] = static_cast<char>('0' + u);
@@ -185,8 +184,7 @@ int main() {
     adp_perf_known_loop(1u << 20);
     const std::uint32_t dt = kClock.now() - t0;
     // 2^21 + a few instructions at 40 per count: 52428.8 counts.
-    fact(out, "dual_timer_40_instructions_per_count", dt >= 52428u && dt <= 52430u, "counts_per_2^21_instructions",
-         dt);
+    fact(out, "dual_timer_40_instructions_per_count", dt >= 52428u && dt <= 52430u, "counts_per_2^21_instructions", dt);
 
     // Timer 0 on line 8: intervals of RELOAD + 1 counts between interrupts,
     // with the core spinning, and waiting in WFI with timer 1 running at
@@ -204,8 +202,8 @@ int main() {
     fact(out, "wfi_wakes_on_time_with_a_second_timer_max", hi == kTimer0Period, "counts", hi);
     // Alone, the sleeping core has taken each interrupt one period late.
     timer0_intervals(false, true, lo, hi);
-    quirk(out, "wfi_with_one_timer_wakes_a_period_late", lo == 2u * kTimer0Period && hi == 2u * kTimer0Period,
-          "counts", hi);
+    quirk(out, "wfi_with_one_timer_wakes_a_period_late", lo == 2u * kTimer0Period && hi == 2u * kTimer0Period, "counts",
+          hi);
     kTimer0.stop();
     nvic::disable(board::kTimer0Irq);
     nvic::enable(board::kTimer1Irq);
@@ -257,8 +255,8 @@ int main() {
     // WDOGLOAD = L: the first expiry L counts after the start (L + 1 as the
     // count holds 0 for one step), up to the reading's own count.
     const std::uint32_t to_nmi = r.user[kNmiTime] - r.user[kWatchdogStart];
-    fact(out, "watchdog_nmi_after_load_counts", to_nmi >= kWatchdogCounts && to_nmi <= kWatchdogCounts + 2u,
-         "counts", to_nmi);
+    fact(out, "watchdog_nmi_after_load_counts", to_nmi >= kWatchdogCounts && to_nmi <= kWatchdogCounts + 2u, "counts",
+         to_nmi);
     fact(out, "retained_survives_watchdog_reset", r.user[kMarker] == kMarkerValue, "marker", r.user[kMarker]);
     fact(out, "loaded_segment_copied_again_on_reset", g_loaded_word == 0x11111111u, "word", g_loaded_word);
     r.user[kPhase] = 2u;
@@ -270,8 +268,7 @@ int main() {
 
   if (phase == 2u) {
     fact(out, "watchdog_resets_a_core_in_wfi", r.boots == 3u, "boots", r.boots);
-    quirk(out, "nmi_does_not_wake_wfi_without_a_timer", r.nmi_count == 1u && r.cause == 4u, "nmi_count",
-          r.nmi_count);
+    quirk(out, "nmi_does_not_wake_wfi_without_a_timer", r.nmi_count == 1u && r.cause == 4u, "nmi_count", r.nmi_count);
     r.user[kMarker] = kMarkerValue + 1u;
     r.user[kPhase] = 3u;
     r.user[kFailures] = static_cast<std::uint32_t>(g_failures);

@@ -28,9 +28,9 @@
 #include "adp/blob_reader.hpp"
 #include "adp/controller.hpp"
 #include "adp/fixed_mlp.hpp"
-#include "adp/params.hpp"
 #include "adp/hal/cortex_m/console.hpp"
 #include "adp/hal/cortex_m/systick_clock.hpp"
+#include "adp/params.hpp"
 #include "perf_params.hpp"
 
 namespace {
@@ -59,8 +59,15 @@ bool check_status(Status got, Status want, const char* what) {
   ++g_checks;
   if (got != want) {
     ++g_failures;
-    g_out.put("FAIL: ").put(what).put(": got ").put(adp::blob::status_name(got)).put(" (")
-        .put_uint(static_cast<std::uint32_t>(got)).put("), want ").put(adp::blob::status_name(want)).put('\n');
+    g_out.put("FAIL: ")
+        .put(what)
+        .put(": got ")
+        .put(adp::blob::status_name(got))
+        .put(" (")
+        .put_uint(static_cast<std::uint32_t>(got))
+        .put("), want ")
+        .put(adp::blob::status_name(want))
+        .put('\n');
     return false;
   }
   return true;
@@ -101,7 +108,8 @@ void serialise(const Params& params, std::uint8_t* out) {
   put_u16(out + 4, adp::blob::kVersion);
   put_u16(out + 6, adp::blob::kHeaderBytes);
   put_u32(out + 8, static_cast<std::uint32_t>(kBlobBytes));
-  const std::uint16_t dims[6] = {d.n_states, d.m_inputs, d.action_hidden, d.critic_hidden, d.model_hidden, d.lut_points};
+  const std::uint16_t dims[6] = {d.n_states,      d.m_inputs,     d.action_hidden,
+                                 d.critic_hidden, d.model_hidden, d.lut_points};
   for (int i = 0; i < 6; ++i) put_u16(out + 12 + 2 * i, dims[i]);
   Params copy = params;
   std::uint8_t* p = out + kHeader;
@@ -317,7 +325,12 @@ void test_limits() {
   // The sweep must exercise both the clamp and the interior.
   check(at_limit > 0, "some commands clamped at a limit");
   check(interior > 0, "some commands strictly inside the limits");
-  g_out.put("  ").put_uint(kTicks).put(" ticks: clamped ").put_uint(at_limit).put(", interior ").put_uint(interior)
+  g_out.put("  ")
+      .put_uint(kTicks)
+      .put(" ticks: clamped ")
+      .put_uint(at_limit)
+      .put(", interior ")
+      .put_uint(interior)
       .put('\n');
 }
 
@@ -486,8 +499,12 @@ int main(int argc, char** argv) {
   if (wanted(argc, argv, "clamps")) test_clamps();
   if (wanted(argc, argv, "fixed")) test_fixed();
   if (wanted(argc, argv, "clock")) test_clock();
-  g_out.put(g_failures == 0 ? "PASS" : "FAIL").put(": ").put_uint(g_checks - g_failures).put(" of ")
-      .put_uint(g_checks).put(" checks passed\n");
+  g_out.put(g_failures == 0 ? "PASS" : "FAIL")
+      .put(": ")
+      .put_uint(g_checks - g_failures)
+      .put(" of ")
+      .put_uint(g_checks)
+      .put(" checks passed\n");
   g_out.flush();
   return g_failures == 0 ? 0 : 1;
 }

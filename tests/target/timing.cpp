@@ -55,10 +55,10 @@
 #include "adp/activation.hpp"
 #include "adp/blob_reader.hpp"
 #include "adp/controller.hpp"
-#include "adp/params.hpp"
 #include "adp/hal/cortex_m/console.hpp"
 #include "adp/hal/cortex_m/registers.hpp"
 #include "adp/hal/cortex_m/systick_clock.hpp"
+#include "adp/params.hpp"
 #include "perf_harness.hpp"
 #include "perf_params.hpp"
 #include "perf_timing.hpp"
@@ -137,7 +137,7 @@ const char* kClassNames[] = {"nominal", "out_of_envelope", "nan", "inf"};
 // State i of the fixed sequence: class i % 4.
 void make_state(adp::perf::Lcg& rng, std::uint32_t i, float* x) noexcept {
   for (int k = 0; k < n; ++k) x[k] = 3.9f * rng.symmetric();  // inside the envelope +-4
-  const int which = static_cast<int>(rng.next() >> 31);     // component to corrupt
+  const int which = static_cast<int>(rng.next() >> 31);       // component to corrupt
   switch (i % 4u) {
     case 1: x[which] = (x[which] < 0.0f ? -1.0f : 1.0f) * (4.5f + 100.0f * (rng.symmetric() + 1.0f)); break;
     case 2: x[which] = __builtin_nanf(""); break;
@@ -147,8 +147,16 @@ void make_state(adp::perf::Lcg& rng, std::uint32_t i, float* x) noexcept {
 }
 
 void put_range(const char* name, const Range& r, const float (*states)[n]) {
-  g_out.put(name).put(" min=").put_uint(r.min).put(" max=").put_uint(r.max).put(" min_class=")
-      .put(kClassNames[r.min_state % 4u]).put(" max_class=").put(kClassNames[r.max_state % 4u]).put('\n');
+  g_out.put(name)
+      .put(" min=")
+      .put_uint(r.min)
+      .put(" max=")
+      .put_uint(r.max)
+      .put(" min_class=")
+      .put(kClassNames[r.min_state % 4u])
+      .put(" max_class=")
+      .put(kClassNames[r.max_state % 4u])
+      .put('\n');
   (void)states;
 }
 
@@ -171,10 +179,21 @@ int measure() {
   constexpr std::uint32_t kMacs = Shape::action_hidden * n + m * Shape::action_hidden;
   constexpr std::uint32_t kActivations = Shape::action_hidden + m;
   const std::uint32_t lower_bound = kMacs + kActivations * (tanh_count - 1u);
-  g_out.put("fast_tanh instructions=").put_uint(tanh_count).put(" inline_min=").put_uint(tanh_lo)
-      .put(" inline_max=").put_uint(tanh_hi).put('\n');
-  g_out.put("lower_bound network=").put_uint(lower_bound).put(" multiply_adds=").put_uint(kMacs)
-      .put(" activations=").put_uint(kActivations).put(" activation_instructions=").put_uint(tanh_count - 1u)
+  g_out.put("fast_tanh instructions=")
+      .put_uint(tanh_count)
+      .put(" inline_min=")
+      .put_uint(tanh_lo)
+      .put(" inline_max=")
+      .put_uint(tanh_hi)
+      .put('\n');
+  g_out.put("lower_bound network=")
+      .put_uint(lower_bound)
+      .put(" multiply_adds=")
+      .put_uint(kMacs)
+      .put(" activations=")
+      .put_uint(kActivations)
+      .put(" activation_instructions=")
+      .put_uint(tanh_count - 1u)
       .put('\n');
 
   Range network, policy, tick, tick_class[4];
@@ -206,8 +225,13 @@ int measure() {
     fixed_tick.add(count(adp::perf::timing_fixed::tick_call), i);
 #endif
   }
-  g_out.put("states count=").put_uint(kStates).put(" seed=").put_uint(kSeed)
-      .put(" classes=nominal,out_of_envelope,nan,inf").put(" full_tick_differing_from_first=").put_uint(differing)
+  g_out.put("states count=")
+      .put_uint(kStates)
+      .put(" seed=")
+      .put_uint(kSeed)
+      .put(" classes=nominal,out_of_envelope,nan,inf")
+      .put(" full_tick_differing_from_first=")
+      .put_uint(differing)
       .put('\n');
   put_range("network", network, nullptr);
   put_range("policy_tick", policy, nullptr);
@@ -218,8 +242,13 @@ int measure() {
   put_range("fixed_full_tick", fixed_tick, nullptr);
 #endif
   for (int c = 0; c < 4; ++c)
-    g_out.put("full_tick_class ").put(kClassNames[c]).put(" min=").put_uint(tick_class[c].min).put(" max=")
-        .put_uint(tick_class[c].max).put('\n');
+    g_out.put("full_tick_class ")
+        .put(kClassNames[c])
+        .put(" min=")
+        .put_uint(tick_class[c].min)
+        .put(" max=")
+        .put_uint(tick_class[c].max)
+        .put('\n');
   if (adp::perf::harness::g_invalid) {
     g_out.put("timing: a window's phase could not be read\n");
     return 1;
@@ -250,8 +279,13 @@ int main(int argc, char** argv) {
     // `sizes fixed`: the controller with the fixed-point backend (target_footprint_fixed)
     if (argc > 2 && std::strcmp(argv[2], "fixed") == 0) controller_bytes = adp::perf::timing_fixed::controller_bytes();
 #endif
-    g_out.put("sizes params_bytes=").put_uint(sizeof(Params)).put(" controller_bytes=")
-        .put_uint(controller_bytes).put(" blob_bytes=").put_uint(kBlobBytes).put('\n');
+    g_out.put("sizes params_bytes=")
+        .put_uint(sizeof(Params))
+        .put(" controller_bytes=")
+        .put_uint(controller_bytes)
+        .put(" blob_bytes=")
+        .put_uint(kBlobBytes)
+        .put('\n');
     g_out.flush();
     return 0;
   }

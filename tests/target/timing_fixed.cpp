@@ -31,9 +31,7 @@ void set_state(const float* x, const float* xn) noexcept {
 
 __attribute__((noinline)) void network_call() noexcept { g_controller.networks().action_network().forward(g_xn, g_y); }
 
-__attribute__((noinline)) void policy_call() noexcept {
-  adp::perf::fixed_policy_path<g_backend, g_controller>();
-}
+__attribute__((noinline)) void policy_call() noexcept { adp::perf::fixed_policy_path<g_backend, g_controller>(); }
 
 __attribute__((noinline)) void tick_call() noexcept { g_controller.tick(); }
 

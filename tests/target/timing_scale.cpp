@@ -67,10 +67,23 @@ struct Case {
       tick_lo = t < tick_lo ? t : tick_lo;
       tick_hi = t > tick_hi ? t : tick_hi;
     }
-    g_out.put("scale n=").put_uint(n).put(" hidden=").put_uint(S::action_hidden)
-        .put(" action_weights=").put_uint(action_weights).put(" model_weights=").put_uint(model_weights)
-        .put(" network_min=").put_uint(net_lo).put(" network_max=").put_uint(net_hi)
-        .put(" tick_min=").put_uint(tick_lo).put(" tick_max=").put_uint(tick_hi).put('\n');
+    g_out.put("scale n=")
+        .put_uint(n)
+        .put(" hidden=")
+        .put_uint(S::action_hidden)
+        .put(" action_weights=")
+        .put_uint(action_weights)
+        .put(" model_weights=")
+        .put_uint(model_weights)
+        .put(" network_min=")
+        .put_uint(net_lo)
+        .put(" network_max=")
+        .put_uint(net_hi)
+        .put(" tick_min=")
+        .put_uint(tick_lo)
+        .put(" tick_max=")
+        .put_uint(tick_hi)
+        .put('\n');
     return true;
   }
 };

@@ -51,8 +51,10 @@ Eigen::VectorXd maybe_vec_from(const JsonIn& j, Eigen::Index count, bool may_be_
 }
 
 json fit_json(const trainer::FitReport& f) {
-  return json{{"iterations", f.iterations},          {"initial_train_rms", f.initial_train_rms},
-              {"train_rms", f.train_rms},            {"holdout_rms", f.holdout_rms},
+  return json{{"iterations", f.iterations},
+              {"initial_train_rms", f.initial_train_rms},
+              {"train_rms", f.train_rms},
+              {"holdout_rms", f.holdout_rms},
               {"stop", trainer::to_string(f.stop)}};
 }
 
@@ -66,7 +68,7 @@ trainer::FitReport fit_from(const JsonIn& j) {
 }
 
 json table_json(const trainer::InverseTableData& t) {
-  return json{{"u_min", t.u_min},      {"u_max", t.u_max},      {"r_diag", t.r_diag}, {"v_pos", vec(t.v_pos)},
+  return json{{"u_min", t.u_min},      {"u_max", t.u_max},      {"r_diag", t.r_diag},   {"v_pos", vec(t.v_pos)},
               {"v_neg", vec(t.v_neg)}, {"w_pos", vec(t.w_pos)}, {"w_neg", vec(t.w_neg)}};
 }
 
@@ -210,8 +212,8 @@ IdentifyResult identified_from_json(const JsonIn& j, const Config& c) {
     out_dz.push_back(std::move(di));
   }
   const JsonIn mj = j["model"];
-  if (mj["m"].integer(0, 1 << 16) != m) mj["m"].fail("the identification has other inputs than the config's plant (" +
-                                                     dims(n, m) + ")");
+  if (mj["m"].integer(0, 1 << 16) != m)
+    mj["m"].fail("the identification has other inputs than the config's plant (" + dims(n, m) + ")");
   const JsonIn net = mj["network"];
   if (net["in"].integer(1, 1 << 16) != n + m || net["out"].integer(1, 1 << 16) != n)
     net.fail("the model network does not match the config's plant (" + dims(n, m) + ")");
@@ -237,7 +239,11 @@ IdentifyResult identified_from_json(const JsonIn& j, const Config& c) {
                                   mj["noise_pairs"].integer(0, kMaxCount)};
   if (!(mi.holdout_rms.minCoeff() >= 0.0)) mj["holdout_rms"].fail("must not be negative");
   IdentifyResult out{trainer::Identification{std::move(out_dz), std::move(mi), j["model_input_identified"].boolean()},
-                     j["max_increment"].vector(n), 0, 0, Coverage(), json::object()};
+                     j["max_increment"].vector(n),
+                     0,
+                     0,
+                     Coverage(),
+                     json::object()};
   if (!(out.max_increment.minCoeff() >= 0.0)) j["max_increment"].fail("must not be negative");
   if (j.has("data")) {
     out.log_transitions = j["data"]["log_transitions"].integer(0, kMaxCount);
@@ -331,8 +337,8 @@ std::vector<std::uint8_t> read_blob(const std::string& path, const Config& c, bo
     throw std::runtime_error(path + ": " + e.what());
   }
   if (d.dims.n_states != c.n || d.dims.m_inputs != c.m)
-    throw std::runtime_error(path + ": parameter blob has " + dims_text(d.dims) + ", the config's plant n=" +
-                             std::to_string(c.n) + " m=" + std::to_string(c.m));
+    throw std::runtime_error(path + ": parameter blob has " + dims_text(d.dims) +
+                             ", the config's plant n=" + std::to_string(c.n) + " m=" + std::to_string(c.m));
   check_blob_provenance(bytes, path, c, force);
   return bytes;
 }

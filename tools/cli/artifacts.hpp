@@ -7,8 +7,8 @@
 #pragma once
 
 #include <Eigen/Dense>
-#include <nlohmann/json.hpp>
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 

@@ -7,8 +7,8 @@
 #include <string>
 
 #include "adp/blob_reader.hpp"
-#include "adp/files/files.hpp"
 #include "adp/controller.hpp"
+#include "adp/files/files.hpp"
 #include "adp/hal/interfaces.hpp"
 #include "adp/telemetry.hpp"
 #include "blob_io.hpp"

@@ -27,12 +27,11 @@ Eigen::VectorXd get_nonnegative(Table& t, const std::string& key, int count) {
   const toml::node* n = t.find(key);
   Eigen::VectorXd v = Eigen::VectorXd::Zero(count);
   if (n == nullptr) return v;
-  if (n->as_array() != nullptr)
-    v = t.vector(key, n, count);
-  else
-    v.setConstant(t.number(key, n));
+  if (n->as_array() != nullptr) v = t.vector(key, n, count);
+  else v.setConstant(t.number(key, n));
   if (!v.allFinite() || (v.array() < 0).any())
-    fail(t.file(), n, "'" + t.qualified(key) + "' must be >= 0 (a number, or an array of " + std::to_string(count) + ")");
+    fail(t.file(), n,
+         "'" + t.qualified(key) + "' must be >= 0 (a number, or an array of " + std::to_string(count) + ")");
   return v;
 }
 
@@ -86,8 +85,9 @@ CollectSettings read_collect(Table& t, int n, int m, const std::string& file) {
   t.finish();
   if (k.mode == "closed_loop") {
     if (k.controller == "linear" && k.feedback.size() == 0)
-      fail(file, nullptr, "collect.mode = \"closed_loop\" with controller = \"linear\" needs 'collect.feedback' (" +
-                             std::to_string(m) + "x" + std::to_string(n) + ", v = -feedback x)");
+      fail(file, nullptr,
+           "collect.mode = \"closed_loop\" with controller = \"linear\" needs 'collect.feedback' (" +
+               std::to_string(m) + "x" + std::to_string(n) + ", v = -feedback x)");
     if (k.controller == "blob" && k.params.empty())
       fail(file, nullptr, "collect.mode = \"closed_loop\" with controller = \"blob\" needs 'collect.params'");
   }
@@ -141,18 +141,23 @@ void check_limits(const Config& c, const toml::table& root, const ConfigUse& use
     int N = 0;
     for (double p = 1.0; p >= 1e-12 && N <= kMaxVerifyHorizon; p *= c.gamma) ++N;
     if (N > kMaxVerifyHorizon)
-      fail(path, g, "'cost.gamma' = " + num(c.gamma) + ": verify's horizon (gamma^N < 1e-12) would be more than " +
-                        std::to_string(kMaxVerifyHorizon) + " steps; verify takes gamma up to 0.99972");
+      fail(path, g,
+           "'cost.gamma' = " + num(c.gamma) + ": verify's horizon (gamma^N < 1e-12) would be more than " +
+               std::to_string(kMaxVerifyHorizon) + " steps; verify takes gamma up to 0.99972");
   }
   if (use.controller || use.run) {
-    const blob::Dims d{static_cast<std::uint16_t>(c.n),           static_cast<std::uint16_t>(c.m),
-                       static_cast<std::uint16_t>(c.action_hidden), static_cast<std::uint16_t>(c.critic_hidden),
-                       static_cast<std::uint16_t>(c.model_hidden),  static_cast<std::uint16_t>(c.lut_points)};
+    const blob::Dims d{static_cast<std::uint16_t>(c.n),
+                       static_cast<std::uint16_t>(c.m),
+                       static_cast<std::uint16_t>(c.action_hidden),
+                       static_cast<std::uint16_t>(c.critic_hidden),
+                       static_cast<std::uint16_t>(c.model_hidden),
+                       static_cast<std::uint16_t>(c.lut_points)};
     if (!shipped(d)) {
       const toml::node* at = node_at(root, "networks.lut_points");
       if (at == nullptr) at = node_at(root, "networks");
-      fail(path, at, "no controller is compiled into adp for the networks and table of this config (" + dims_text(d) +
-                         "); the shapes compiled: " + shipped_text() + " (tools/cli/shapes.hpp)");
+      fail(path, at,
+           "no controller is compiled into adp for the networks and table of this config (" + dims_text(d) +
+               "); the shapes compiled: " + shipped_text() + " (tools/cli/shapes.hpp)");
     }
   }
   if (use.run && !use.log) {
@@ -160,10 +165,11 @@ void check_limits(const Config& c, const toml::table& root, const ConfigUse& use
     const int need = std::max(kMinLogRows, c.train_samples + holdout);
     if (c.collect.samples < need) {
       const toml::node* at = c.collect.source == path ? node_at(root, "collect.samples") : nullptr;
-      fail(c.collect.source, at, "'collect.samples' = " + std::to_string(c.collect.samples) +
-                         " is too few for adp run: training takes train.samples = " + std::to_string(c.train_samples) +
-                         " rows and holds out " + std::to_string(holdout) + " more, so it needs at least " +
-                         std::to_string(need));
+      fail(c.collect.source, at,
+           "'collect.samples' = " + std::to_string(c.collect.samples) +
+               " is too few for adp run: training takes train.samples = " + std::to_string(c.train_samples) +
+               " rows and holds out " + std::to_string(holdout) + " more, so it needs at least " +
+               std::to_string(need));
     }
   }
 }
@@ -173,14 +179,15 @@ void check_limits(const Config& c, const toml::table& root, const ConfigUse& use
 bool plain_name(const std::string& name) {
   if (name.empty() || name.size() >= 64 || name[0] == '.') return false;
   return std::all_of(name.begin(), name.end(), [](char ch) {
-    return (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') || ch == '-' ||
-           ch == '_' || ch == '.';
+    return (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') || ch == '-' || ch == '_' ||
+           ch == '.';
   });
 }
 
 void require_simulator(const Config& c, const std::string& verb) {
   if (!c.has_simulator())
-    throw std::runtime_error(verb + " needs the config's simulator ([plant] model); " + printable(c.path) + " names none");
+    throw std::runtime_error(verb + " needs the config's simulator ([plant] model); " + printable(c.path) +
+                             " names none");
 }
 
 Config load_config(const std::string& path, const ConfigUse& use, const std::string& collect_file) {
@@ -194,11 +201,13 @@ Config load_config(const std::string& path, const ConfigUse& use, const std::str
   const bool named = top.find("name") != nullptr;
   c.name = top.get_string("name", std::filesystem::path(path).stem().string(), {});
   if (!plain_name(c.name)) {
-    const std::string rule = "a plain file name (letters, digits, '-', '_', '.', not starting with a dot, at most 63 "
-                             "bytes): it names the output folder and the header";
+    const std::string rule =
+        "a plain file name (letters, digits, '-', '_', '.', not starting with a dot, at most 63 "
+        "bytes): it names the output folder and the header";
     if (named) fail(path, top.find("name"), "'name' = '" + printable(c.name) + "' is not " + rule);
-    fail(path, nullptr, "the config's name '" + printable(c.name) + "' (from its file name) is not " + rule +
-                            "; add name = \"...\" to the config");
+    fail(path, nullptr,
+         "the config's name '" + printable(c.name) + "' (from its file name) is not " + rule +
+             "; add name = \"...\" to the config");
   }
   c.seed = static_cast<std::uint64_t>(top.get_int("seed", 1, 0, 2147483647));
 
@@ -218,8 +227,9 @@ Config load_config(const std::string& path, const ConfigUse& use, const std::str
       c.m = p->m();
     } else {
       if (states == nullptr || inputs == nullptr)
-        fail(path, nullptr, "[plant] needs 'model' (a simulator) or 'states' and 'inputs' (the dimensions of a plant "
-                            "known only from its log)");
+        fail(path, nullptr,
+             "[plant] needs 'model' (a simulator) or 'states' and 'inputs' (the dimensions of a plant "
+             "known only from its log)");
       c.n = t.get_int("states", 0, 1, 64);
       c.m = t.get_int("inputs", 0, 1, 16);
     }
@@ -238,8 +248,7 @@ Config load_config(const std::string& path, const ConfigUse& use, const std::str
     Eigen::LLT<Eigen::MatrixXd> llt(c.R);
     if (!c.R.isApprox(c.R.transpose()) || llt.info() != Eigen::Success)
       fail(path, t.find("R"), "'cost.R' must be symmetric positive definite");
-    if (!c.R.isDiagonal())
-      fail(path, t.find("R"), "'cost.R' must be diagonal: W(u) is tabulated per input channel");
+    if (!c.R.isDiagonal()) fail(path, t.find("R"), "'cost.R' must be diagonal: W(u) is tabulated per input channel");
     c.n_star = t.get_int("n_star", 1000, 10, 1000000);
     t.finish();
   }
@@ -268,7 +277,8 @@ Config load_config(const std::string& path, const ConfigUse& use, const std::str
       if (!c.has_simulator()) continue;
       const auto& z = c.dead_zone[static_cast<std::size_t>(j)];
       if (!(c.command_min(j) < z.b_l && z.b_r < c.command_max(j)))
-        fail(path, t.find("command_min"), "command limits must lie outside the dead band of channel " + std::to_string(j));
+        fail(path, t.find("command_min"),
+             "command limits must lie outside the dead band of channel " + std::to_string(j));
       if (!z.monotone_on(c.command_min(j), c.command_max(j)))
         fail(path, dz, "dead-zone of channel " + std::to_string(j) + " is not monotone on the command limits");
     }
@@ -308,7 +318,8 @@ Config load_config(const std::string& path, const ConfigUse& use, const std::str
       }
     }
     d.confidence = t.get_number("confidence", d.confidence);
-    if (!(d.confidence >= 0.5 && d.confidence < 1)) fail(path, t.find("confidence"), "'identify.confidence' must be in [0.5, 1)");
+    if (!(d.confidence >= 0.5 && d.confidence < 1))
+      fail(path, t.find("confidence"), "'identify.confidence' must be in [0.5, 1)");
     d.holdout = t.get_number("holdout", d.holdout);
     if (!(d.holdout > 0.0 && d.holdout < 0.9)) fail(path, t.find("holdout"), "'identify.holdout' must be in (0, 0.9)");
     d.holdout_block = t.get_int("holdout_block", d.holdout_block, 0, 100000000);
@@ -383,7 +394,8 @@ Config load_config(const std::string& path, const ConfigUse& use, const std::str
   if (!collect_file.empty()) {
     if (!std::filesystem::exists(collect_file, ec))
       throw std::runtime_error(printable(collect_file) + ": no such log-kind file");
-    const std::string ltext = files::read_file(collect_file, input_limits().config, "log-kind file", input_limit_hint());
+    const std::string ltext =
+        files::read_file(collect_file, input_limits().config, "log-kind file", input_limit_hint());
     const toml::table lroot = toml_read::parse(ltext, collect_file);
     Table lt(collect_file, lroot, "");
     Table t = lt.sub("collect", true);

@@ -24,8 +24,8 @@ struct CollectSettings {
   // signal; "closed_loop": episodes under a stabilising controller (a linear
   // feedback or a blob) plus the excitation signal as a dither.
   std::string mode = "states";
-  int samples = 4000;           // transitions in the log
-  int episode_length = 200;     // ticks per episode, at most (trajectory, closed_loop)
+  int samples = 4000;            // transitions in the log
+  int episode_length = 200;      // ticks per episode, at most (trajectory, closed_loop)
   std::string start = "random";  // "rest" (x = 0) or "random" (uniform over the training envelope)
   // The excitation: "hold" (random levels over the amplitude range, each held
   // for a random number of ticks in [hold_min, hold_max]), "prbs" (two
@@ -52,13 +52,13 @@ struct CollectSettings {
 
 // [identify]: settings of identification (no setting needs C++).
 struct IdentifySettings {
-  double output_noise = -1;  // "estimate" (-1, the default) or the sigma of u (0: u is exact)
-  double confidence = 0.95;  // of the breakpoint intervals
-  double holdout = 0.2;      // share of the transitions held out to measure the model
-  int holdout_block = 0;     // transitions per held-out block of a long run (0: automatic)
-  double max_bad_rows = 0.05;      // share of the log's rows that may be skipped
-  int coverage_cells = 0;          // grid cells per state for coverage (0: automatic)
-  int coverage_min_samples = 3;    // a cell with fewer samples is not covered
+  double output_noise = -1;      // "estimate" (-1, the default) or the sigma of u (0: u is exact)
+  double confidence = 0.95;      // of the breakpoint intervals
+  double holdout = 0.2;          // share of the transitions held out to measure the model
+  int holdout_block = 0;         // transitions per held-out block of a long run (0: automatic)
+  double max_bad_rows = 0.05;    // share of the log's rows that may be skipped
+  int coverage_cells = 0;        // grid cells per state for coverage (0: automatic)
+  int coverage_min_samples = 3;  // a cell with fewer samples is not covered
 };
 
 struct Config {

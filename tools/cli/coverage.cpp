@@ -95,16 +95,15 @@ Coverage coverage_of(const Config& c, const DataLog& log) {
                   : std::clamp(static_cast<int>(std::floor(std::pow(N / 10.0, 1.0 / c.n) + 1e-9)), 2, 32);
   double total = 1;
   for (int i = 0; i < c.n; ++i) total *= cov.cells;
-  if (total > kMaxCells) throw std::runtime_error("coverage grid of " + std::to_string(cov.cells) + "^" + std::to_string(c.n) +
-                                            " cells is too large (identify.coverage_cells)");
+  if (total > kMaxCells)
+    throw std::runtime_error("coverage grid of " + std::to_string(cov.cells) + "^" + std::to_string(c.n) +
+                             " cells is too large (identify.coverage_cells)");
   cov.count.assign(static_cast<std::size_t>(total), 0);
   for (Eigen::Index k = 0; k < log.size(); ++k) {
     const Eigen::Index cell = cell_of(cov, log.X.col(k));
     ++cov.samples;
-    if (cell < 0)
-      ++cov.outside;
-    else
-      ++cov.count[static_cast<std::size_t>(cell)];
+    if (cell < 0) ++cov.outside;
+    else ++cov.count[static_cast<std::size_t>(cell)];
   }
   return cov;
 }

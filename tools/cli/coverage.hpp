@@ -20,12 +20,12 @@ inline constexpr double kMaxCells = 4e6;
 
 struct Coverage {
   int n = 0;
-  int cells = 0;        // per state; 0: no coverage known (every state counts as covered)
+  int cells = 0;  // per state; 0: no coverage known (every state counts as covered)
   int min_samples = 0;
-  Eigen::VectorXd lo, hi;       // the grid's box (the training envelope)
-  std::vector<int> count;       // per cell, state 0 the fastest index
-  Eigen::Index samples = 0;     // transitions counted
-  Eigen::Index outside = 0;     // of them, starting outside the box
+  Eigen::VectorXd lo, hi;    // the grid's box (the training envelope)
+  std::vector<int> count;    // per cell, state 0 the fastest index
+  Eigen::Index samples = 0;  // transitions counted
+  Eigen::Index outside = 0;  // of them, starting outside the box
 
   bool known() const { return cells > 0; }
   Eigen::Index total_cells() const { return static_cast<Eigen::Index>(count.size()); }

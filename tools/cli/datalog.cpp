@@ -159,9 +159,10 @@ DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double
       break;
     }
   if (!have_header) throw std::runtime_error(path + ": empty data log (no header line)");
-  if (line.find('\0') != std::string::npos) throw std::runtime_error(path + ":" + std::to_string(lineno) + ": not a text file");
-  const char sep = line.find(',') != std::string::npos   ? ','
-                   : line.find(';') != std::string::npos ? ';'
+  if (line.find('\0') != std::string::npos)
+    throw std::runtime_error(path + ":" + std::to_string(lineno) + ": not a text file");
+  const char sep = line.find(',') != std::string::npos    ? ','
+                   : line.find(';') != std::string::npos  ? ';'
                    : line.find('\t') != std::string::npos ? '\t'
                                                           : ',';
   const int header_line = lineno;
@@ -286,7 +287,8 @@ DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double
     std::string ex;
     for (const auto& e : info.skipped_examples) ex += (ex.empty() ? "" : "; ") + e;
     char share[32];
-    std::snprintf(share, sizeof share, "%.1f%%", 100.0 * static_cast<double>(info.skipped) / static_cast<double>(info.rows));
+    std::snprintf(share, sizeof share, "%.1f%%",
+                  100.0 * static_cast<double>(info.skipped) / static_cast<double>(info.rows));
     throw std::runtime_error(path + ": " + std::to_string(info.skipped) + " of " + std::to_string(info.rows) +
                              " data rows (" + share + ") have a missing or non-finite field, at most " +
                              std::to_string(static_cast<int>(std::lround(100 * max_bad_share))) + "% may (" + ex + ")");
@@ -382,7 +384,8 @@ DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double
 
 std::string datalog_csv(const DataLog& log, const std::string& comment, bool per_tick) {
   std::string s;
-  s.reserve(comment.size() + static_cast<std::size_t>(log.size()) * static_cast<std::size_t>(2 * (log.n + log.m) + 1) * 24);
+  s.reserve(comment.size() +
+            static_cast<std::size_t>(log.size()) * static_cast<std::size_t>(2 * (log.n + log.m) + 1) * 24);
   char buf[40];
   bool first = true;
   auto put = [&](double v) {

@@ -29,14 +29,14 @@ namespace adp::cli {
 
 struct DataLogInfo {
   std::string path;
-  std::string layout = "transitions";  // or "per_tick"
-  std::string run_columns;             // "episode", "t", "episode, t" or "none"
-  Eigen::Index rows = 0;               // data rows in the file
-  Eigen::Index skipped = 0;            // rows with a missing or non-finite field
+  std::string layout = "transitions";         // or "per_tick"
+  std::string run_columns;                    // "episode", "t", "episode, t" or "none"
+  Eigen::Index rows = 0;                      // data rows in the file
+  Eigen::Index skipped = 0;                   // rows with a missing or non-finite field
   std::vector<std::string> skipped_examples;  // the first few, "line L: reason"
   std::vector<std::string> ignored_columns;
   Eigen::Index runs = 0;
-  Eigen::Index chained = 0;            // transitions followed by one that starts from their x_next reading
+  Eigen::Index chained = 0;  // transitions followed by one that starts from their x_next reading
 };
 
 struct DataLog {

@@ -34,8 +34,9 @@ Excitation::Excitation(const Config& c, std::uint64_t seed) : s_(c.collect) {
       double peak = 0;
       for (long k = 0; k < static_cast<long>(8 * pmax) + 1; ++k) {
         double sum = 0;
-        for (int i = 0; i < kSines; ++i) sum += std::cos(h.freq[static_cast<std::size_t>(i)] * static_cast<double>(k) +
-                                                        h.phase[static_cast<std::size_t>(i)]);
+        for (int i = 0; i < kSines; ++i)
+          sum += std::cos(h.freq[static_cast<std::size_t>(i)] * static_cast<double>(k) +
+                          h.phase[static_cast<std::size_t>(i)]);
         peak = std::max(peak, std::abs(sum));
       }
       h.scale = peak > 0 ? 1.0 / peak : 1.0;
@@ -77,7 +78,8 @@ Eigen::VectorXd Excitation::next() {
       x = h.level;
     } else {
       double sum = 0;
-      for (std::size_t i = 0; i < h.freq.size(); ++i) sum += std::cos(h.freq[i] * static_cast<double>(h.tick) + h.phase[i]);
+      for (std::size_t i = 0; i < h.freq.size(); ++i)
+        sum += std::cos(h.freq[i] * static_cast<double>(h.tick) + h.phase[i]);
       x = 0.5 * (h.lo + h.hi) + 0.5 * (h.hi - h.lo) * h.scale * sum;
     }
     ++h.tick;

@@ -39,7 +39,8 @@ std::vector<float> inward(const VectorXd& v, bool lower) {
   for (std::size_t i = 0; i < f.size(); ++i) {
     const double want = v(static_cast<Eigen::Index>(i));
     if (lower && static_cast<double>(f[i]) < want) f[i] = std::nextafter(f[i], std::numeric_limits<float>::infinity());
-    if (!lower && static_cast<double>(f[i]) > want) f[i] = std::nextafter(f[i], -std::numeric_limits<float>::infinity());
+    if (!lower && static_cast<double>(f[i]) > want)
+      f[i] = std::nextafter(f[i], -std::numeric_limits<float>::infinity());
   }
   return f;
 }
@@ -148,9 +149,9 @@ std::vector<std::uint8_t> export_blob(const Config& c, const IdentifyResult& id,
   set(Section::ResidualLimit, floats(lim.residual));
   set(Section::SpikeLimit, floats(lim.spike));
   set(Section::BiasLimit, floats(lim.bias));
-  set(Section::MonitorTicks, {static_cast<float>(c.residual_persist), static_cast<float>(c.fault_clear),
-                              static_cast<float>(c.stuck_window), static_cast<float>(c.tick_budget),
-                              static_cast<float>(c.bias_window)});
+  set(Section::MonitorTicks,
+      {static_cast<float>(c.residual_persist), static_cast<float>(c.fault_clear), static_cast<float>(c.stuck_window),
+       static_cast<float>(c.tick_budget), static_cast<float>(c.bias_window)});
   std::uint32_t report_only = 0;
   for (const std::string& f : c.report_only)
     report_only |= fault_bit(f == "model_residual" ? FaultCode::ModelResidual : FaultCode::DeadlineMiss);
@@ -169,7 +170,8 @@ std::vector<std::uint8_t> export_blob(const Config& c, const IdentifyResult& id,
       auto p = std::make_unique<Params<S>>();
       const blob::Status st = blob::load(bytes.data(), bytes.size(), *p);
       if (st != blob::Status::Ok)
-        throw std::runtime_error(std::string("exported blob would be refused by the firmware: ") + blob::status_name(st));
+        throw std::runtime_error(std::string("exported blob would be refused by the firmware: ") +
+                                 blob::status_name(st));
       check_link_budget(c, *p);
       checked = true;
     });
@@ -195,8 +197,8 @@ std::string export_header(const Config& c, const std::vector<std::uint8_t>& byte
      << "namespace adp::baked::" << ns << " {\n\n"
      << "using ParamsShape = adp::Shape<" << d.n_states << ", " << d.m_inputs << ", " << d.action_hidden << ", "
      << d.critic_hidden << ", " << d.model_hidden << ", " << d.lut_points << ">;\n"
-     << "inline constexpr std::uint32_t kParamsCrc = 0x" << std::hex
-     << blob::read_u32(bytes.data() + bytes.size() - 4) << std::dec << "u;\n"
+     << "inline constexpr std::uint32_t kParamsCrc = 0x" << std::hex << blob::read_u32(bytes.data() + bytes.size() - 4)
+     << std::dec << "u;\n"
      << "alignas(4) inline constexpr std::uint8_t kParams[" << bytes.size() << "] = {";
   for (std::size_t i = 0; i < bytes.size(); ++i) {
     if (i % 16 == 0) os << "\n   ";

@@ -92,8 +92,7 @@ struct Injector {
   }
 
   const sim::Plant& plant(std::uint32_t k, const sim::Plant& true_plant) const noexcept {
-    return type != nullptr && type->kind == Kind::PlantDrift && drifted != nullptr && active(k) ? *drifted
-                                                                                               : true_plant;
+    return type != nullptr && type->kind == Kind::PlantDrift && drifted != nullptr && active(k) ? *drifted : true_plant;
   }
 };
 

@@ -56,11 +56,10 @@ Campaign read_campaign(const toml::table& root, const std::string& where, const 
     if (a == nullptr || a->empty()) fail(where, n, "'campaign.onsets' must be a non-empty array of ticks");
     k.onsets.clear();
     for (const auto& e : *a) {
-      const long long o =
-          t.integer("onsets", &e, std::numeric_limits<int>::min(), std::numeric_limits<int>::max());
+      const long long o = t.integer("onsets", &e, std::numeric_limits<int>::min(), std::numeric_limits<int>::max());
       if (o < 0 || o >= k.steps)
-        fail(where, &e, "onset " + std::to_string(o) + " is outside the run (0 .. " + std::to_string(k.steps - 1) +
-                            ")");
+        fail(where, &e,
+             "onset " + std::to_string(o) + " is outside the run (0 .. " + std::to_string(k.steps - 1) + ")");
       k.onsets.push_back(static_cast<int>(o));
     }
   }

@@ -129,8 +129,8 @@ void Scoreboard::faulty(const TypeInfo& type, const FaultSpec& spec, const Eigen
     else
       why = "below the monitors' thresholds: largest one-tick step " + num(d.step_max) +
             " x spike limit, largest residual " + num(d.residual_max) + " x residual limit (needs " +
-            std::to_string(residual_persist_) + " ticks in a row), largest filtered residual " +
-            num(d.bias_max) + " x its limit; closed-loop deviation " + num(d.effect);
+            std::to_string(residual_persist_) + " ticks in a row), largest filtered residual " + num(d.bias_max) +
+            " x its limit; closed-loop deviation " + num(d.effect);
     ts.undetected.push_back({{"x0", to_vector(x0)},
                              {"onset", onset},
                              {"channel", spec.channel},

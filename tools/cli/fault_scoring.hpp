@@ -25,12 +25,12 @@ namespace adp::cli::faults {
 
 // What one run recorded, per tick k.
 struct RunResult {
-  std::vector<sim::Vec> x;             // true state x_k
-  std::vector<std::uint32_t> raised;   // monitors raised
-  std::vector<std::uint32_t> fault;    // latched fault
-  std::vector<double> residual_ratio;  // max_i |residual_i| / limit_i
-  std::vector<double> bias_ratio;      // max_i |filtered residual_i| / bias limit_i
-  std::vector<double> step_ratio;      // max_i |x_k - x_{k-1}| (as read) / spike limit
+  std::vector<sim::Vec> x;                     // true state x_k
+  std::vector<std::uint32_t> raised;           // monitors raised
+  std::vector<std::uint32_t> fault;            // latched fault
+  std::vector<double> residual_ratio;          // max_i |residual_i| / limit_i
+  std::vector<double> bias_ratio;              // max_i |filtered residual_i| / bias limit_i
+  std::vector<double> step_ratio;              // max_i |x_k - x_{k-1}| (as read) / spike limit
   long long out_of_bounds = 0, nonfinite = 0;  // commands
   bool refused = false;                        // the controller refused the blob
   std::string refused_reason;
@@ -95,8 +95,8 @@ struct Detection {
   double effect = 0.0;         // largest |x - x_ref| from onset to detection (or the window's end)
   double effect_target = 0.0;  // the same, up to the target latency
   double residual_max = 0.0, bias_max = 0.0, step_max = 0.0;  // the monitors' ratios over the window
-  bool must_detect = false;    // unusable readings, a late tick, a bad blob: whatever their effect
-  bool changes = false;        // changes the closed loop (or must be detected anyway)
+  bool must_detect = false;  // unusable readings, a late tick, a bad blob: whatever their effect
+  bool changes = false;      // changes the closed loop (or must be detected anyway)
 };
 
 Detection detect(const TypeInfo& type, const Campaign& k, int onset, int target, const RunResult& run,
@@ -115,8 +115,8 @@ class Scoreboard {
   void crashed(const std::string& what);
   // A faulty run is counted as injected before it runs (a crash still counts).
   void injected(const TypeInfo& type);
-  void faulty(const TypeInfo& type, const FaultSpec& spec, const Eigen::VectorXd& x0, int onset,
-              const RunResult& run, const RunResult& reference);
+  void faulty(const TypeInfo& type, const FaultSpec& spec, const Eigen::VectorXd& x0, int onset, const RunResult& run,
+              const RunResult& reference);
 
   // The contract's counts (runs, faults_injected, ...) and "per_fault".
   nlohmann::json summary() const;

@@ -60,10 +60,10 @@ inline constexpr TypeInfo kTypes[] = {
     {"actuator_drift", Kind::ActuatorDrift, "slope change reached after `duration` ticks (then held)",
      bit(FaultCode::ModelResidual), 5},
     {"plant_drift", Kind::PlantDrift, "relative change of every plant coefficient", bit(FaultCode::ModelResidual), 5},
-    {"clock_overrun", Kind::ClockOverrun, "extra clock counts spent in the onset tick",
-     bit(FaultCode::DeadlineMiss), 1},
-    {"blob_corrupt", Kind::BlobCorrupt, "byte offset of the flipped byte (CRC not resealed)",
-     bit(FaultCode::BadParams), 0},
+    {"clock_overrun", Kind::ClockOverrun, "extra clock counts spent in the onset tick", bit(FaultCode::DeadlineMiss),
+     1},
+    {"blob_corrupt", Kind::BlobCorrupt, "byte offset of the flipped byte (CRC not resealed)", bit(FaultCode::BadParams),
+     0},
     {"blob_truncate", Kind::BlobTruncate, "bytes cut off the end", bit(FaultCode::BadParams), 0},
 };
 

@@ -9,19 +9,19 @@
 #include <fmt/core.h>
 
 #include "adp/blob_reader.hpp"
-#include "adp/sim/sil.hpp"
 #include "adp/files/files.hpp"
+#include "adp/sim/sil.hpp"
 #include "artifacts.hpp"
-#include "json_in.hpp"
-#include "options.hpp"
-#include "outputs.hpp"
-#include "provenance.hpp"
-#include "resources.hpp"
 #include "blob_io.hpp"
 #include "fault_injection.hpp"
 #include "fault_scoring.hpp"
 #include "fault_types.hpp"
+#include "json_in.hpp"
+#include "options.hpp"
+#include "outputs.hpp"
 #include "pipeline.hpp"
+#include "provenance.hpp"
+#include "resources.hpp"
 #include "shapes.hpp"
 
 namespace adp::cli {
@@ -48,8 +48,8 @@ RunResult run_one(const Config& c, const sim::Plant& plant, const std::vector<st
 json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const Campaign& k) {
   const blobio::Decoded dec = blobio::read(blob);
   if (dec.dims.n_states != c.n || dec.dims.m_inputs != c.m)
-    throw std::runtime_error("parameter blob has " + dims_text(dec.dims) + ", the config's plant n=" +
-                             std::to_string(c.n) + " m=" + std::to_string(c.m));
+    throw std::runtime_error("parameter blob has " + dims_text(dec.dims) +
+                             ", the config's plant n=" + std::to_string(c.n) + " m=" + std::to_string(c.m));
   const auto nominal = sim::make_plant(c.plant);
   json out;
   with_shape(dec.dims, [&](auto shape) {
@@ -114,7 +114,8 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
         const auto at = static_cast<std::size_t>(spec.magnitude) % bad.size();
         bad[at] = static_cast<std::uint8_t>(bad[at] ^ 0x5Au);
       }
-      if (ti.kind == Kind::BlobTruncate) bad.resize(bad.size() - std::min(bad.size(), static_cast<std::size_t>(spec.magnitude)));
+      if (ti.kind == Kind::BlobTruncate)
+        bad.resize(bad.size() - std::min(bad.size(), static_cast<std::size_t>(spec.magnitude)));
       // Blob faults are present from power-up: one onset, tick 0.
       const std::vector<int> onsets = is_blob(ti.kind) ? std::vector<int>{0} : k.onsets;
       for (std::size_t i = 0; i < k.initial_states.size(); ++i) {
@@ -163,7 +164,8 @@ void register_faults_verb(CLI::App& app) {
     std::uint64_t max_input_mb = 0;
   };
   auto a = std::make_shared<Args>();
-  CLI::App* s = app.add_subcommand("faults", "Fault-injection campaign: the firmware against injected faults, in lockstep");
+  CLI::App* s =
+      app.add_subcommand("faults", "Fault-injection campaign: the firmware against injected faults, in lockstep");
   s->add_option("--config", a->config, "Scenario config (TOML)")->required();
   s->add_option("--params", a->params, "Parameter blob")->required()->check(CLI::ExistingFile);
   s->add_option("--schedule", a->schedule, "Fault schedule (TOML, see tools/cli/fault_schedule.hpp; default: built in)")
@@ -184,20 +186,21 @@ void register_faults_verb(CLI::App& app) {
       files::check_input_file(a->schedule, input_limits().config, "fault schedule", input_limit_hint());
     const Campaign k = a->schedule.empty() ? default_campaign(c) : load_campaign(a->schedule, c);
     const long long runs = static_cast<long long>(k.initial_states.size()) *
-                           (std::max(1, k.fault_free_runs) + static_cast<long long>(k.faults.size()) *
-                                                                 static_cast<long long>(k.onsets.size()));
+                           (std::max(1, k.fault_free_runs) +
+                            static_cast<long long>(k.faults.size()) * static_cast<long long>(k.onsets.size()));
     check_resources({estimate_faults(c, runs, k.steps)});
     json out = run_campaign(c, bytes, k);
     out["provenance"] = provenance(c, "faults", Stage::Export);
     if (!a->json_out.empty()) outputs.write(a->json_out, json_text(out));
     outputs.commit();
-    fmt::print("faults: {} runs, {} ticks: {} of {} faults detected (max latency {} ticks), {} false-positive ticks, "
-               "{} commands out of bounds, {} non-finite, {} crashes, {} missed targets\n",
-               out["runs"].get<long long>(), out["ticks"].get<long long>(), out["faults_detected"].get<long long>(),
-               out["faults_injected"].get<long long>(), out["max_detection_latency_ticks"].get<int>(),
-               out["false_positive_ticks"].get<long long>(), out["command_out_of_bounds"].get<long long>(),
-               out["nonfinite_commands"].get<long long>(), out["crashes"].get<long long>(),
-               out["target_violations"].get<long long>());
+    fmt::print(
+        "faults: {} runs, {} ticks: {} of {} faults detected (max latency {} ticks), {} false-positive ticks, "
+        "{} commands out of bounds, {} non-finite, {} crashes, {} missed targets\n",
+        out["runs"].get<long long>(), out["ticks"].get<long long>(), out["faults_detected"].get<long long>(),
+        out["faults_injected"].get<long long>(), out["max_detection_latency_ticks"].get<int>(),
+        out["false_positive_ticks"].get<long long>(), out["command_out_of_bounds"].get<long long>(),
+        out["nonfinite_commands"].get<long long>(), out["crashes"].get<long long>(),
+        out["target_violations"].get<long long>());
   });
 }
 

@@ -56,10 +56,8 @@ struct CommandAgreement {
     bool across = false;
     for (int j = 0; j < inputs; ++j) {
       const double va = a(j), vb = b(j);
-      if ((va > 0.0) == (vb > 0.0))
-        max_same_side = std::max(max_same_side, std::fabs(va - vb));
-      else
-        across = true;
+      if ((va > 0.0) == (vb > 0.0)) max_same_side = std::max(max_same_side, std::fabs(va - vb));
+      else across = true;
     }
     ++ticks;
     across_band += across ? 1 : 0;

@@ -23,8 +23,7 @@ namespace adp::cli {
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-json fixed_point_report(const Config& c, const std::vector<std::uint8_t>& bytes, const SilRun* float_sil,
-                        int probes) {
+json fixed_point_report(const Config& c, const std::vector<std::uint8_t>& bytes, const SilRun* float_sil, int probes) {
   json out;
   const blobio::Decoded dec = blobio::read(bytes);
   with_shape(dec.dims, [&](auto shape) {

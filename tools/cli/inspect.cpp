@@ -78,8 +78,7 @@ json inspect_blob(const std::vector<std::uint8_t>& bytes) {
                 {"model_hidden", d.model_hidden},
                 {"lut_points", d.lut_points}}},
               {"exported_from",
-               {{"config", dec.provenance.config},
-                {"settings_hash", files::hex64(dec.provenance.settings_hash)}}},
+               {{"config", dec.provenance.config}, {"settings_hash", files::hex64(dec.provenance.settings_hash)}}},
               {"validation", validation(bytes, d)},
               {"sections", sections}};
 }
@@ -112,13 +111,14 @@ void register_inspect_verb(CLI::App& app) {
     }
     const json& d = out["dims"];
     const json& v = out["validation"];
-    fmt::print("{}: {} version {}, {} bytes (header {}, CRC-32 {}), n={} m={} action {} critic {} model {} table {}; "
-               "firmware reader: {}\n",
-               a->params, out["magic"].get<std::string>(), out["version"].get<int>(), out["total_bytes"].get<int>(),
-               out["header_bytes"].get<int>(), out["crc32"].get<std::string>(), d["n_states"].get<int>(),
-               d["m_inputs"].get<int>(), d["action_hidden"].get<int>(), d["critic_hidden"].get<int>(),
-               d["model_hidden"].get<int>(), d["lut_points"].get<int>(),
-               v.is_null() ? std::string("no controller compiled for this shape") : v.get<std::string>());
+    fmt::print(
+        "{}: {} version {}, {} bytes (header {}, CRC-32 {}), n={} m={} action {} critic {} model {} table {}; "
+        "firmware reader: {}\n",
+        a->params, out["magic"].get<std::string>(), out["version"].get<int>(), out["total_bytes"].get<int>(),
+        out["header_bytes"].get<int>(), out["crc32"].get<std::string>(), d["n_states"].get<int>(),
+        d["m_inputs"].get<int>(), d["action_hidden"].get<int>(), d["critic_hidden"].get<int>(),
+        d["model_hidden"].get<int>(), d["lut_points"].get<int>(),
+        v.is_null() ? std::string("no controller compiled for this shape") : v.get<std::string>());
     fmt::print("  {:>6}  {:<18} {:>6}  {:>13} {:>13}\n", "offset", "section", "shape", "min", "max");
     for (const json& sec : out["sections"]) {
       double lo = INFINITY, hi = -INFINITY;  // NOLINT(bugprone-narrowing-conversions): false positive, float widens
@@ -132,7 +132,8 @@ void register_inspect_verb(CLI::App& app) {
         hi = std::max(hi, x.get<double>());
       }
       fmt::print("  {:>6}  {:<18} {:>6}  {:>13.6g} {:>13.6g}{}\n", sec["offset"].get<std::size_t>(),
-                 sec["name"].get<std::string>(), shape_text(sec["shape"]), lo, hi, nonfinite ? "  (non-finite values)" : "");
+                 sec["name"].get<std::string>(), shape_text(sec["shape"]), lo, hi,
+                 nonfinite ? "  (non-finite values)" : "");
     }
   });
 }

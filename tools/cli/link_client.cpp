@@ -1,14 +1,14 @@
 #include "link_client.hpp"
 
-#include <arpa/inet.h>
 #include <fcntl.h>
 #include <netdb.h>
-#include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/un.h>
 #include <unistd.h>
+#include <arpa/inet.h>
+#include <netinet/in.h>
 
 #include <cerrno>
 #include <chrono>
@@ -80,8 +80,7 @@ LinkStream::LinkStream(const std::string& where, bool allow_file) : name_(where)
     socket_ = true;
     return;
   }
-  if (!allow_file)
-    throw std::runtime_error("'" + where + "' is not a socket (a Unix socket's path, or tcp:HOST:PORT)");
+  if (!allow_file) throw std::runtime_error("'" + where + "' is not a socket (a Unix socket's path, or tcp:HOST:PORT)");
   if (!S_ISREG(st.st_mode) && !S_ISFIFO(st.st_mode) && !S_ISCHR(st.st_mode))
     throw std::runtime_error("'" + where + "' is neither a socket, a file nor a FIFO");
   fd_ = ::open(where.c_str(), O_RDONLY | O_CLOEXEC);
@@ -137,8 +136,8 @@ void LinkStream::send(app::link::Type type, const std::uint8_t* payload, std::si
   std::uint8_t scratch[app::frame::kHeaderBytes + app::link::kMaxPayload + app::frame::kCrcBytes];
   std::uint8_t wire[1 + app::frame::wire_bytes(app::link::kMaxPayload)];
   wire[0] = 0u;
-  const std::size_t n = 1 + app::frame::encode(static_cast<std::uint8_t>(type), sequence_++, payload, size, scratch,
-                                               wire + 1);
+  const std::size_t n =
+      1 + app::frame::encode(static_cast<std::uint8_t>(type), sequence_++, payload, size, scratch, wire + 1);
   std::size_t sent = 0;
   while (sent < n) {
     const ssize_t w = ::send(fd_, wire + sent, n - sent, MSG_NOSIGNAL);

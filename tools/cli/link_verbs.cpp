@@ -2,8 +2,8 @@
 // serial link (link_client.hpp, app/include/adp/app/link.hpp).
 #include "link_verbs.hpp"
 
-#include <fmt/core.h>
 #include <unistd.h>
+#include <fmt/core.h>
 
 #include <atomic>
 #include <chrono>
@@ -22,8 +22,8 @@
 #include "adp/app/slot_store.hpp"
 #include "adp/blob_layout.hpp"
 #include "adp/fault.hpp"
-#include "adp/telemetry.hpp"
 #include "adp/files/files.hpp"
+#include "adp/telemetry.hpp"
 #include "artifacts.hpp"
 #include "blob_io.hpp"
 #include "datalog.hpp"
@@ -90,7 +90,8 @@ json status_json(const link::Status& s) {
               {"slot_states",
                {app::slot_state_name(static_cast<app::SlotState>(s.slot_states & 0xFFu)),
                 app::slot_state_name(static_cast<app::SlotState>((s.slot_states >> 8) & 0xFFu))}},
-              {"active_slot", ((s.slot_states >> 16) & 0xFFu) == 0xFFu ? -1 : static_cast<int>((s.slot_states >> 16) & 0xFFu)},
+              {"active_slot",
+               ((s.slot_states >> 16) & 0xFFu) == 0xFFu ? -1 : static_cast<int>((s.slot_states >> 16) & 0xFFu)},
               {"boot_status", blob::status_name(static_cast<blob::Status>(s.boot_status))}};
 }
 
@@ -200,8 +201,7 @@ void verb_monitor(const MonitorArgs& a) {
         "ticks {}  fault {}  running cost {:.6g}  max tick {} counts ({:.1f} us)  frames dropped {} (firmware) {} "
         "(link)",
         last_tick ? std::to_string(*last_tick) : std::string("-"), fault_name(static_cast<FaultCode>(last_fault)),
-        last_cost, max_duration, us, status ? std::to_string(status->frames_dropped) : std::string("-"),
-        sequence_gaps);
+        last_cost, max_duration, us, status ? std::to_string(status->frames_dropped) : std::string("-"), sequence_gaps);
     if (terminal && !final_line) std::fprintf(stdout, "\r%s\033[K", line.c_str());
     else std::fprintf(stdout, "%smonitor: %s\n", terminal ? "\r" : "", line.c_str());
     std::fflush(stdout);
@@ -231,8 +231,7 @@ void verb_monitor(const MonitorArgs& a) {
     if (last_sequence) sequence_gaps += static_cast<std::uint16_t>(f.sequence - *last_sequence - 1u);
     last_sequence = f.sequence;
     switch (static_cast<link::Type>(f.type)) {
-      case link::Type::Hello:
-        break;
+      case link::Type::Hello: break;
       case link::Type::Status:
         if (f.payload.size() == link::Status::kBytes) status = link::Status::decode(f.payload.data());
         break;
@@ -243,9 +242,9 @@ void verb_monitor(const MonitorArgs& a) {
                                                  hello->record_bytes, f.payload.size()));
           record_bytes = f.payload.size();
           if (!with_record_of_size(record_bytes, [&](auto rec) { header = csv_header(rec); }))
-            throw std::runtime_error(fmt::format(
-                "no telemetry record of {} bytes in these tools (a firmware built from other sources?)",
-                record_bytes));
+            throw std::runtime_error(
+                fmt::format("no telemetry record of {} bytes in these tools (a firmware built from other sources?)",
+                            record_bytes));
         }
         if (f.payload.size() != record_bytes) {
           ++wrong_size;
@@ -277,13 +276,13 @@ void verb_monitor(const MonitorArgs& a) {
     if (a.count > 0 && records >= a.count) break;
   }
   if (records == 0 && (timed_out || frames.empty()))
-    throw std::runtime_error(timed_out ? fmt::format("timeout: no telemetry from '{}' within {} s", a.connect,
-                                                     a.timeout)
-                                       : fmt::format("'{}' carried no telemetry frame", a.connect));
+    throw std::runtime_error(timed_out
+                                 ? fmt::format("timeout: no telemetry from '{}' within {} s", a.connect, a.timeout)
+                                 : fmt::format("'{}' carried no telemetry frame", a.connect));
   files::stop_softly(nullptr);
   if (!a.csv.empty())
-    outputs.write(a.csv, "# adp monitor: " + a.connect + ", " + std::to_string(records) + " records\n" + header +
-                             "\n" + csv);
+    outputs.write(a.csv,
+                  "# adp monitor: " + a.connect + ", " + std::to_string(records) + " records\n" + header + "\n" + csv);
   if (!a.json_out.empty()) {
     json j{{"source", a.connect},
            {"bytes", s.bytes()},
@@ -296,13 +295,14 @@ void verb_monitor(const MonitorArgs& a) {
            {"link_errors",
             {{"too_long", s.errors().too_long}, {"malformed", s.errors().malformed}, {"bad_crc", s.errors().bad_crc}}},
            {"first_tick", first_tick ? json(*first_tick) : json(nullptr)},  // of the first episode
-           {"last_tick", last_tick ? json(*last_tick) : json(nullptr)},  // of the last
+           {"last_tick", last_tick ? json(*last_tick) : json(nullptr)},     // of the last
            {"tick_step", step ? json(*step) : json(nullptr)},
            {"tick_steps_uneven", tick_steps_uneven},
            {"max_tick_duration_counts", max_duration},
-           {"ended", g_stop.load() ? "interrupted" : timed_out ? "timeout" : a.count > 0 && records >= a.count
-                                                                                ? "count"
-                                                                                : "end of stream"},
+           {"ended", g_stop.load()                       ? "interrupted"
+                     : timed_out                         ? "timeout"
+                     : a.count > 0 && records >= a.count ? "count"
+                                                         : "end of stream"},
            {"hello", hello ? hello_json(*hello) : json(nullptr)},
            {"status", status ? status_json(*status) : json(nullptr)}};
     j["provenance"] = {{"made_by", "adp monitor"}, {"source", a.connect}};
@@ -380,11 +380,11 @@ void verb_update(const UpdateArgs& a) {
                                 ? hello->chunk_bytes
                                 : link::kChunkBytes;
   if (hello && hello->slot_bytes < bytes.size())
-    throw std::runtime_error(fmt::format("the blob is {} bytes, a slot of the firmware holds {}", bytes.size(),
-                                         hello->slot_bytes));
+    throw std::runtime_error(
+        fmt::format("the blob is {} bytes, a slot of the firmware holds {}", bytes.size(), hello->slot_bytes));
   auto fail = [&](const char* step, const link::Ack& ack) {
-    throw std::runtime_error(fmt::format("the firmware refused the update at {}: {}", step,
-                                         refusal(ack, hello, decoded.dims)));
+    throw std::runtime_error(
+        fmt::format("the firmware refused the update at {}: {}", step, refusal(ack, hello, decoded.dims)));
   };
   std::vector<std::uint8_t> p(8);
   app::frame::put_u32(p.data(), static_cast<std::uint32_t>(bytes.size()));
@@ -409,9 +409,10 @@ void verb_update(const UpdateArgs& a) {
   }
   ack = exchange(s, link::Type::UpdateCommit, {}, a);
   if (ack.result != 0u) fail("commit", ack);
-  fmt::print("update: {} bytes in {} chunks to slot {}, committed as sequence {}; the controller runs them since the "
-             "tick after the commit\n",
-             bytes.size(), chunks, static_cast<unsigned>(ack.slot), ack.value);
+  fmt::print(
+      "update: {} bytes in {} chunks to slot {}, committed as sequence {}; the controller runs them since the "
+      "tick after the commit\n",
+      bytes.size(), chunks, static_cast<unsigned>(ack.slot), ack.value);
 }
 
 }  // namespace
@@ -419,8 +420,9 @@ void verb_update(const UpdateArgs& a) {
 void register_link_verbs(CLI::App& app) {
   {
     auto a = std::make_shared<MonitorArgs>();
-    CLI::App* s = app.add_subcommand(
-        "monitor", "Decode the real-time application's telemetry, live from a socket or from a capture");
+    CLI::App* s =
+        app.add_subcommand("monitor",
+                           "Decode the real-time application's telemetry, live from a socket or from a capture");
     s->add_option("--connect", a->connect, "A Unix socket's path, tcp:HOST:PORT, or a file or FIFO to read")
         ->required();
     s->add_option("--csv", a->csv, "Decoded records to write (CSV: tick, x1..xn, v1..vm, ...)");
@@ -433,9 +435,10 @@ void register_link_verbs(CLI::App& app) {
   }
   {
     auto a = std::make_shared<UpdateArgs>();
-    CLI::App* s = app.add_subcommand(
-        "update", "Send a parameter blob to the running firmware: it checks it, commits it to its other slot, "
-                  "switches at a tick boundary");
+    CLI::App* s =
+        app.add_subcommand("update",
+                           "Send a parameter blob to the running firmware: it checks it, commits it to its other slot, "
+                           "switches at a tick boundary");
     s->add_option("--connect", a->connect, "A Unix socket's path or tcp:HOST:PORT")->required();
     s->add_option("params", a->params, "Parameter blob (params.bin)")->required()->check(CLI::ExistingFile);
     s->add_option("--timeout", a->timeout, "Seconds to wait for each acknowledgement (default 5)")

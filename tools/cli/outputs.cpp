@@ -74,8 +74,7 @@ void check_parent(const std::string& option, const std::string& typed, const fs:
   struct stat st;
   if (::stat(parent.c_str(), &st) != 0)
     throw std::runtime_error(option + " " + q(typed) + ": the folder " + q(parent) + " does not exist");
-  if (!S_ISDIR(st.st_mode))
-    throw std::runtime_error(option + " " + q(typed) + ": " + q(parent) + " is not a folder");
+  if (!S_ISDIR(st.st_mode)) throw std::runtime_error(option + " " + q(typed) + ": " + q(parent) + " is not a folder");
   if (::access(parent.c_str(), W_OK | X_OK) != 0)
     throw std::runtime_error(option + " " + q(typed) + ": cannot write in the folder " + q(parent) + ": " +
                              std::strerror(errno));
@@ -90,7 +89,7 @@ fs::path normal_path(const std::string& typed, const std::string& option) {
   if (ec) throw std::runtime_error(option + " " + q(typed) + ": " + ec.message());
   p = p.lexically_normal();
   if (p.has_relative_path() && p.filename().empty()) p = p.parent_path();  // "res/" is "res"
-  if (!p.has_relative_path()) return p;                                   // the root
+  if (!p.has_relative_path()) return p;                                    // the root
   return canonical_or_normal(p.parent_path()) / p.filename();
 }
 
@@ -122,8 +121,8 @@ void Outputs::declare(const std::string& option, const std::string& typed, Outpu
     if (!S_ISREG(st.st_mode))
       throw std::runtime_error(option + " " + q(typed) + " is not a regular file (a device, a FIFO or a socket)");
     if (!force_ && !adp_made(kind, p))
-      throw std::runtime_error(option + " " + q(typed) + " exists and adp did not make it (" +
-                               provenance_hint(kind) + "): choose another name, or pass --force to replace it");
+      throw std::runtime_error(option + " " + q(typed) + " exists and adp did not make it (" + provenance_hint(kind) +
+                               "): choose another name, or pass --force to replace it");
   }
   check_parent(option, typed, p);
   outs_.push_back(Out{option, typed, p});
@@ -164,8 +163,7 @@ void check_earlier_result(const std::string& typed, const fs::path& dir) {
     const JsonIn f = listed[name];
     const auto bytes = static_cast<long long>(fs::file_size(it->path(), ec));
     const std::string content = files::read_file(it->path(), ~0ull, "file", "");
-    if (f["bytes"].integer(0, 1LL << 62) != bytes ||
-        f["fnv1a64"].string() != files::hex64(files::fnv1a64(content)))
+    if (f["bytes"].integer(0, 1LL << 62) != bytes || f["fnv1a64"].string() != files::hex64(files::fnv1a64(content)))
       throw std::runtime_error("--out " + q(typed) + ": " + q(name) +
                                " changed after adp run made it: move it away, or give another folder");
   }
@@ -184,7 +182,8 @@ RunFolder::RunFolder(const std::string& typed, const std::vector<Input>& inputs)
     throw std::runtime_error("--out " + q(typed) + " is the working folder or a folder above it: give a folder of " +
                              "its own, such as out/<name>");
   if (const char* home = std::getenv("HOME"); home != nullptr && *home == '/' && holds(real, canonical_or_normal(home)))
-    throw std::runtime_error("--out " + q(typed) + " is the home folder or a folder above it: give a folder of its own");
+    throw std::runtime_error("--out " + q(typed) +
+                             " is the home folder or a folder above it: give a folder of its own");
   for (const Input& in : inputs) {
     if (in.path.empty()) continue;
     const fs::path input = canonical_or_normal(normal_path(in.path, in.option));
@@ -196,8 +195,9 @@ RunFolder::RunFolder(const std::string& typed, const std::vector<Input>& inputs)
   }
   struct stat st;
   if (::lstat(final_.c_str(), &st) == 0 && !S_ISDIR(st.st_mode))
-    throw std::runtime_error("--out " + q(typed) +
-                             (S_ISLNK(st.st_mode) ? " is a symbolic link; give the folder itself" : " is a file, not a folder"));
+    throw std::runtime_error(
+        "--out " + q(typed) +
+        (S_ISLNK(st.st_mode) ? " is a symbolic link; give the folder itself" : " is a file, not a folder"));
   tx_.make_parent_folders(final_);
   try {
     lock_ = std::make_unique<files::TargetLock>(final_);

@@ -131,9 +131,8 @@ json verify_at(const Config& c, const std::vector<std::uint8_t>& blob, const Eig
 std::string cost_text(const json& cost);
 
 // `adp run`: every stage, files under out_dir (checked, locked and written
-// whole, see RunFolder); prints a summary table. With log_path the data log is read from there instead of collected; sil,
-// verify and the fixed-point SIL need the config's simulator and are left
-// out (and said so) without one.
+// whole, see RunFolder); prints a summary table. With log_path the data log is read from there instead of collected;
+// sil, verify and the fixed-point SIL need the config's simulator and are left out (and said so) without one.
 // collect_file: the log-kind file the config was loaded with (an input).
 void run_all(const Config& c, const std::string& out_dir, const std::string& log_path = "",
              const std::string& collect_file = "");

@@ -53,8 +53,7 @@ std::string csv_provenance_line(const Config& c, const std::string& verb, const 
 // With force, prints a warning line instead.
 void check_provenance(const json& artifact, const std::string& file, const Config& c, Stage s, bool force);
 // The same for a parameter blob (its provenance section, blobio::read).
-void check_blob_provenance(const std::vector<std::uint8_t>& blob, const std::string& file, const Config& c,
-                           bool force);
+void check_blob_provenance(const std::vector<std::uint8_t>& blob, const std::string& file, const Config& c, bool force);
 
 // Did adp make this existing file? (Its provenance, by kind.)
 bool adp_made_json(const std::string& path);

@@ -50,7 +50,7 @@ long long horizon(double gamma) {
 // Release build (adp run on the shipped configs): they make estimates good
 // to a factor of about two, which is what a warning before hours of work
 // needs.
-constexpr double kIdentifySecondsPerTransition = 4e-4;  // example1: 4000 transitions, 12 hidden, about 1.6 s
+constexpr double kIdentifySecondsPerTransition = 4e-4;      // example1: 4000 transitions, 12 hidden, about 1.6 s
 constexpr double kTrainSecondsPerSampleIteration = 2.5e-5;  // example1: 1000 samples, 8 hidden, 0.025 s/iteration
 constexpr double kVerifySecondsPerPoint27 = 8e-4;           // example1: horizon 27, 0.8 ms per initial state
 constexpr double kVerifyHorizonExponent = 1.3;              // example1-g095: horizon 539, 40 ms per initial state
@@ -89,8 +89,9 @@ Estimate estimate_identify(const Config& c, long long transitions) {
   // Levenberg-Marquardt's Jacobian (samples x outputs x weights), twice.
   const double bytes = 16.0 * N * (c.n * p_model + c.m * p_dz);
   const double seconds = kIdentifySecondsPerTransition * N * std::pow(p_model / p0, 2.0);
-  return Estimate{"identify", std::to_string(static_cast<long long>(N)) + " transitions (collect.max_transitions " +
-                                  std::to_string(c.collect_max_transitions) + ")",
+  return Estimate{"identify",
+                  std::to_string(static_cast<long long>(N)) + " transitions (collect.max_transitions " +
+                      std::to_string(c.collect_max_transitions) + ")",
                   bytes, seconds};
 }
 
@@ -102,8 +103,9 @@ Estimate estimate_train(const Config& c) {
   const double bytes = 16.0 * samples * (p_c + c.m * p_a) + 64.0 * samples * (c.n + c.m);
   const double seconds = kTrainSecondsPerSampleIteration * c.train_samples * iterations *
                          std::max(1.0, std::pow(std::max(p_c, p_a) / p0, 2.0));
-  return Estimate{"train", std::to_string(static_cast<long long>(iterations)) + " iterations of " +
-                               std::to_string(c.train_samples) + " samples",
+  return Estimate{"train",
+                  std::to_string(static_cast<long long>(iterations)) + " iterations of " +
+                      std::to_string(c.train_samples) + " samples",
                   bytes, seconds};
 }
 
@@ -118,10 +120,11 @@ Estimate estimate_verify(const Config& c, long long points) {
   const double n = c.n, m = c.m;
   const double per_step = (3 * n * n + m * n * n + 3 * m * n + 10 * m + 2 * n) * 8 + 256;
   const double bytes = N * per_step + estimate_sil(c, static_cast<long long>(N)).bytes;
-  const double seconds =
-      static_cast<double>(points) * kVerifySecondsPerPoint27 * std::pow(std::max(N, 1.0) / 27.0, kVerifyHorizonExponent);
-  return Estimate{"verify", std::to_string(points) + " initial states over a horizon of " +
-                                std::to_string(static_cast<long long>(N)) + " steps (cost.gamma)",
+  const double seconds = static_cast<double>(points) * kVerifySecondsPerPoint27 *
+                         std::pow(std::max(N, 1.0) / 27.0, kVerifyHorizonExponent);
+  return Estimate{"verify",
+                  std::to_string(points) + " initial states over a horizon of " +
+                      std::to_string(static_cast<long long>(N)) + " steps (cost.gamma)",
                   bytes, seconds};
 }
 
@@ -219,9 +222,7 @@ void Progress::update(const std::string& text) {
   g_line_pending = true;
 }
 
-void Progress::update(long long done, long long total) {
-  update(std::to_string(done) + "/" + std::to_string(total));
-}
+void Progress::update(long long done, long long total) { update(std::to_string(done) + "/" + std::to_string(total)); }
 
 void Progress::clear_line() noexcept {
   if (!g_line_pending.exchange(false)) return;

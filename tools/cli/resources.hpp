@@ -18,10 +18,10 @@ namespace adp::cli {
 struct Config;
 
 struct InputLimits {
-  std::uint64_t config = 1000000;          // a TOML config or fault schedule
-  std::uint64_t log = 2000000000;          // a data log (CSV): about 15 million transitions of a 2-state plant
-  std::uint64_t artifact = 256000000;      // a JSON artifact or report
-  std::uint64_t blob = 16000000;           // a parameter blob
+  std::uint64_t config = 1000000;      // a TOML config or fault schedule
+  std::uint64_t log = 2000000000;      // a data log (CSV): about 15 million transitions of a 2-state plant
+  std::uint64_t artifact = 256000000;  // a JSON artifact or report
+  std::uint64_t blob = 16000000;       // a parameter blob
 };
 const InputLimits& input_limits();
 // --max-input-mb: every limit at least `megabytes` MB.

@@ -10,15 +10,15 @@
 #include <string>
 
 #include "artifacts.hpp"
-#include "json_in.hpp"
-#include "outputs.hpp"
-#include "provenance.hpp"
-#include "resources.hpp"
 #include "blob_io.hpp"
 #include "collect.hpp"
+#include "json_in.hpp"
 #include "options.hpp"
+#include "outputs.hpp"
 #include "pipeline.hpp"
+#include "provenance.hpp"
 #include "random.hpp"
+#include "resources.hpp"
 
 namespace adp::cli {
 
@@ -33,13 +33,20 @@ struct Case {
 // combinations that widen the band while weakening the gain and back.
 constexpr Case kDriftCases[] = {
     {"nominal", 1.0, 1.0, 1.0, 1.0},
-    {"b_l -30%", 0.7, 1.0, 1.0, 1.0},       {"b_l +30%", 1.3, 1.0, 1.0, 1.0},
-    {"b_r -30%", 1.0, 0.7, 1.0, 1.0},       {"b_r +30%", 1.0, 1.3, 1.0, 1.0},
-    {"b -30%", 0.7, 0.7, 1.0, 1.0},         {"b +30%", 1.3, 1.3, 1.0, 1.0},
-    {"slope_l -30%", 1.0, 1.0, 0.7, 1.0},   {"slope_l +30%", 1.0, 1.0, 1.3, 1.0},
-    {"slope_r -30%", 1.0, 1.0, 1.0, 0.7},   {"slope_r +30%", 1.0, 1.0, 1.0, 1.3},
-    {"slope -30%", 1.0, 1.0, 0.7, 0.7},     {"slope +30%", 1.0, 1.0, 1.3, 1.3},
-    {"b +30%, slope -30%", 1.3, 1.3, 0.7, 0.7}, {"b -30%, slope +30%", 0.7, 0.7, 1.3, 1.3},
+    {"b_l -30%", 0.7, 1.0, 1.0, 1.0},
+    {"b_l +30%", 1.3, 1.0, 1.0, 1.0},
+    {"b_r -30%", 1.0, 0.7, 1.0, 1.0},
+    {"b_r +30%", 1.0, 1.3, 1.0, 1.0},
+    {"b -30%", 0.7, 0.7, 1.0, 1.0},
+    {"b +30%", 1.3, 1.3, 1.0, 1.0},
+    {"slope_l -30%", 1.0, 1.0, 0.7, 1.0},
+    {"slope_l +30%", 1.0, 1.0, 1.3, 1.0},
+    {"slope_r -30%", 1.0, 1.0, 1.0, 0.7},
+    {"slope_r +30%", 1.0, 1.0, 1.0, 1.3},
+    {"slope -30%", 1.0, 1.0, 0.7, 0.7},
+    {"slope +30%", 1.0, 1.0, 1.3, 1.3},
+    {"b +30%, slope -30%", 1.3, 1.3, 0.7, 0.7},
+    {"b -30%, slope +30%", 0.7, 0.7, 1.3, 1.3},
 };
 
 json factors(double kb_l, double kb_r, double ks_l, double ks_r) {
@@ -88,8 +95,7 @@ json drift_case(const Config& d, const std::vector<std::uint8_t>& blob, const Ei
   const SilRun run = sil_stage(d, blob, x0, long_steps);
   const double largest = max_abs(run.states);
   // Bounded: every state inside its own fault envelope throughout.
-  const bool inside = run.states.allFinite() &&
-                      ((run.states.colwise() - d.fault_min).array() >= 0.0).all() &&
+  const bool inside = run.states.allFinite() && ((run.states.colwise() - d.fault_min).array() >= 0.0).all() &&
                       ((run.states.colwise() - d.fault_max).array() <= 0.0).all();
   long long faulted = 0;
   for (unsigned f : run.fault) faulted += f != 0 ? 1 : 0;
@@ -97,7 +103,9 @@ json drift_case(const Config& d, const std::vector<std::uint8_t>& blob, const Ei
               {"optimal_cost", v["optimal_cost"]},
               {"gap", v["gap"]},
               {"max_abs_state", std::isfinite(largest) ? json(largest) : json(nullptr)},
-              {"final_abs_state", std::isfinite(largest) ? json(run.states.col(run.states.cols() - 1).cwiseAbs().maxCoeff()) : json(nullptr)},
+              {"final_abs_state", std::isfinite(largest)
+                                      ? json(run.states.col(run.states.cols() - 1).cwiseAbs().maxCoeff())
+                                      : json(nullptr)},
               {"bounded", inside},
               {"faulted_ticks", faulted}};
 }
@@ -127,8 +135,8 @@ json drift_study(const Config& c, const std::vector<std::uint8_t>& blob, int lon
     if (!slope_case) worst_breakpoint_rise = std::max(worst_breakpoint_rise, a["cost_rise"].get<double>());
     else slopes_bounded = slopes_bounded && a["bounded"].get<bool>();
     shipped_bounded = shipped_bounded && b["bounded"].get<bool>();
-    cases.push_back(json{{"case", k.name}, {"factors", factors(k.kb_l, k.kb_r, k.ks_l, k.ks_r)},
-                         {"control_law", a}, {"shipped", b}});
+    cases.push_back(json{
+        {"case", k.name}, {"factors", factors(k.kb_l, k.kb_r, k.ks_l, k.ks_r)}, {"control_law", a}, {"shipped", b}});
   }
   return json{{"x0", std::vector<double>(c.x0.data(), c.x0.data() + c.n)},
               {"long_run_steps", long_steps},
@@ -179,7 +187,10 @@ json retrain_study(const Config& c, int cases, std::uint64_t seed) {
     if (row["mean_gap"].is_number()) worst_mean_gap = std::max(worst_mean_gap, row["mean_gap"].get<double>());
     out.push_back(row);
   }
-  return json{{"cases", out}, {"seed", seed}, {"worst_eta", worst_eta}, {"worst_gap", worst_gap},
+  return json{{"cases", out},
+              {"seed", seed},
+              {"worst_eta", worst_eta},
+              {"worst_gap", worst_gap},
               {"worst_mean_gap", worst_mean_gap}};
 }
 
@@ -192,8 +203,9 @@ void register_robustness_verb(CLI::App& app) {
     std::uint64_t max_input_mb = 0;
   };
   auto a = std::make_shared<Args>();
-  CLI::App* s = app.add_subcommand(
-      "robustness", "The controller against a drifted dead-zone (no retraining), and retrained on unseen ones");
+  CLI::App* s =
+      app.add_subcommand("robustness",
+                         "The controller against a drifted dead-zone (no retraining), and retrained on unseen ones");
   s->add_option("--config", a->config, "Scenario config (TOML)")->required();
   s->add_option("--params", a->params, "Parameter blob trained on the config's dead-zone")
       ->required()
@@ -228,11 +240,15 @@ void register_robustness_verb(CLI::App& app) {
       out["retrain"] = retrain_study(c, a->retrain, a->seed >= 0 ? static_cast<std::uint64_t>(a->seed) : c.seed);
     if (!a->json_out.empty()) outputs.write(a->json_out, json_text(out));
     outputs.commit();
-    fmt::print("robustness: {}: dead-zone drift without retraining, from x0 (control law alone | as shipped, with "
-               "the model monitors)\n", c.name);
+    fmt::print(
+        "robustness: {}: dead-zone drift without retraining, from x0 (control law alone | as shipped, with "
+        "the model monitors)\n",
+        c.name);
     fmt::print("  {:<20} {:>10} {:>10} {:>11} {:>10} {:>11} {:>8}\n", "case", "cost rise", "gap to V*", "max |x|",
                "cost rise", "max |x|", "faulted");
-    auto state = [](const json& v) { return v.is_null() ? std::string("diverges") : fmt::format("{:.4g}", v.get<double>()); };
+    auto state = [](const json& v) {
+      return v.is_null() ? std::string("diverges") : fmt::format("{:.4g}", v.get<double>());
+    };
     for (const json& k : out["drift"]["cases"]) {
       const json &l = k["control_law"], &h = k["shipped"];
       fmt::print("  {:<20} {:>9.3f}% {:>9.3f}% {:>11} {:>9.3f}% {:>11} {:>8}\n", k["case"].get<std::string>(),
@@ -243,10 +259,10 @@ void register_robustness_verb(CLI::App& app) {
       const json& r = out["retrain"];
       const std::string eta =
           r["worst_eta"].is_null() ? std::string("n/a") : fmt::format("{:.5f}", r["worst_eta"].get<double>());
-      fmt::print("robustness: retrained on {} unseen dead-zones: worst eta {}, worst gap at x0 {:.4f}%, "
-                 "worst mean gap {:.4f}%\n",
-                 a->retrain, eta, 100.0 * r["worst_gap"].get<double>(),
-                 100.0 * r["worst_mean_gap"].get<double>());
+      fmt::print(
+          "robustness: retrained on {} unseen dead-zones: worst eta {}, worst gap at x0 {:.4f}%, "
+          "worst mean gap {:.4f}%\n",
+          a->retrain, eta, 100.0 * r["worst_gap"].get<double>(), 100.0 * r["worst_mean_gap"].get<double>());
     }
   });
 }

@@ -42,7 +42,8 @@ std::string last_line(const std::filesystem::path& p) {
 
 }  // namespace
 
-void run_all(const Config& c, const std::string& out_dir, const std::string& log_path, const std::string& collect_file) {
+void run_all(const Config& c, const std::string& out_dir, const std::string& log_path,
+             const std::string& collect_file) {
   if (log_path.empty()) require_simulator(c, "adp run without --log");
   std::vector<Input> inputs{{"--config", c.path}};
   if (!collect_file.empty()) inputs.push_back({"--collect", collect_file});
@@ -62,11 +63,11 @@ void run_all(const Config& c, const std::string& out_dir, const std::string& log
   DataLog log;
   if (log_path.empty()) {
     log = collect(c, c.collect.samples, c.seed);
-    const std::string text =
-        datalog_csv(log,
-                    csv_provenance_line(c, "run", fmt::format("collect: {} {} transitions, seed {}", c.collect.mode,
-                                                              log.size(), c.seed)),
-                    c.collect.layout == "per_tick");
+    const std::string text = datalog_csv(log,
+                                         csv_provenance_line(c, "run",
+                                                             fmt::format("collect: {} {} transitions, seed {}",
+                                                                         c.collect.mode, log.size(), c.seed)),
+                                         c.collect.layout == "per_tick");
     folder.write("log.csv", text);
     // What identification sees is what the file holds (a per-tick file
     // drops each run's last transition).
@@ -123,10 +124,8 @@ void run_all(const Config& c, const std::string& out_dir, const std::string& log
 
   t = std::chrono::steady_clock::now();
   const std::filesystem::path plot_log = dir / "plot.log";
-  const ChildExit status =
-      run_program({python_interpreter(), find_script("plot.py").string(), dir.string()}, plot_log);
-  if (!status.ok())
-    throw std::runtime_error("figures failed (plot.py " + status.text() + "): " + last_line(plot_log));
+  const ChildExit status = run_program({python_interpreter(), find_script("plot.py").string(), dir.string()}, plot_log);
+  if (!status.ok()) throw std::runtime_error("figures failed (plot.py " + status.text() + "): " + last_line(plot_log));
   std::filesystem::remove(plot_log);
   const double t_fig = seconds_since(t);
 
@@ -144,8 +143,11 @@ json coverage_figure_json(const Config& c, const IdentifyResult& id, const DataL
   json grid = json::array();
   if (!verify.is_null() && verify.contains("grid"))
     for (const json& p : verify["grid"]["points"])
-      grid.push_back(json{{"x0", p["x0"]}, {"covered", p["covered"]}, {"gap", p["gap"]},
-                          {"worse_than_zero_control", p["worse_than_zero_control"]}, {"bounded", p["bounded"]}});
+      grid.push_back(json{{"x0", p["x0"]},
+                          {"covered", p["covered"]},
+                          {"gap", p["gap"]},
+                          {"worse_than_zero_control", p["worse_than_zero_control"]},
+                          {"bounded", p["bounded"]}});
   return json{{"provenance", provenance(c, "run", Stage::Identify)},
               {"scenario", c.name},
               {"coverage", coverage_to_json(id.coverage)},

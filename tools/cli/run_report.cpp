@@ -83,20 +83,18 @@ json run_report(const Config& c, const IdentifyResult& id, const hdp::Result& tr
   // noisy log widens them.
   const MonitorLimits lim = monitor_limits(c, id.identification.model.holdout_rms, id.max_increment);
   const auto list = [](const VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
-  report["monitor"] = json{{"residual_limit", list(lim.residual)}, {"spike_limit", list(lim.spike)},
-                           {"bias_limit", list(lim.bias)}};
+  report["monitor"] =
+      json{{"residual_limit", list(lim.residual)}, {"spike_limit", list(lim.spike)}, {"bias_limit", list(lim.bias)}};
   if (verify.is_null()) {
     report["verify"] = nullptr;
     report["verify_skipped"] = "the config names no simulator ([plant] model): sil and verify need one";
     return report;
   }
   const json& p0 = verify["points"][0];
-  report["verify"] = json{{"optimal_cost", p0["optimal_cost"]},
-                          {"zero_control_cost", p0["zero_control_cost"]},
-                          {"policy_cost", p0["policy_cost"]},
-                          {"gap", p0["gap"]},
-                          {"x0_covered", p0["covered"]},
-                          {"critic_error", critic_x0 / p0["optimal_cost"].get<double>() - 1.0}};
+  report["verify"] =
+      json{{"optimal_cost", p0["optimal_cost"]}, {"zero_control_cost", p0["zero_control_cost"]},
+           {"policy_cost", p0["policy_cost"]},   {"gap", p0["gap"]},
+           {"x0_covered", p0["covered"]},        {"critic_error", critic_x0 / p0["optimal_cost"].get<double>() - 1.0}};
   if (verify.contains("grid")) {
     const json& grid = verify["grid"];
     report["verify"]["eta"] = grid["eta"];
@@ -117,7 +115,9 @@ void print_run_summary(const Config& c, const json& report, const std::string& o
   const json& tr = report["train"];
   const json& ver = report["verify"];
   const json& timings = report["timings"];
-  auto pct = [](const json& v) { return v.is_null() ? std::string("n/a") : fmt::format("{:.4f}%", 100.0 * v.get<double>()); };
+  auto pct = [](const json& v) {
+    return v.is_null() ? std::string("n/a") : fmt::format("{:.4f}%", 100.0 * v.get<double>());
+  };
   auto opt5 = [](const json& v) { return v.is_null() ? std::string("n/a") : fmt::format("{:.5f}", v.get<double>()); };
   fmt::print("adp run: {} ({}), results in {}\n", c.name, c.has_simulator() ? c.plant : "no simulator", out_dir);
   fmt::print("  {:<34} {:>14}\n", "quantity", "value");
@@ -126,19 +126,21 @@ void print_run_summary(const Config& c, const json& report, const std::string& o
     const std::string truth_r = c.has_simulator() ? fmt::format(" (true {:.4f})", c.dead_zone[j].b_r) : "";
     const json& il = dz[j]["b_l_interval"];
     const json& ir = dz[j]["b_r_interval"];
-    fmt::print("  {:<34} {:>7.4f} [{:.4f}, {:.4f}]{}\n", fmt::format("b_l[{}] identified", j), dz[j]["b_l"].get<double>(),
-               il[0].get<double>(), il[1].get<double>(), truth_l);
-    fmt::print("  {:<34} {:>7.4f} [{:.4f}, {:.4f}]{}\n", fmt::format("b_r[{}] identified", j), dz[j]["b_r"].get<double>(),
-               ir[0].get<double>(), ir[1].get<double>(), truth_r);
+    fmt::print("  {:<34} {:>7.4f} [{:.4f}, {:.4f}]{}\n", fmt::format("b_l[{}] identified", j),
+               dz[j]["b_l"].get<double>(), il[0].get<double>(), il[1].get<double>(), truth_l);
+    fmt::print("  {:<34} {:>7.4f} [{:.4f}, {:.4f}]{}\n", fmt::format("b_r[{}] identified", j),
+               dz[j]["b_r"].get<double>(), ir[0].get<double>(), ir[1].get<double>(), truth_r);
     if (dz[j]["method"] == "noisy")
-      fmt::print("  {:<34} {:>14.4g}\n", fmt::format("output noise[{}] ({})", j,
-                                                   dz[j]["output_noise_estimated"].get<bool>() ? "estimated" : "given"),
+      fmt::print("  {:<34} {:>14.4g}\n",
+                 fmt::format("output noise[{}] ({})", j,
+                             dz[j]["output_noise_estimated"].get<bool>() ? "estimated" : "given"),
                  dz[j]["output_noise"].get<double>());
   }
   const json& model = report["identify"]["model"];
   fmt::print("  {:<34} {:>14}\n", "model held-out RMS / RMS increment", pct(model["holdout_relative"]));
   if (!model["noise_floor"].is_null())
-    fmt::print("  {:<34} {:>14.4g}\n", "model held-out RMS / noise floor", model["holdout_over_noise_floor"].get<double>());
+    fmt::print("  {:<34} {:>14.4g}\n", "model held-out RMS / noise floor",
+               model["holdout_over_noise_floor"].get<double>());
   const json& cov = report["identify"]["coverage"];
   fmt::print("  {:<34} {:>13.1f}%\n", "envelope covered by the log", 100.0 * cov["share"].get<double>());
   const int iterations = tr["iterations"].get<int>();
@@ -162,7 +164,8 @@ void print_run_summary(const Config& c, const json& report, const std::string& o
       const json& in = ver["covered"];
       const json& out = ver["uncovered"];
       if (out["points"].get<int>() > 0) {
-        fmt::print("  {:<34} {:>14}\n", fmt::format("covered ({} points): eta", in["points"].get<int>()), opt5(in["eta"]));
+        fmt::print("  {:<34} {:>14}\n", fmt::format("covered ({} points): eta", in["points"].get<int>()),
+                   opt5(in["eta"]));
         fmt::print("  {:<34} {:>14}\n", "  mean gap", pct(in["mean_gap"]));
         fmt::print("  {:<34} {:>14}\n", "  largest gap", pct(in["max_gap"]));
         fmt::print("  {:<34} {:>14}\n", fmt::format("uncovered ({} points): eta", out["points"].get<int>()),
@@ -170,22 +173,24 @@ void print_run_summary(const Config& c, const json& report, const std::string& o
         fmt::print("  {:<34} {:>14}\n", "  mean gap", pct(out["mean_gap"]));
       }
       if (ver["worse_than_zero_control"].get<int>() > 0)
-        fmt::print("  note: the policy costs more than zero control at {} grid states ({} of them outside the covered "
-                   "region)\n",
-                   ver["worse_than_zero_control"].get<int>(), out["worse_than_zero_control"].get<int>());
+        fmt::print(
+            "  note: the policy costs more than zero control at {} grid states ({} of them outside the covered "
+            "region)\n",
+            ver["worse_than_zero_control"].get<int>(), out["worse_than_zero_control"].get<int>());
       if (ver["unbounded"].get<int>() > 0)
-        fmt::print("  note: the policy's run leaves the fault envelope or diverges from {} grid states ({} outside the "
-                   "covered region)\n",
-                   ver["unbounded"].get<int>(), out["unbounded"].get<int>());
+        fmt::print(
+            "  note: the policy's run leaves the fault envelope or diverges from {} grid states ({} outside the "
+            "covered region)\n",
+            ver["unbounded"].get<int>(), out["unbounded"].get<int>());
     }
   }
   auto sec = [&](const char* k) { return timings.contains(k) ? timings[k].get<double>() : 0.0; };
   fmt::print(
       "  stage seconds: {} {:.2f}, identify {:.2f}, train {:.2f} ({:.3f}/iteration), export {:.2f}, sil {:.2f}, "
       "verify {:.2f}, figures {:.2f}\n",
-      timings.contains("read_log") ? "read log" : "collect", timings.contains("read_log") ? sec("read_log") : sec("collect"),
-      sec("identify"), sec("train"), sec("train") / std::max(1, iterations), sec("export"), sec("sil"), sec("verify"),
-      figure_seconds);
+      timings.contains("read_log") ? "read log" : "collect",
+      timings.contains("read_log") ? sec("read_log") : sec("collect"), sec("identify"), sec("train"),
+      sec("train") / std::max(1, iterations), sec("export"), sec("sil"), sec("verify"), figure_seconds);
 }
 
 }  // namespace adp::cli

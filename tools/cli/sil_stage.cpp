@@ -42,8 +42,8 @@ SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const 
   require_simulator(c, "sil");
   const blobio::Decoded dec = blobio::read(bytes);
   if (dec.dims.n_states != c.n || dec.dims.m_inputs != c.m)
-    throw std::runtime_error("parameter blob has " + dims_text(dec.dims) + ", the config's plant n=" +
-                             std::to_string(c.n) + " m=" + std::to_string(c.m));
+    throw std::runtime_error("parameter blob has " + dims_text(dec.dims) +
+                             ", the config's plant n=" + std::to_string(c.n) + " m=" + std::to_string(c.m));
   const auto plant = sim::make_plant(c.plant);
   const sim::SilSetup setup = sil_setup(c, *plant, bytes, x0, steps);
   SilRun out;
@@ -85,14 +85,15 @@ std::string sil_csv(const Config& c, const SilRun& run) {
   t.n = run.n;
   t.m = run.m;
   for (Eigen::Index k = 0; k < run.commands.cols(); ++k)
-    t.rows.push_back(sim::TrajectoryRow{static_cast<std::uint32_t>(k), run.states.col(k), run.commands.col(k),
-                                        run.outputs.col(k)});
+    t.rows.push_back(
+        sim::TrajectoryRow{static_cast<std::uint32_t>(k), run.states.col(k), run.commands.col(k), run.outputs.col(k)});
   const auto column = [](const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
   t.extra_names = {"utility", "critic_value", "cost_to_go"};
   t.extra = {column(run.utility), run.critic_value, column(run.cost_to_go)};
   const VectorXd x0 = run.states.col(0);
-  return csv_provenance_line(c, "sil", fmt::format("x0 [{}], {} ticks", fmt::join(x0.data(), x0.data() + x0.size(), ", "),
-                                                   run.commands.cols())) +
+  return csv_provenance_line(c, "sil",
+                             fmt::format("x0 [{}], {} ticks", fmt::join(x0.data(), x0.data() + x0.size(), ", "),
+                                         run.commands.cols())) +
          sim::trajectory_csv(t);
 }
 
@@ -106,8 +107,14 @@ json sil_summary(const Config& c, const SilRun& run) {
   const VectorXd xf = run.states.col(run.states.cols() - 1);
   json dz = json::array();
   for (const auto& z : c.dead_zone)
-    dz.push_back(json{{"b_l", z.b_l}, {"b_r", z.b_r}, {"s_l", z.s_l}, {"a_l", z.a_l},
-                      {"c_l", z.c_l}, {"s_r", z.s_r}, {"a_r", z.a_r}, {"c_r", z.c_r}});
+    dz.push_back(json{{"b_l", z.b_l},
+                      {"b_r", z.b_r},
+                      {"s_l", z.s_l},
+                      {"a_l", z.a_l},
+                      {"c_l", z.c_l},
+                      {"s_r", z.s_r},
+                      {"a_r", z.a_r},
+                      {"c_r", z.c_r}});
   unsigned faulted = 0;
   for (unsigned f : run.fault) faulted += f != 0 ? 1u : 0u;
   return json{{"provenance", provenance(c, "sil", Stage::Export)},

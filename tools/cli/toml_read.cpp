@@ -46,8 +46,9 @@ long long integer(const std::string& file, const toml::node& n, const std::strin
   const auto v = n.value_exact<std::int64_t>();
   if (!v) fail(file, &n, "'" + key + "' must be an integer");
   if (*v < lo || *v > hi)
-    fail(file, &n, "'" + key + "' = " + std::to_string(*v) + " is outside [" + std::to_string(lo) + ", " +
-                       std::to_string(hi) + "]");
+    fail(file, &n,
+         "'" + key + "' = " + std::to_string(*v) + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) +
+             "]");
   return *v;
 }
 
@@ -155,8 +156,9 @@ Eigen::MatrixXd Table::need_matrix(const std::string& key, int rows, int cols) {
   const toml::node* n = need(key);
   const toml::array* a = n->as_array();
   if (a == nullptr || static_cast<int>(a->size()) != rows)
-    fail(file_, n, "'" + qualified(key) + "' must be a " + std::to_string(rows) + "x" + std::to_string(cols) +
-                       " array of arrays");
+    fail(file_, n,
+         "'" + qualified(key) + "' must be a " + std::to_string(rows) + "x" + std::to_string(cols) +
+             " array of arrays");
   Eigen::MatrixXd M(rows, cols);
   for (int r = 0; r < rows; ++r) M.row(r) = vector(key, &(*a)[static_cast<std::size_t>(r)], cols).transpose();
   return M;

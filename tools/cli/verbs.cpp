@@ -50,8 +50,9 @@ std::vector<Input> inputs(const Args& a, const Config& c, std::vector<Input> in)
 }
 
 CLI::Option* collect_option(CLI::App* s, Args& a) {
-  return s->add_option("--collect", a.collect,
-                       "Log-kind file: a TOML file whose [collect] table replaces the config's (configs/logs/)")
+  return s
+      ->add_option("--collect", a.collect,
+                   "Log-kind file: a TOML file whose [collect] table replaces the config's (configs/logs/)")
       ->check(CLI::ExistingFile);
 }
 
@@ -106,8 +107,9 @@ void verb_collect(const Args& a) {
   check_resources({estimate_collect(c, samples)});
   const DataLog log = collect(c, samples, seed);
   out.write(a.out, datalog_csv(log,
-                               csv_provenance_line(c, "collect", fmt::format("{} {} transitions, seed {}", c.collect.mode,
-                                                                            log.size(), seed)),
+                               csv_provenance_line(c, "collect",
+                                                   fmt::format("{} {} transitions, seed {}", c.collect.mode, log.size(),
+                                                               seed)),
                                c.collect.layout == "per_tick"));
   out.commit();
   fmt::print("collect: {} transitions of {} ({}, {} runs, {} rows) -> {}\n", log.size(), c.plant, c.collect.mode,
@@ -126,7 +128,8 @@ void verb_excite(const Args& a) {
   const std::uint64_t seed = a.seed >= 0 ? static_cast<std::uint64_t>(a.seed) : c.seed;
   check_resources({estimate_collect(c, a.ticks)});
   const Eigen::MatrixXd v = excitation(c, a.ticks, seed + 1);
-  std::string text = csv_provenance_line(c, "excite", fmt::format("{} ticks of {}, seed {}", a.ticks, c.collect.signal, seed));
+  std::string text =
+      csv_provenance_line(c, "excite", fmt::format("{} ticks of {}, seed {}", a.ticks, c.collect.signal, seed));
   text += "k";
   for (int j = 1; j <= c.m; ++j) text += ",v" + std::to_string(j);
   text += "\n";
@@ -163,17 +166,18 @@ void verb_excite(const Args& a) {
       log.X.col(k) = x;
       log.U.col(k) = u;
       log.Xnext.col(k) = xn;
-      const bool out_of = !xn.allFinite() || (xn.array() < c.train_min.array()).any() ||
-                          (xn.array() > c.train_max.array()).any();
+      const bool out_of =
+          !xn.allFinite() || (xn.array() < c.train_min.array()).any() || (xn.array() > c.train_max.array()).any();
       if (out_of) ++restarts;
       x = out_of ? Eigen::VectorXd::Zero(c.n) : xn;
     }
     const Coverage cov = coverage_of(c, log);
     out["coverage"] = coverage_to_json(cov);
     out["restarts_from_rest"] = restarts;
-    reach = fmt::format("on the simulator from rest it covers {:.1f}% of the training envelope ({} of {} cells, {} "
-                        "restarts where the state left it)",
-                        100.0 * cov.share(), cov.covered_cells(), cov.total_cells(), restarts);
+    reach = fmt::format(
+        "on the simulator from rest it covers {:.1f}% of the training envelope ({} of {} cells, {} "
+        "restarts where the state left it)",
+        100.0 * cov.share(), cov.covered_cells(), cov.total_cells(), restarts);
   }
   out["summary"] = reach;
   out["provenance"] = provenance(c, "excite", Stage::Identify);
@@ -195,9 +199,10 @@ void verb_identify(const Args& a) {
   out.write(a.out, json_text(j));
   out.commit();
   if (id.used_transitions < id.log_transitions)
-    fmt::print("identify: the log has {} transitions; identification used {} of them, evenly spaced "
-               "(collect.max_transitions)\n",
-               id.log_transitions, id.used_transitions);
+    fmt::print(
+        "identify: the log has {} transitions; identification used {} of them, evenly spaced "
+        "(collect.max_transitions)\n",
+        id.log_transitions, id.used_transitions);
   fmt::print("identify: {}\n", identify_report(id).dump());
 }
 
@@ -282,8 +287,10 @@ void verb_verify(const Args& a) {
       const json& g = result["grid"][part];
       if (!id || g["points"].get<int>() == 0) continue;
       fmt::print("verify: {} ({} points): eta = {}, mean gap = {}, {} worse than zero control, {} unbounded\n", part,
-                 g["points"].get<int>(), g["eta"].is_null() ? std::string("n/a") : fmt::format("{:.5f}", g["eta"].get<double>()),
-                 g["mean_gap"].is_null() ? std::string("n/a") : fmt::format("{:.4f}%", 100.0 * g["mean_gap"].get<double>()),
+                 g["points"].get<int>(),
+                 g["eta"].is_null() ? std::string("n/a") : fmt::format("{:.5f}", g["eta"].get<double>()),
+                 g["mean_gap"].is_null() ? std::string("n/a")
+                                         : fmt::format("{:.4f}%", 100.0 * g["mean_gap"].get<double>()),
                  g["worse_than_zero_control"].get<int>(), g["unbounded"].get<int>());
     }
   }
@@ -318,7 +325,8 @@ void register_verbs(CLI::App& app) {
     s->add_option("--out", a->out, "Data log to write (x1..xn,v1..vm,u1..um,x1_next..xn_next,episode)")->required();
     s->add_option("--samples", a->samples, "Number of transitions (default: config collect.samples)")
         ->check(integer_in(kMinLogRows, 10000000));
-    s->add_option("--seed", a->seed, "Random seed (default: config seed)")->check(integer_in(0, std::numeric_limits<long long>::max()));
+    s->add_option("--seed", a->seed, "Random seed (default: config seed)")
+        ->check(integer_in(0, std::numeric_limits<long long>::max()));
     force_option(s, *a);
     input_option(s, *a);
     s->callback([a = a] { verb_collect(*a); });
@@ -338,7 +346,9 @@ void register_verbs(CLI::App& app) {
     config_option(s, *a);
     collect_option(s, *a);
     s->add_option("--log", a->log, "Data log whose states train the critic")->required()->check(CLI::ExistingFile);
-    s->add_option("--identified", a->identified, "Identification (JSON) from identify")->required()->check(CLI::ExistingFile);
+    s->add_option("--identified", a->identified, "Identification (JSON) from identify")
+        ->required()
+        ->check(CLI::ExistingFile);
     s->add_option("--out", a->out, "Trained networks and per-iteration diagnostics to write (JSON)")->required();
     force_option(s, *a);
     input_option(s, *a);
@@ -361,7 +371,8 @@ void register_verbs(CLI::App& app) {
     s->add_option("--params", a->params, "Parameter blob")->required()->check(CLI::ExistingFile);
     s->add_option("--x0", a->x0, "Initial state, comma-separated, inside the fault envelope (default: config run.x0)");
     s->add_option("--steps", a->steps, "Ticks to run (default: config run.steps)")->check(integer_in(1, 10000000));
-    s->add_option("--csv", a->csv, "Trajectory CSV to write (k,x1..xn,v..,u.., then utility, critic_value, cost_to_go)");
+    s->add_option("--csv", a->csv,
+                  "Trajectory CSV to write (k,x1..xn,v..,u.., then utility, critic_value, cost_to_go)");
     s->add_option("--json", a->json_out, "Summary JSON to write (discounted_cost, final_state, ...)");
     force_option(s, *a);
     input_option(s, *a);

@@ -74,8 +74,7 @@ json summary(const std::vector<PointResult>& pts) {
   // eta is null, and the reason said, where it is undefined or the policy diverges.
   double eta = std::numeric_limits<double>::quiet_NaN();
   std::string undefined;
-  if (j0.empty())
-    undefined = "no grid point has a finite zero-control cost";
+  if (j0.empty()) undefined = "no grid point has a finite zero-control cost";
   else if (!verify::eta_defined(j0, vstar))
     undefined = "the optimal control gains nothing over zero control at the grid points";
   else {
@@ -83,20 +82,20 @@ json summary(const std::vector<PointResult>& pts) {
     if (!std::isfinite(eta)) undefined = "the policy diverges from a grid point";
   }
   json out{{"points", pts.size()},
-              {"eta", std::isfinite(eta) ? json(eta) : json(nullptr)},
-              {"eta_points", j0.size()},
-              {"mean_gap", pts.empty() ? json(nullptr) : json(sum_gap / static_cast<double>(pts.size()))},
-              {"max_gap", pts.empty() ? json(nullptr) : json(max_gap)},
-              {"worse_than_zero_control", worse},
-              {"unbounded", unbounded}};
+           {"eta", std::isfinite(eta) ? json(eta) : json(nullptr)},
+           {"eta_points", j0.size()},
+           {"mean_gap", pts.empty() ? json(nullptr) : json(sum_gap / static_cast<double>(pts.size()))},
+           {"max_gap", pts.empty() ? json(nullptr) : json(max_gap)},
+           {"worse_than_zero_control", worse},
+           {"unbounded", unbounded}};
   if (!undefined.empty()) out["eta_undefined"] = undefined;
   return out;
 }
 
 }  // namespace
 
-json verify_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const std::vector<VectorXd>& x0s,
-                  bool grid, const Coverage* coverage) {
+json verify_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const std::vector<VectorXd>& x0s, bool grid,
+                  const Coverage* coverage) {
   require_simulator(c, "verify");
   if (!(c.gamma < 1.0)) throw std::runtime_error("verify needs gamma < 1 (a finite horizon with gamma^N < 1e-12)");
   const auto plant = sim::make_plant(c.plant);
@@ -107,7 +106,8 @@ json verify_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const
   std::vector<PointResult> all, inside, outside;
   for (const VectorXd& x0 : x0s) {
     const verify::OptimalResult opt = verify::optimal_cost(*plant, problem, x0);
-    const verify::Rollout zero = verify::policy_cost(*plant, problem, x0, [&](const VectorXd&) { return VectorXd::Zero(c.m); });
+    const verify::Rollout zero =
+        verify::policy_cost(*plant, problem, x0, [&](const VectorXd&) { return VectorXd::Zero(c.m); });
     const SilRun run = sil_stage(c, bytes, x0, N);
     const double jpi = verify::trajectory_cost(problem, run.states, run.outputs);
     // At the origin V* = Jpi = 0 and the gap is 0 by definition.
@@ -127,23 +127,27 @@ json verify_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const
     const PointResult pr{zero.cost, jpi, opt.cost, gap, zero_finite, covered, bounded};
     all.push_back(pr);
     (covered ? inside : outside).push_back(pr);
-    points.push_back(json{{"x0", std::vector<double>(x0.data(), x0.data() + x0.size())},
-                          {"optimal_cost", opt.cost},
-                          {"zero_control_cost", zero_finite ? json(zero.cost) : json(nullptr)},
-                          {"zero_control_diverges", !zero_finite},
-                          {"policy_cost", jpi},
-                          {"critic_value", run.critic_value.front()},
-                          {"gap", gap},
-                          {"covered", covered},
-                          {"bounded", bounded},
-                          {"max_abs_state", std::isfinite(max_abs) ? json(max_abs) : json(nullptr)},
-                          {"worse_than_zero_control", worse_than_zero(jpi, zero.cost)},
-                          {"optimal_first_control", std::vector<double>(opt.first_control.data(), opt.first_control.data() + c.m)},
-                          {"policy_first_control", std::vector<double>(run.outputs.data(), run.outputs.data() + c.m)},
-                          {"optimiser_converged", opt.converged},
-                          {"optimiser_kkt_residual", opt.kkt_residual}});
+    points.push_back(
+        json{{"x0", std::vector<double>(x0.data(), x0.data() + x0.size())},
+             {"optimal_cost", opt.cost},
+             {"zero_control_cost", zero_finite ? json(zero.cost) : json(nullptr)},
+             {"zero_control_diverges", !zero_finite},
+             {"policy_cost", jpi},
+             {"critic_value", run.critic_value.front()},
+             {"gap", gap},
+             {"covered", covered},
+             {"bounded", bounded},
+             {"max_abs_state", std::isfinite(max_abs) ? json(max_abs) : json(nullptr)},
+             {"worse_than_zero_control", worse_than_zero(jpi, zero.cost)},
+             {"optimal_first_control", std::vector<double>(opt.first_control.data(), opt.first_control.data() + c.m)},
+             {"policy_first_control", std::vector<double>(run.outputs.data(), run.outputs.data() + c.m)},
+             {"optimiser_converged", opt.converged},
+             {"optimiser_kkt_residual", opt.kkt_residual}});
   }
-  json out{{"scenario", c.name}, {"gamma", c.gamma}, {"horizon", N}, {"points", points},
+  json out{{"scenario", c.name},
+           {"gamma", c.gamma},
+           {"horizon", N},
+           {"points", points},
            {"coverage_known", coverage != nullptr && coverage->known()}};
   if (grid) {
     const json s = summary(all);

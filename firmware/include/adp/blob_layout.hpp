@@ -26,7 +26,7 @@
 namespace adp::blob {
 
 constexpr std::uint32_t kMagic = 0x5A504441u;  // "ADPZ" read little-endian
-constexpr std::uint16_t kVersion = 4;  // 2: CriticOutOffset; 3: provenance; 4: RealTime (docs/blob-format.md)
+constexpr std::uint16_t kVersion = 4;          // 2: CriticOutOffset; 3: provenance; 4: RealTime (docs/blob-format.md)
 constexpr std::uint16_t kHeaderBytes = 24;
 constexpr std::size_t kProvenanceBytes = 72;      // 8 (settings hash) + kProvenanceNameBytes
 constexpr std::size_t kProvenanceNameBytes = 64;  // the config name, at most 63 bytes and a NUL
@@ -91,8 +91,8 @@ enum class Section : std::uint16_t {
 constexpr std::size_t kSectionCount = static_cast<std::size_t>(Section::Count);
 
 constexpr std::size_t section_size(Section s, const Dims& d) noexcept {
-  const std::size_t n = d.n_states, m = d.m_inputs, ha = d.action_hidden,
-                    hc = d.critic_hidden, hm = d.model_hidden, L = d.lut_points;
+  const std::size_t n = d.n_states, m = d.m_inputs, ha = d.action_hidden, hc = d.critic_hidden, hm = d.model_hidden,
+                    L = d.lut_points;
   switch (s) {
     case Section::StateOffset:
     case Section::StateScale:
@@ -162,9 +162,9 @@ enum class Status : std::uint8_t {
   ShapeMismatch = 6,
   BadCrc = 7,
   NonFinite = 8,
-  BadRange = 9,       // limits, envelope or scales inconsistent
-  NotMonotone = 10,   // inverse table is not monotone / dead band malformed
-  NotLoaded = 11,     // no blob given yet
+  BadRange = 9,         // limits, envelope or scales inconsistent
+  NotMonotone = 10,     // inverse table is not monotone / dead band malformed
+  NotLoaded = 11,       // no blob given yet
   NotQuantisable = 12,  // a network does not fit the fixed-point backend's format (fixed_mlp.hpp)
 };
 

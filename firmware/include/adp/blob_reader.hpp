@@ -14,9 +14,7 @@
 
 namespace adp::blob {
 
-inline std::uint16_t read_u16(const std::uint8_t* p) noexcept {
-  return static_cast<std::uint16_t>(p[0] | (p[1] << 8));
-}
+inline std::uint16_t read_u16(const std::uint8_t* p) noexcept { return static_cast<std::uint16_t>(p[0] | (p[1] << 8)); }
 inline std::uint32_t read_u32(const std::uint8_t* p) noexcept {
   return static_cast<std::uint32_t>(p[0]) | (static_cast<std::uint32_t>(p[1]) << 8) |
          (static_cast<std::uint32_t>(p[2]) << 16) | (static_cast<std::uint32_t>(p[3]) << 24);
@@ -56,8 +54,7 @@ inline Status read_header(const std::uint8_t* data, std::size_t size, Header& h)
 
 inline bool same_dims(const Dims& a, const Dims& b) noexcept {
   return a.n_states == b.n_states && a.m_inputs == b.m_inputs && a.action_hidden == b.action_hidden &&
-         a.critic_hidden == b.critic_hidden && a.model_hidden == b.model_hidden &&
-         a.lut_points == b.lut_points;
+         a.critic_hidden == b.critic_hidden && a.model_hidden == b.model_hidden && a.lut_points == b.lut_points;
 }
 
 // Semantic checks on values that all passed the finiteness check.
@@ -88,8 +85,7 @@ Status check_values(const Params<S>& p) noexcept {
   }
   for (int k = 0; k < kMonitorTickCount; ++k) {
     const float t = p.monitor_ticks[k];
-    if (!(t >= 1.0f && t <= 1.0e7f) || static_cast<float>(static_cast<std::int32_t>(t)) != t)
-      return Status::BadRange;
+    if (!(t >= 1.0f && t <= 1.0e7f) || static_cast<float>(static_cast<std::int32_t>(t)) != t) return Status::BadRange;
   }
   for (int j = 0; j < m; ++j) {
     const auto& t = p.table[j];
@@ -99,8 +95,7 @@ Status check_values(const Params<S>& p) noexcept {
     if (!(p.action_out_scale[j] > 0.0f)) return Status::BadRange;
     // The dead band [b_l, b_r] contains the neutral command; the tables rise
     // (fall) strictly away from it and end inside the command limits.
-    if (!(t.v_neg[0] <= p.command_neutral[j] && p.command_neutral[j] <= t.v_pos[0]))
-      return Status::NotMonotone;
+    if (!(t.v_neg[0] <= p.command_neutral[j] && p.command_neutral[j] <= t.v_pos[0])) return Status::NotMonotone;
     if (!(t.v_neg[0] <= 0.0f && t.v_pos[0] >= 0.0f)) return Status::NotMonotone;
     if (!(p.command_min[j] <= p.command_neutral[j] && p.command_neutral[j] <= p.command_max[j]))
       return Status::BadRange;

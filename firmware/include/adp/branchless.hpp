@@ -25,7 +25,6 @@ namespace adp {
 
 namespace detail {
 
-
 // The bit pattern of f: one VMOV (GCC 12 compiles memcpy of a float argument
 // to a store and a load through the stack).
 inline std::uint32_t float_bits(float f) noexcept {

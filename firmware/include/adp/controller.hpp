@@ -53,8 +53,8 @@
 #include "adp/blob_reader.hpp"
 #include "adp/branchless.hpp"
 #include "adp/fault.hpp"
-#include "adp/params.hpp"
 #include "adp/hal/interfaces.hpp"
+#include "adp/params.hpp"
 #include "adp/telemetry.hpp"
 
 namespace adp {
@@ -379,10 +379,10 @@ class Controller {
   bool have_prev_ = false;
   bool prev_valid_ = false;
   std::uint32_t stuck_count_[n] = {};  // per state: repeats of the reading while commanding
-  float residual_score_ = 0.0f;  // sum of |r|/limit over the current run of ticks over the limit
-  float bias_[n] = {};           // per state: the residual filtered over the bias window
-  float bias_decay_ = 0.0f;      // 1 - 1 / bias window
-  std::uint32_t report_only_ = 0u;  // fault_bit() mask of faults that do not hold the safe state
+  float residual_score_ = 0.0f;        // sum of |r|/limit over the current run of ticks over the limit
+  float bias_[n] = {};                 // per state: the residual filtered over the bias window
+  float bias_decay_ = 0.0f;            // 1 - 1 / bias window
+  std::uint32_t report_only_ = 0u;     // fault_bit() mask of faults that do not hold the safe state
   // The network backend's state (none for FloatNetworks: no bytes, last so
   // no other member moves).
   [[no_unique_address]] typename Nets::template For<S> nets_{};

@@ -41,7 +41,8 @@ struct FixedNetworks {
       }
       for (int j = 0; j < m; ++j) {
         const float ends[3] = {p.table[j].u_min, p.table[j].u_max, 0.0f};
-        for (float u : ends) model_bound = larger(model_bound, (u - p.model_in_offset[n + j]) * p.model_in_scale[n + j]);
+        for (float u : ends)
+          model_bound = larger(model_bound, (u - p.model_in_offset[n + j]) * p.model_in_scale[n + j]);
       }
       const bool ok = fx::quantise(p.action, action_bound, action_) && fx::quantise(p.model, model_bound, model_);
       if (!ok) {

@@ -44,7 +44,7 @@ struct InverseTable {
     u = clamp_nan_low(u, u_min, u_max);
     // The sign and zero tests on the bit pattern: integer compares.
     const std::int32_t ub = bits_of(u);
-    const bool pos = ub > 0;                  // u > 0
+    const bool pos = ub > 0;                   // u > 0
     const bool zero = (ub & 0x7fffffff) == 0;  // u == +-0
     const float step = select(pos, u_max, -u_min) * kInvLast;
     const float mag = select(pos, u, -u);
@@ -66,9 +66,7 @@ struct InverseTable {
   }
 
  private:
-  static std::int32_t bits_of(float f) noexcept {
-    return static_cast<std::int32_t>(detail::float_bits(f));
-  }
+  static std::int32_t bits_of(float f) noexcept { return static_cast<std::int32_t>(detail::float_bits(f)); }
 };
 
 }  // namespace adp

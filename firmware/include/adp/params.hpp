@@ -23,9 +23,12 @@ struct Shape {
   static constexpr int model_hidden = ModelHidden;
   static constexpr int lut_points = LutPoints;
   static constexpr blob::Dims dims() noexcept {
-    return blob::Dims{static_cast<std::uint16_t>(N),           static_cast<std::uint16_t>(M),
-                      static_cast<std::uint16_t>(ActionHidden), static_cast<std::uint16_t>(CriticHidden),
-                      static_cast<std::uint16_t>(ModelHidden),  static_cast<std::uint16_t>(LutPoints)};
+    return blob::Dims{static_cast<std::uint16_t>(N),
+                      static_cast<std::uint16_t>(M),
+                      static_cast<std::uint16_t>(ActionHidden),
+                      static_cast<std::uint16_t>(CriticHidden),
+                      static_cast<std::uint16_t>(ModelHidden),
+                      static_cast<std::uint16_t>(LutPoints)};
   }
 };
 
@@ -64,7 +67,7 @@ struct Params {
   InverseTable<S::lut_points> table[m];
   float residual_limit[n], spike_limit[n], bias_limit[n];
   float monitor_ticks[kMonitorTickCount];
-  float fault_report_only;  // fault_bit() mask, an integer in a float (see blob_reader.hpp)
+  float fault_report_only;          // fault_bit() mask, an integer in a float (see blob_reader.hpp)
   float real_time[kRealTimeCount];  // RealTimeSetting; checked by the application (app/), not the tick
 
   // Visits every run of floats in blob order: f(section, first, p, count)

@@ -8,8 +8,8 @@
 // what crt0 does: semihosting file handles, constructors, argc/argv, and
 // exit() (which flushes stdio and reports the code).
 #include <cerrno>
-#include <cstdint>
 #include <cstddef>
+#include <cstdint>
 #include <cstdlib>
 
 #include "adp/hal/cortex_m/runtime.hpp"

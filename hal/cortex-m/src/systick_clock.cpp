@@ -42,6 +42,4 @@ std::uint32_t SysTickClock::now() noexcept {
 
 }  // namespace adp::hal::cortex_m
 
-extern "C" void SysTick_Handler() noexcept {
-  adp::hal::cortex_m::g_periods = adp::hal::cortex_m::g_periods + 1u;
-}
+extern "C" void SysTick_Handler() noexcept { adp::hal::cortex_m::g_periods = adp::hal::cortex_m::g_periods + 1u; }

@@ -61,7 +61,14 @@ int main() {
   const float start = norm2();
   for (int k = 0; k < 200; ++k) g_controller.tick();
   const float end = norm2();
-  out.put("consumer: armed ").put(g_controller.armed() ? "yes" : "no").put(", commands within limits ")
-      .put(g_plant.commands_ok ? "yes" : "no").put(", |x|^2 ").put_sci(start).put(" -> ").put_sci(end).put('\n');
+  out.put("consumer: armed ")
+      .put(g_controller.armed() ? "yes" : "no")
+      .put(", commands within limits ")
+      .put(g_plant.commands_ok ? "yes" : "no")
+      .put(", |x|^2 ")
+      .put_sci(start)
+      .put(" -> ")
+      .put_sci(end)
+      .put('\n');
   return g_controller.armed() && g_plant.commands_ok && end < start ? 0 : 1;
 }

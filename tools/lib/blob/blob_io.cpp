@@ -124,8 +124,7 @@ std::vector<std::uint8_t> write(const blob::Dims& d, const Sections& sections, c
     const std::size_t want = blob::section_size(id, d);
     if (sections[i].size() != want)
       throw std::invalid_argument(std::string("blob section ") + section_name(id) + " has " +
-                                  std::to_string(sections[i].size()) + " values, expected " +
-                                  std::to_string(want));
+                                  std::to_string(sections[i].size()) + " values, expected " + std::to_string(want));
     for (float v : sections[i]) {
       std::uint32_t bits;
       std::memcpy(&bits, &v, sizeof bits);

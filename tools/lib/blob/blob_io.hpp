@@ -17,9 +17,7 @@ namespace adp::blobio {
 using Sections = std::array<std::vector<float>, blob::kSectionCount>;
 
 inline std::vector<float>& at(Sections& s, blob::Section id) { return s[static_cast<std::size_t>(id)]; }
-inline const std::vector<float>& at(const Sections& s, blob::Section id) {
-  return s[static_cast<std::size_t>(id)];
-}
+inline const std::vector<float>& at(const Sections& s, blob::Section id) { return s[static_cast<std::size_t>(id)]; }
 
 // The blob's provenance section: the config it was exported from and the
 // hash of the settings that shaped it (tools/cli/provenance.hpp). A

@@ -153,9 +153,8 @@ class Application {
       if (decoder_.feed(byte)) handle_frame();
     if (switched_.load(std::memory_order_acquire)) finish_switch();
     // (The last message may be newer than `wake`: it was handled in this pass.)
-    if (receiver_.active() &&
-        static_cast<std::int32_t>(board_.now() - last_update_message_) >
-            static_cast<std::int32_t>(seconds_to_counts(kUpdateTimeoutSeconds))) {
+    if (receiver_.active() && static_cast<std::int32_t>(board_.now() - last_update_message_) >
+                                  static_cast<std::int32_t>(seconds_to_counts(kUpdateTimeoutSeconds))) {
       receiver_.abort();
       updating_.store(false, std::memory_order_relaxed);
       link::Ack a;
@@ -180,8 +179,7 @@ class Application {
     // Sleep unless an interrupt brought work meanwhile: the check and the
     // WFI run with interrupts masked, and WFI wakes on a pending one.
     board_.disable_interrupts();
-    const bool idle =
-        may_sleep && telemetry_.empty() && rx_.empty() && !switched_.load(std::memory_order_relaxed);
+    const bool idle = may_sleep && telemetry_.empty() && rx_.empty() && !switched_.load(std::memory_order_relaxed);
     busy_counts_ += board_.now() - wake;
     if (idle) board_.wait_for_interrupt();
     board_.enable_interrupts();
@@ -265,7 +263,8 @@ class Application {
     s.busy_counts = busy_counts_;
     s.watchdog_feeds = watchdog_feeds_;
     s.fault = static_cast<std::uint32_t>(controller_.fault());
-    s.flags = (controller_.armed() ? link::Status::kArmed : 0u) | (selection_.fell_back ? link::Status::kFellBack : 0u) |
+    s.flags = (controller_.armed() ? link::Status::kArmed : 0u) |
+              (selection_.fell_back ? link::Status::kFellBack : 0u) |
               (updating_.load(std::memory_order_relaxed) ? link::Status::kUpdating : 0u) |
               (options_.stress_period > 0.0f ? link::Status::kStress : 0u);
     s.slot_states = static_cast<std::uint32_t>(selection_.slots[0].state) |
@@ -397,12 +396,8 @@ class Application {
         a = commit(size);
         if (a.result == 0u) return;  // acknowledged once the tick has switched
         break;
-      case link::Type::UpdateAbort:
-        receiver_.abort();
-        break;
-      default:
-        a.result = static_cast<std::uint8_t>(link::Result::UnknownType);
-        break;
+      case link::Type::UpdateAbort: receiver_.abort(); break;
+      default: a.result = static_cast<std::uint8_t>(link::Result::UnknownType); break;
     }
     // An update that ended here without a switch was refused (or aborted).
     if (!receiver_.active() && !pending_switch_.load(std::memory_order_relaxed)) {
@@ -485,8 +480,8 @@ class Application {
 
   // Queues one frame for the UART, whole or not at all.
   void send_frame(link::Type type, const void* payload, std::size_t size) noexcept {
-    const std::size_t bytes = frame::encode(static_cast<std::uint8_t>(type), tx_sequence_, payload, size,
-                                            scratch_, wire_);
+    const std::size_t bytes =
+        frame::encode(static_cast<std::uint8_t>(type), tx_sequence_, payload, size, scratch_, wire_);
     if (tx_.free() < bytes) return;
     ++tx_sequence_;
     for (std::size_t i = 0; i < bytes; ++i) tx_.push(wire_[i]);

@@ -18,8 +18,7 @@ constexpr std::uint16_t crc16_step(std::uint16_t crc, std::uint8_t byte) noexcep
   return crc;
 }
 
-constexpr std::uint16_t crc16(const std::uint8_t* data, std::size_t size,
-                              std::uint16_t crc = kCrc16Init) noexcept {
+constexpr std::uint16_t crc16(const std::uint8_t* data, std::size_t size, std::uint16_t crc = kCrc16Init) noexcept {
   for (std::size_t i = 0; i < size; ++i) crc = crc16_step(crc, data[i]);
   return crc;
 }

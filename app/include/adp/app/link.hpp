@@ -50,19 +50,19 @@ constexpr std::size_t kMaxHostPayload = 4 + kChunkBytes;
 // What an Ack says.
 enum class Result : std::uint8_t {
   Ok = 0,
-  NoUpdate = 1,       // a chunk or commit with no update begun
-  OutOfOrder = 2,     // a chunk not at the offset expected (Ack value: that offset)
-  Oversize = 3,       // a chunk longer than kChunkBytes, or past the announced size
-  TooLarge = 4,       // the blob does not fit a slot
-  Incomplete = 5,     // commit before every byte arrived
-  BadCrc = 6,         // the bytes received do not have the announced CRC-32
-  Refused = 7,        // the blob failed the firmware's checks (detail: blob::Status)
-  BadRealTime = 8,    // its real-time settings cannot run here (detail: RealTimeCheck)
-  FlashError = 9,     // erase or program failed
-  Timeout = 10,       // the update in progress went quiet and was abandoned
-  Malformed = 11,     // a payload of the wrong size for its type
-  UnknownType = 12,   // a frame type the firmware does not take
-  Busy = 13,          // the previous switch has not happened yet
+  NoUpdate = 1,      // a chunk or commit with no update begun
+  OutOfOrder = 2,    // a chunk not at the offset expected (Ack value: that offset)
+  Oversize = 3,      // a chunk longer than kChunkBytes, or past the announced size
+  TooLarge = 4,      // the blob does not fit a slot
+  Incomplete = 5,    // commit before every byte arrived
+  BadCrc = 6,        // the bytes received do not have the announced CRC-32
+  Refused = 7,       // the blob failed the firmware's checks (detail: blob::Status)
+  BadRealTime = 8,   // its real-time settings cannot run here (detail: RealTimeCheck)
+  FlashError = 9,    // erase or program failed
+  Timeout = 10,      // the update in progress went quiet and was abandoned
+  Malformed = 11,    // a payload of the wrong size for its type
+  UnknownType = 12,  // a frame type the firmware does not take
+  Busy = 13,         // the previous switch has not happened yet
 };
 
 inline const char* result_name(Result r) noexcept {
@@ -99,23 +99,21 @@ struct Ack {
     p[3] = slot;
     frame::put_u32(p + 4, value);
   }
-  static Ack decode(const std::uint8_t* p) noexcept {
-    return Ack{p[0], p[1], p[2], p[3], frame::get_u32(p + 4)};
-  }
+  static Ack decode(const std::uint8_t* p) noexcept { return Ack{p[0], p[1], p[2], p[3], frame::get_u32(p + 4)}; }
 };
 
 struct Hello {
   static constexpr std::size_t kBytes = 40;
-  std::uint16_t dims[6] = {};         // n, m, action, critic, model hidden, table points (blob::Dims)
+  std::uint16_t dims[6] = {};  // n, m, action, critic, model hidden, table points (blob::Dims)
   std::uint16_t blob_version = 0;
-  std::uint16_t record_bytes = 0;     // sizeof the telemetry record, the Telemetry payload
-  std::uint32_t clock_hz = 0;         // the clock of the records' durations
+  std::uint16_t record_bytes = 0;  // sizeof the telemetry record, the Telemetry payload
+  std::uint32_t clock_hz = 0;      // the clock of the records' durations
   std::uint32_t baud = 0;
   std::uint16_t chunk_bytes = 0;
   std::uint16_t reserved = 0;
-  std::uint32_t slot_bytes = 0;       // the largest blob a slot holds
+  std::uint32_t slot_bytes = 0;  // the largest blob a slot holds
   std::uint32_t boots = 0;
-  std::uint32_t reset_cause = 0;      // hal::cortex_m::retained::ResetCause, 0 elsewhere
+  std::uint32_t reset_cause = 0;  // hal::cortex_m::retained::ResetCause, 0 elsewhere
   void encode(std::uint8_t* p) const noexcept {
     for (int i = 0; i < 6; ++i) frame::put_u16(p + 2 * i, dims[i]);
     frame::put_u16(p + 12, blob_version);
@@ -153,34 +151,48 @@ struct Status {
   std::uint32_t frames_sent = 0;
   std::uint32_t frames_dropped = 0;
   std::uint32_t deadline_misses = 0;
-  std::uint32_t late_ticks = 0;             // ticks that came more than 1% off the period
-  std::uint32_t overruns = 0;               // interrupts that took longer than their budget
+  std::uint32_t late_ticks = 0;  // ticks that came more than 1% off the period
+  std::uint32_t overruns = 0;    // interrupts that took longer than their budget
   std::uint32_t max_isr_counts = 0;
   std::uint32_t max_period_error_counts = 0;
   std::uint32_t period_counts = 0;
   std::uint32_t decimation = 0;
-  std::uint32_t updates = 0;                // parameter sets switched to since boot
+  std::uint32_t updates = 0;  // parameter sets switched to since boot
   std::uint32_t updates_refused = 0;
   std::uint32_t ticks_missed_during_update = 0;
-  std::uint32_t active_sequence = 0;        // slot sequence of the running parameters (0: none)
-  std::uint32_t link_errors = 0;            // frames the decoder dropped (bad CRC, too long, malformed)
-  std::uint32_t rx_dropped = 0;             // received bytes lost (ring full or UART overrun)
-  std::uint32_t busy_counts = 0;            // clock counts the main loop was awake (not in sleep)
+  std::uint32_t active_sequence = 0;  // slot sequence of the running parameters (0: none)
+  std::uint32_t link_errors = 0;      // frames the decoder dropped (bad CRC, too long, malformed)
+  std::uint32_t rx_dropped = 0;       // received bytes lost (ring full or UART overrun)
+  std::uint32_t busy_counts = 0;      // clock counts the main loop was awake (not in sleep)
   std::uint32_t watchdog_feeds = 0;
-  std::uint32_t fault = 0;                  // the controller's latched fault (FaultCode)
-  std::uint32_t flags = 0;                  // kArmed | kFellBack | kUpdating | kStress
-  std::uint32_t slot_states = 0;            // slot 0 state | slot 1 state << 8 | active slot << 16 (0xFF: none)
-  std::uint32_t boot_status = 0;            // blob::Status of the boot's load (NotLoaded: no valid slot)
+  std::uint32_t fault = 0;        // the controller's latched fault (FaultCode)
+  std::uint32_t flags = 0;        // kArmed | kFellBack | kUpdating | kStress
+  std::uint32_t slot_states = 0;  // slot 0 state | slot 1 state << 8 | active slot << 16 (0xFF: none)
+  std::uint32_t boot_status = 0;  // blob::Status of the boot's load (NotLoaded: no valid slot)
   static constexpr std::uint32_t kArmed = 1u, kFellBack = 2u, kUpdating = 4u, kStress = 8u;
 
   void encode(std::uint8_t* p) const noexcept {
-    const std::uint32_t w[kWords] = {ticks,          frames_sent,     frames_dropped,
-                                     deadline_misses, late_ticks,     overruns,
-                                     max_isr_counts,  max_period_error_counts, period_counts,
-                                     decimation,      updates,        updates_refused,
-                                     ticks_missed_during_update, active_sequence, link_errors,
-                                     rx_dropped,      busy_counts,    watchdog_feeds,
-                                     fault,           flags,          slot_states,
+    const std::uint32_t w[kWords] = {ticks,
+                                     frames_sent,
+                                     frames_dropped,
+                                     deadline_misses,
+                                     late_ticks,
+                                     overruns,
+                                     max_isr_counts,
+                                     max_period_error_counts,
+                                     period_counts,
+                                     decimation,
+                                     updates,
+                                     updates_refused,
+                                     ticks_missed_during_update,
+                                     active_sequence,
+                                     link_errors,
+                                     rx_dropped,
+                                     busy_counts,
+                                     watchdog_feeds,
+                                     fault,
+                                     flags,
+                                     slot_states,
                                      boot_status};
     for (int i = 0; i < kWords; ++i) frame::put_u32(p + 4 * i, w[i]);
   }

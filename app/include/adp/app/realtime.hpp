@@ -54,9 +54,9 @@ constexpr std::size_t status_wire_bytes() noexcept { return frame::wire_bytes(li
 
 struct LinkBudget {
   float frames_per_second = 0.0f;
-  float bytes_per_second = 0.0f;     // telemetry and status
+  float bytes_per_second = 0.0f;           // telemetry and status
   float capacity_bytes_per_second = 0.0f;  // kLinkShare of the line
-  std::uint32_t min_decimation = 0;  // the smallest decimation that fits
+  std::uint32_t min_decimation = 0;        // the smallest decimation that fits
   bool fits = false;
 };
 

@@ -120,8 +120,8 @@ class SlotStore {
     for (std::size_t i = 0; i < kSlots; ++i) {
       const SlotInfo& c = s.slots[i];
       if (c.state != SlotState::Corrupt) continue;
-      s.fell_back = s.fell_back || s.candidates == 0 || !c.sequence_known ||
-                    newer(c.sequence, s.slots[s.order[0]].sequence);
+      s.fell_back =
+          s.fell_back || s.candidates == 0 || !c.sequence_known || newer(c.sequence, s.slots[s.order[0]].sequence);
     }
     return s;
   }

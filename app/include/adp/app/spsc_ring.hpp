@@ -43,9 +43,7 @@ class SpscRing {
   }
 
   // Consumer side.
-  bool empty() const noexcept {
-    return tail_.load(std::memory_order_relaxed) == head_.load(std::memory_order_acquire);
-  }
+  bool empty() const noexcept { return tail_.load(std::memory_order_relaxed) == head_.load(std::memory_order_acquire); }
   const T& front() const noexcept { return buffer_[tail_.load(std::memory_order_relaxed) & (N - 1)]; }
   void pop() noexcept { tail_.store(tail_.load(std::memory_order_relaxed) + 1u, std::memory_order_release); }
   bool pop(T& out) noexcept {

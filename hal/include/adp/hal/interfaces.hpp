@@ -58,8 +58,8 @@ template <class B, class = void>
 struct has_clock : std::false_type {};
 template <class B>
 struct has_clock<B, std::void_t<decltype(std::declval<B&>().now())>>
-    : std::bool_constant<std::is_same_v<decltype(std::declval<B&>().now()), std::uint32_t> &&
-                         noexcept(std::declval<B&>().now())> {};
+    : std::bool_constant<std::is_same_v<decltype(std::declval<B&>().now()), std::uint32_t>&& noexcept(
+          std::declval<B&>().now())> {};
 
 template <class B, class = void>
 struct has_sensor : std::false_type {};
@@ -86,7 +86,7 @@ struct has_telemetry_sink<B, Record, std::void_t<decltype(std::declval<B&>().rec
 // not checked here.
 template <class B, class Record>
 constexpr bool is_control_backend =
-    has_clock<B>::value && has_sensor<B>::value && has_actuator<B>::value && has_telemetry_sink<B, Record>::value;
+    has_clock<B>::value&& has_sensor<B>::value&& has_actuator<B>::value&& has_telemetry_sink<B, Record>::value;
 
 // The slot store above: every member, with its result type, noexcept.
 template <class B, class = void>
@@ -97,19 +97,45 @@ struct is_slot_store<
                    decltype(std::declval<B&>().sector_bytes()), decltype(std::declval<B&>().page_bytes()),
                    decltype(std::declval<B&>().read(std::size_t{})),
                    decltype(std::declval<B&>().erase(std::size_t{}, std::size_t{})),
-                   decltype(std::declval<B&>().program(std::size_t{}, std::size_t{},
-                                                       std::declval<const std::uint8_t*>(), std::size_t{}))>>
-    : std::bool_constant<
-          std::is_same_v<decltype(std::declval<B&>().read(std::size_t{})), ParamView> &&
-          std::is_same_v<decltype(std::declval<B&>().erase(std::size_t{}, std::size_t{})), bool> &&
-          std::is_same_v<decltype(std::declval<B&>().program(std::size_t{}, std::size_t{},
-                                                             std::declval<const std::uint8_t*>(), std::size_t{})),
-                         bool> &&
-          noexcept(std::declval<B&>().slot_count()) && noexcept(std::declval<B&>().slot_bytes()) &&
-          noexcept(std::declval<B&>().sector_bytes()) && noexcept(std::declval<B&>().page_bytes()) &&
-          noexcept(std::declval<B&>().read(std::size_t{})) &&
-          noexcept(std::declval<B&>().erase(std::size_t{}, std::size_t{})) &&
-          noexcept(std::declval<B&>().program(std::size_t{}, std::size_t{}, std::declval<const std::uint8_t*>(),
-                                              std::size_t{}))> {};
+                   decltype(std::declval<B&>().program(
+                       std::size_t{}, std::size_t{}, std::declval<const std::uint8_t*>(),
+                       std::size_t{}))>> : std::
+                                               bool_constant<std::is_same_v<decltype(std::declval<B&>().read(
+                                                                                std::size_t{})),
+                                                                            ParamView> &&
+                                                             std::is_same_v<decltype(std::declval<B&>().erase(
+                                                                                std::size_t{}, std::size_t{})),
+                                                                            bool> &&
+                                                             std::
+                                                                 is_same_v<decltype(std::declval<B&>().program(std::size_t{}, std::size_t{}, std::declval<const std::uint8_t*>(), std::size_t{})), bool>&& noexcept(std::
+                                                                                                                                                                                                                        declval<
+                                                                                                                                                                                                                            B&>()
+                                                                                                                                                                                                                            .slot_count())&& noexcept(std::declval<B&>()
+                                                                                                                                                                                                                                                          .slot_bytes())&& noexcept(std::declval<B&>()
+                                                                                                                                                                                                                                                                                        .sector_bytes())&& noexcept(std::declval<B&>()
+                                                                                                                                                                                                                                                                                                                        .page_bytes())&& noexcept(std::
+                                                                                                                                                                                                                                                                                                                                                      declval<
+                                                                                                                                                                                                                                                                                                                                                          B&>()
+                                                                                                                                                                                                                                                                                                                                                          .read(
+                                                                                                                                                                                                                                                                                                                                                              std::
+                                                                                                                                                                                                                                                                                                                                                                  size_t{}))&& noexcept(std::
+                                                                                                                                                                                                                                                                                                                                                                                            declval<
+                                                                                                                                                                                                                                                                                                                                                                                                B&>()
+                                                                                                                                                                                                                                                                                                                                                                                                .erase(std::
+                                                                                                                                                                                                                                                                                                                                                                                                           size_t{},
+                                                                                                                                                                                                                                                                                                                                                                                                       std::
+                                                                                                                                                                                                                                                                                                                                                                                                           size_t{}))&& noexcept(std::
+                                                                                                                                                                                                                                                                                                                                                                                                                                     declval<
+                                                                                                                                                                                                                                                                                                                                                                                                                                         B&>()
+                                                                                                                                                                                                                                                                                                                                                                                                                                         .program(std::
+                                                                                                                                                                                                                                                                                                                                                                                                                                                      size_t{},
+                                                                                                                                                                                                                                                                                                                                                                                                                                                  std::
+                                                                                                                                                                                                                                                                                                                                                                                                                                                      size_t{},
+                                                                                                                                                                                                                                                                                                                                                                                                                                                  std::
+                                                                                                                                                                                                                                                                                                                                                                                                                                                      declval<const std::
+                                                                                                                                                                                                                                                                                                                                                                                                                                                                  uint8_t*>(),
+                                                                                                                                                                                                                                                                                                                                                                                                                                                  std::
+                                                                                                                                                                                                                                                                                                                                                                                                                                                      size_t{}))> {
+};
 
 }  // namespace adp::hal

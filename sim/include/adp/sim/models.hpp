@@ -62,8 +62,8 @@ struct Cubic3 {
   static void step(const T* x, const T* u, T* x_next, const double* theta) {
     x_next[0] = x[0] + T(theta[0]) * x[1];
     x_next[1] = x[1] + T(theta[1]) * x[2];
-    x_next[2] = T(theta[2]) * x[0] + T(theta[3]) * x[0] * x[0] * x[0] + T(theta[4]) * x[1] +
-                T(theta[5]) * x[2] + T(theta[6]) * u[0];
+    x_next[2] = T(theta[2]) * x[0] + T(theta[3]) * x[0] * x[0] * x[0] + T(theta[4]) * x[1] + T(theta[5]) * x[2] +
+                T(theta[6]) * u[0];
   }
   template <class T>
   static void step(const T* x, const T* u, T* x_next) {

@@ -26,8 +26,8 @@ class Plant {
   virtual Vec f(const Vec& x) const = 0;
   virtual Mat g(const Vec& x) const = 0;  // n x m
   // d f / d x and, for each input j, d g_{:,j} / d x; used by verify's adjoint.
-  virtual Mat df_dx(const Vec& x) const = 0;                  // n x n
-  virtual std::vector<Mat> dg_dx(const Vec& x) const = 0;     // m matrices, n x n
+  virtual Mat df_dx(const Vec& x) const = 0;               // n x n
+  virtual std::vector<Mat> dg_dx(const Vec& x) const = 0;  // m matrices, n x n
   Vec step(const Vec& x, const Vec& u) const { return f(x) + g(x) * u; }
   // d x_{k+1} / d x_k at (x, u).
   Mat jacobian_x(const Vec& x, const Vec& u) const;

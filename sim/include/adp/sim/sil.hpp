@@ -92,10 +92,10 @@ struct SilSetup {
 
 template <int N, int M>
 struct SilResult {
-  Trajectory trajectory;  // one row per tick, k = 0 .. steps - 1
-  double discounted_cost = 0.0;  // 0 unless setup.true_cost
-  Vec final_state;  // x_steps
-  std::vector<Telemetry<N, M>> telemetry;  // one record per tick
+  Trajectory trajectory;                          // one row per tick, k = 0 .. steps - 1
+  double discounted_cost = 0.0;                   // 0 unless setup.true_cost
+  Vec final_state;                                // x_steps
+  std::vector<Telemetry<N, M>> telemetry;         // one record per tick
   blob::Status status = blob::Status::NotLoaded;  // the controller's init() result
 };
 
@@ -126,14 +126,18 @@ std::string trajectory_csv(const Trajectory& trajectory);
 template <int N, int M, class Faults = NoFaults>
 class HostBackend {
  public:
-  HostBackend(const Plant& plant, std::vector<DeadZone> dead_zones, const Vec& x0, hal::ParamView blob,
-              Faults& faults, std::uint32_t counts_per_reading = 1)
-      : plant_(plant), dead_zones_(std::move(dead_zones)), x_(x0), blob_(blob), faults_(faults),
+  HostBackend(const Plant& plant, std::vector<DeadZone> dead_zones, const Vec& x0, hal::ParamView blob, Faults& faults,
+              std::uint32_t counts_per_reading = 1)
+      : plant_(plant),
+        dead_zones_(std::move(dead_zones)),
+        x_(x0),
+        blob_(blob),
+        faults_(faults),
         counts_per_reading_(counts_per_reading) {
     if (plant_.n() != N || plant_.m() != M)
-      throw std::invalid_argument("plant '" + plant_.name() + "' has " + std::to_string(plant_.n()) +
-                                  " states and " + std::to_string(plant_.m()) + " inputs, the backend " +
-                                  std::to_string(N) + " and " + std::to_string(M));
+      throw std::invalid_argument("plant '" + plant_.name() + "' has " + std::to_string(plant_.n()) + " states and " +
+                                  std::to_string(plant_.m()) + " inputs, the backend " + std::to_string(N) + " and " +
+                                  std::to_string(M));
     if (dead_zones_.size() != static_cast<std::size_t>(M))
       throw std::invalid_argument("expected " + std::to_string(M) + " dead-zones, got " +
                                   std::to_string(dead_zones_.size()));

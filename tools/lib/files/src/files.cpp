@@ -55,9 +55,8 @@ std::string random_tag() {
     } else if (r < 0 && errno != EINTR) {
       // No entropy source: the clock and a counter still make the name unique per process.
       static std::atomic<std::uint64_t> counter{0};
-      const std::uint64_t v = static_cast<std::uint64_t>(
-                                  std::chrono::steady_clock::now().time_since_epoch().count()) ^
-                              (counter++ << 48);
+      const std::uint64_t v =
+          static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count()) ^ (counter++ << 48);
       std::memcpy(b, &v, sizeof b);
       break;
     }
@@ -418,8 +417,7 @@ void write_new_file(const fs::path& path, std::string_view bytes) {
 
 // ------------------------------------------------------------------ TargetLock
 
-TargetLock::TargetLock(const fs::path& target)
-    : path_(parent_of(target) / ("." + base_name(target) + ".adp-lock")) {
+TargetLock::TargetLock(const fs::path& target) : path_(parent_of(target) / ("." + base_name(target) + ".adp-lock")) {
   // Under the registry lock from the lock file's creation on, so a signal
   // cleanup never misses a lock file this constructor made.
   Registry& r = registry();

@@ -69,8 +69,8 @@ Vec greedy_control(const IdentifiedPlant& id, const Options& o, const std::funct
   int t = 0;
   for (; t < o.fixed_point_iterations; ++t) {
     const Vec x_next = id.model(x, u, &dfdu);
-    const Vec v = clamp(-(o.gamma / 2.0) * (dfdu.transpose() * gradV(x_next)).cwiseQuotient(o.r_diag),
-                        id.command_min, id.command_max);
+    const Vec v = clamp(-(o.gamma / 2.0) * (dfdu.transpose() * gradV(x_next)).cwiseQuotient(o.r_diag), id.command_min,
+                        id.command_max);
     Vec target(id.m);
     for (int j = 0; j < id.m; ++j) target(j) = id.dead_zone[static_cast<std::size_t>(j)](v(j));
     const double change = (target - u).lpNorm<Eigen::Infinity>();
@@ -186,7 +186,8 @@ Result train(const IdentifiedPlant& id, const Options& o, const Mat& train_state
       const Vec u = greedy_control(id, o, gradV, x, U_hold.col(k));
       U_hold.col(k) = u;
       const double vx = V(x);
-      const double rhs = quadratic(x, o.Q) + utility_w(id, u, o.r_diag, o.n_star) + o.gamma * V(id.model(x, u, nullptr));
+      const double rhs =
+          quadratic(x, o.Q) + utility_w(id, u, o.r_diag, o.n_star) + o.gamma * V(id.model(x, u, nullptr));
       res2 += (vx - rhs) * (vx - rhs);
       val2 += vx * vx;
       pc2 += (r.action_out_scale.asDiagonal() * (A_hold.col(k) - A_hold_prev.col(k))).squaredNorm();
@@ -209,8 +210,7 @@ Result train(const IdentifiedPlant& id, const Options& o, const Mat& train_state
       break;
     }
   }
-  if (r.stop_reason.empty())
-    r.stop_reason = o.until_converged ? "iteration limit" : "fixed iteration count";
+  if (r.stop_reason.empty()) r.stop_reason = o.until_converged ? "iteration limit" : "fixed iteration count";
 
   // A final, tighter fit of the action network to the last greedy controls.
   {

@@ -54,7 +54,9 @@ class HingeProfile {
 
   HingeProfile(const std::vector<double>& v, const std::vector<double>& u, std::size_t from, std::size_t to, double c0,
                int degree)
-      : c0_(c0), K_(degree + 1), v_(v.begin() + static_cast<std::ptrdiff_t>(from), v.begin() + static_cast<std::ptrdiff_t>(to)) {
+      : c0_(c0),
+        K_(degree + 1),
+        v_(v.begin() + static_cast<std::ptrdiff_t>(from), v.begin() + static_cast<std::ptrdiff_t>(to)) {
     if (degree < 0 || K_ > kMaxBasis) throw std::invalid_argument("hinge gain degree must be in [0, 6]");
     const std::size_t n = v_.size();
     lo_ = v_.front();
@@ -75,7 +77,8 @@ class HingeProfile {
         for (int b = 0; b < K_; ++b, ++o) {
           row[o] = next[o] + A[a] * A[b];
           row[o + static_cast<std::size_t>(K_ * K_)] = next[o + static_cast<std::size_t>(K_ * K_)] + A[a] * L[b];
-          row[o + static_cast<std::size_t>(2 * K_ * K_)] = next[o + static_cast<std::size_t>(2 * K_ * K_)] + L[a] * L[b];
+          row[o + static_cast<std::size_t>(2 * K_ * K_)] =
+              next[o + static_cast<std::size_t>(2 * K_ * K_)] + L[a] * L[b];
         }
       o = static_cast<std::size_t>(3 * K_ * K_);
       for (int a = 0; a < K_; ++a) {
@@ -108,9 +111,10 @@ class HingeProfile {
     for (int a = 0; a < K_; ++a) {
       r(a) = row[3 * KK + static_cast<std::size_t>(a)] - beta * row[3 * KK + static_cast<std::size_t>(K_ + a)];
       for (int c = 0; c < K_; ++c)
-        M(a, c) = row[static_cast<std::size_t>(a * K_ + c)] -
-                  beta * (row[KK + static_cast<std::size_t>(a * K_ + c)] + row[KK + static_cast<std::size_t>(c * K_ + a)]) +
-                  beta * beta * row[2 * KK + static_cast<std::size_t>(a * K_ + c)];
+        M(a, c) =
+            row[static_cast<std::size_t>(a * K_ + c)] -
+            beta * (row[KK + static_cast<std::size_t>(a * K_ + c)] + row[KK + static_cast<std::size_t>(c * K_ + a)]) +
+            beta * beta * row[2 * KK + static_cast<std::size_t>(a * K_ + c)];
     }
     Eigen::LDLT<decltype(M)> ldlt(M);
     if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 1e-12 * ldlt.vectorD().maxCoeff())) return p;
@@ -371,13 +375,13 @@ void check_monotone_at(const SortedSamples& s, double sigma, std::size_t B, doub
         svu += (s.v[k] - vm) * (s.u[k] - um);
         svv += (s.v[k] - vm) * (s.v[k] - vm);
       }
-      const std::string hint = svv > 0 && svu < 0 ? " (the output falls as the command rises overall: is its sign reversed?)"
-                                                  : "";
+      const std::string hint =
+          svv > 0 && svu < 0 ? " (the output falls as the command rises overall: is its sign reversed?)" : "";
       throw std::runtime_error("dead-zone data is not monotone: " + who + " has mean output " + num(a.mean) +
                                " for v in [" + num(a.v_lo) + ", " + num(a.v_hi) + "] (" + std::to_string(a.count) +
                                " samples) but " + num(b.mean) + " for v in [" + num(b.v_lo) + ", " + num(b.v_hi) +
-                               "] (" + std::to_string(b.count) + "), a fall of more than " +
-                               num(sigmas) + " standard errors of the output noise (sigma " + num(sigma) + ")" + hint);
+                               "] (" + std::to_string(b.count) + "), a fall of more than " + num(sigmas) +
+                               " standard errors of the output noise (sigma " + num(sigma) + ")" + hint);
     }
     const double score = bins[j].mean - sigmas * bins[j].se;
     if (score > best) {

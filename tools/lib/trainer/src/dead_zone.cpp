@@ -152,7 +152,8 @@ DeadZoneModel::DeadZoneModel(Network gain, double v_offset, double v_scale, doub
   if (v_scale == 0 || g_scale == 0) throw std::invalid_argument("dead-zone model: zero normalisation scale");
   if (!(command_min < b_l && b_l <= b_r && b_r < command_max))
     throw std::invalid_argument("dead-zone model: need command_min < b_l <= b_r < command_max, got " +
-                                number_text(command_min) + ", " + number_text(b_l) + ", " + number_text(b_r) + ", " + number_text(command_max));
+                                number_text(command_min) + ", " + number_text(b_l) + ", " + number_text(b_r) + ", " +
+                                number_text(command_max));
   const Eigen::VectorXd& p = gain_.params();
   const int H = gain_.hidden();
   w1_.assign(p.data() + gain_.w1_offset(), p.data() + gain_.w1_offset() + H);
@@ -214,10 +215,8 @@ double DeadZoneModel::inverse(double u, double guess) const {
     const double g = g_offset_ + g_scale_ * net((v - v_offset_) * v_scale_, &slope);
     const double f = g * (v - b) - u;
     if (f == 0) return v;
-    if (f < 0)
-      lo = v;
-    else
-      hi = v;
+    if (f < 0) lo = v;
+    else hi = v;
     const double d = g + g_scale_ * v_scale_ * slope * (v - b);
     double next = d > 0 ? v - f / d : lo - 1;
     // Bisect when Newton leaves the bracket.
@@ -354,12 +353,9 @@ Band exact_band(const Eigen::VectorXd& v, const Eigen::VectorXd& u, const DeadZo
                 const std::string& who) {
   std::vector<std::pair<double, double>> pos, neg, band;
   for (Eigen::Index k = 0; k < v.size(); ++k) {
-    if (u(k) > 0)
-      pos.emplace_back(v(k), u(k));
-    else if (u(k) < 0)
-      neg.emplace_back(v(k), u(k));
-    else
-      band.emplace_back(v(k), u(k));
+    if (u(k) > 0) pos.emplace_back(v(k), u(k));
+    else if (u(k) < 0) neg.emplace_back(v(k), u(k));
+    else band.emplace_back(v(k), u(k));
   }
   const auto too_few = [&](const char* side, std::size_t have) {
     if (have < static_cast<std::size_t>(opt.min_side_samples))
@@ -379,8 +375,8 @@ Band exact_band(const Eigen::VectorXd& v, const Eigen::VectorXd& u, const DeadZo
   const double band_hi = band.empty() ? neg_hi : band.back().first;
   if (!(neg_hi < pos_lo) || (!band.empty() && !(neg_hi < band_lo && band_hi < pos_lo)))
     throw std::runtime_error("dead-zone data is not monotone: " + who + " has u < 0 up to v = " + number_text(neg_hi) +
-                             ", u = 0 on [" + number_text(band_lo) + ", " + number_text(band_hi) + "], u > 0 from v = " +
-                             number_text(pos_lo));
+                             ", u = 0 on [" + number_text(band_lo) + ", " + number_text(band_hi) +
+                             "], u > 0 from v = " + number_text(pos_lo));
   const double rb_lo = band.empty() ? neg_hi : band_hi, rb_hi = pos_lo;
   const double lb_lo = neg_hi, lb_hi = band.empty() ? pos_lo : band_lo;
 
@@ -392,8 +388,8 @@ Band exact_band(const Eigen::VectorXd& v, const Eigen::VectorXd& u, const DeadZo
   b_r = std::isfinite(b_r) ? std::clamp(b_r, rb_lo, rb_hi) : 0.5 * (rb_lo + rb_hi);
   b_l = std::isfinite(b_l) ? std::clamp(b_l, lb_lo, lb_hi) : 0.5 * (lb_lo + lb_hi);
   if (b_l > b_r) b_l = b_r = 0.5 * (b_l + b_r);  // no band in the data
-  Band out{b_l, b_r, {lb_lo, lb_hi}, {rb_lo, rb_hi}, std::move(pos), std::move(neg),
-           static_cast<Eigen::Index>(band.size())};
+  Band out{
+      b_l, b_r, {lb_lo, lb_hi}, {rb_lo, rb_hi}, std::move(pos), std::move(neg), static_cast<Eigen::Index>(band.size())};
   return out;
 }
 
@@ -408,8 +404,9 @@ DeadZoneIdentification identify_dead_zone(const Eigen::VectorXd& v, const Eigen:
   if (!std::isfinite(command_min) || !std::isfinite(command_max) || !(command_min < command_max))
     throw std::invalid_argument(who + ": command limits must be finite with min < max");
   if (opt.edge_samples < 2 || opt.min_side_samples < opt.edge_samples || !std::isfinite(opt.output_noise))
-    throw std::invalid_argument(who + ": need edge_samples >= 2, min_side_samples >= edge_samples and a finite "
-                                      "output_noise");
+    throw std::invalid_argument(who +
+                                ": need edge_samples >= 2, min_side_samples >= edge_samples and a finite "
+                                "output_noise");
 
   // Which path: exact outputs, or noisy ones with a sigma given or estimated.
   const bool exact = opt.output_noise == 0 || (opt.output_noise < 0 && exactly_consistent(v, u));
@@ -435,20 +432,18 @@ DeadZoneIdentification identify_dead_zone(const Eigen::VectorXd& v, const Eigen:
     bd.r_bracket[0] = edges.right.lower;
     bd.r_bracket[1] = edges.right.upper;
     for (Eigen::Index k = 0; k < v.size(); ++k) {
-      if (v(k) > bd.b_r)
-        bd.pos.emplace_back(v(k), u(k));
-      else if (v(k) < bd.b_l)
-        bd.neg.emplace_back(v(k), u(k));
-      else
-        ++bd.band;
+      if (v(k) > bd.b_r) bd.pos.emplace_back(v(k), u(k));
+      else if (v(k) < bd.b_l) bd.neg.emplace_back(v(k), u(k));
+      else ++bd.band;
     }
   }
   const double b_l = bd.b_l, b_r = bd.b_r;
   const auto& pos = bd.pos;
   const auto& neg = bd.neg;
   if (!(command_min < b_l) || !(b_r < command_max))
-    throw std::invalid_argument(who + ": command limits [" + number_text(command_min) + ", " + number_text(command_max) +
-                                "] do not enclose the estimated band [" + number_text(b_l) + ", " + number_text(b_r) + "]");
+    throw std::invalid_argument(who + ": command limits [" + number_text(command_min) + ", " +
+                                number_text(command_max) + "] do not enclose the estimated band [" + number_text(b_l) +
+                                ", " + number_text(b_r) + "]");
 
   // Gain samples g = u / (v - b), weighted by (v - b)^2.
   std::vector<double> gv, gg, gw;
@@ -480,7 +475,7 @@ DeadZoneIdentification identify_dead_zone(const Eigen::VectorXd& v, const Eigen:
   train.targets = ((Gn.array() - g_mean) / g_scale).matrix().transpose();
   train.weights = Wt / (wsum / static_cast<double>(G));  // mean weight 1
   Network net = initial_gain_network(train, opt.hidden, (0.5 * (b_l + b_r) - v_mean) * v_scale,
-                                 0.5 * (b_r - b_l) * v_scale, opt.init_seed);
+                                     0.5 * (b_r - b_l) * v_scale, opt.init_seed);
   FitReport fit;
   if (exact) {
     fit = fit_levenberg_marquardt(net, train, opt.lm);

@@ -142,7 +142,8 @@ ModelIdentification identify_model(const Eigen::MatrixXd& X, const Eigen::Matrix
       blocks.emplace_back(k, e);
       k = e;
     }
-    for (std::size_t i = blocks.size(); i > 1; --i) std::swap(blocks[i - 1], blocks[static_cast<std::size_t>(rng() % i)]);
+    for (std::size_t i = blocks.size(); i > 1; --i)
+      std::swap(blocks[i - 1], blocks[static_cast<std::size_t>(rng() % i)]);
     std::vector<char> held(static_cast<std::size_t>(N), 0);
     Eigen::Index taken = 0;
     for (const auto& [b, e] : blocks) {
@@ -153,8 +154,10 @@ ModelIdentification identify_model(const Eigen::MatrixXd& X, const Eigen::Matrix
       ++blocks_held;
     }
     if (taken == 0 || taken >= N)
-      throw std::invalid_argument("model identification: the log's runs cannot be split into training and held-out "
-                                  "blocks (" + std::to_string(blocks.size()) + " blocks)");
+      throw std::invalid_argument(
+          "model identification: the log's runs cannot be split into training and held-out "
+          "blocks (" +
+          std::to_string(blocks.size()) + " blocks)");
     std::size_t a = 0;
     for (Eigen::Index k = 0; k < N; ++k)
       if (held[static_cast<std::size_t>(k)]) order[a++] = k;
@@ -201,9 +204,20 @@ ModelIdentification identify_model(const Eigen::MatrixXd& X, const Eigen::Matrix
   const Eigen::VectorXd err = row_rms(E), inc = row_rms(D_hold);
   const double err_total = std::sqrt(err.squaredNorm() / n), inc_total = std::sqrt(inc.squaredNorm() / n);
   const Eigen::VectorXd unknown = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::quiet_NaN());
-  ModelIdentification out{std::move(model), fit,   n_train_final, n_hold_final, err,    inc,
-                          err_total,        inc_total, split,      blocks_held,  unknown, unknown,
-                          std::numeric_limits<double>::quiet_NaN(), 0};
+  ModelIdentification out{std::move(model),
+                          fit,
+                          n_train_final,
+                          n_hold_final,
+                          err,
+                          inc,
+                          err_total,
+                          inc_total,
+                          split,
+                          blocks_held,
+                          unknown,
+                          unknown,
+                          std::numeric_limits<double>::quiet_NaN(),
+                          0};
   (void)n_train;
 
   // The noise floor from the chained transitions' residuals.
@@ -257,22 +271,20 @@ Identification identify(const Eigen::MatrixXd& X, const Eigen::MatrixXd& V, cons
         throw std::invalid_argument("identification: channel " + std::to_string(j) + "'s commands v span only [" +
                                     number_text(lo) + ", " + number_text(hi) + "] of the command limits [" +
                                     number_text(vmin) + ", " + number_text(vmax) + "] while its outputs u span [" +
-                                    number_text(ulo) + ", " + number_text(uhi) +
-                                    "]: are the v and u columns swapped?");
-      throw std::invalid_argument("identification: command limits [" + number_text(vmin) + ", " +
-                                  number_text(vmax) + "] of channel " + std::to_string(j) +
-                                  " reach beyond the logged commands [" + number_text(lo) + ", " +
-                                  number_text(hi) + "]");
+                                    number_text(ulo) + ", " + number_text(uhi) + "]: are the v and u columns swapped?");
+      throw std::invalid_argument("identification: command limits [" + number_text(vmin) + ", " + number_text(vmax) +
+                                  "] of channel " + std::to_string(j) + " reach beyond the logged commands [" +
+                                  number_text(lo) + ", " + number_text(hi) + "]");
     }
-    dead_zone.push_back(
-        identify_dead_zone(v, u, vmin, vmax, opt.r_diag(j), opt.dead_zone, static_cast<int>(j)));
+    dead_zone.push_back(identify_dead_zone(v, u, vmin, vmax, opt.r_diag(j), opt.dead_zone, static_cast<int>(j)));
   }
   bool noisy = false;
   for (const auto& d : dead_zone) noisy = noisy || !d.exact;
   if (!noisy) return Identification{std::move(dead_zone), identify_model(X, U, Xnext, opt.model), false};
   Eigen::MatrixXd U_hat(U.rows(), U.cols());
   for (Eigen::Index j = 0; j < m; ++j)
-    for (Eigen::Index k = 0; k < U.cols(); ++k) U_hat(j, k) = dead_zone[static_cast<std::size_t>(j)].model.output(V(j, k));
+    for (Eigen::Index k = 0; k < U.cols(); ++k)
+      U_hat(j, k) = dead_zone[static_cast<std::size_t>(j)].model.output(V(j, k));
   return Identification{std::move(dead_zone), identify_model(X, U_hat, Xnext, opt.model), true};
 }
 

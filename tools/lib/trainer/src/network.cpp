@@ -82,9 +82,7 @@ void Network::check_batch(const Eigen::MatrixXd& X) const {
                                 std::to_string(in_));
 }
 
-Eigen::VectorXd Network::forward(const Eigen::VectorXd& x) const {
-  return forward_batch(Eigen::MatrixXd(x));
-}
+Eigen::VectorXd Network::forward(const Eigen::VectorXd& x) const { return forward_batch(Eigen::MatrixXd(x)); }
 
 Eigen::MatrixXd Network::forward_batch(const Eigen::MatrixXd& X) const {
   check_batch(X);
@@ -108,7 +106,7 @@ Eigen::VectorXd Network::backprop(const Eigen::MatrixXd& X, const Eigen::MatrixX
   const auto b2 = params_.segment(b2_offset(), out_);
   const Eigen::MatrixXd H = ((W1 * X).colwise() + b1).array().tanh().matrix();
   const Eigen::ArrayXXd Y = activate(act_, ((W2 * H).colwise() + b2).array());
-  const Eigen::MatrixXd delta2 = (G.array() * activation_slope(act_, Y)).matrix();        // out x N
+  const Eigen::MatrixXd delta2 = (G.array() * activation_slope(act_, Y)).matrix();  // out x N
   const Eigen::MatrixXd delta1 = ((W2.transpose() * delta2).array() * (1.0 - H.array().square())).matrix();
 
   Eigen::VectorXd grad(parameter_count());
@@ -120,7 +118,7 @@ Eigen::VectorXd Network::backprop(const Eigen::MatrixXd& X, const Eigen::MatrixX
 }
 
 double Network::cost_gradient(const Eigen::MatrixXd& X, const Eigen::MatrixXd& T, Eigen::VectorXd& grad,
-                          const Eigen::VectorXd& w) const {
+                              const Eigen::VectorXd& w) const {
   check_batch(X);
   if (T.rows() != out_ || T.cols() != X.cols())
     throw std::invalid_argument("targets must be " + std::to_string(out_) + " x " + std::to_string(X.cols()));
@@ -152,7 +150,7 @@ Eigen::MatrixXd Network::weight_jacobian_batch(const Eigen::MatrixXd& X, Eigen::
   const Eigen::ArrayXXd H = ((W1 * X).colwise() + b1).array().tanh();  // hidden x N
   const Eigen::ArrayXXd Y = activate(act_, ((W2 * H.matrix()).colwise() + b2).array());
   const Eigen::ArrayXXd S2 = activation_slope(act_, Y);  // out x N
-  const Eigen::ArrayXXd S1 = 1.0 - H.square();            // hidden x N
+  const Eigen::ArrayXXd S1 = 1.0 - H.square();           // hidden x N
   if (Y_out) *Y_out = Y.matrix();
 
   // Row k * out + o; fill each output's rows with strided column blocks.

@@ -91,9 +91,17 @@ class Stopper {
 class OnlineStep {
  public:
   explicit OnlineStep(const Network& net)
-      : in_(net.in()), hid_(net.hidden()), out_(net.out()), act_(net.output_activation()),
-        w1_(net.w1_offset()), b1_(net.b1_offset()), w2_(net.w2_offset()), b2_(net.b2_offset()),
-        h_(hid_), d1_(hid_), d2_(out_) {}
+      : in_(net.in()),
+        hid_(net.hidden()),
+        out_(net.out()),
+        act_(net.output_activation()),
+        w1_(net.w1_offset()),
+        b1_(net.b1_offset()),
+        w2_(net.w2_offset()),
+        b2_(net.b2_offset()),
+        h_(hid_),
+        d1_(hid_),
+        d2_(out_) {}
 
   void operator()(Eigen::VectorXd& p, const double* x, const double* t, double step) {
     double* P = p.data();
@@ -107,9 +115,18 @@ class OnlineStep {
       for (int h = 0; h < hid_; ++h) s += P[w2_ + o * hid_ + h] * h_[h];
       double y, slope;
       switch (act_) {
-        case Activation::Tanh: y = std::tanh(s); slope = 1 - y * y; break;
-        case Activation::Logistic: y = 0.5 + 0.5 * std::tanh(0.5 * s); slope = y * (1 - y); break;
-        default: y = s; slope = 1; break;
+        case Activation::Tanh:
+          y = std::tanh(s);
+          slope = 1 - y * y;
+          break;
+        case Activation::Logistic:
+          y = 0.5 + 0.5 * std::tanh(0.5 * s);
+          slope = y * (1 - y);
+          break;
+        default:
+          y = s;
+          slope = 1;
+          break;
       }
       d2_[o] = (y - t[o]) * slope;
     }

@@ -15,8 +15,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 }  // namespace
 
-Rollout policy_cost(const sim::Plant& plant, const Problem& problem, const Vec& x0,
-                    const Policy& policy) {
+Rollout policy_cost(const sim::Plant& plant, const Problem& problem, const Vec& x0, const Policy& policy) {
   detail::check_problem(plant, problem, x0);
   if (!policy) throw std::invalid_argument("verify: empty policy");
   const int n = plant.n(), m = plant.m(), N = horizon(problem.gamma);

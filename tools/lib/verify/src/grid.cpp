@@ -67,9 +67,8 @@ double eta(const std::vector<double>& zero_control, const std::vector<double>& p
   return num.value() / den.value();
 }
 
-GridResult evaluate_grid(const sim::Plant& plant, const Problem& problem,
-                         const std::vector<Vec>& initial_states, const Policy& policy,
-                         const OptimalOptions& options) {
+GridResult evaluate_grid(const sim::Plant& plant, const Problem& problem, const std::vector<Vec>& initial_states,
+                         const Policy& policy, const OptimalOptions& options) {
   GridResult g;
   std::vector<double> j0, jpi, vstar;
   for (const Vec& x0 : initial_states) {

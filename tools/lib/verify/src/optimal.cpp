@@ -18,15 +18,13 @@ using detail::Sum;
 namespace {
 
 constexpr double kHorizonThreshold = 1e-12;
-constexpr double kArmijo = 1e-4;       // accepted steps gain this share of the predicted gain
-constexpr int kMaxHalvings = 40;       // line-search step halvings
-constexpr double kMuFirst = 1e-8;      // first Levenberg-Marquardt factor
+constexpr double kArmijo = 1e-4;   // accepted steps gain this share of the predicted gain
+constexpr int kMaxHalvings = 40;   // line-search step halvings
+constexpr double kMuFirst = 1e-8;  // first Levenberg-Marquardt factor
 constexpr double kMuMax = 1e12;
-constexpr int kStallIterations = 5;    // settled cost and no KKT progress for this long: stop
-constexpr int kSmall = 4;              // states / inputs up to this use stack-only matrices
+constexpr int kStallIterations = 5;  // settled cost and no KKT progress for this long: stop
+constexpr int kSmall = 4;            // states / inputs up to this use stack-only matrices
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
-
 
 // One side of a channel's model of W: value + slope (u - ref) +
 // curvature (u - ref)^2 / 2 for u in [lo, hi].
@@ -143,8 +141,7 @@ class Solver {
           // Armijo on the model's prediction; or, when the predicted gain is
           // below the rounding of J, the full step unless the cost visibly rises.
           accepted = (J_new < J_ && J_new - J_ <= kArmijo * std::min(expected, 0.0)) ||
-                     (h == 0 && -expected <= rounding * std::abs(J_) &&
-                      J_new <= J_ + rounding * std::abs(J_));
+                     (h == 0 && -expected <= rounding * std::abs(J_) && J_new <= J_ + rounding * std::abs(J_));
           if (accepted) {
             last_change = std::abs(J_ - J_new) / std::max(std::abs(J_new), 1e-300);
             J_ = J_new;
@@ -156,7 +153,7 @@ class Solver {
           mu = mu <= 1e3 * kMuFirst ? 0.0 : 0.1 * mu;
         } else {
           if (-expected_full <= rounding * std::abs(J_)) break;  // nothing left to gain
-          mu = mu == 0.0 ? 1e-6 : 10.0 * mu;  // a shorter, more conservative step
+          mu = mu == 0.0 ? 1e-6 : 10.0 * mu;                     // a shorter, more conservative step
           if (mu > kMuMax) break;
         }
       }
@@ -315,8 +312,7 @@ class Solver {
   // channels that end on a bound or on the kink get no feedback. Returns
   // false if a stage's model is not convex.
   bool backward(double mu, bool gauss_newton, double& dV1, double& dV2) {
-    M Vxx = M::Zero(n_, n_), Qxx(n_, n_), Qux(m_, n_), Quu(m_, m_), H(m_, m_), VA(n_, n_),
-        VB(n_, m_);
+    M Vxx = M::Zero(n_, n_), Qxx(n_, n_), Qux(m_, n_), Quu(m_, m_), H(m_, m_), VA(n_, n_), VB(n_, m_);
     V Vx = V::Zero(n_), Qx(n_), Qu(m_), q(m_), u(m_), x(n_);
     std::vector<Piece> pieces_all(static_cast<std::size_t>(2 * m_), Piece{});
     std::vector<int> count(static_cast<std::size_t>(m_)), chosen(static_cast<std::size_t>(m_));
@@ -388,8 +384,7 @@ class Solver {
         H.row(j) = Quu.row(j);
         H(j, j) += d * pc.curvature;
         q(j) = Qu(j) + d * pc.slope_at(U_(j, k));
-        const bool on_bound =
-            u(j) == p_.u_min(j) || u(j) == p_.u_max(j) || (kinked_[js] && u(j) == 0.0);
+        const bool on_bound = u(j) == p_.u_min(j) || u(j) == p_.u_max(j) || (kinked_[js] && u(j) == 0.0);
         if (!on_bound) F.push_back(j);
         // The forward pass keeps the feedback on this piece (W's model is
         // wrong across the kink), unless the stage switched sides.
@@ -488,8 +483,7 @@ bool discounted_lqr(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, doub
 bool small(const sim::Plant& plant) { return plant.n() <= kSmall && plant.m() <= kSmall; }
 
 template <int Max>
-OptimalResult optimise(const sim::Plant& plant, const Problem& problem, const Vec& x0,
-                       const OptimalOptions& options) {
+OptimalResult optimise(const sim::Plant& plant, const Problem& problem, const Vec& x0, const OptimalOptions& options) {
   const int n = plant.n(), m = plant.m();
   const int N = horizon(problem.gamma);
 
@@ -562,10 +556,8 @@ void check_problem(const sim::Plant& plant, const Problem& p, const Vec& x0) {
     throw std::invalid_argument("verify: u_min and u_max must have " + std::to_string(m) + " entries");
   for (int j = 0; j < m; ++j)
     if (!(p.u_min(j) <= p.u_max(j)))
-      throw std::invalid_argument("verify: u_min must not exceed u_max on channel " +
-                                  std::to_string(j));
-  if (x0.size() != n)
-    throw std::invalid_argument("verify: x0 must have " + std::to_string(n) + " entries");
+      throw std::invalid_argument("verify: u_min must not exceed u_max on channel " + std::to_string(j));
+  if (x0.size() != n) throw std::invalid_argument("verify: x0 must have " + std::to_string(n) + " entries");
   if (!x0.allFinite()) throw std::invalid_argument("verify: x0 is not finite");
   horizon(p.gamma);
 }
@@ -574,20 +566,18 @@ void check_problem(const sim::Plant& plant, const Problem& p, const Vec& x0) {
 
 int horizon(double gamma) {
   if (!(gamma > 0.0 && gamma < 1.0))
-    throw std::invalid_argument("verify: gamma must lie in (0, 1) for a finite horizon, got " +
-                                number_text(gamma));
+    throw std::invalid_argument("verify: gamma must lie in (0, 1) for a finite horizon, got " + number_text(gamma));
   int N = 0;
   for (double p = 1.0; p >= kHorizonThreshold; p *= gamma) ++N;
   return N;
 }
 
-Evaluation evaluate(const sim::Plant& plant, const Problem& problem, const Vec& x0,
-                    const Mat& controls) {
+Evaluation evaluate(const sim::Plant& plant, const Problem& problem, const Vec& x0, const Mat& controls) {
   detail::check_problem(plant, problem, x0);
   const int N = horizon(problem.gamma);
   if (controls.rows() != plant.m() || controls.cols() != N)
-    throw std::invalid_argument("verify: controls must be m x N = " + std::to_string(plant.m()) +
-                                " x " + std::to_string(N));
+    throw std::invalid_argument("verify: controls must be m x N = " + std::to_string(plant.m()) + " x " +
+                                std::to_string(N));
   if (small(plant)) return Solver<kSmall>(plant, problem, x0).evaluate(controls);
   return Solver<Eigen::Dynamic>(plant, problem, x0).evaluate(controls);
 }

@@ -10,14 +10,12 @@ namespace adp::verify {
 
 ChannelUtility quadratic_utility(double r) {
   if (!(r > 0.0) || !std::isfinite(r))
-    throw std::invalid_argument("quadratic utility: r must be positive and finite, got " +
-                                number_text(r));
+    throw std::invalid_argument("quadratic utility: r must be positive and finite, got " + number_text(r));
   return [r](double u, int) { return UtilityPoint{r * u * u, 2.0 * r * u, 2.0 * r}; };
 }
 
 ChannelUtility linear_dead_zone_utility(double r, double b_l, double b_r, double s_l, double s_r) {
-  if (!(r > 0.0) || !std::isfinite(r))
-    throw std::invalid_argument("dead-zone utility: r must be positive and finite");
+  if (!(r > 0.0) || !std::isfinite(r)) throw std::invalid_argument("dead-zone utility: r must be positive and finite");
   if (!(b_l <= 0.0 && b_r >= 0.0) || !std::isfinite(b_l) || !std::isfinite(b_r))
     throw std::invalid_argument("dead-zone utility: the band must contain 0 (b_l <= 0 <= b_r)");
   if (!(s_l > 0.0 && s_r > 0.0) || !std::isfinite(s_l) || !std::isfinite(s_r))

@@ -10,8 +10,8 @@ static_assert(adp::hal::board::kTimer0Irq == 8 && adp::hal::board::kUart0RxIrq =
                   adp::hal::board::kUart0TxIrq == 1,
               "ADP_MPS2_APPLICATION_VECTORS names the MPS2 interrupt lines 8, 0 and 1");
 
-#define ADP_MPS2_APPLICATION_VECTORS(object)                                                   \
-  extern "C" void adp_irq_handler_8() noexcept { (object).on_tick(); }                        \
-  extern "C" void adp_irq_handler_0() noexcept { ::adp::app::mps2::uart_rx_irq(object); }     \
-  extern "C" void adp_irq_handler_1() noexcept { ::adp::app::mps2::uart_tx_irq(object); }     \
+#define ADP_MPS2_APPLICATION_VECTORS(object)                                              \
+  extern "C" void adp_irq_handler_8() noexcept { (object).on_tick(); }                    \
+  extern "C" void adp_irq_handler_0() noexcept { ::adp::app::mps2::uart_rx_irq(object); } \
+  extern "C" void adp_irq_handler_1() noexcept { ::adp::app::mps2::uart_tx_irq(object); } \
   extern "C" void NMI_Handler() noexcept { ::adp::app::mps2::watchdog_nmi(object); }

@@ -13,8 +13,7 @@ namespace adp::hal::cmsdk {
 class ApbUart {
  public:
   static constexpr std::uint32_t kPartNumber = 0x21u;
-  static constexpr std::uintptr_t kData = 0x00u, kState = 0x04u, kCtrl = 0x08u, kIntStatus = 0x0Cu,
-                                  kBaudDiv = 0x10u;
+  static constexpr std::uintptr_t kData = 0x00u, kState = 0x04u, kCtrl = 0x08u, kIntStatus = 0x0Cu, kBaudDiv = 0x10u;
   static constexpr std::uint32_t kStateTxFull = 1u << 0, kStateRxFull = 1u << 1, kStateTxOverrun = 1u << 2,
                                  kStateRxOverrun = 1u << 3;
   static constexpr std::uint32_t kCtrlTxEnable = 1u << 0, kCtrlRxEnable = 1u << 1, kCtrlTxInt = 1u << 2,

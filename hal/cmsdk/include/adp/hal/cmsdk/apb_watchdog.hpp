@@ -15,8 +15,8 @@ namespace adp::hal::cmsdk {
 class ApbWatchdog {
  public:
   static constexpr std::uint32_t kPartNumber = 0x24u;
-  static constexpr std::uintptr_t kLoad = 0x00u, kValue = 0x04u, kControl = 0x08u, kIntClear = 0x0Cu,
-                                  kRis = 0x10u, kLock = 0xC00u;
+  static constexpr std::uintptr_t kLoad = 0x00u, kValue = 0x04u, kControl = 0x08u, kIntClear = 0x0Cu, kRis = 0x10u,
+                                  kLock = 0xC00u;
   static constexpr std::uint32_t kIntEnable = 1u << 0, kResetEnable = 1u << 1;
   static constexpr std::uint32_t kUnlockKey = 0x1ACCE551u;
 

@@ -15,8 +15,8 @@ class DualTimer {
  public:
   static constexpr std::uint32_t kPartNumber = 0x23u;
   static constexpr std::uintptr_t kLoad = 0x00u, kValue = 0x04u, kControl = 0x08u, kIntClear = 0x0Cu;
-  static constexpr std::uint32_t kOneShot = 1u << 0, kSize32 = 1u << 1, kIntEnable = 1u << 5,
-                                 kPeriodic = 1u << 6, kEnable = 1u << 7;
+  static constexpr std::uint32_t kOneShot = 1u << 0, kSize32 = 1u << 1, kIntEnable = 1u << 5, kPeriodic = 1u << 6,
+                                 kEnable = 1u << 7;
 
   explicit constexpr DualTimer(std::uintptr_t base) noexcept : base_(base) {}
 

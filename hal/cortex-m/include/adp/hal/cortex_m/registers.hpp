@@ -24,7 +24,7 @@ constexpr std::uint32_t kSystCsrCountFlag = 1u << 16;
 constexpr std::uint32_t kSystMaxReload = 0x00FFFFFFu;
 
 // System control block.
-constexpr std::uintptr_t kScbIcsr = 0xE000ED04u;   // interrupt control and state
+constexpr std::uintptr_t kScbIcsr = 0xE000ED04u;  // interrupt control and state
 constexpr std::uint32_t kScbIcsrPendStSet = 1u << 26;
 constexpr std::uintptr_t kScbVtor = 0xE000ED08u;
 constexpr std::uintptr_t kScbShcsr = 0xE000ED24u;  // system handler control and state

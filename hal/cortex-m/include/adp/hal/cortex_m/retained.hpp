@@ -25,28 +25,26 @@ namespace adp::hal::cortex_m::retained {
 inline std::uint8_t* param_flash() noexcept { return __adp_param_flash_start; }
 // Linker symbols' addresses carry the sizes.
 inline std::size_t param_flash_size() noexcept { return reinterpret_cast<std::uintptr_t>(__adp_param_flash_size); }
-inline std::size_t param_flash_sector() noexcept {
-  return reinterpret_cast<std::uintptr_t>(__adp_param_flash_sector);
-}
+inline std::size_t param_flash_sector() noexcept { return reinterpret_cast<std::uintptr_t>(__adp_param_flash_sector); }
 
 // Why the part last reset, as recorded by the firmware before it happened.
 enum class ResetCause : std::uint32_t {
-  PowerOn = 0,       // no record: the memory was never written
-  Watchdog = 1,      // the watchdog's NMI ran before the reset
-  Software = 2,      // the firmware asked for it (AIRCR.SYSRESETREQ)
-  PowerCut = 3,      // a simulated power cut in the flash driver
-  Unknown = 4,       // a record, but no cause written since the last boot
+  PowerOn = 0,   // no record: the memory was never written
+  Watchdog = 1,  // the watchdog's NMI ran before the reset
+  Software = 2,  // the firmware asked for it (AIRCR.SYSRESETREQ)
+  PowerCut = 3,  // a simulated power cut in the flash driver
+  Unknown = 4,   // a record, but no cause written since the last boot
 };
 
 struct ResetRecord {
   static constexpr std::uint32_t kMagic = 0x52535452u;  // "RTSR"
   std::uint32_t magic;
-  std::uint32_t boots;             // boots since power-on, this one included
-  std::uint32_t cause;             // ResetCause of the reset that started this boot
-  std::uint32_t pending_cause;     // written before a reset, moved to `cause` at boot
-  std::uint32_t watchdog_resets;   // since power-on
-  std::uint32_t nmi_count;         // watchdog NMIs since power-on
-  std::uint32_t user[58];          // the image's own words (test phases, counters)
+  std::uint32_t boots;            // boots since power-on, this one included
+  std::uint32_t cause;            // ResetCause of the reset that started this boot
+  std::uint32_t pending_cause;    // written before a reset, moved to `cause` at boot
+  std::uint32_t watchdog_resets;  // since power-on
+  std::uint32_t nmi_count;        // watchdog NMIs since power-on
+  std::uint32_t user[58];         // the image's own words (test phases, counters)
 };
 static_assert(sizeof(ResetRecord) == 256, "one fixed-size record");
 

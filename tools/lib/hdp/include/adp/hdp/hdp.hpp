@@ -84,12 +84,12 @@ struct Options {
 
 struct Iteration {
   int i = 0;
-  double value_x0 = 0;         // V^{i+1}(x0) after fitting
-  bool nondecreasing = true;   // V^{i+1}(x0) >= V^i(x0) (Theorem 1) up to 1e-9 relative
-  double bellman_residual = 0; // RMS over held-out states of V - (U + gamma V(F)) under the greedy u
-  double bellman_relative = 0; // the same over the RMS of V
-  double policy_change = 0;    // RMS change of the action network's u on held-out states
-  double critic_fit_rms = 0;   // of the targets of this iteration
+  double value_x0 = 0;          // V^{i+1}(x0) after fitting
+  bool nondecreasing = true;    // V^{i+1}(x0) >= V^i(x0) (Theorem 1) up to 1e-9 relative
+  double bellman_residual = 0;  // RMS over held-out states of V - (U + gamma V(F)) under the greedy u
+  double bellman_relative = 0;  // the same over the RMS of V
+  double policy_change = 0;     // RMS change of the action network's u on held-out states
+  double critic_fit_rms = 0;    // of the targets of this iteration
   double action_fit_rms = 0;
   double critic_scale = 0;
   double seconds = 0;
@@ -106,8 +106,8 @@ struct Result {
   int iterations = 0;
   std::string stop_reason;
 
-  double value(const Vec& x, const Options& o) const;     // critic V(x)
-  Vec policy(const Vec& x, const Options& o) const;       // action u(x), before the output-range clamp
+  double value(const Vec& x, const Options& o) const;  // critic V(x)
+  Vec policy(const Vec& x, const Options& o) const;    // action u(x), before the output-range clamp
 };
 
 // W(u) = sum_j riemann_utility(inverse_j, u_j, R_jj, n_star).

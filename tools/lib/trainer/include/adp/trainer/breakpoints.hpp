@@ -60,11 +60,11 @@ double output_noise_sigma(const SortedSamples& s);
 double two_sided_normal_quantile(double confidence);
 
 struct BreakpointFit {
-  double value = 0;               // b_hat
-  double lower = 0, upper = 0;    // the confidence interval
-  bool lower_bounded = true;      // false: RSS stayed below the limit to the end of the search
+  double value = 0;             // b_hat
+  double lower = 0, upper = 0;  // the confidence interval
+  bool lower_bounded = true;    // false: RSS stayed below the limit to the end of the search
   bool upper_bounded = true;
-  double slope = 0;               // a: d Phi / d v just outside the band
+  double slope = 0;  // a: d Phi / d v just outside the band
   double window_lo = 0, window_hi = 0;
   Eigen::Index window_samples = 0;
   Eigen::Index side_samples = 0;  // samples of the window beyond b_hat
@@ -87,7 +87,7 @@ struct BandEdgeOptions {
 
 struct BandEdges {
   BreakpointFit left, right;
-  double sigma = 0;             // the output noise used
+  double sigma = 0;  // the output noise used
   // Mean of u over the middle 80% of the band and its standard error: a
   // sensor offset shows here (and shifts each breakpoint by -offset/slope).
   double band_mean = 0, band_mean_se = 0;
@@ -98,8 +98,7 @@ struct BandEdges {
 // Refuses (std::runtime_error "dead-zone data is not monotone: ...") output
 // that falls as the command rises, beyond `sigmas` standard errors of bins
 // of `bin` samples, naming the two bins' command ranges and means.
-void check_monotone_beyond_noise(const SortedSamples& s, double sigma, int bin, double sigmas,
-                                 const std::string& who);
+void check_monotone_beyond_noise(const SortedSamples& s, double sigma, int bin, double sigmas, const std::string& who);
 
 // Both edges from the sorted samples with output noise sigma (> 0).
 // Throws std::invalid_argument "... only K samples with u > 0 ..." (or

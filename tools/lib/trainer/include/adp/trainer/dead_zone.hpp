@@ -163,11 +163,11 @@ struct DeadZoneIdentification {
   // interval at `confidence`.
   double b_l_bracket[2], b_r_bracket[2];
   Eigen::Index band_samples, positive_samples, negative_samples;
-  double output_rms;  // RMS of Phi_hat(v) - u over every sample
-  bool exact = true;            // which path identified the band
-  double noise_sigma = 0;       // the output noise used (0 on the exact path)
-  bool noise_estimated = true;  // estimated from the samples, or given
-  double confidence = 0;        // of the noisy path's intervals (0: exact brackets)
+  double output_rms;                       // RMS of Phi_hat(v) - u over every sample
+  bool exact = true;                       // which path identified the band
+  double noise_sigma = 0;                  // the output noise used (0 on the exact path)
+  bool noise_estimated = true;             // estimated from the samples, or given
+  double confidence = 0;                   // of the noisy path's intervals (0: exact brackets)
   double band_mean = 0, band_mean_se = 0;  // noisy path: mean output inside the band
   double b_l_slope = 0, b_r_slope = 0;     // noisy path: the hinge fits' slopes at the edges
 };
@@ -180,7 +180,7 @@ struct DeadZoneIdentification {
 // std::invalid_argument on bad data or limits, std::runtime_error if the data
 // or the fitted network is not monotone.
 DeadZoneIdentification identify_dead_zone(const Eigen::VectorXd& v, const Eigen::VectorXd& u, double command_min,
-                                          double command_max, double r_diag,
-                                          const DeadZoneIdentifyOptions& opt = {}, int channel = 0);
+                                          double command_max, double r_diag, const DeadZoneIdentifyOptions& opt = {},
+                                          int channel = 0);
 
 }  // namespace adp::trainer

@@ -37,7 +37,7 @@ class ModelNet {
   const Eigen::VectorXd& out_offset() const noexcept { return out_offset_; }
   const Eigen::VectorXd& out_scale() const noexcept { return out_scale_; }
 
-  Eigen::VectorXd predict(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const;       // x_next
+  Eigen::VectorXd predict(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const;        // x_next
   Eigen::MatrixXd predict_batch(const Eigen::MatrixXd& X, const Eigen::MatrixXd& U) const;  // n x N
   Eigen::MatrixXd jacobian_u(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const;     // d x_next / d u, n x m
   Eigen::MatrixXd jacobian_x(const Eigen::VectorXd& x, const Eigen::VectorXd& u) const;     // d x_next / d x, n x n

@@ -11,8 +11,8 @@
 #pragma once
 
 #include <Eigen/Dense>
-#include <functional>
 #include <cstdint>
+#include <functional>
 #include <string>
 
 #include "adp/trainer/network.hpp"
@@ -37,11 +37,11 @@ void check_samples(const Network& net, const Samples& s, const std::string& what
 double rms_error(const Network& net, const Samples& s);
 
 enum class StopReason {
-  MaxIterations,   // the epoch / iteration budget ran out
-  GradientNorm,    // ||grad C|| fell below the tolerance
-  CostChange,      // relative cost change fell below the tolerance
-  DampingLimit,    // LM: no step decreased the cost even at mu_max
-  EarlyStopping,   // held-out RMS stopped improving for `patience` checks
+  MaxIterations,  // the epoch / iteration budget ran out
+  GradientNorm,   // ||grad C|| fell below the tolerance
+  CostChange,     // relative cost change fell below the tolerance
+  DampingLimit,   // LM: no step decreased the cost even at mu_max
+  EarlyStopping,  // held-out RMS stopped improving for `patience` checks
 };
 std::string to_string(StopReason r);
 

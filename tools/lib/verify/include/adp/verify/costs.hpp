@@ -21,8 +21,7 @@ struct Rollout {
 // The discounted cost of running `policy` on the true plant for N =
 // horizon(gamma) steps; +inf if the closed loop leaves the finite numbers
 // (the trajectory then holds NaN from that step on).
-Rollout policy_cost(const sim::Plant& plant, const Problem& problem, const Vec& x0,
-                    const Policy& policy);
+Rollout policy_cost(const sim::Plant& plant, const Problem& problem, const Vec& x0, const Policy& policy);
 
 // J0: the discounted cost of u = 0 for N steps (+inf if it diverges, as an
 // open-loop unstable or finite-escape plant can).

@@ -36,15 +36,14 @@ struct GridPoint {
 
 struct GridResult {
   std::vector<GridPoint> points;
-  double eta = 0.0;     // over the points with a finite J0; NaN if there are none
-  int eta_points = 0;   // how many points entered eta
+  double eta = 0.0;    // over the points with a finite J0; NaN if there are none
+  int eta_points = 0;  // how many points entered eta
 };
 
 // V*, J0 and J_pi at each initial state, and eta over the states whose J0 is
 // finite (from a state where u = 0 diverges, J0 - V* is infinite and would
 // swamp the sum; such states still get V* and J_pi).
-GridResult evaluate_grid(const sim::Plant& plant, const Problem& problem,
-                         const std::vector<Vec>& initial_states, const Policy& policy,
-                         const OptimalOptions& options = {});
+GridResult evaluate_grid(const sim::Plant& plant, const Problem& problem, const std::vector<Vec>& initial_states,
+                         const Policy& policy, const OptimalOptions& options = {});
 
 }  // namespace adp::verify

@@ -80,15 +80,13 @@ ChannelUtility quadratic_utility(double r);
 // W(u) = 2 r int_0^u Phi^{-1} = r u^2 / s_r + 2 r b_r u for u >= 0, and the
 // same with s_l, b_l for u < 0. The paper's linear dead-zone (s = 1, b = 0.1)
 // gives W(u) = r (u^2 + 0.2 |u|).
-ChannelUtility linear_dead_zone_utility(double r, double b_l, double b_r, double s_l = 1.0,
-                                        double s_r = 1.0);
+ChannelUtility linear_dead_zone_utility(double r, double b_l, double b_r, double s_l = 1.0, double s_r = 1.0);
 
 // The true utility of one of the simulator's dead-zone channels, for command
 // limits [v_min, v_max]. Piecewise-linear dead-zones (a = c = 0 on both sides)
 // use the closed form above; others use DeadZone::utility for W,
 // 2 r DeadZone::inverse for W' and 2 r / Phi'(Phi^{-1}(u)) for W''.
-ChannelUtility dead_zone_utility(const sim::DeadZone& dead_zone, double r, double v_min,
-                                 double v_max);
+ChannelUtility dead_zone_utility(const sim::DeadZone& dead_zone, double r, double v_min, double v_max);
 
 // The optimal-control problem on top of a plant (the plant is passed alongside).
 struct Problem {
@@ -101,8 +99,8 @@ struct Problem {
 // Q, per-channel dead-zone utilities with R = diag(r), and the box
 // u in [Phi(v_min), Phi(v_max)] per channel. Throws std::invalid_argument on
 // inconsistent sizes or a non-monotone dead-zone on [v_min, v_max].
-Problem dead_zone_problem(const Mat& Q, const Vec& r, const std::vector<sim::DeadZone>& dead_zones,
-                          const Vec& v_min, const Vec& v_max, double gamma);
+Problem dead_zone_problem(const Mat& Q, const Vec& r, const std::vector<sim::DeadZone>& dead_zones, const Vec& v_min,
+                          const Vec& v_max, double gamma);
 
 // Smallest N with gamma^N < 1e-12. Throws std::invalid_argument unless 0 < gamma < 1.
 int horizon(double gamma);
@@ -120,11 +118,10 @@ struct Evaluation {
 };
 
 // controls is m x N (column k is u_k), N = horizon(gamma). Throws on size mismatch.
-Evaluation evaluate(const sim::Plant& plant, const Problem& problem, const Vec& x0,
-                    const Mat& controls);
+Evaluation evaluate(const sim::Plant& plant, const Problem& problem, const Vec& x0, const Mat& controls);
 
 struct OptimalOptions {
-  int max_iterations = 200;            // DDP iterations per start
+  int max_iterations = 200;  // DDP iterations per start
   // Converged when the KKT residual (the projected subgradient, per stage
   // divided by gamma^k) is at most kkt_tolerance, or when the relative cost
   // change of the last step is below relative_tolerance and the residual has
@@ -138,19 +135,19 @@ struct OptimalOptions {
 };
 
 struct OptimalResult {
-  double cost = 0.0;           // V*(x0)
-  Mat controls;                // m x N: u*_0 .. u*_{N-1}
-  Vec first_control;           // u*_0
-  Mat states;                  // n x (N+1)
-  int iterations = 0;          // DDP iterations of the start that won
-  int total_iterations = 0;    // over all starts
-  int start = 0;               // index of the winning start (0 = zero control)
+  double cost = 0.0;                // V*(x0)
+  Mat controls;                     // m x N: u*_0 .. u*_{N-1}
+  Vec first_control;                // u*_0
+  Mat states;                       // n x (N+1)
+  int iterations = 0;               // DDP iterations of the start that won
+  int total_iterations = 0;         // over all starts
+  int start = 0;                    // index of the winning start (0 = zero control)
   std::vector<double> start_costs;  // final cost of each start (+inf: its trajectory diverges)
   // max over (k, j) of the projected subgradient of minimum norm: raw, and
   // divided by gamma^k (current-value units, comparable across stages).
   double projected_gradient_norm = 0.0;
   double kkt_residual = 0.0;
-  bool converged = false;      // relative cost change or KKT residual met the tolerance
+  bool converged = false;  // relative cost change or KKT residual met the tolerance
 };
 
 OptimalResult optimal_cost(const sim::Plant& plant, const Problem& problem, const Vec& x0,
