@@ -44,7 +44,7 @@ bool Coverage::covered(const Eigen::VectorXd& x) const {
 
 std::vector<Eigen::Index> Coverage::grown(int margin) const {
   std::vector<char> in(count.size(), 0);
-  for (std::size_t k = 0; k < count.size(); ++k) in[k] = count[k] >= min_samples;
+  for (std::size_t k = 0; k < count.size(); ++k) in[k] = static_cast<char>(count[k] >= min_samples);
   // One cell at a time along each state: a separable dilation by `margin`.
   for (int step = 0; step < margin; ++step) {
     Eigen::Index stride = 1;

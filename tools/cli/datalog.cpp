@@ -364,7 +364,7 @@ DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double
   for (Eigen::Index k = 0; k + 1 < T; ++k) {
     const std::size_t a = static_cast<std::size_t>(k), b = a + 1;
     if (run[a] != run[b]) continue;
-    chained[a] = per_tick ? 1 : static_cast<char>(log.Xnext.col(k) == log.X.col(k + 1));
+    chained[a] = static_cast<char>(per_tick || log.Xnext.col(k) == log.X.col(k + 1));
     info.chained += chained[a];
   }
   // Runs numbered from 0 in file order (a per-tick run's first row starts no transition).
@@ -445,7 +445,8 @@ DataLog subsample(const DataLog& log, Eigen::Index max_rows) {
     out.chained.assign(static_cast<std::size_t>(max_rows), 0);
     for (Eigen::Index i = 0; i + 1 < max_rows; ++i) {
       const Eigen::Index k = i * N / max_rows, k1 = (i + 1) * N / max_rows;
-      out.chained[static_cast<std::size_t>(i)] = k1 == k + 1 ? log.chained[static_cast<std::size_t>(k)] : 0;
+      out.chained[static_cast<std::size_t>(i)] =
+          static_cast<char>(k1 == k + 1 && log.chained[static_cast<std::size_t>(k)] != 0);
     }
   }
   out.info = log.info;

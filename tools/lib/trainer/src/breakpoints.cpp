@@ -63,7 +63,8 @@ class HingeProfile {
     hi_ = v_.back();
     // Suffix sums, one row per starting sample: A'A, A'B, B'B (K x K each),
     // A'u, B'u (K each), u'u; row n is all zeros.
-    stride_ = static_cast<std::size_t>(3 * K_ * K_ + 2 * K_ + 1);
+    const std::size_t K = static_cast<std::size_t>(K_);
+    stride_ = 3 * K * K + 2 * K + 1;
     sums_.assign((n + 1) * stride_, 0.0);
     double L[kMaxBasis], A[kMaxBasis];
     for (std::size_t i = n; i-- > 0;) {
@@ -76,14 +77,13 @@ class HingeProfile {
       for (int a = 0; a < K_; ++a)
         for (int b = 0; b < K_; ++b, ++o) {
           row[o] = next[o] + A[a] * A[b];
-          row[o + static_cast<std::size_t>(K_ * K_)] = next[o + static_cast<std::size_t>(K_ * K_)] + A[a] * L[b];
-          row[o + static_cast<std::size_t>(2 * K_ * K_)] =
-              next[o + static_cast<std::size_t>(2 * K_ * K_)] + L[a] * L[b];
+          row[o + K * K] = next[o + K * K] + A[a] * L[b];
+          row[o + 2 * K * K] = next[o + 2 * K * K] + L[a] * L[b];
         }
-      o = static_cast<std::size_t>(3 * K_ * K_);
+      o = 3 * K * K;
       for (int a = 0; a < K_; ++a) {
         row[o + static_cast<std::size_t>(a)] = next[o + static_cast<std::size_t>(a)] + A[a] * y;
-        row[o + static_cast<std::size_t>(K_ + a)] = next[o + static_cast<std::size_t>(K_ + a)] + L[a] * y;
+        row[o + K + static_cast<std::size_t>(a)] = next[o + K + static_cast<std::size_t>(a)] + L[a] * y;
       }
       row[stride_ - 1] = next[stride_ - 1] + y * y;
     }
@@ -103,9 +103,9 @@ class HingeProfile {
     const std::size_t s = static_cast<std::size_t>(std::lower_bound(v_.begin(), v_.end(), b) - v_.begin());
     Point p;
     p.side = n - s;
-    if (p.side < static_cast<std::size_t>(K_ + 2)) return p;
+    if (p.side < static_cast<std::size_t>(K_) + 2) return p;
     const double* row = &sums_[s * stride_];
-    const std::size_t KK = static_cast<std::size_t>(K_ * K_);
+    const std::size_t KK = static_cast<std::size_t>(K_) * static_cast<std::size_t>(K_);
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxBasis, kMaxBasis> M(K_, K_);
     Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxBasis, 1> r(K_);
     for (int a = 0; a < K_; ++a) {
@@ -396,7 +396,7 @@ void check_monotone_at(const SortedSamples& s, double sigma, std::size_t B, doub
 BandEdges fit_band_edges(const SortedSamples& s, double sigma, const BandEdgeOptions& opt, const std::string& who) {
   const Eigen::Index N = s.size();
   if (!(sigma > 0) || !std::isfinite(sigma)) throw std::invalid_argument(who + ": output noise sigma must be positive");
-  if (N < 2 * opt.min_side_samples)
+  if (N < 2 * static_cast<Eigen::Index>(opt.min_side_samples))
     throw std::invalid_argument(who + ": " + std::to_string(N) + " samples, need at least " +
                                 std::to_string(2 * opt.min_side_samples));
   const double z = two_sided_normal_quantile(opt.confidence);
