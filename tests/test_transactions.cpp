@@ -168,8 +168,9 @@ TEST_CASE("what a dead process left is removed by the next write into the same p
   fs::create_directories(s / (".res.adp-new-" + dead + "-0123456789abcdef"));
   write_text(s / (".res.adp-new-" + dead + "-0123456789abcdef") / ".adp-staging", "");
   write_text(s / (".res.adp-new-" + dead + "-0123456789abcdef") / "log.csv", "partial");
-  // Not recognisably a staged folder (no marker): left alone.
+  // Not recognisably a staged folder (no marker, and not empty): left alone.
   fs::create_directories(s / (".res.adp-new-" + dead + "-00000000000000aa"));
+  write_text(s / (".res.adp-new-" + dead + "-00000000000000aa") / "mine.txt", "a file adp did not make");
   adp::files::Transaction tx;
   tx.write(s / "t.csv", "new");
   tx.stage_folder(s / "res");
@@ -177,6 +178,7 @@ TEST_CASE("what a dead process left is removed by the next write into the same p
   CHECK(read_text(s / "t.csv") == "new");
   std::set<std::string> want{"t.csv", "res", ".res.adp-new-" + dead + "-00000000000000aa"};
   CHECK(names(s.dir()) == want);
+  CHECK(read_text(s / (".res.adp-new-" + dead + "-00000000000000aa") / "mine.txt") == "a file adp did not make");
 }
 
 TEST_CASE("what a running process is writing is left alone", "[unit]") {
@@ -195,6 +197,19 @@ TEST_CASE("an old version a dead process left comes back where the target is mis
   CHECK(adp::files::recover(s / "params.bin") == 1);
   CHECK(read_text(s / "params.bin") == "the blob before");
   CHECK(leftovers(s.dir()).empty());
+}
+
+TEST_CASE("a staged folder killed before its marker is removed only while empty", "[unit]") {
+  Sandbox s("nomarker");
+  const std::string dead = std::to_string(dead_pid());
+  const std::string empty = ".res.adp-new-" + dead + "-0123456789abcdef";
+  const std::string full = ".res.adp-new-" + dead + "-fedcba9876543210";
+  fs::create_directory(s / empty);  // made, then killed before its .adp-staging marker
+  fs::create_directory(s / full);
+  write_text(s / full / "notes.txt", "not recognisably adp's");
+  CHECK(adp::files::recover(s / "res") == 1);
+  CHECK_FALSE(fs::exists(s / empty));
+  CHECK(read_text(s / full / "notes.txt") == "not recognisably adp's");
 }
 
 TEST_CASE("a target lock refuses a second holder and is taken over from a dead one", "[unit]") {

@@ -224,8 +224,10 @@ int recover(const fs::path& target) {
     const bool folder = is_dir(l.path);
     if (l.kind == "new") {
       if (folder) {
-        if (!lexists(l.path / ".adp-staging")) continue;  // not recognisably a staged folder: leave it
-        remove_tree(l.path);
+        // A staged folder carries its marker; one killed between its mkdir
+        // and the marker is still empty, and rmdir removes only that.
+        if (lexists(l.path / ".adp-staging")) remove_tree(l.path);
+        else if (::rmdir(l.path.c_str()) != 0) continue;  // not recognisably a staged folder: leave it
       } else {
         ::unlink(l.path.c_str());
       }
