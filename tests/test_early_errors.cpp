@@ -15,6 +15,7 @@
 
 #include "config.hpp"
 #include "support/adp_process.hpp"
+#include "support/refusal.hpp"
 
 namespace fs = std::filesystem;
 using Catch::Matchers::Contains;
@@ -22,20 +23,6 @@ using Catch::Matchers::StartsWith;
 using namespace test_support;
 
 namespace {
-
-// Runs adp in s and checks the refusal contract: non-zero exit, one line,
-// nothing written into s; returns stderr.
-std::string refused(const Sandbox& s, const std::vector<std::string>& args) {
-  const auto before = snapshot(s.dir());
-  const Result r = run_adp(s, args);
-  INFO("adp " << args[0] << "\nstderr: " << r.err);
-  CHECK(r.code != 0);
-  CHECK(r.signal == 0);
-  CHECK(line_count(r.err) == 1);
-  CHECK_THAT(r.err, StartsWith("adp: error:"));
-  CHECK(differences(before, snapshot(s.dir())).empty());
-  return r.err;
-}
 
 // adp run on the small config with one edit: refused at load.
 std::string run_refused(const std::string& from, const std::string& to) {

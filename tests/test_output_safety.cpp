@@ -19,6 +19,7 @@
 #include "adp/files/files.hpp"
 #include "outputs.hpp"
 #include "support/adp_process.hpp"
+#include "support/refusal.hpp"
 
 namespace fs = std::filesystem;
 using Catch::Matchers::Contains;
@@ -27,21 +28,6 @@ using nlohmann::json;
 using namespace test_support;
 
 namespace {
-
-// Runs adp in s, checks the refusal contract and that nothing under s
-// changed; returns stderr.
-std::string refused(const Sandbox& s, const std::vector<std::string>& args,
-                    const std::vector<std::pair<std::string, std::string>>& env_set = {}) {
-  const auto before = snapshot(s.dir());
-  const Result r = run_adp(s, args, env_set);
-  INFO("stderr: " << r.err);
-  CHECK(r.code != 0);
-  CHECK(r.signal == 0);
-  CHECK(line_count(r.err) == 1);
-  CHECK_THAT(r.err, StartsWith("adp: error:"));
-  for (const std::string& d : differences(before, snapshot(s.dir()))) FAIL_CHECK("changed: " << d);
-  return r.err;
-}
 
 void small_config(const Sandbox& s, const std::string& name = "small.toml") {
   write_text(s / name, small_config_text());

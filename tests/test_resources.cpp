@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "support/adp_process.hpp"
+#include "support/refusal.hpp"
 
 namespace fs = std::filesystem;
 using Catch::Matchers::Contains;
@@ -28,19 +29,6 @@ using nlohmann::json;
 using namespace test_support;
 
 namespace {
-
-std::string refused(const Sandbox& s, const std::vector<std::string>& args,
-                    const std::vector<std::pair<std::string, std::string>>& env_set = {}) {
-  const auto before = snapshot(s.dir());
-  const Result r = run_adp(s, args, env_set);
-  INFO("stderr: " << r.err);
-  CHECK(r.code != 0);
-  CHECK(r.signal == 0);
-  CHECK(line_count(r.err) == 1);
-  CHECK_THAT(r.err, StartsWith("adp: error:"));
-  CHECK(differences(before, snapshot(s.dir())).empty());
-  return r.err;
-}
 
 // Runs adp with its stderr and stdout on a pseudo-terminal; returns all it wrote there.
 std::string on_terminal(const std::vector<std::string>& args, const fs::path& cwd) {
