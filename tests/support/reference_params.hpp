@@ -122,8 +122,8 @@ Params<S> reference_params(const sim::DeadZone& dz, double v_min, double v_max, 
   fill(p.action.rest.layer.w, m * ha, 0.5);
   fill(p.action.rest.layer.b, m, 0.1);
   for (int j = 0; j < m && j < ha; ++j) {
-    p.action.layer.w[j * n + (n - 1)] += 1.0f;    // hidden unit j follows the last state
-    p.action.rest.layer.w[j * ha + j] -= 1.5f;    // output j pushes against it
+    p.action.layer.w[j * n + (n - 1)] += 1.0f;  // hidden unit j follows the last state
+    p.action.rest.layer.w[j * ha + j] -= 1.5f;  // output j pushes against it
   }
 
   fill(p.critic.layer.w, hc * n, 0.5);
@@ -148,6 +148,9 @@ Params<S> reference_params(const sim::DeadZone& dz, double v_min, double v_max, 
   p.monitor_ticks[kTickBudget] = 100.0f;
   p.monitor_ticks[kBiasWindow] = 8.0f;
   p.fault_report_only = 0.0f;
+  p.real_time[kSamplePeriod] = 0.05f;
+  p.real_time[kTelemetryDecimation] = 1.0f;
+  p.real_time[kLinkBaud] = 115200.0f;
   return p;
 }
 

@@ -80,6 +80,9 @@ Params<S> make_params(std::uint32_t seed) noexcept {
   p.monitor_ticks[kTickBudget] = 1.0e7f;
   p.monitor_ticks[kBiasWindow] = 8.0f;
   p.fault_report_only = 0.0f;
+  p.real_time[kSamplePeriod] = 0.05f;
+  p.real_time[kTelemetryDecimation] = 1.0f;
+  p.real_time[kLinkBaud] = 115200.0f;
   return p;
 }
 
@@ -125,6 +128,7 @@ void serialise(Params<S> params, AdaptationSettings<S::m> adaptation, std::uint8
   };
   params.for_each_float([&](blob::Section, int, float& v) { put(v); });
   adaptation.for_each_float([&](int, float& v) { put(v); });
+  for (std::size_t k = 0; k < blob::kProvenanceBytes; ++k) p[k] = 0;  // no provenance
   put_le(out + total - blob::kCrcBytes, blob::crc32(out, total - blob::kCrcBytes), 4);
 }
 

@@ -102,7 +102,7 @@ void reseal(std::uint8_t* blob, std::size_t size) {
 }
 
 // The blob layout of blob_layout.hpp: header, floats in section order
-// (adaptation on, perf_params.hpp), CRC.
+// (adaptation on, perf_params.hpp), provenance, CRC.
 void serialise(const Params& params, std::uint8_t* out) {
   const adp::blob::Dims d = Shape::dims();
   put_u32(out, adp::blob::kMagic);
@@ -123,6 +123,7 @@ void serialise(const Params& params, std::uint8_t* out) {
   };
   copy.for_each_float([&](adp::blob::Section, int, float& v) { put(v); });
   adaptation.for_each_float([&](int, float& v) { put(v); });
+  for (std::size_t k = 0; k < adp::blob::kProvenanceBytes; ++k) p[k] = 0;  // no provenance
   reseal(out, kBlobBytes);
 }
 

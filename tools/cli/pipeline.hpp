@@ -12,7 +12,9 @@
 
 #include "adp/hdp/hdp.hpp"
 #include "adp/trainer/identify.hpp"
+#include "artifacts.hpp"
 #include "config.hpp"
+#include "coverage.hpp"
 #include "datalog.hpp"
 
 namespace adp::sim {
@@ -24,22 +26,39 @@ namespace adp::cli {
 
 using nlohmann::json;
 
-// Identification plus what the monitors need from the data: the largest
-// one-tick state change seen in the log.
-struct IdentifyResult {
-  trainer::Identification identification;
-  Eigen::VectorXd max_increment;
-};
+// Transitions a data log needs: identification's own minimum.
+constexpr int kMinLogTransitions = kMinLogRows;
 
+// The data log of a config: read with the config's identify settings
+// (max_bad_rows) and identification's minimum of rows.
+DataLog read_log(const Config& c, const std::string& path);
+json data_log_json(const DataLogInfo& info);
+
+// Refuses degenerate data with the reason (a constant state, a state that
+// never changes, no change at all), subsamples a log longer than
+// collect.max_transitions evenly, then identifies; the coverage and the
+// largest one-tick change are the whole log's.
 IdentifyResult identify_stage(const Config& c, const DataLog& log);
+// Data that cannot identify a model or train on its states, with the reason:
+// a constant state, a state that never changes, a constant command.
+void refuse_degenerate(const DataLog& log);
 json identify_report(const IdentifyResult& id);
-json identified_to_json(const IdentifyResult& id);
-IdentifyResult identified_from_json(const json& j, const Config& c);
+
+// The figures' dead-zone data (dead_zone.json), per input: the true
+// Phi(v) at `points` evenly spaced commands over the identified command
+// range, with its breakpoints; the identified breakpoints, their brackets
+// from the data, and the inverse table's nodes per side (command v, output
+// u, and the true Phi(v) at the same command).
+json dead_zone_curves(const Config& c, const IdentifyResult& id, int points = 801);
 
 // HDP options from the config; the network input normalisation maps the
 // training envelope onto [-1, 1].
 hdp::Options hdp_options(const Config& c);
-// Training and held-out states are the log's own states.
+// Training and held-out states: the log's own states when its rows are
+// independent draws (every transition its own run, as `collect` in states
+// mode writes), else drawn uniformly over the cells the log covers
+// (id.coverage) and a margin of train.coverage_margin cells around them,
+// the states the data supports.
 hdp::Result train_stage(const Config& c, const IdentifyResult& id, const DataLog& log);
 
 // The monitors' limits per state, from the model's held-out one-step RMS
@@ -73,6 +92,9 @@ struct SilRun {
   Eigen::MatrixXd commands;  // m x steps: v_k
   Eigen::MatrixXd outputs;   // m x steps: u_k after the true dead-zone
   Eigen::VectorXd utility;   // per tick, x'Qx + W_true(u)
+  // Per tick k, sum_{t >= k} gamma^(t-k) utility_t over the recorded ticks
+  // (the last ticks lack the unrecorded tail).
+  Eigen::VectorXd cost_to_go;
   double discounted_cost = 0;
   std::vector<double> critic_value;             // the blob's critic V(x_k), float
   std::vector<unsigned> fault;                  // active fault per tick
@@ -106,7 +128,11 @@ sim::SilSetup sil_setup(const Config& c, const sim::Plant& plant, const std::vec
 // output sensor when the config's adapt.output_sensor), after the warm-up.
 SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& blob, const Eigen::VectorXd& x0, int steps,
                  const WarmUp& warmup = {});
-void write_sil_csv(const std::string& path, const SilRun& run);
+// The trajectory CSV (its first line the provenance, then the contract's
+// k,x1..xn,v..,u.. and then the columns utility, critic_value and cost_to_go).
+std::string sil_csv(const Config& c, const SilRun& run);
+// Refuses a run whose state or cost left the range of double (the plant
+// diverged), naming the tick; then the summary JSON.
 json sil_summary(const Config& c, const SilRun& run);
 
 // How closely the fixed-point backend (adp::FixedNetworks) represents the
@@ -120,20 +146,39 @@ json sil_summary(const Config& c, const SilRun& run);
 // from the config's x0 with the fixed backend against float_run (the same
 // SIL with the float backend, sil_stage): discounted costs, their relative
 // difference and the largest command difference.
-json fixed_point_report(const Config& c, const std::vector<std::uint8_t>& blob, const SilRun& float_run, int probes);
+// Without float_run (a config without a simulator) the SIL part is left out.
+json fixed_point_report(const Config& c, const std::vector<std::uint8_t>& blob, const SilRun* float_run, int probes);
 
-// Ground truth at the given initial states, plus eta over them when grid;
-// the policy's cost from each after the warm-up, if any.
+// Ground truth at the given initial states, plus eta over them when grid.
+// Each point says whether it lies in the region the log covers (coverage;
+// every point when null or unknown), whether the policy's run stayed
+// bounded (finite, inside the fault envelope) and whether it cost more than
+// zero control; a grid's eta and mean gap are given over all points and
+// over the covered and the uncovered ones apart.
+// With a warm-up, the policy's cost from each point is taken after it.
 json verify_stage(const Config& c, const std::vector<std::uint8_t>& blob, const std::vector<Eigen::VectorXd>& x0s,
-                  bool grid, const WarmUp& warmup = {});
+                  bool grid, const Coverage* coverage = nullptr, const WarmUp& warmup = {});
 std::vector<Eigen::VectorXd> grid_states(const Config& c, int g);
 // verify_stage at x0 and, for grid > 0, over a grid x grid set too (with eta).
-json verify_at(const Config& c, const std::vector<std::uint8_t>& blob, const Eigen::VectorXd& x0, int grid);
+json verify_at(const Config& c, const std::vector<std::uint8_t>& blob, const Eigen::VectorXd& x0, int grid,
+               const Coverage* coverage = nullptr);
 // A cost for printing: "diverges" where it is null (not finite).
 std::string cost_text(const json& cost);
 
-// `adp run`: every stage, files under out_dir; prints a summary table.
-void run_all(const Config& c, const std::string& out_dir);
+// `adp run`: every stage, files under out_dir (checked, locked and written
+// whole, see RunFolder); prints a summary table. With log_path the data log is read from there instead of collected;
+// sil, verify and the fixed-point SIL need the config's simulator and are left out (and said so) without one.
+// collect_file: the log-kind file the config was loaded with (an input).
+void run_all(const Config& c, const std::string& out_dir, const std::string& log_path = "",
+             const std::string& collect_file = "");
+// coverage.json of adp run (plot.py's coverage figure): the coverage grid,
+// the envelopes, the log's states (at most 4000, evenly through the log)
+// and the verify grid's points with their covered flags.
+json coverage_figure_json(const Config& c, const IdentifyResult& id, const DataLog& log, const json& verify);
+// The identification against the simulator's true dead-zones: breakpoint
+// errors and whether the intervals hold the truth, the inverse table's
+// largest error for |u| >= 0.1 and below (its first node is the breakpoint).
+json identification_vs_truth(const Config& c, const IdentifyResult& id);
 // adp run's report.json (identification, HDP history, SIL, fixed point,
 // verify at x0 and the grid's eta); the caller adds "timings".
 json run_report(const Config& c, const IdentifyResult& id, const hdp::Result& trained, const json& sil,

@@ -8,6 +8,10 @@
 #include <stdexcept>
 #include <utility>
 
+#include "adp/files/files.hpp"
+#include "resources.hpp"
+#include "text.hpp"
+
 namespace adp::cli::toml_read {
 
 void fail(const std::string& file, const toml::node* node, const std::string& msg) {
@@ -23,16 +27,13 @@ toml::table parse(const std::string& text, const std::string& file) {
     return toml::parse(text, file);
   } catch (const toml::parse_error& e) {
     std::ostringstream os;
-    os << file << ":" << e.source().begin.line << ": malformed TOML: " << e.description();
+    os << file << ":" << e.source().begin.line << ": malformed TOML: " << printable(e.description());
     throw std::runtime_error(os.str());
   }
 }
 
 toml::table parse_file(const std::string& path, const std::string& what) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream text;
-  if (!in || !(text << in.rdbuf())) throw std::runtime_error("cannot read " + what + " " + path);
-  return parse(text.str(), path);
+  return parse(files::read_file(path, input_limits().config, what, input_limit_hint()), path);
 }
 
 double number(const std::string& file, const toml::node& n, const std::string& key) {
@@ -45,8 +46,9 @@ long long integer(const std::string& file, const toml::node& n, const std::strin
   const auto v = n.value_exact<std::int64_t>();
   if (!v) fail(file, &n, "'" + key + "' must be an integer");
   if (*v < lo || *v > hi)
-    fail(file, &n, "'" + key + "' = " + std::to_string(*v) + " is outside [" + std::to_string(lo) + ", " +
-                       std::to_string(hi) + "]");
+    fail(file, &n,
+         "'" + key + "' = " + std::to_string(*v) + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) +
+             "]");
   return *v;
 }
 
@@ -154,8 +156,9 @@ Eigen::MatrixXd Table::need_matrix(const std::string& key, int rows, int cols) {
   const toml::node* n = need(key);
   const toml::array* a = n->as_array();
   if (a == nullptr || static_cast<int>(a->size()) != rows)
-    fail(file_, n, "'" + qualified(key) + "' must be a " + std::to_string(rows) + "x" + std::to_string(cols) +
-                       " array of arrays");
+    fail(file_, n,
+         "'" + qualified(key) + "' must be a " + std::to_string(rows) + "x" + std::to_string(cols) +
+             " array of arrays");
   Eigen::MatrixXd M(rows, cols);
   for (int r = 0; r < rows; ++r) M.row(r) = vector(key, &(*a)[static_cast<std::size_t>(r)], cols).transpose();
   return M;

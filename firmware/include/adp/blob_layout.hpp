@@ -9,8 +9,15 @@
 //              u16 critic_hidden, u16 model_hidden, u16 lut_points
 //   offset 24  payload: float32 sections in the order of enum Section,
 //              each section_size() floats long
+//   then       provenance, kProvenanceBytes: which config and settings the
+//              host exported the blob from (u64 settings hash, little-endian,
+//              then the config name, UTF-8, NUL-padded). The firmware
+//              carries it under the CRC and never parses it; the host tools
+//              refuse a blob whose settings differ from their config's.
 //   last 4     u32 CRC-32 (IEEE 802.3, reflected, poly 0xEDB88320) of every
 //              byte before it
+//
+// Versions: docs/blob-format.md.
 #pragma once
 
 #include <cstddef>
@@ -19,8 +26,10 @@
 namespace adp::blob {
 
 constexpr std::uint32_t kMagic = 0x5A504441u;  // "ADPZ" read little-endian
-constexpr std::uint16_t kVersion = 3;          // 2: CriticOutOffset; 3: Adaptation (docs/blob-format.md)
+constexpr std::uint16_t kVersion = 5;  // 2: CriticOutOffset; 3: provenance; 4: RealTime; 5: Adaptation (docs/blob-format.md)
 constexpr std::uint16_t kHeaderBytes = 24;
+constexpr std::size_t kProvenanceBytes = 72;      // 8 (settings hash) + kProvenanceNameBytes
+constexpr std::size_t kProvenanceNameBytes = 64;  // the config name, at most 63 bytes and a NUL
 constexpr std::size_t kCrcBytes = 4;
 
 struct Dims {
@@ -75,6 +84,7 @@ enum class Section : std::uint16_t {
   BiasLimit,        // [n]  limit on the filtered residual (persistent model mismatch)
   MonitorTicks,     // [5]  residual persistence, fault clear, stuck window, tick budget, bias window
   FaultReportOnly,  // [1]  fault_bit() mask of faults reported without holding the safe state
+  RealTime,         // [3]  sample period (s), telemetry decimation (ticks per frame), link baud (bit/s)
   Adaptation,       // [4+8m] the online dead-zone estimator (adaptation.hpp): enabled (0 or 1),
                     //      forgetting, covariance, edge ticks; then per input: gain min, max
                     //      (left side), gain min, max (right side), shift min, max (left),
@@ -129,6 +139,7 @@ constexpr std::size_t section_size(Section s, const Dims& d) noexcept {
     case Section::LutWPos:
     case Section::LutWNeg: return m * L;
     case Section::MonitorTicks: return 5;
+    case Section::RealTime: return 3;
     case Section::Adaptation: return 4 + 8 * m;
     case Section::Count: return 0;
   }
@@ -148,7 +159,9 @@ constexpr std::size_t section_offset(Section s, const Dims& d) noexcept {
   return kHeaderBytes + 4 * floats;
 }
 
-constexpr std::size_t total_bytes(const Dims& d) noexcept { return kHeaderBytes + 4 * payload_floats(d) + kCrcBytes; }
+constexpr std::size_t total_bytes(const Dims& d) noexcept {
+  return kHeaderBytes + 4 * payload_floats(d) + kProvenanceBytes + kCrcBytes;
+}
 
 // Why a blob was refused. Stable numeric values: they appear in telemetry.
 enum class Status : std::uint8_t {

@@ -11,8 +11,9 @@
 namespace adp {
 
 // LutPoints: inverse-table nodes per side of the dead band. 97 keeps the
-// linear interpolation's round-trip error Phi(Phi^-1(u)) - u under 1e-4 for
-// the paper's nonlinear dead-zone over |u| <= 2 (65 nodes: 1.1e-4).
+// linear interpolation's round-trip error Phi(Phi^-1(u)) - u within the 1e-4
+// that tests/test_inverse_table.cpp holds it to for the paper's nonlinear
+// dead-zone over |u| <= 2; 65 nodes do not (docs/design-choices.md).
 template <int N, int M, int ActionHidden, int CriticHidden, int ModelHidden, int LutPoints = 97>
 struct Shape {
   static constexpr int n = N;
@@ -22,9 +23,12 @@ struct Shape {
   static constexpr int model_hidden = ModelHidden;
   static constexpr int lut_points = LutPoints;
   static constexpr blob::Dims dims() noexcept {
-    return blob::Dims{static_cast<std::uint16_t>(N),           static_cast<std::uint16_t>(M),
-                      static_cast<std::uint16_t>(ActionHidden), static_cast<std::uint16_t>(CriticHidden),
-                      static_cast<std::uint16_t>(ModelHidden),  static_cast<std::uint16_t>(LutPoints)};
+    return blob::Dims{static_cast<std::uint16_t>(N),
+                      static_cast<std::uint16_t>(M),
+                      static_cast<std::uint16_t>(ActionHidden),
+                      static_cast<std::uint16_t>(CriticHidden),
+                      static_cast<std::uint16_t>(ModelHidden),
+                      static_cast<std::uint16_t>(LutPoints)};
   }
 };
 
@@ -33,6 +37,11 @@ using PaperShape = Shape<2, 1, 8, 8, 12>;
 
 enum MonitorTick : int { kResidualPersist = 0, kFaultClear = 1, kStuckWindow = 2, kTickBudget = 3, kBiasWindow = 4 };
 constexpr int kMonitorTickCount = 5;
+// The real-time application's settings (app/): the control timer's period,
+// one telemetry frame every `decimation` ticks, the serial link's baud rate.
+// The controller's tick does not read them.
+enum RealTimeSetting : int { kSamplePeriod = 0, kTelemetryDecimation = 1, kLinkBaud = 2 };
+constexpr int kRealTimeCount = 3;
 
 template <class S>
 struct Params {
@@ -58,7 +67,8 @@ struct Params {
   InverseTable<S::lut_points> table[m];
   float residual_limit[n], spike_limit[n], bias_limit[n];
   float monitor_ticks[kMonitorTickCount];
-  float fault_report_only;  // fault_bit() mask, an integer in a float (see blob_reader.hpp)
+  float fault_report_only;          // fault_bit() mask, an integer in a float (see blob_reader.hpp)
+  float real_time[kRealTimeCount];  // RealTimeSetting; checked by the application (app/), not the tick
 
   // Visits every run of floats in blob order: f(section, first, p, count)
   // for the `count` floats at p, which are elements first .. first+count-1
@@ -109,6 +119,7 @@ struct Params {
     arr(Section::BiasLimit, bias_limit, n);
     arr(Section::MonitorTicks, monitor_ticks, kMonitorTickCount);
     arr(Section::FaultReportOnly, &fault_report_only, 1);
+    arr(Section::RealTime, real_time, kRealTimeCount);
   }
 
   // The critic's estimate V(x) = scale * (logistic(z) - offset) of the

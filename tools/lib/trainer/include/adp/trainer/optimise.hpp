@@ -12,6 +12,7 @@
 
 #include <Eigen/Dense>
 #include <cstdint>
+#include <functional>
 #include <string>
 
 #include "adp/trainer/network.hpp"
@@ -36,11 +37,11 @@ void check_samples(const Network& net, const Samples& s, const std::string& what
 double rms_error(const Network& net, const Samples& s);
 
 enum class StopReason {
-  MaxIterations,   // the epoch / iteration budget ran out
-  GradientNorm,    // ||grad C|| fell below the tolerance
-  CostChange,      // relative cost change fell below the tolerance
-  DampingLimit,    // LM: no step decreased the cost even at mu_max
-  EarlyStopping,   // held-out RMS stopped improving for `patience` checks
+  MaxIterations,  // the epoch / iteration budget ran out
+  GradientNorm,   // ||grad C|| fell below the tolerance
+  CostChange,     // relative cost change fell below the tolerance
+  DampingLimit,   // LM: no step decreased the cost even at mu_max
+  EarlyStopping,  // held-out RMS stopped improving for `patience` checks
 };
 std::string to_string(StopReason r);
 
@@ -96,6 +97,9 @@ struct AdamOptions {
 // an accepted step, on mu > mu_max, or after max_iterations solves.
 struct LevenbergMarquardtOptions {
   int max_iterations = 200;
+  // Called after each step with its number and max_iterations (progress
+  // reports; it does not change the fit).
+  std::function<void(int step, int max_steps)> on_step;
   double mu_initial = 1e-3;
   double mu_increase = 10;
   double mu_decrease = 10;
