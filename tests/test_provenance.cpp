@@ -120,6 +120,12 @@ TEST_CASE("the settings hash follows every setting identify and train and export
       {"[monitor]\n", "[monitor]\nresidual_sigmas = 7.0\n", Stage::Export},
       {"[monitor]\n", "[monitor]\nbias_window = 9\n", Stage::Export},
       {"report_only = [\"model_residual\"]", "report_only = []", Stage::Export},
+      {"[monitor]\n", "[adapt]\nenabled = true\n\n[monitor]\n", Stage::Export},
+      {"[monitor]\n", "[adapt]\nforgetting = 0.99\n\n[monitor]\n", Stage::Export},
+      {"[monitor]\n", "[adapt]\ncovariance = 2.0\n\n[monitor]\n", Stage::Export},
+      {"[monitor]\n", "[adapt]\nedge_ticks = 4\n\n[monitor]\n", Stage::Export},
+      {"[monitor]\n", "[adapt]\ngain_range = [0.6, 1.5]\n\n[monitor]\n", Stage::Export},
+      {"[monitor]\n", "[adapt]\nbreakpoint_range = 0.4\n\n[monitor]\n", Stage::Export},
   };
   int n = 0;
   for (const Change& ch : changes) {

@@ -182,7 +182,7 @@ void make_state(adp::perf::Lcg& rng, std::uint32_t i, float* x) noexcept {
 }
 
 bool provision() noexcept {
-  adp::perf::serialise<Shape>(adp::perf::make_params<Shape>(kSeed), g_blob);
+  adp::perf::serialise<Shape>(adp::perf::make_params<Shape>(kSeed), adp::perf::make_adaptation<Shape::m>(), g_blob);
   auto& store = g_app.store();
   if (!store.erase(0)) return false;
   for (std::size_t at = 0; at < kBlobBytes; at += 128) {

@@ -109,6 +109,14 @@ std::vector<std::pair<std::string, std::string>> stage_settings(const Config& c,
       {"monitor.bias_window", std::to_string(c.bias_window)},
       {"monitor.bias_sigmas", num(c.bias_sigmas)},
       {"monitor.report_only", strings(c.report_only)},
+      // The Adaptation section's settings (adapt.output_sensor is the
+      // HAL's, not the blob's).
+      {"adapt.enabled", c.adapt ? "true" : "false"},
+      {"adapt.forgetting", num(c.adapt_forgetting)},
+      {"adapt.covariance", num(c.adapt_covariance)},
+      {"adapt.edge_ticks", std::to_string(c.adapt_edge_ticks)},
+      {"adapt.gain_range", num(c.adapt_gain_min) + "," + num(c.adapt_gain_max)},
+      {"adapt.breakpoint_range", num(c.adapt_breakpoint_range)},
   };
   out.insert(out.end(), exported.begin(), exported.end());
   return out;
