@@ -26,7 +26,9 @@ option(ADP_FIRMWARE_ONLY "Build only the firmware and HAL libraries (no simulato
 option(ADP_SANITIZE "Build the host with ASan and UBSan" OFF)
 if(ADP_SANITIZE)
   # -O1: the training tests are numerical and take minutes at -O0 under ASan.
-  add_compile_options(-O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  # -g1: line tables for the sanitizers' stack traces without the full debug
+  # information, which doubled the compile time of the Eigen-heavy files.
+  add_compile_options(-O1 -g1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -26,6 +26,11 @@ foreach(src IN LISTS ADP_TEST_SOURCES)
   if(NOT labels)
     message(FATAL_ERROR "${src}: first line must be `// labels: ...`")
   endif()
+  # The sanitizer build runs without the slow label (tools/check), so it
+  # does not build the files that only carry slow tests.
+  if(ADP_SANITIZE AND "slow" IN_LIST labels)
+    continue()
+  endif()
   add_executable(${stem} ${src} $<TARGET_OBJECTS:adp_catch_main>)
   target_link_libraries(${stem} PRIVATE adp_test_deps Catch2::Catch2)
   if(NOT labels STREQUAL "per-case")
@@ -75,7 +80,10 @@ foreach(src IN LISTS ADP_TEST_SOURCES)
     endif()
   endforeach()
 endforeach()
-add_subdirectory(bench)
+# Benchmarks measure the Release build (tools/check runs build/host's).
+if(NOT ADP_SANITIZE)
+  add_subdirectory(bench)
+endif()
 
 # The shipped tanh coefficients are the ones tools/python/fit_tanh.py fits
 # (the fit and the comparison, about 2 s; its float32 verification is run by
