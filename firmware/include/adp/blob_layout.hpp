@@ -26,7 +26,8 @@
 namespace adp::blob {
 
 constexpr std::uint32_t kMagic = 0x5A504441u;  // "ADPZ" read little-endian
-constexpr std::uint16_t kVersion = 5;  // 2: CriticOutOffset; 3: provenance; 4: RealTime; 5: Adaptation (docs/blob-format.md)
+// 2: CriticOutOffset; 3: provenance; 4: RealTime; 5: Adaptation (docs/blob-format.md)
+constexpr std::uint16_t kVersion = 5;
 constexpr std::uint16_t kHeaderBytes = 24;
 constexpr std::size_t kProvenanceBytes = 72;      // 8 (settings hash) + kProvenanceNameBytes
 constexpr std::size_t kProvenanceNameBytes = 64;  // the config name, at most 63 bytes and a NUL
