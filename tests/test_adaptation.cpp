@@ -25,6 +25,7 @@
 #include "collect.hpp"
 #include "config.hpp"
 #include "pipeline.hpp"
+#include "support/trained_blob.hpp"
 
 namespace {
 
@@ -44,13 +45,7 @@ const adp::cli::Config& example1() {
 }
 
 const std::vector<std::uint8_t>& trained_blob() {
-  static const std::vector<std::uint8_t> blob = [] {
-    const auto& c = example1();
-    const auto log = adp::cli::collect(c, c.collect.samples, c.seed);
-    const auto id = adp::cli::identify_stage(c, log);
-    const auto trained = adp::cli::train_stage(c, id, log);
-    return adp::cli::export_blob(c, id, trained);
-  }();
+  static const std::vector<std::uint8_t> blob = adp::test::trained_blob(example1());
   return blob;
 }
 
