@@ -89,7 +89,7 @@ std::vector<float> adaptation_section(const Config& c, const IdentifyResult& id)
   a[kAdaptCovariance] = static_cast<float>(c.adapt_covariance);
   a[kAdaptEdgeTicks] = static_cast<float>(c.adapt_edge_ticks);
   for (int j = 0; j < c.m; ++j) {
-    float* r = a.data() + kAdaptSettingCount + kAdaptRangeCount * j;
+    float* r = a.data() + kAdaptSettingCount + kAdaptRangeCount * static_cast<std::ptrdiff_t>(j);
     const auto& model = id.identification.dead_zone[static_cast<std::size_t>(j)].model;
     const double b[2] = {model.b_l(), model.b_r()};
     for (int s = 0; s < 2; ++s) {

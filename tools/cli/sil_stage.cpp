@@ -54,14 +54,16 @@ template <int M>
 Estimates estimates_of(const std::vector<AdaptationRecord<M>>& records, const std::vector<double>& b) {
   Estimates e;
   const auto ticks = static_cast<Eigen::Index>(records.size());
-  e.gain.resize(2 * M, ticks);
-  e.breakpoint.resize(2 * M, ticks);
+  constexpr Eigen::Index rows = 2 * static_cast<Eigen::Index>(M);
+  e.gain.resize(rows, ticks);
+  e.breakpoint.resize(rows, ticks);
   for (Eigen::Index k = 0; k < ticks; ++k) {
     const auto& r = records[static_cast<std::size_t>(k)];
     for (int j = 0; j < M; ++j)
       for (int s = 0; s < 2; ++s) {
-        e.gain(2 * j + s, k) = r.gain[j][s];
-        e.breakpoint(2 * j + s, k) = b[static_cast<std::size_t>(2 * j + s)] + r.shift[j][s];
+        const Eigen::Index row = 2 * static_cast<Eigen::Index>(j) + s;
+        e.gain(row, k) = r.gain[j][s];
+        e.breakpoint(row, k) = b[static_cast<std::size_t>(row)] + r.shift[j][s];
       }
   }
   return e;
@@ -175,10 +177,11 @@ json sil_summary(const Config& c, const SilRun& run) {
     json inputs = json::array();
     for (int j = 0; j < c.m; ++j) {
       const Eigen::Index last = e.gain.cols() - 1;
-      inputs.push_back(json{{"gain_l", last >= 0 ? e.gain(2 * j, last) : 1.0},
-                            {"gain_r", last >= 0 ? e.gain(2 * j + 1, last) : 1.0},
-                            {"b_l", last >= 0 ? json(e.breakpoint(2 * j, last)) : json(nullptr)},
-                            {"b_r", last >= 0 ? json(e.breakpoint(2 * j + 1, last)) : json(nullptr)}});
+      const Eigen::Index l = 2 * static_cast<Eigen::Index>(j), r = l + 1;  // the left and right side's rows
+      inputs.push_back(json{{"gain_l", last >= 0 ? e.gain(l, last) : 1.0},
+                            {"gain_r", last >= 0 ? e.gain(r, last) : 1.0},
+                            {"b_l", last >= 0 ? json(e.breakpoint(l, last)) : json(nullptr)},
+                            {"b_r", last >= 0 ? json(e.breakpoint(r, last)) : json(nullptr)}});
     }
     adaptation = json{{"final_estimates", inputs}, {"output_sensor", c.adapt_output_sensor}};
   }

@@ -81,6 +81,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <initializer_list>
 
 #include "adp/blob_layout.hpp"
 #include "adp/blob_reader.hpp"

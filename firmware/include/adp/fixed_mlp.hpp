@@ -370,7 +370,7 @@ struct QuantisedInputGain {
 
   void apply(const Net& net, const std::int32_t* h, float* g) const noexcept {
     constexpr int p1 = Dense<In, Hidden, adp::act::Tanh>::kProductShift;
-    std::int32_t tau[Hidden];
+    std::int32_t tau[Hidden] = {};  // every element set below (cppcheck reads the loop as possibly empty)
     ADP_UNROLL
     for (int k = 0; k < Hidden; ++k) {
       const std::int32_t sign = detail::sign_mask(h[k]);
