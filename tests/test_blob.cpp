@@ -4,6 +4,7 @@
 // corruption a flash image can suffer is refused, with the right reason.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <limits>
@@ -47,6 +48,36 @@ Status load(const Bytes& b) {
   return adp::blob::load(b.data(), b.size(), out);
 }
 
+// As the adaptive controller loads a blob: the parameters, then the
+// Adaptation section against them.
+template <class S>
+Status load_adaptive(const Bytes& b) {
+  static Params<S> out;
+  static adp::AdaptationSettings<S::m> a;
+  out = Params<S>{};
+  a = adp::AdaptationSettings<S::m>{};
+  const Status s = adp::blob::load(b.data(), b.size(), out);
+  return s == Status::Ok ? adp::blob::load_adaptation(b.data(), b.size(), out, a) : s;
+}
+
+// Adaptation on, gains in [0.5, 1.5], each breakpoint free to move by half
+// of itself (the exporter's defaults).
+template <class S>
+adp::AdaptationSettings<S::m> adaptation_on(const Params<S>& p) {
+  auto a = adp::adaptation_off<S::m>();
+  a.setting(adp::kAdaptEnabled) = 1.0f;
+  for (int j = 0; j < S::m; ++j) {
+    const float b[2] = {p.table[j].v_neg[0], p.table[j].v_pos[0]};
+    for (int s = 0; s < 2; ++s) {
+      a.range(j)[adp::kGainMin + 2 * s] = 0.5f;
+      a.range(j)[adp::kGainMax + 2 * s] = 1.5f;
+      a.range(j)[adp::kShiftMin + 2 * s] = -0.5f * std::abs(b[s]);
+      a.range(j)[adp::kShiftMax + 2 * s] = 0.5f * std::abs(b[s]);
+    }
+  }
+  return a;
+}
+
 void put_u32(Bytes& b, std::size_t at, std::uint32_t v) {
   for (int k = 0; k < 4; ++k) b[at + k] = static_cast<std::uint8_t>(v >> (8 * k));
 }
@@ -82,7 +113,15 @@ void check_visit_order() {
     index.push_back(i);
     seen.insert(&f);
   });
-  REQUIRE(order.size() == adp::blob::payload_floats(d));
+  // Every section but the last, Adaptation, which the adaptive controller
+  // reads into its own AdaptationSettings (adaptation.hpp).
+  const std::size_t adaptation = adp::blob::section_size(Section::Adaptation, d);
+  static_assert(static_cast<std::size_t>(Section::Adaptation) + 1 == adp::blob::kSectionCount,
+                "Adaptation is the last section");
+  CHECK(adaptation == static_cast<std::size_t>(adp::AdaptationSettings<S::m>::floats));
+  CHECK(sizeof(adp::AdaptationSettings<S::m>) == adaptation * sizeof(float));
+  REQUIRE(order.size() + adaptation == adp::blob::payload_floats(d));
+  CHECK(adp::blob::section_offset(Section::Adaptation, d) == adp::blob::kHeaderBytes + 4 * order.size());
   // Every float visited once; only the per-input copy of R_jj in each
   // table (r_diag) is not in the blob, so nothing else is left out.
   CHECK(seen.size() == order.size());
@@ -90,7 +129,7 @@ void check_visit_order() {
   // Section-major in enum order, each section section_size() long, indices
   // 0, 1, ... within it.
   std::size_t k = 0;
-  for (std::size_t s = 0; s < adp::blob::kSectionCount; ++s) {
+  for (std::size_t s = 0; s + 1 < adp::blob::kSectionCount; ++s) {
     const auto id = static_cast<Section>(s);
     const std::size_t count = adp::blob::section_size(id, d);
     INFO("section " << adp::blobio::section_name(id));
@@ -240,7 +279,9 @@ TEST_CASE("A NaN or Inf in any float, CRC recomputed, is refused as NonFinite", 
         std::memcpy(&bits, &x, 4);
         put_u32(b, float_offset(d, id, i), bits);
         reseal(b);
-        const Status got = load<PaperShape>(b);
+        // The default controller does not read the Adaptation section; the
+        // adaptive one refuses it there.
+        const Status got = id == Section::Adaptation ? load_adaptive<PaperShape>(b) : load<PaperShape>(b);
         ++tried;
         if (got != Status::NonFinite) {
           ++wrong;
@@ -326,5 +367,75 @@ TEST_CASE("Semantic checks: non-monotone tables and inconsistent limits", "[blob
     CHECK(refused_as([](P& p) { p.q[4] = 0.0f; }) == Status::Ok);
     CHECK(refused_as([](P& p) { p.monitor_ticks[adp::kFaultClear] = 1.0f; }) == Status::Ok);
     CHECK(refused_as([](P& p) { p.command_neutral[1] = p.table[1].v_pos[0]; }) == Status::Ok);
+  }
+}
+
+TEST_CASE("The Adaptation section round-trips and every single-bit flip of an adaptive blob is refused", "[blob]") {
+  const auto p = valid_params<PaperShape>(11u);
+  const auto a = adaptation_on(p);
+  const Bytes good = adp::blobio::write(PaperShape::dims(), adp::blobio::sections_of(p, a));
+  REQUIRE(load_adaptive<PaperShape>(good) == Status::Ok);
+  Params<PaperShape> q{};
+  adp::AdaptationSettings<1> back{};
+  REQUIRE(adp::blob::load(good.data(), good.size(), q) == Status::Ok);
+  REQUIRE(adp::blob::load_adaptation(good.data(), good.size(), q, back) == Status::Ok);
+  CHECK(std::memcmp(&back, &a, sizeof a) == 0);
+  // Without settings the writer turns adaptation off, and that is valid.
+  REQUIRE(load_adaptive<PaperShape>(blob_of(p)) == Status::Ok);
+  Bytes b = good;
+  std::size_t wrong = 0;
+  for (std::size_t byte = 0; byte < b.size(); ++byte)
+    for (int bit = 0; bit < 8; ++bit) {
+      b[byte] ^= static_cast<std::uint8_t>(1u << bit);
+      wrong += load_adaptive<PaperShape>(b) == expected_for_flip(byte) ? 0u : 1u;
+      b[byte] = good[byte];
+    }
+  CHECK(wrong == 0);
+}
+
+TEST_CASE("Adaptation settings: every range and setting checked against the parameters", "[blob]") {
+  using P = Params<MultiShape>;
+  using A = adp::AdaptationSettings<MultiShape::m>;
+  const P p = valid_params<MultiShape>(9u);
+  const A good = adaptation_on(p);
+  REQUIRE(adp::blob::check_adaptation(p, good) == Status::Ok);
+  auto refused_as = [&](auto&& edit) {
+    A a = good;
+    edit(a);
+    return load_adaptive<MultiShape>(adp::blobio::write(MultiShape::dims(), adp::blobio::sections_of(p, a)));
+  };
+  using namespace adp;
+  CHECK(refused_as([](A& a) { a.setting(kAdaptEnabled) = 0.5f; }) == Status::BadRange);
+  CHECK(refused_as([](A& a) { a.setting(kAdaptEnabled) = 2.0f; }) == Status::BadRange);
+  CHECK(refused_as([](A& a) { a.setting(kAdaptForgetting) = 0.4f; }) == Status::BadRange);
+  CHECK(refused_as([](A& a) { a.setting(kAdaptForgetting) = 1.01f; }) == Status::BadRange);
+  CHECK(refused_as([](A& a) { a.setting(kAdaptCovariance) = 0.0f; }) == Status::BadRange);
+  CHECK(refused_as([](A& a) { a.setting(kAdaptCovariance) = 2.0e6f; }) == Status::BadRange);
+  CHECK(refused_as([](A& a) { a.setting(kAdaptEdgeTicks) = 0.0f; }) == Status::BadRange);
+  CHECK(refused_as([](A& a) { a.setting(kAdaptEdgeTicks) = 2.5f; }) == Status::BadRange);
+  for (int j = 0; j < MultiShape::m; ++j)
+    for (int s = 0; s < 2; ++s) {
+      INFO("input " << j << " side " << s);
+      CHECK(refused_as([=](A& a) { a.range(j)[kGainMin + 2 * s] = 0.0f; }) == Status::BadRange);
+      CHECK(refused_as([=](A& a) { a.range(j)[kGainMin + 2 * s] = 1.1f; }) == Status::BadRange);
+      CHECK(refused_as([=](A& a) { a.range(j)[kGainMax + 2 * s] = 0.9f; }) == Status::BadRange);
+      CHECK(refused_as([=](A& a) { a.range(j)[kGainMax + 2 * s] = 17.0f; }) == Status::BadRange);
+      CHECK(refused_as([=](A& a) { a.range(j)[kShiftMin + 2 * s] = 0.01f; }) == Status::BadRange);
+      CHECK(refused_as([=](A& a) { a.range(j)[kShiftMax + 2 * s] = -0.01f; }) == Status::BadRange);
+    }
+  // An adapted band that loses the neutral command or leaves the limits.
+  CHECK(refused_as([&](A& a) { a.range(0)[kShiftMax] = -p.table[0].v_neg[0] + 0.01f; }) == Status::BadRange);
+  CHECK(refused_as([&](A& a) { a.range(1)[kShiftMin + 2] = -p.table[1].v_pos[0] - 0.01f; }) == Status::BadRange);
+  CHECK(refused_as([&](A& a) { a.range(0)[kShiftMin] = p.command_min[0] - p.table[0].v_neg[0] - 0.01f; }) ==
+        Status::BadRange);
+  CHECK(refused_as([&](A& a) { a.range(1)[kShiftMax + 2] = p.command_max[1] - p.table[1].v_pos[0] + 0.01f; }) ==
+        Status::BadRange);
+  SECTION("boundary values still load") {
+    CHECK(refused_as([](A& a) { a.setting(kAdaptForgetting) = 1.0f; }) == Status::Ok);
+    CHECK(refused_as([](A& a) { a.setting(kAdaptForgetting) = 0.5f; }) == Status::Ok);
+    CHECK(refused_as([](A& a) { a.setting(kAdaptEdgeTicks) = 1.0f; }) == Status::Ok);
+    CHECK(refused_as([](A& a) { a.range(0)[kGainMin] = a.range(0)[kGainMax] = 1.0f; }) == Status::Ok);
+    CHECK(refused_as([&](A& a) { a.range(0)[kShiftMax] = -p.table[0].v_neg[0]; }) ==
+          Status::Ok);  // b_l + d up to neutral 0
   }
 }

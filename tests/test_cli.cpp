@@ -303,8 +303,9 @@ TEST_CASE("cli: an unknown optimizer is refused") {
 TEST_CASE("cli: a fault that must hold the safe state cannot be made report-only") {
   TempDir t("report_only");
   config(t, edit(example1_text(), "report_only = [\"model_residual\"]", "report_only = [\"non_finite_state\"]"));
-  expect_refused(t, "collect --config bad.toml --out log.csv",
-                 {"'monitor.report_only' = 'non_finite_state' is not one of: deadline_miss, model_residual"});
+  expect_refused(
+      t, "collect --config bad.toml --out log.csv",
+      {"'monitor.report_only' = 'non_finite_state' is not one of: adaptation_limit, deadline_miss, model_residual"});
   config(t, edit(example1_text(), "report_only = [\"model_residual\"]",
                  "report_only = [\"model_residual\", \"model_residual\"]"));
   expect_refused(t, "collect --config bad.toml --out log.csv", {"'monitor.report_only' lists 'model_residual' twice"});

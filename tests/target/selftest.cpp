@@ -101,7 +101,8 @@ void reseal(std::uint8_t* blob, std::size_t size) {
   put_u32(blob + size - adp::blob::kCrcBytes, adp::blob::crc32(blob, size - adp::blob::kCrcBytes));
 }
 
-// The blob layout of blob_layout.hpp: header, floats in section order, provenance, CRC.
+// The blob layout of blob_layout.hpp: header, floats in section order
+// (adaptation on, perf_params.hpp), provenance, CRC.
 void serialise(const Params& params, std::uint8_t* out) {
   const adp::blob::Dims d = Shape::dims();
   put_u32(out, adp::blob::kMagic);
@@ -112,13 +113,16 @@ void serialise(const Params& params, std::uint8_t* out) {
                                  d.critic_hidden, d.model_hidden, d.lut_points};
   for (int i = 0; i < 6; ++i) put_u16(out + 12 + 2 * i, dims[i]);
   Params copy = params;
+  auto adaptation = adp::perf::make_adaptation<Shape::m>();
   std::uint8_t* p = out + kHeader;
-  copy.for_each_float([&](adp::blob::Section, int, float& v) {
+  auto put = [&](float& v) {
     std::uint32_t bits;
     std::memcpy(&bits, &v, sizeof bits);
     put_u32(p, bits);
     p += 4;
-  });
+  };
+  copy.for_each_float([&](adp::blob::Section, int, float& v) { put(v); });
+  adaptation.for_each_float([&](int, float& v) { put(v); });
   for (std::size_t k = 0; k < adp::blob::kProvenanceBytes; ++k) p[k] = 0;  // no provenance
   reseal(out, kBlobBytes);
 }

@@ -82,6 +82,28 @@ void check_link_budget(const Config& c, const Params<S>& p) {
 
 }  // namespace
 
+std::vector<float> adaptation_section(const Config& c, const IdentifyResult& id) {
+  std::vector<float> a(kAdaptSettingCount + kAdaptRangeCount * static_cast<std::size_t>(c.m));
+  a[kAdaptEnabled] = c.adapt ? 1.0f : 0.0f;
+  a[kAdaptForgetting] = static_cast<float>(c.adapt_forgetting);
+  a[kAdaptCovariance] = static_cast<float>(c.adapt_covariance);
+  a[kAdaptEdgeTicks] = static_cast<float>(c.adapt_edge_ticks);
+  for (int j = 0; j < c.m; ++j) {
+    float* r = a.data() + kAdaptSettingCount + kAdaptRangeCount * static_cast<std::ptrdiff_t>(j);
+    const auto& model = id.identification.dead_zone[static_cast<std::size_t>(j)].model;
+    const double b[2] = {model.b_l(), model.b_r()};
+    for (int s = 0; s < 2; ++s) {
+      r[kGainMin + 2 * s] = static_cast<float>(c.adapt_gain_min);
+      r[kGainMax + 2 * s] = static_cast<float>(c.adapt_gain_max);
+      // Rounded towards 0, so the range never leaves the share asked for.
+      const float reach = inward(VectorXd::Constant(1, c.adapt_breakpoint_range * std::abs(b[s])), false)[0];
+      r[kShiftMin + 2 * s] = -reach;
+      r[kShiftMax + 2 * s] = reach;
+    }
+  }
+  return a;
+}
+
 MonitorLimits monitor_limits(const Config& c, const VectorXd& holdout_rms, const VectorXd& max_increment) {
   const VectorXd floor = VectorXd::Constant(c.n, c.residual_floor);
   return MonitorLimits{c.residual_sigmas * holdout_rms + floor, 2.0 * max_increment + floor,
@@ -154,13 +176,16 @@ std::vector<std::uint8_t> export_blob(const Config& c, const IdentifyResult& id,
        static_cast<float>(c.tick_budget), static_cast<float>(c.bias_window)});
   std::uint32_t report_only = 0;
   for (const std::string& f : c.report_only)
-    report_only |= fault_bit(f == "model_residual" ? FaultCode::ModelResidual : FaultCode::DeadlineMiss);
+    report_only |= fault_bit(f == "model_residual"  ? FaultCode::ModelResidual
+                             : f == "deadline_miss" ? FaultCode::DeadlineMiss
+                                                    : FaultCode::AdaptationLimit);
   set(Section::FaultReportOnly, {static_cast<float>(report_only)});
   std::vector<float> real_time(kRealTimeCount);
   real_time[kSamplePeriod] = static_cast<float>(c.sample_period);
   real_time[kTelemetryDecimation] = static_cast<float>(c.telemetry_decimation);
   real_time[kLinkBaud] = static_cast<float>(c.link_baud);
   set(Section::RealTime, real_time);
+  set(Section::Adaptation, adaptation_section(c, id));
   std::vector<std::uint8_t> bytes = blobio::write(d, s, blobio::Provenance{settings_hash(c, Stage::Export), c.name});
   // Refuse to export what the firmware would refuse to arm with.
   bool checked = false;
@@ -168,7 +193,9 @@ std::vector<std::uint8_t> export_blob(const Config& c, const IdentifyResult& id,
     with_shape(d, [&](auto shape) {
       using S = decltype(shape);
       auto p = std::make_unique<Params<S>>();
-      const blob::Status st = blob::load(bytes.data(), bytes.size(), *p);
+      blob::Status st = blob::load(bytes.data(), bytes.size(), *p);
+      AdaptationSettings<S::m> adaptation{};
+      if (st == blob::Status::Ok) st = blob::load_adaptation(bytes.data(), bytes.size(), *p, adaptation);
       if (st != blob::Status::Ok)
         throw std::runtime_error(std::string("exported blob would be refused by the firmware: ") +
                                  blob::status_name(st));

@@ -22,7 +22,7 @@ using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
 sim::SilSetup sil_setup(const Config& c, const sim::Plant& plant, const std::vector<std::uint8_t>& bytes,
-                        const VectorXd& x0, int steps) {
+                        const VectorXd& x0, int steps, const WarmUp& warmup) {
   sim::SilSetup setup;
   setup.plant = &plant;
   setup.dead_zones = c.dead_zone;
@@ -35,23 +35,72 @@ sim::SilSetup sil_setup(const Config& c, const sim::Plant& plant, const std::vec
   setup.gamma = c.gamma;
   setup.Q = c.Q;
   setup.R = c.R;
+  setup.output_sensor = c.adapt_output_sensor;
+  setup.warmup = warmup.ticks;
+  setup.warmup_restart = warmup.restart;
+  setup.warmup_seed = warmup.seed;
+  setup.warmup_min = c.train_min;
+  setup.warmup_max = c.train_max;
+  setup.keep_warmup_telemetry = warmup.keep;
+  setup.warmup_ramp_from = warmup.ramp_from;
+  setup.warmup_ramp = warmup.ramp;
   return setup;
 }
 
-SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const VectorXd& x0, int steps) {
+namespace {
+
+// b[2 j + s]: the blob's breakpoints (left, right) of input j.
+template <int M>
+Estimates estimates_of(const std::vector<AdaptationRecord<M>>& records, const std::vector<double>& b) {
+  Estimates e;
+  const auto ticks = static_cast<Eigen::Index>(records.size());
+  constexpr Eigen::Index rows = 2 * static_cast<Eigen::Index>(M);
+  e.gain.resize(rows, ticks);
+  e.breakpoint.resize(rows, ticks);
+  for (Eigen::Index k = 0; k < ticks; ++k) {
+    const auto& r = records[static_cast<std::size_t>(k)];
+    for (int j = 0; j < M; ++j)
+      for (int s = 0; s < 2; ++s) {
+        const Eigen::Index row = 2 * static_cast<Eigen::Index>(j) + s;
+        e.gain(row, k) = r.gain[j][s];
+        e.breakpoint(row, k) = b[static_cast<std::size_t>(row)] + r.shift[j][s];
+      }
+  }
+  return e;
+}
+
+}  // namespace
+
+SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const VectorXd& x0, int steps,
+                 const WarmUp& warmup) {
   require_simulator(c, "sil");
   const blobio::Decoded dec = blobio::read(bytes);
   if (dec.dims.n_states != c.n || dec.dims.m_inputs != c.m)
     throw std::runtime_error("parameter blob has " + dims_text(dec.dims) +
                              ", the config's plant n=" + std::to_string(c.n) + " m=" + std::to_string(c.m));
   const auto plant = sim::make_plant(c.plant);
-  const sim::SilSetup setup = sil_setup(c, *plant, bytes, x0, steps);
+  const sim::SilSetup setup = sil_setup(c, *plant, bytes, x0, steps, warmup);
   SilRun out;
   out.n = c.n;
   out.m = c.m;
-  with_shape(dec.dims, [&](auto shape) {
+  with_build(dec, [&](auto shape, auto adapt) {
     using S = decltype(shape);
-    const auto res = sim::run_sil<S>(setup);
+    using A = decltype(adapt);
+    const auto res = sim::run_sil<S, FloatNetworks, A>(setup);
+    out.adaptive = A::active;
+    out.warmup_held_ticks = res.warmup_held_ticks;
+    out.warmup_held_by_fault = res.warmup_held_by_fault;
+    if constexpr (A::active) {
+      auto q = std::make_unique<Params<S>>();
+      blob::load(bytes.data(), bytes.size(), *q);
+      std::vector<double> b;
+      for (int j = 0; j < S::m; ++j) {
+        b.push_back(q->table[j].v_neg[0]);
+        b.push_back(q->table[j].v_pos[0]);
+      }
+      out.estimates = estimates_of(res.adaptation, b);
+      out.warmup_estimates = estimates_of(res.warmup_adaptation, b);
+    }
     out.states.resize(c.n, steps + 1);
     out.commands.resize(c.m, steps);
     out.outputs.resize(c.m, steps);
@@ -70,6 +119,10 @@ SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const 
       for (int i = 0; i < S::n; ++i) x[i] = static_cast<float>(row.x(i));
       out.critic_value.push_back(static_cast<double>(p->value(x)));
       out.fault.push_back(res.telemetry[static_cast<std::size_t>(k)].fault);
+      out.held.push_back(
+          sim::holding(res.telemetry[static_cast<std::size_t>(k)], static_cast<std::uint32_t>(p->fault_report_only))
+              ? 1u
+              : 0u);
     }
     out.states.col(steps) = res.final_state;
     out.discounted_cost = res.discounted_cost;
@@ -115,10 +168,28 @@ json sil_summary(const Config& c, const SilRun& run) {
                       {"s_r", z.s_r},
                       {"a_r", z.a_r},
                       {"c_r", z.c_r}});
-  unsigned faulted = 0;
+  unsigned faulted = 0, held = 0;
   for (unsigned f : run.fault) faulted += f != 0 ? 1u : 0u;
+  for (unsigned h : run.held) held += h;
+  json adaptation = nullptr;
+  if (run.adaptive) {
+    const Estimates& e = run.estimates;
+    json inputs = json::array();
+    for (int j = 0; j < c.m; ++j) {
+      const Eigen::Index last = e.gain.cols() - 1;
+      const Eigen::Index l = 2 * static_cast<Eigen::Index>(j), r = l + 1;  // the left and right side's rows
+      inputs.push_back(json{{"gain_l", last >= 0 ? e.gain(l, last) : 1.0},
+                            {"gain_r", last >= 0 ? e.gain(r, last) : 1.0},
+                            {"b_l", last >= 0 ? json(e.breakpoint(l, last)) : json(nullptr)},
+                            {"b_r", last >= 0 ? json(e.breakpoint(r, last)) : json(nullptr)}});
+    }
+    adaptation = json{{"final_estimates", inputs}, {"output_sensor", c.adapt_output_sensor}};
+  }
   return json{{"provenance", provenance(c, "sil", Stage::Export)},
               {"scenario", c.name},
+              {"adaptive", run.adaptive},
+              {"adaptation", adaptation},
+              {"held_ticks", held},
               {"plant", c.plant},
               {"dead_zone", dz},
               {"steps", run.commands.cols()},

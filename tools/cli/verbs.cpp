@@ -10,6 +10,7 @@
 
 #include <Eigen/Dense>
 
+#include "adp/fault.hpp"
 #include "adp/files/files.hpp"
 #include "adp/sim/plant.hpp"
 #include "artifacts.hpp"
@@ -33,7 +34,7 @@ namespace {
 
 struct Args {
   std::string config, collect, out, log, identified, trained, params, header, csv, json_out, x0;
-  int samples = 0, steps = 0, grid = 0, ticks = 0;
+  int samples = 0, steps = 0, grid = 0, ticks = 0, warmup = 0;
   long long seed = -1;
   bool force = false;
   std::uint64_t max_input_mb = 0;
@@ -248,10 +249,23 @@ void verb_sil(const Args& a) {
   if (!a.json_out.empty()) out.declare("--json", a.json_out, OutputKind::Json);
   const Eigen::VectorXd x0 = initial_state(a, c);
   const int steps = a.steps > 0 ? a.steps : c.steps;
-  check_resources({estimate_sil(c, steps)});
+  check_resources({estimate_sil(c, steps + a.warmup)});
   const auto bytes = read_blob(a.params, c, a.force);
-  const SilRun run = sil_stage(c, bytes, x0, steps);
-  const json summary = sil_summary(c, run);
+  WarmUp warmup;
+  warmup.ticks = a.warmup;
+  warmup.seed = a.seed >= 0 ? static_cast<std::uint64_t>(a.seed) : c.seed;
+  const SilRun run = sil_stage(c, bytes, x0, steps, warmup);
+  json summary = sil_summary(c, run);
+  if (a.warmup > 0) {
+    json by = json::object();
+    for (std::size_t f = 1; f < run.warmup_held_by_fault.size(); ++f)
+      if (run.warmup_held_by_fault[f] > 0) by[fault_name(static_cast<FaultCode>(f))] = run.warmup_held_by_fault[f];
+    summary["warmup"] = json{{"ticks", a.warmup},
+                             {"restart_ticks", warmup.restart},
+                             {"seed", warmup.seed},
+                             {"held_ticks", run.warmup_held_ticks},
+                             {"held_ticks_by_fault", by}};
+  }
   if (!a.csv.empty()) out.write(a.csv, sil_csv(c, run));
   if (!a.json_out.empty()) out.write(a.json_out, json_text(summary));
   out.commit();
@@ -374,6 +388,13 @@ void register_verbs(CLI::App& app) {
     s->add_option("--csv", a->csv,
                   "Trajectory CSV to write (k,x1..xn,v..,u.., then utility, critic_value, cost_to_go)");
     s->add_option("--json", a->json_out, "Summary JSON to write (discounted_cost, final_state, ...)");
+    s->add_option("--warmup", a->warmup,
+                  "First run N ticks on the same plant, restarting from seeded random states of the training box "
+                  "every 200 ticks, the controller's state (dead-zone estimates included) kept; then record the "
+                  "run from --x0 (default 0)")
+        ->check(CLI::Range(0, 100000000));
+    s->add_option("--seed", a->seed, "Seed of the warm-up's restart states (default: config seed)")
+        ->check(CLI::NonNegativeNumber);
     force_option(s, *a);
     input_option(s, *a);
     s->callback([a = a] { verb_sil(*a); });

@@ -95,7 +95,7 @@ json summary(const std::vector<PointResult>& pts) {
 }  // namespace
 
 json verify_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const std::vector<VectorXd>& x0s, bool grid,
-                  const Coverage* coverage) {
+                  const Coverage* coverage, const WarmUp& warmup) {
   require_simulator(c, "verify");
   if (!(c.gamma < 1.0)) throw std::runtime_error("verify needs gamma < 1 (a finite horizon with gamma^N < 1e-12)");
   const auto plant = sim::make_plant(c.plant);
@@ -108,7 +108,7 @@ json verify_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const
     const verify::OptimalResult opt = verify::optimal_cost(*plant, problem, x0);
     const verify::Rollout zero =
         verify::policy_cost(*plant, problem, x0, [&](const VectorXd&) { return VectorXd::Zero(c.m); });
-    const SilRun run = sil_stage(c, bytes, x0, N);
+    const SilRun run = sil_stage(c, bytes, x0, N, warmup);
     const double jpi = verify::trajectory_cost(problem, run.states, run.outputs);
     // At the origin V* = Jpi = 0 and the gap is 0 by definition.
     const double gap = opt.cost > 0.0 ? jpi / opt.cost - 1.0 : 0.0;

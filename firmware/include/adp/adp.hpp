@@ -9,13 +9,15 @@
 //   adp/params.hpp          Shape<...> and Params<S>: what a blob carries, in blob order
 //   adp/blob_reader.hpp     blob::load: validate a blob into Params<S>
 //   adp/fault.hpp           FaultCode and the latched FaultManager
-//   adp/telemetry.hpp       Telemetry<n, m>: one record per tick
+//   adp/telemetry.hpp       Telemetry<n, m>: one record per tick (AdaptiveTelemetry: with the estimates)
+//   adp/adaptation.hpp      DeadZoneAdaptation: the online dead-zone estimator, the blob's Adaptation section
 //   adp/fixed_mlp.hpp       fx::QuantisedMlp: integer networks for parts without an FPU
 //   adp/fixed_networks.hpp  FixedNetworks: the controller's integer network backend
-//   adp/controller.hpp      Controller<S, Hal, Nets>: init(blob), tick()
+//   adp/controller.hpp      Controller<S, Hal, Nets, Adapt>: init(blob), tick()
 #pragma once
 
 #include "adp/activation.hpp"
+#include "adp/adaptation.hpp"
 #include "adp/blob_layout.hpp"
 #include "adp/blob_reader.hpp"
 #include "adp/branchless.hpp"

@@ -26,7 +26,8 @@
 namespace adp::blob {
 
 constexpr std::uint32_t kMagic = 0x5A504441u;  // "ADPZ" read little-endian
-constexpr std::uint16_t kVersion = 4;          // 2: CriticOutOffset; 3: provenance; 4: RealTime (docs/blob-format.md)
+// 2: CriticOutOffset; 3: provenance; 4: RealTime; 5: Adaptation (docs/blob-format.md)
+constexpr std::uint16_t kVersion = 5;
 constexpr std::uint16_t kHeaderBytes = 24;
 constexpr std::size_t kProvenanceBytes = 72;      // 8 (settings hash) + kProvenanceNameBytes
 constexpr std::size_t kProvenanceNameBytes = 64;  // the config name, at most 63 bytes and a NUL
@@ -85,6 +86,10 @@ enum class Section : std::uint16_t {
   MonitorTicks,     // [5]  residual persistence, fault clear, stuck window, tick budget, bias window
   FaultReportOnly,  // [1]  fault_bit() mask of faults reported without holding the safe state
   RealTime,         // [3]  sample period (s), telemetry decimation (ticks per frame), link baud (bit/s)
+  Adaptation,       // [4+8m] the online dead-zone estimator (adaptation.hpp): enabled (0 or 1),
+                    //      forgetting, covariance, edge ticks; then per input: gain min, max
+                    //      (left side), gain min, max (right side), shift min, max (left),
+                    //      shift min, max (right), the shifts in command units
   Count
 };
 
@@ -136,6 +141,7 @@ constexpr std::size_t section_size(Section s, const Dims& d) noexcept {
     case Section::LutWNeg: return m * L;
     case Section::MonitorTicks: return 5;
     case Section::RealTime: return 3;
+    case Section::Adaptation: return 4 + 8 * m;
     case Section::Count: return 0;
   }
   return 0;
@@ -145,6 +151,13 @@ constexpr std::size_t payload_floats(const Dims& d) noexcept {
   std::size_t total = 0;
   for (std::size_t i = 0; i < kSectionCount; ++i) total += section_size(static_cast<Section>(i), d);
   return total;
+}
+
+// Where section s begins in a blob of dims d, in bytes from the start.
+constexpr std::size_t section_offset(Section s, const Dims& d) noexcept {
+  std::size_t floats = 0;
+  for (std::size_t i = 0; i < static_cast<std::size_t>(s); ++i) floats += section_size(static_cast<Section>(i), d);
+  return kHeaderBytes + 4 * floats;
 }
 
 constexpr std::size_t total_bytes(const Dims& d) noexcept {

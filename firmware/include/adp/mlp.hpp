@@ -111,10 +111,44 @@ struct Network<L, Next, Rest...> {
     layer.forward(x, h);
     rest.forward(h, y);
   }
+  // The same, handing back the first layer's outputs (L::out floats).
+  void forward(const float* x, float* h, float* y) const noexcept {
+    layer.forward(x, h);
+    rest.forward(h, y);
+  }
 };
 
 // The three-layer (one hidden layer) networks of the method.
 template <int In, int Hidden, int Out, class HiddenAct, class OutAct>
 using Mlp = Network<Dense<In, Hidden, HiddenAct>, Dense<Hidden, Out, OutAct>>;
+
+// The derivative of a tanh-hidden, identity-output network's outputs with
+// respect to its inputs First .. First + Count - 1, at the hidden activations
+// h of a forward pass (h = tanh(W1 x + b1), so dh/ds = 1 - h^2): no second
+// forward pass. g[o * Count + c] = sum_k W2[o][k] (1 - h_k^2) W1[k][First + c].
+// (h is fast_tanh's, so 1 - h^2 is the derivative of the exact tanh at the
+// same argument to within fast_tanh's error, 3.2e-7.)
+template <int First, int Count, int In, int Hidden, int Out>
+__attribute__((always_inline)) inline void input_gain(const Mlp<In, Hidden, Out, act::Tanh, act::Identity>& net,
+                                                      const float* h, float* g) noexcept {
+  static_assert(First >= 0 && Count > 0 && First + Count <= In, "input columns out of range");
+  const float* w1 = net.layer.w;
+  const float* w2 = net.rest.layer.w;
+  // Sums in locals (g may alias the weights, which would force a store per
+  // term), and w (1 - h^2) as w - (w h) h: no copy of the constant 1.
+  float sum[Out * Count] = {};
+  ADP_UNROLL
+  for (int k = 0; k < Hidden; ++k) {
+    ADP_UNROLL
+    for (int c = 0; c < Count; ++c) {
+      const float w = w1[k * In + First + c];
+      const float t = w - (w * h[k]) * h[k];
+      ADP_UNROLL
+      for (int o = 0; o < Out; ++o) sum[o * Count + c] += w2[o * Hidden + k] * t;
+    }
+  }
+  ADP_UNROLL
+  for (int i = 0; i < Out * Count; ++i) g[i] = sum[i];
+}
 
 }  // namespace adp

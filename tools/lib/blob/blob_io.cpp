@@ -63,6 +63,7 @@ const char* section_name(blob::Section s) {
     case Section::MonitorTicks: return "monitor_ticks";
     case Section::FaultReportOnly: return "fault_report_only";
     case Section::RealTime: return "real_time";
+    case Section::Adaptation: return "adaptation";
     case Section::Count: break;
   }
   return "?";

@@ -12,6 +12,11 @@
 //   Actuator         void B::write_command(const float* v); reads m floats
 //   Telemetry sink   void B::record(const adp::Telemetry<n, m>& t);
 //
+// optionally (an adaptive controller uses it where present, adaptation.hpp):
+//
+//   Actuator output  void B::read_actuator_output(float* u);  writes m floats:
+//                    the output the last command produced, as measured
+//
 // For boot, the simulator's backend gives the blob's bytes as a view
 // (`adp::hal::ParamView B::params()`). A part keeps its parameters in a
 // slot store: `slots` slots of `slot_bytes` each, in NOR flash (an erased
@@ -73,7 +78,15 @@ template <class B>
 struct has_actuator<B, std::void_t<decltype(std::declval<B&>().write_command(std::declval<const float*>()))>>
     : std::bool_constant<noexcept(std::declval<B&>().write_command(std::declval<const float*>()))> {};
 
-// Record is the controller's telemetry record (adp::Telemetry<n, m>).
+// The optional actuator output sensor: true when B has it, noexcept.
+template <class B, class = void>
+struct has_actuator_output : std::false_type {};
+template <class B>
+struct has_actuator_output<B, std::void_t<decltype(std::declval<B&>().read_actuator_output(std::declval<float*>()))>>
+    : std::bool_constant<noexcept(std::declval<B&>().read_actuator_output(std::declval<float*>()))> {};
+
+// Record is the controller's telemetry record (adp::Telemetry<n, m>, or
+// adp::AdaptiveTelemetry<n, m>, which a sink for the former also takes).
 template <class B, class Record, class = void>
 struct has_telemetry_sink : std::false_type {};
 template <class B, class Record>
