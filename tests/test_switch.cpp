@@ -5,7 +5,8 @@
 // fault, the tick count and the monitor history, restarts the running
 // cost, arms a disarmed controller, and changes nothing when the network
 // backend refuses; raise latches through the same held / report-only split
-// as the tick's monitors. The switch never goes through init().
+// as the tick's monitors. The switch never goes through init(). An adaptive
+// controller's adopt also restarts its dead-zone estimates.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -14,10 +15,12 @@
 #include <limits>
 #include <vector>
 
+#include "adp/adaptation.hpp"
 #include "adp/controller.hpp"
 #include "adp/fixed_networks.hpp"
 #include "adp/params.hpp"
 #include "adp/sim/plant.hpp"
+#include "blob_io.hpp"
 #include "support/reference_params.hpp"
 
 namespace {
@@ -41,6 +44,21 @@ struct Backend {
 
 Params<PaperShape> params(std::uint32_t seed) {
   return adp::test::reference_params<PaperShape>(adp::sim::DeadZone::paper_linear(), -2.1, 2.1, seed);
+}
+
+// The blob of p with the estimator on: gains in [0.5, 1.5], each breakpoint
+// free to move by half of itself (the exporter's defaults).
+std::vector<std::uint8_t> adaptive_blob(const Params<PaperShape>& p) {
+  auto a = adp::adaptation_off<PaperShape::m>();
+  a.setting(adp::kAdaptEnabled) = 1.0f;
+  const float b[2] = {p.table[0].v_neg[0], p.table[0].v_pos[0]};
+  for (int s = 0; s < 2; ++s) {
+    a.range(0)[adp::kGainMin + 2 * s] = 0.5f;
+    a.range(0)[adp::kGainMax + 2 * s] = 1.5f;
+    a.range(0)[adp::kShiftMin + 2 * s] = -0.5f * std::fabs(b[s]);
+    a.range(0)[adp::kShiftMax + 2 * s] = 0.5f * std::fabs(b[s]);
+  }
+  return adp::blobio::write(PaperShape::dims(), adp::blobio::sections_of(p, a));
 }
 
 // A controller armed with seed 7 through init(), ticked `ticks` times.
@@ -160,4 +178,43 @@ TEST_CASE("raise latches a fault found outside the tick, held or report-only as 
     CHECK(a.c.fault() == FaultCode::None);
     CHECK(a.hal.last.tick == t + 1u);
   }
+}
+
+TEST_CASE("adopt of an adaptive controller restarts its estimates and refuses a band its ranges do not fit") {
+  using Adaptive = Controller<PaperShape, Backend, adp::FloatNetworks, adp::DeadZoneAdaptation>;
+  Backend hal;
+  Adaptive c(hal);
+  const auto blob = adaptive_blob(params(7));
+  REQUIRE(c.init(blob.data(), blob.size()) == Status::Ok);
+  // The reading stays put while the model predicts a step: the estimator
+  // explains part of that residual by moving its estimates.
+  for (int k = 0; k < 50; ++k) c.tick();
+  REQUIRE(c.fault() == FaultCode::None);
+  double moved = 0.0;
+  for (int s = 0; s < 2; ++s)
+    moved += std::fabs(c.adaptation().gain(0, s) - 1.0f) + std::fabs(c.adaptation().shift(0, s));
+  REQUIRE(moved > 1e-4);
+
+  // A band of +-0.02 cannot hold shifts of +-0.05 around the neutral command:
+  // refused, and nothing changes.
+  adp::sim::DeadZone narrow = adp::sim::DeadZone::paper_linear();
+  narrow.b_l = -0.02;
+  narrow.b_r = 0.02;
+  const auto narrow_params = adp::test::reference_params<PaperShape>(narrow, -2.1, 2.1, 8);
+  const Params<PaperShape> before = c.params();
+  const float gain_before = c.adaptation().gain(0, 1), shift_before = c.adaptation().shift(0, 1);
+  CHECK(c.adopt(narrow_params) == Status::BadRange);
+  CHECK(std::memcmp(&c.params(), &before, sizeof before) == 0);
+  CHECK(c.adaptation().gain(0, 1) == gain_before);
+  CHECK(c.adaptation().shift(0, 1) == shift_before);
+
+  // Accepted parameters restart the estimates at their own table.
+  REQUIRE(c.adopt(params(8)) == Status::Ok);
+  for (int s = 0; s < 2; ++s) {
+    CHECK(c.adaptation().gain(0, s) == 1.0f);
+    CHECK(c.adaptation().shift(0, s) == 0.0f);
+  }
+  c.tick();
+  CHECK(c.armed());
+  CHECK(c.fault() == FaultCode::None);
 }
