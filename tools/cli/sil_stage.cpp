@@ -90,13 +90,17 @@ SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const 
     out.adaptive = A::active;
     out.warmup_held_ticks = res.warmup_held_ticks;
     out.warmup_held_by_fault = res.warmup_held_by_fault;
+    // The host's copy of the parameters: the critic's values and the
+    // breakpoints the estimates are shifts of.
+    auto p = std::make_unique<Params<S>>();
+    const blob::Status loaded = blob::load(bytes.data(), bytes.size(), *p);
+    if (loaded != blob::Status::Ok)  // the controller accepted it above: the same bytes cannot fail here
+      throw std::logic_error(std::string("the host's copy of the blob did not load: ") + blob::status_name(loaded));
     if constexpr (A::active) {
-      auto q = std::make_unique<Params<S>>();
-      blob::load(bytes.data(), bytes.size(), *q);
       std::vector<double> b;
       for (int j = 0; j < S::m; ++j) {
-        b.push_back(q->table[j].v_neg[0]);
-        b.push_back(q->table[j].v_pos[0]);
+        b.push_back(p->table[j].v_neg[0]);
+        b.push_back(p->table[j].v_pos[0]);
       }
       out.estimates = estimates_of(res.adaptation, b);
       out.warmup_estimates = estimates_of(res.warmup_adaptation, b);
@@ -105,10 +109,6 @@ SilRun sil_stage(const Config& c, const std::vector<std::uint8_t>& bytes, const 
     out.commands.resize(c.m, steps);
     out.outputs.resize(c.m, steps);
     out.utility.resize(steps);
-    auto p = std::make_unique<Params<S>>();
-    const blob::Status loaded = blob::load(bytes.data(), bytes.size(), *p);
-    if (loaded != blob::Status::Ok)  // the controller accepted it above: the same bytes cannot fail here
-      throw std::logic_error(std::string("the critic's copy of the blob did not load: ") + blob::status_name(loaded));
     for (int k = 0; k < steps; ++k) {
       const auto& row = res.trajectory.rows[static_cast<std::size_t>(k)];
       out.states.col(k) = row.x;
