@@ -25,6 +25,7 @@
 #include "collect.hpp"
 #include "config.hpp"
 #include "pipeline.hpp"
+#include "robustness.hpp"
 #include "support/trained_blob.hpp"
 
 namespace {
@@ -197,4 +198,44 @@ TEST_CASE("Adaptation: a breakpoint pushed past its range stays at the edge and 
     CHECK(o.estimates_in_range);
     CHECK(o.commands_ok);
   }
+}
+
+TEST_CASE("Adaptation: adp robustness's adaptive column over the +-30% drift cases", "[adapt][sil]") {
+  adp::cli::DriftOptions o;
+  o.long_steps = 300;
+  o.settle = 600;
+  o.ramp = 600;
+  const nlohmann::json j = adp::cli::drift_study(example1(), trained_blob(), o);
+  REQUIRE(j.at("adaptive").get<bool>());
+  const auto [b_l, b_r] = blob_breakpoints();
+  const nlohmann::json& cases = j.at("cases");
+  REQUIRE(cases.size() == 15);
+  for (const nlohmann::json& k : cases) {
+    INFO(k.at("case").get<std::string>());
+    const nlohmann::json& f = k.at("factors");
+    const double truth[2] = {b_l * f.at("b_l").get<double>(), b_r * f.at("b_r").get<double>()};
+    const double blob_b[2] = {b_l, b_r};
+    const double gain_factor[2] = {f.at("slope_l").get<double>(), f.at("slope_r").get<double>()};
+    for (const char* kind : {"step", "ramp"}) {
+      INFO(kind);
+      const nlohmann::json& a = k.at("adaptive").at(kind);
+      CHECK(a.at("gap").get<double>() >= -1e-9);        // the drifted plant's optimum: nothing beats it
+      CHECK(a.at("held_ticks").get<long long>() == 0);  // +-30% lies inside the ranges (50%, gain 0.5-1.5)
+      CHECK(a.at("settle_ticks").get<long long>() >= 0);
+      CHECK(a.at("settle_ticks").get<long long>() <= o.settle);
+      CHECK(a.at("bounded").get<bool>());
+      for (int s = 0; s < 2; ++s) {
+        const double b = a.at("breakpoints")[static_cast<std::size_t>(s)].get<double>();
+        const double g = a.at("gains")[static_cast<std::size_t>(s)].get<double>();
+        // A moved breakpoint of an unchanged side: the estimate went toward it.
+        if (truth[s] != blob_b[s] && gain_factor[s] == 1.0)
+          CHECK(std::fabs(b - truth[s]) < std::fabs(blob_b[s] - truth[s]));
+        // A side's gain moved alone: the gain estimate followed it.
+        if (gain_factor[s] != 1.0 && truth[s] == blob_b[s]) CHECK((g - 1.0) * (gain_factor[s] - 1.0) > 0.0);
+      }
+    }
+  }
+  // Measured: 0.084% at worst against the target of 0.5% (issue 13).
+  CHECK(j.at("adaptive_summary").at("all_meet_cost_target").get<bool>());
+  CHECK(cases[0].at("shipped").at("cost_rise").get<double>() == 0.0);
 }

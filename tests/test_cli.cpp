@@ -781,6 +781,9 @@ TEST_CASE("cli: robustness, drift without retraining and retraining on an unseen
   expect_refused(t, "robustness --config " + cfg + " --params " + params + " --retrain -1", {"--retrain"});
   expect_refused(t, "robustness --config " + cfg + " --params missing.bin", {"missing.bin"});
   expect_refused(t, "robustness --config " + cfg + " --params " + params + " --long-steps 0", {"--long-steps"});
+  expect_refused(t, "robustness --config " + cfg + " --params " + params + " --settle 0", {"--settle"});
+  expect_refused(t, "robustness --config " + cfg + " --params " + params + " --noise-ticks 5000 --json n.json",
+                 {"--noise-ticks", "adaptive blob"});
   CHECK(t.files().empty());
 
   const Run r = adp(t, "robustness --config " + cfg + " --params " + params +
@@ -826,6 +829,9 @@ TEST_CASE("cli: robustness, drift without retraining and retraining on an unseen
   const json& dz = rc[0].at("dead_zone").at(0);
   CHECK(dz.at("true_b_r").get<double>() == Approx(0.1 * rc[0]["factors"]["b_r"].get<double>()));
   CHECK(rc[0].at("eta").is_number());
+  // A blob without adaptation has no adaptive column.
+  CHECK(!j.at("drift").at("adaptive").get<bool>());
+  CHECK(!cases[0].contains("adaptive"));
   CHECK(t.files() == std::set<std::string>{"r.json"});
 }
 

@@ -8,17 +8,11 @@
 #include <cstdint>
 #include <vector>
 
-#include "collect.hpp"
 #include "config.hpp"
-#include "pipeline.hpp"
+#include "robustness.hpp"
 
 namespace adp::test {
 
-inline std::vector<std::uint8_t> trained_blob(const cli::Config& c) {
-  const auto log = cli::collect(c, c.collect.samples, c.seed);
-  const auto id = cli::identify_stage(c, log);
-  const auto trained = cli::train_stage(c, id, log);
-  return cli::export_blob(c, id, trained);
-}
+inline std::vector<std::uint8_t> trained_blob(const cli::Config& c) { return cli::retrain(c, c.seed).blob; }
 
 }  // namespace adp::test

@@ -7,11 +7,16 @@
 #include <cmath>
 #include <iterator>
 #include <limits>
+#include <memory>
+#include <stdexcept>
 #include <string>
 
+#include "adp/sim/sil.hpp"
 #include "artifacts.hpp"
 #include "blob_io.hpp"
 #include "collect.hpp"
+#include "fault_injection.hpp"
+#include "fault_schedule.hpp"
 #include "json_in.hpp"
 #include "options.hpp"
 #include "outputs.hpp"
@@ -19,6 +24,7 @@
 #include "provenance.hpp"
 #include "random.hpp"
 #include "resources.hpp"
+#include "shapes.hpp"
 
 namespace adp::cli {
 
@@ -88,6 +94,15 @@ std::vector<std::uint8_t> without_model_monitors(const std::vector<std::uint8_t>
   return blobio::write(d.dims, d.sections);
 }
 
+// The same blob with its Adaptation flag cleared: today's fixed inverse of
+// the same parameters and monitors.
+std::vector<std::uint8_t> without_adaptation(const std::vector<std::uint8_t>& blob) {
+  blobio::Decoded d = blobio::read(blob);
+  std::vector<float>& a = blobio::at(d.sections, blob::Section::Adaptation);
+  if (!a.empty()) a[kAdaptEnabled] = 0.0f;
+  return blobio::write(d.dims, d.sections, d.provenance);
+}
+
 // One drift case for one blob: the cost from x0 over the verify horizon on
 // the drifted plant, its optimum, and a long run for stability.
 json drift_case(const Config& d, const std::vector<std::uint8_t>& blob, const Eigen::VectorXd& x0, int long_steps) {
@@ -110,12 +125,154 @@ json drift_case(const Config& d, const std::vector<std::uint8_t>& blob, const Ei
               {"faulted_ticks", faulted}};
 }
 
+// The ticks from `from` until every estimate (each side's gain and
+// breakpoint) stays within 2% of its value at the end of the warm-up: 0 when
+// it never left that band, the whole window when it was still moving at the
+// end.
+long long settle_ticks(const Estimates& e, Eigen::Index from) {
+  const Eigen::Index last = e.gain.cols() - 1;
+  Eigen::Index out_last = from - 1;  // the last tick outside the band
+  for (Eigen::Index k = from; k <= last; ++k)
+    for (Eigen::Index r = 0; r < e.gain.rows(); ++r) {
+      const double g = e.gain(r, last), b = e.breakpoint(r, last);
+      if (std::abs(e.gain(r, k) - g) > 0.02 * std::abs(g) || std::abs(e.breakpoint(r, k) - b) > 0.02 * std::abs(b))
+        out_last = k;
+    }
+  return static_cast<long long>(out_last + 1 - from);
+}
+
+// The adaptive controller on the drifted plant d after a warm-up of
+// `ramp + settle` ticks (restarts every 200 ticks from seeded states of the
+// training box, the estimator kept): the actuator stepped to d's dead-zone at
+// the warm-up's first tick (ramp 0), or drifting to it from the nominal one,
+// c's, over the first `ramp` ticks. The settling ticks count from the step,
+// or from the ramp's end; the cost from x0 is taken after the warm-up
+// against d's optimum; the held ticks are the warm-up's and the long run's.
+json adaptive_case(const Config& c, const Config& d, const std::vector<std::uint8_t>& blob, int long_steps, int ramp,
+                   int settle) {
+  WarmUp w;
+  w.ticks = ramp + settle;
+  w.seed = c.seed;
+  if (ramp > 0) {
+    w.ramp_from = c.dead_zone;
+    w.ramp = ramp;
+  }
+  const json v = verify_stage(d, blob, {c.x0}, false, nullptr, w)["points"][0];
+  w.keep = true;
+  const SilRun run = sil_stage(d, blob, c.x0, long_steps, w);
+  long long held = run.warmup_held_ticks;
+  std::vector<long long> by = run.warmup_held_by_fault;
+  for (std::size_t k = 0; k < run.held.size(); ++k)
+    if (run.held[k] != 0) {
+      ++held;
+      if (run.fault[k] < by.size()) ++by[run.fault[k]];
+    }
+  json held_by = json::object();
+  for (std::size_t f = 1; f < by.size(); ++f)
+    if (by[f] > 0) held_by[fault_name(static_cast<FaultCode>(f))] = by[f];
+  const Estimates& e = run.warmup_estimates;
+  const Eigen::Index end = e.gain.cols() - 1;
+  json gains = json::array(), breakpoints = json::array(), true_breakpoints = json::array();
+  for (Eigen::Index r = 0; r < e.gain.rows(); ++r) {
+    gains.push_back(e.gain(r, end));
+    breakpoints.push_back(e.breakpoint(r, end));
+    const sim::DeadZone& z = d.dead_zone[static_cast<std::size_t>(r / 2)];
+    true_breakpoints.push_back(r % 2 == 0 ? z.b_l : z.b_r);
+  }
+  return json{{"warmup_ticks", w.ticks},
+              {"ramp_ticks", ramp},
+              {"policy_cost", v["policy_cost"]},
+              {"optimal_cost", v["optimal_cost"]},
+              {"gap", v["gap"]},
+              {"settle_ticks", settle_ticks(e, ramp)},
+              {"held_ticks", held},
+              {"held_by_fault", held_by},
+              {"max_abs_state", v["max_abs_state"]},
+              {"bounded", v["bounded"]},
+              {"gains", gains},
+              {"breakpoints", breakpoints},
+              {"true_breakpoints", true_breakpoints}};
+}
+
 }  // namespace
 
-json drift_study(const Config& c, const std::vector<std::uint8_t>& blob, int long_steps) {
-  const std::vector<std::uint8_t> law = without_model_monitors(blob);
+json noise_study(const Config& c, const std::vector<std::uint8_t>& blob, long long ticks) {
+  const blobio::Decoded dec = blobio::read(blob);
+  if (!adaptive(dec)) throw std::runtime_error("--noise-ticks needs an adaptive blob ([adapt] enabled = true)");
+  const Eigen::VectorXd sigma = default_campaign(c).noise_sigma;
+  const auto plant = sim::make_plant(c.plant);
+  WarmUp w;
+  w.ticks = static_cast<int>(ticks);
+  w.seed = c.seed;
+  w.keep = true;
+  json out;
+  with_build(dec, [&](auto shape, auto adapt) {
+    using S = decltype(shape);
+    if constexpr (decltype(adapt)::active) {
+      const sim::SilSetup setup = sil_setup(c, *plant, blob, c.x0, 1, w);
+      faults::Injector noise;  // fault-free: the campaign's sensor noise only
+      noise.sigma = sigma;
+      noise.noise = Gauss(c.seed * 0x100000001B3ull + 1);
+      const auto res = sim::run_sil<S, FloatNetworks, DeadZoneAdaptation>(setup, noise);
+      const auto p = std::make_unique<Params<S>>();
+      if (blob::load(blob.data(), blob.size(), *p) != blob::Status::Ok)
+        throw std::logic_error("the blob the controller ran on did not load on the host");
+      const auto& rec = res.warmup_adaptation;
+      const std::size_t from = rec.size() / 10;  // steady state: after the first tenth
+      const auto count = static_cast<double>(rec.size() - from);
+      json inputs = json::array();
+      for (int j = 0; j < S::m; ++j) {
+        const double width = static_cast<double>(p->table[j].v_pos[0] - p->table[j].v_neg[0]);
+        json sides = json::array();
+        for (int s = 0; s < 2; ++s) {
+          double sg = 0, sg2 = 0, sd = 0, sd2 = 0, worst_g = 0, worst_d = 0;
+          for (std::size_t k = 0; k < rec.size(); ++k) {
+            const double g = rec[k].gain[j][s], d = rec[k].shift[j][s];
+            worst_g = std::max(worst_g, std::abs(g - 1.0));
+            worst_d = std::max(worst_d, std::abs(d));
+            if (k < from) continue;
+            sg += g, sg2 += g * g, sd += d, sd2 += d * d;
+          }
+          auto sd_of = [count](double a, double a2) {
+            return std::sqrt(std::max(0.0, a2 / count - (a / count) * (a / count)));
+          };
+          sides.push_back(json{{"side", s == 0 ? "left" : "right"},
+                               {"gain_mean", sg / count},
+                               {"gain_std", sd_of(sg, sg2)},
+                               {"breakpoint_shift_mean", sd / count},
+                               {"breakpoint_std_share_of_band", sd_of(sd, sd2) / width},
+                               {"largest_gain_excursion", worst_g},
+                               {"largest_breakpoint_excursion_share_of_band", worst_d / width}});
+        }
+        inputs.push_back(json{{"band_width", width}, {"sides", sides}});
+      }
+      long long limit = 0;
+      for (const auto& t : res.warmup_telemetry) limit += (t.raised & fault_bit(FaultCode::AdaptationLimit)) != 0;
+      out = json{{"ticks", ticks},
+                 {"steady_state_from", from},
+                 {"noise_sigma", std::vector<double>(sigma.data(), sigma.data() + sigma.size())},
+                 {"held_ticks", res.warmup_held_ticks},
+                 {"adaptation_limit_ticks", limit},
+                 {"inputs", inputs}};
+    }
+  });
+  return out;
+}
+
+Retrained retrain(const Config& d, std::uint64_t seed) {
+  const DataLog log = collect(d, d.collect.samples, seed);
+  Retrained r{identify_stage(d, log), {}, {}};
+  r.trained = train_stage(d, r.id, log);
+  r.blob = export_blob(d, r.id, r.trained);
+  return r;
+}
+
+json drift_study(const Config& c, const std::vector<std::uint8_t>& blob, const DriftOptions& o) {
+  const bool adapt = adaptive(blobio::read(blob));
+  const std::vector<std::uint8_t> fixed = adapt ? without_adaptation(blob) : blob;
+  const std::vector<std::uint8_t> law = without_model_monitors(fixed);
   json cases = json::array();
-  double nominal_law = 0.0, nominal_shipped = 0.0;
+  double nominal_law = 0.0, nominal_shipped = 0.0, nominal_adaptive = 0.0, nominal_gap = 0.0;
   double worst_breakpoint_rise = 0.0;
   bool slopes_bounded = true, shipped_bounded = true;
   Progress progress("robustness");
@@ -123,11 +280,13 @@ json drift_study(const Config& c, const std::vector<std::uint8_t>& blob, int lon
   for (const Case& k : kDriftCases) {
     progress.update(fmt::format("drift case {}/{}", ++done, std::size(kDriftCases)));
     const Config d = with_dead_zone_scaled(c, k.kb_l, k.kb_r, k.ks_l, k.ks_r);
-    json a = drift_case(d, law, c.x0, long_steps);
-    json b = drift_case(d, blob, c.x0, long_steps);
-    if (k.kb_l == 1.0 && k.kb_r == 1.0 && k.ks_l == 1.0 && k.ks_r == 1.0) {
+    const bool nominal = k.kb_l == 1.0 && k.kb_r == 1.0 && k.ks_l == 1.0 && k.ks_r == 1.0;
+    json a = drift_case(d, law, c.x0, o.long_steps);
+    json b = drift_case(d, fixed, c.x0, o.long_steps);
+    if (nominal) {
       nominal_law = a["policy_cost"].get<double>();
       nominal_shipped = b["policy_cost"].get<double>();
+      nominal_gap = b["gap"].get<double>();
     }
     a["cost_rise"] = a["policy_cost"].get<double>() / nominal_law - 1.0;
     b["cost_rise"] = b["policy_cost"].get<double>() / nominal_shipped - 1.0;
@@ -135,17 +294,66 @@ json drift_study(const Config& c, const std::vector<std::uint8_t>& blob, int lon
     if (!slope_case) worst_breakpoint_rise = std::max(worst_breakpoint_rise, a["cost_rise"].get<double>());
     else slopes_bounded = slopes_bounded && a["bounded"].get<bool>();
     shipped_bounded = shipped_bounded && b["bounded"].get<bool>();
-    cases.push_back(json{
-        {"case", k.name}, {"factors", factors(k.kb_l, k.kb_r, k.ks_l, k.ks_r)}, {"control_law", a}, {"shipped", b}});
+    json row{{"case", k.name},
+             {"factors", factors(k.kb_l, k.kb_r, k.ks_l, k.ks_r)},
+             {"control_law", a},
+             {"shipped", b}};
+    if (adapt) {
+      json t = drift_case(d, blob, c.x0, o.long_steps);
+      if (nominal) nominal_adaptive = t["policy_cost"].get<double>();
+      t["cost_rise"] = t["policy_cost"].get<double>() / nominal_adaptive - 1.0;
+      row["adaptive"] = json{{"transient", t},
+                             {"step", adaptive_case(c, d, blob, o.long_steps, 0, o.settle)},
+                             {"ramp", adaptive_case(c, d, blob, o.long_steps, o.ramp, o.settle)}};
+    }
+    if (o.retrain) {
+      const Retrained r = retrain(d, d.seed);
+      const json v = verify_stage(d, without_adaptation(r.blob), {c.x0}, false)["points"][0];
+      row["retrained"] = json{{"policy_cost", v["policy_cost"]},
+                              {"optimal_cost", v["optimal_cost"]},
+                              {"gap", v["gap"]},
+                              {"iterations", r.trained.iterations}};
+    }
+    cases.push_back(row);
   }
-  return json{{"x0", std::vector<double>(c.x0.data(), c.x0.data() + c.n)},
-              {"long_run_steps", long_steps},
-              {"envelope_min", std::vector<double>(c.fault_min.data(), c.fault_min.data() + c.n)},
-              {"envelope_max", std::vector<double>(c.fault_max.data(), c.fault_max.data() + c.n)},
-              {"cases", cases},
-              {"worst_breakpoint_cost_rise", worst_breakpoint_rise},
-              {"slope_cases_bounded", slopes_bounded},
-              {"shipped_cases_bounded", shipped_bounded}};
+  json out{{"x0", std::vector<double>(c.x0.data(), c.x0.data() + c.n)},
+           {"long_run_steps", o.long_steps},
+           {"envelope_min", std::vector<double>(c.fault_min.data(), c.fault_min.data() + c.n)},
+           {"envelope_max", std::vector<double>(c.fault_max.data(), c.fault_max.data() + c.n)},
+           {"cases", cases},
+           {"worst_breakpoint_cost_rise", worst_breakpoint_rise},
+           {"slope_cases_bounded", slopes_bounded},
+           {"shipped_cases_bounded", shipped_bounded},
+           {"adaptive", adapt}};
+  if (adapt) {
+    // Issue 13's cost target: within 0.5% of the drifted optimum, or the
+    // no-drift gap plus 0.2%, whichever is larger.
+    const double target = std::max(0.005, nominal_gap + 0.002);
+    double worst_step = 0.0, worst_ramp = 0.0;
+    long long worst_settle = 0, worst_ramp_settle = 0, held = 0;
+    bool meets = true;
+    for (json& row : out["cases"]) {
+      const json &st = row["adaptive"]["step"], &ra = row["adaptive"]["ramp"];
+      const double gs = st["gap"].get<double>(), gr = ra["gap"].get<double>();
+      row["adaptive"]["meets_cost_target"] = gs <= target && gr <= target;
+      meets = meets && gs <= target && gr <= target;
+      worst_step = std::max(worst_step, gs);
+      worst_ramp = std::max(worst_ramp, gr);
+      worst_settle = std::max(worst_settle, st["settle_ticks"].get<long long>());
+      worst_ramp_settle = std::max(worst_ramp_settle, ra["settle_ticks"].get<long long>());
+      held += st["held_ticks"].get<long long>() + ra["held_ticks"].get<long long>();
+    }
+    out["adaptive_summary"] = json{{"cost_target", target},
+                                   {"worst_step_gap", worst_step},
+                                   {"worst_ramp_gap", worst_ramp},
+                                   {"all_meet_cost_target", meets},
+                                   {"worst_step_settle_ticks", worst_settle},
+                                   {"worst_ramp_settle_ticks", worst_ramp_settle},
+                                   {"held_ticks", held},
+                                   {"settle_window", o.settle},
+                                   {"ramp_ticks", o.ramp}};
+  }
+  return out;
 }
 
 json retrain_study(const Config& c, int cases, std::uint64_t seed) {
@@ -158,10 +366,10 @@ json retrain_study(const Config& c, int cases, std::uint64_t seed) {
     progress.update(fmt::format("retraining on unseen dead-zone {}/{}", r + 1, cases));
     const double kb_l = draw(0.7, 1.3), kb_r = draw(0.7, 1.3), ks_l = draw(0.7, 1.3), ks_r = draw(0.7, 1.3);
     const Config d = with_dead_zone_scaled(c, kb_l, kb_r, ks_l, ks_r);
-    const DataLog log = collect(d, d.collect.samples, d.seed + std::uint64_t{1000} * static_cast<unsigned>(r + 1));
-    const IdentifyResult id = identify_stage(d, log);
-    const hdp::Result trained = train_stage(d, id, log);
-    const auto blob = export_blob(d, id, trained);
+    const Retrained fresh = retrain(d, d.seed + std::uint64_t{1000} * static_cast<unsigned>(r + 1));
+    const IdentifyResult& id = fresh.id;
+    const hdp::Result& trained = fresh.trained;
+    const auto& blob = fresh.blob;
     const json v = verify_at(d, blob, d.x0, d.grid > 1 ? d.grid : 0);
     const json& p0 = v["points"][0];
     json ident = json::array();
@@ -197,7 +405,9 @@ json retrain_study(const Config& c, int cases, std::uint64_t seed) {
 void register_robustness_verb(CLI::App& app) {
   struct Args {
     std::string config, params, json_out;
-    int retrain = 0, long_steps = 2000;
+    int retrain = 0;
+    long long noise_ticks = 0;
+    DriftOptions drift;
     long long seed = -1;
     bool force = false;
     std::uint64_t max_input_mb = 0;
@@ -214,8 +424,18 @@ void register_robustness_verb(CLI::App& app) {
       ->check(integer_in(0, 1000));
   s->add_option("--seed", a->seed, "Seed of the unseen dead-zones (default: config seed)")
       ->check(integer_in(0, std::numeric_limits<long long>::max()));
-  s->add_option("--long-steps", a->long_steps, "Ticks of the stability run per drift case (default 2000)")
+  s->add_option("--long-steps", a->drift.long_steps, "Ticks of the stability run per drift case (default 2000)")
       ->check(integer_in(1, 1000000));
+  s->add_option("--settle", a->drift.settle,
+                "Adaptive blob: warm-up ticks after the drift's step or ramp before the cost from x0 (default 1000)")
+      ->check(integer_in(1, 1000000));
+  s->add_option("--ramp", a->drift.ramp, "Adaptive blob: ticks of the slow drift's ramp (default 2000)")
+      ->check(integer_in(1, 1000000));
+  s->add_option("--noise-ticks", a->noise_ticks,
+                "Adaptive blob: the estimates under the campaign's sensor noise over this many ticks (e.g. 1000000)")
+      ->check(integer_in(1000, 100000000));
+  s->add_flag("--retrain-drift", a->drift.retrain,
+              "Also rerun the pipeline on each drifted actuator: the offline reference beside the fixed inverse");
   s->add_option("--json", a->json_out, "Results JSON to write");
   s->add_flag("--force", a->force,
               "Replace an existing output adp did not make, and use a blob exported from other settings");
@@ -223,19 +443,29 @@ void register_robustness_verb(CLI::App& app) {
       ->check(integer_in(1, 1000000));
   s->callback([a] {
     if (a->max_input_mb > 0) raise_input_limits(a->max_input_mb);
-    const Config c = load_config(a->config, ConfigUse{true, true, a->retrain > 0});
+    const Config c = load_config(a->config, ConfigUse{true, true, a->retrain > 0 || a->drift.retrain});
     require_simulator(c, "robustness");
     Outputs outputs({{"--config", a->config}, {"--params", a->params}}, a->force);
     if (!a->json_out.empty()) outputs.declare("--json", a->json_out, OutputKind::Json);
     const auto bytes = read_blob(a->params, c, a->force);
-    std::vector<Estimate> work{estimate_verify(c, 2 * static_cast<long long>(std::size(kDriftCases)))};
-    for (int r = 0; r < a->retrain; ++r)
+    const bool adapt = adaptive(blobio::read(bytes));
+    const auto cases = static_cast<long long>(std::size(kDriftCases));
+    std::vector<Estimate> work{estimate_verify(c, (adapt ? 5 : 2) * cases)};
+    if (a->noise_ticks > 0 && !adapt)
+      throw std::runtime_error(
+          "--noise-ticks needs an adaptive blob ([adapt] enabled = true in the config it was exported from)");
+    if (a->noise_ticks > 0) work.push_back(estimate_sil(c, 2 * a->noise_ticks));
+    if (adapt)
+      work.push_back(estimate_sil(c, cases * 2 * (a->drift.ramp + 2LL * a->drift.settle + a->drift.long_steps)));
+    const int retrains = a->retrain + (a->drift.retrain ? static_cast<int>(cases) : 0);
+    for (int r = 0; r < retrains; ++r)
       for (const Estimate& e : estimate_run(c)) work.push_back(e);
     check_resources(work);
     json out{{"provenance", provenance(c, "robustness", Stage::Export)},
              {"scenario", c.name},
              {"gamma", c.gamma},
-             {"drift", drift_study(c, bytes, a->long_steps)}};
+             {"drift", drift_study(c, bytes, a->drift)}};
+    if (a->noise_ticks > 0) out["noise"] = noise_study(c, bytes, a->noise_ticks);
     if (a->retrain > 0)
       out["retrain"] = retrain_study(c, a->retrain, a->seed >= 0 ? static_cast<std::uint64_t>(a->seed) : c.seed);
     if (!a->json_out.empty()) outputs.write(a->json_out, json_text(out));
@@ -254,6 +484,59 @@ void register_robustness_verb(CLI::App& app) {
       fmt::print("  {:<20} {:>9.3f}% {:>9.3f}% {:>11} {:>9.3f}% {:>11} {:>8}\n", k["case"].get<std::string>(),
                  100.0 * l["cost_rise"].get<double>(), 100.0 * l["gap"].get<double>(), state(l["max_abs_state"]),
                  100.0 * h["cost_rise"].get<double>(), state(h["max_abs_state"]), h["faulted_ticks"].get<long long>());
+    }
+    const json& drift = out["drift"];
+    if (adapt || a->drift.retrain) {
+      fmt::print(
+          "robustness: {}: gap to the drifted plant's optimum from x0: the fixed inverse as shipped{}{}\n", c.name,
+          adapt ? fmt::format("; the adaptive controller after a step and after a {}-tick ramp, each then {} ticks "
+                              "(settle: ticks until its estimates stay within 2%; held: safe-state ticks)",
+                              a->drift.ramp, a->drift.settle)
+                : "",
+          a->drift.retrain ? "; retrained offline on the drifted actuator" : "");
+      fmt::print("  {:<20} {:>9}", "case", "fixed");
+      if (adapt)
+        fmt::print(" {:>9} {:>7} {:>5} {:>9} {:>7} {:>5} {:>11}", "step", "settle", "held", "ramp", "settle", "held",
+                   "max |x| 0");
+      if (a->drift.retrain) fmt::print(" {:>10}", "retrained");
+      fmt::print("\n");
+      auto pct = [](const json& v) { return fmt::format("{:.3f}%", 100.0 * v.get<double>()); };
+      for (const json& k : drift["cases"]) {
+        fmt::print("  {:<20} {:>9}", k["case"].get<std::string>(), pct(k["shipped"]["gap"]));
+        if (adapt) {
+          const json &st = k["adaptive"]["step"], &ra = k["adaptive"]["ramp"], &tr = k["adaptive"]["transient"];
+          fmt::print(" {:>9} {:>7} {:>5} {:>9} {:>7} {:>5} {:>11}", pct(st["gap"]), st["settle_ticks"].get<long long>(),
+                     st["held_ticks"].get<long long>(), pct(ra["gap"]), ra["settle_ticks"].get<long long>(),
+                     ra["held_ticks"].get<long long>(), state(tr["max_abs_state"]));
+        }
+        if (a->drift.retrain) fmt::print(" {:>10}", pct(k["retrained"]["gap"]));
+        fmt::print("\n");
+      }
+      if (adapt) {
+        const json& su = drift["adaptive_summary"];
+        fmt::print(
+            "robustness: adaptive: worst gap {} after a step, {} after a ramp (target {}: {}); worst settling {} "
+            "ticks after a step, {} after a ramp; {} ticks holding the safe state\n",
+            pct(su["worst_step_gap"]), pct(su["worst_ramp_gap"]), pct(su["cost_target"]),
+            su["all_meet_cost_target"].get<bool>() ? "met" : "missed", su["worst_step_settle_ticks"].get<long long>(),
+            su["worst_ramp_settle_ticks"].get<long long>(), su["held_ticks"].get<long long>());
+      }
+    }
+    if (a->noise_ticks > 0) {
+      const json& nz = out["noise"];
+      fmt::print(
+          "robustness: adaptive, nominal actuator, campaign sensor noise, {} ticks (restarts every 200): {} "
+          "ticks holding the safe state, {} raising adaptation_limit\n",
+          a->noise_ticks, nz["held_ticks"].get<long long>(), nz["adaptation_limit_ticks"].get<long long>());
+      for (const json& in : nz["inputs"])
+        for (const json& sd : in["sides"])
+          fmt::print(
+              "  {:<5} breakpoint std {:.3f}% of the band, gain std {:.3f}%; largest excursion {:.3f}% of the "
+              "band, gain {:.3f}%\n",
+              sd["side"].get<std::string>(), 100.0 * sd["breakpoint_std_share_of_band"].get<double>(),
+              100.0 * sd["gain_std"].get<double>(),
+              100.0 * sd["largest_breakpoint_excursion_share_of_band"].get<double>(),
+              100.0 * sd["largest_gain_excursion"].get<double>());
     }
     if (a->retrain > 0) {
       const json& r = out["retrain"];

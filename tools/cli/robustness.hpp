@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "config.hpp"
+#include "pipeline.hpp"
 
 namespace CLI {
 class App;
@@ -30,8 +31,37 @@ namespace adp::cli {
 // and its two sides' gains by ks_l, ks_r (1 leaves a quantity as it is).
 Config with_dead_zone_scaled(const Config& c, double kb_l, double kb_r, double ks_l, double ks_r);
 
-// (b) over the fixed cases; long_steps ticks for the stability run.
-nlohmann::json drift_study(const Config& c, const std::vector<std::uint8_t>& blob, int long_steps);
+// (b) over the fixed cases. For an adaptive blob (its Adaptation flag) the
+//     fixed-inverse columns run the same blob with the flag cleared, and an
+//     adaptive column adds, per case: the transient from x0 at the step, and
+//     after a warm-up with the drift as a step and as a ramp over `ramp`
+//     ticks (then `settle` more), the cost from x0 against the drifted
+//     optimum, the ticks until the estimates settle within 2%, the ticks
+//     holding the safe state and the final estimates. retrain: the offline
+//     reference, the whole pipeline rerun on each drifted actuator.
+struct DriftOptions {
+  int long_steps = 2000;  // ticks of each stability run
+  int settle = 1000;      // warm-up ticks after the step, or after the ramp
+  int ramp = 2000;
+  bool retrain = false;
+};
+nlohmann::json drift_study(const Config& c, const std::vector<std::uint8_t>& blob, const DriftOptions& o);
+
+// The adaptive blob's estimator on the nominal actuator under the fault
+// campaign's sensor noise (default_campaign), `ticks` ticks with restarts
+// every 200 from seeded states of the training box: per side, the
+// estimates' mean and standard deviation after the first tenth (the
+// breakpoint's as a share of the band's width), their largest excursion from
+// the blob's dead-zone, and the ticks held or raising adaptation_limit.
+nlohmann::json noise_study(const Config& c, const std::vector<std::uint8_t>& blob, long long ticks);
+
+// The pipeline (collect with seed, identify, train, export) on config d.
+struct Retrained {
+  IdentifyResult id;
+  hdp::Result trained;
+  std::vector<std::uint8_t> blob;
+};
+Retrained retrain(const Config& d, std::uint64_t seed);
 
 // (a) over `cases` random dead-zones drawn from seed.
 nlohmann::json retrain_study(const Config& c, int cases, std::uint64_t seed);
