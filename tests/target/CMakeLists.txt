@@ -66,6 +66,12 @@ adp_add_target_image(pil_loop RUNTIME rdimon HEAP_BYTES 0x10000 SOURCES pil_loop
 target_include_directories(pil_loop PRIVATE ${PROJECT_SOURCE_DIR}/sim/include)
 target_link_libraries(pil_loop PRIVATE adp_firmware)
 target_compile_options(pil_loop PRIVATE -Wall -Wextra -Werror)
+#   pil_loop_adaptive the same with the adaptive controller (DeadZoneAdaptation)
+adp_add_target_image(pil_loop_adaptive RUNTIME rdimon HEAP_BYTES 0x10000 SOURCES pil_loop.cpp)
+target_include_directories(pil_loop_adaptive PRIVATE ${PROJECT_SOURCE_DIR}/sim/include)
+target_link_libraries(pil_loop_adaptive PRIVATE adp_firmware)
+target_compile_definitions(pil_loop_adaptive PRIVATE ADP_PIL_ADAPTIVE)
+target_compile_options(pil_loop_adaptive PRIVATE -Wall -Wextra -Werror)
 
 foreach(group blob limits fast_tanh clamps fixed clock)
   adp_qemu_test(target_selftest_${group} target_selftest LABELS unit ARGS ${group})
@@ -130,6 +136,17 @@ if(ADP_PYTHON3)
       --machine ${ADP_QEMU_MACHINE}
       --image $<TARGET_FILE:pil_loop>)
   set_tests_properties(target_pil_vs_sil PROPERTIES LABELS pil TIMEOUT 600)
+  # The adaptive controller on a drifted actuator (both breakpoints +30%).
+  add_test(NAME target_pil_vs_sil_adaptive
+    COMMAND ${ADP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/pil_vs_sil.py
+      --source-dir ${PROJECT_SOURCE_DIR}
+      --host-build-dir ${ADP_HOST_BUILD_DIR}
+      --scratch ${CMAKE_CURRENT_BINARY_DIR}/pil_vs_sil_adaptive
+      --qemu ${ADP_QEMU}
+      --machine ${ADP_QEMU_MACHINE}
+      --image $<TARGET_FILE:pil_loop_adaptive>
+      --adapt --drift b_l=-0.13,b_r=0.13)
+  set_tests_properties(target_pil_vs_sil_adaptive PROPERTIES LABELS pil TIMEOUT 600)
 endif()
 
 # The real-time application (app/) in closed loop with the plant on the

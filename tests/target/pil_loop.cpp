@@ -65,8 +65,16 @@ struct PilBackend {
   }
 };
 
+// pil_loop_adaptive (ADP_PIL_ADAPTIVE): the adaptive controller, learning
+// from the model residual; its summary line ends with the final estimates.
+#ifdef ADP_PIL_ADAPTIVE
+using Adapt = adp::DeadZoneAdaptation;
+#else
+using Adapt = adp::NoAdaptation;
+#endif
+
 PilBackend g_backend;
-adp::Controller<Shape, PilBackend> g_controller{g_backend};
+adp::Controller<Shape, PilBackend, adp::FloatNetworks, Adapt> g_controller{g_backend};
 // One byte more than a blob of this shape, so an oversized file is seen.
 constexpr std::size_t kBlobBytes = adp::blob::total_bytes(Shape::dims());
 std::uint8_t g_blob[kBlobBytes + 1];
@@ -177,5 +185,16 @@ int main(int argc, char** argv) {
                static_cast<unsigned long>(g_backend.max_tick_duration),
                static_cast<unsigned long>(g_backend.fault_ticks),
                adp::fault_name(static_cast<adp::FaultCode>(g_backend.last.fault)));
+#ifdef ADP_PIL_ADAPTIVE
+  // The adapted breakpoints are the table's plus the shifts.
+  const auto& a = g_controller.adaptation();
+  const auto& t = g_controller.params().table[0];
+  std::fprintf(stderr,
+               "pil_loop: final estimates gain_l=%.9g gain_r=%.9g b_l=%.9g b_r=%.9g (table b_l=%.9g b_r=%.9g)\n",
+               static_cast<double>(a.gain(0, 0)), static_cast<double>(a.gain(0, 1)),
+               static_cast<double>(t.v_neg[0]) + static_cast<double>(a.shift(0, 0)),
+               static_cast<double>(t.v_pos[0]) + static_cast<double>(a.shift(0, 1)), static_cast<double>(t.v_neg[0]),
+               static_cast<double>(t.v_pos[0]));
+#endif
   return 0;
 }

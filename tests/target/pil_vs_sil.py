@@ -9,12 +9,18 @@ Steps, all inside a scratch folder of the build tree:
              --csv <scratch>/sil.csv --json <scratch>/sil.json
   3. plant and dead-zone from sil.json, then pil_loop under QEMU
   4. compare the two CSV files row by row.
+With --adapt the config gets `[adapt] enabled = true` (a copy in the
+scratch folder) and the image is pil_loop_adaptive; with --drift the SIL
+and the PIL run on an actuator whose dead-zone differs from the one the blob
+was trained on (a config copy with those dead_zone keys), and the adaptive
+controller's final estimates must agree too and have moved.
 
 Standard library only. Exit code 0 on agreement, 1 otherwise.
 """
 
 import argparse
 import csv
+import re
 import json
 import math
 import os
@@ -29,7 +35,7 @@ class Failure(Exception):
     pass
 
 
-def run(cmd, cwd, timeout, what):
+def run(cmd, cwd, timeout, what, keep_stderr=False):
     print("$ " + " ".join(cmd), flush=True)
     try:
         proc = subprocess.run(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
@@ -41,7 +47,8 @@ def run(cmd, cwd, timeout, what):
         sys.stdout.write(err if err.endswith("\n") else err + "\n")
     if proc.returncode != 0:
         raise Failure(f"{what} exited with code {proc.returncode}")
-    return proc.stdout.decode(errors="replace")
+    out = proc.stdout.decode(errors="replace")
+    return (out, err) if keep_stderr else out
 
 
 def read_trajectory(path_or_text, n, m, what, is_text=False):
@@ -82,6 +89,30 @@ def number(x):
     return repr(float(x))
 
 
+def compare_estimates(summary, pil_err, tolerance, drifted):
+    """The adaptive run's final estimates: adp sil's (sil.json) against the
+    ones pil_loop_adaptive prints; on a drifted actuator they must have moved."""
+    if not summary.get("adaptive"):
+        raise Failure("adp sil did not run the adaptive controller (sil.json: adaptive false)")
+    sil = summary["adaptation"]["final_estimates"][0]
+    found = re.search(r"final estimates gain_l=(\S+) gain_r=(\S+) b_l=(\S+) b_r=(\S+) "
+                      r"\(table b_l=(\S+) b_r=(\S+)\)", pil_err)
+    if not found:
+        raise Failure("pil_loop printed no final estimates (is the image pil_loop_adaptive?)")
+    keys = ("gain_l", "gain_r", "b_l", "b_r")
+    pil = dict(zip(keys + ("table_b_l", "table_b_r"), (float(v) for v in found.groups())))
+    worst = max(abs(sil[k] - pil[k]) for k in keys)
+    print("  final estimates (gain_l, gain_r, b_l, b_r): sil " + ", ".join(f"{sil[k]:.6g}" for k in keys) +
+          "; pil " + ", ".join(f"{pil[k]:.6g}" for k in keys) + f"; max difference {worst:.3e}")
+    if worst > tolerance:
+        raise Failure(f"final estimates differ by {worst:.3e} > {tolerance:g}")
+    moved = max(abs(pil["gain_l"] - 1.0), abs(pil["gain_r"] - 1.0), abs(pil["b_l"] - pil["table_b_l"]),
+                abs(pil["b_r"] - pil["table_b_r"]))
+    print(f"  the estimates moved by up to {moved:.3e} from the blob's dead-zone")
+    if drifted and moved < 1e-3:
+        raise Failure("the estimates did not move on the drifted actuator: nothing adapted")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--source-dir", required=True)
@@ -95,6 +126,8 @@ def main():
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--tolerance", type=float, default=1e-4)
     ap.add_argument("--timeout", type=int, default=300, help="seconds per command")
+    ap.add_argument("--adapt", action="store_true", help="[adapt] enabled = true (the image is pil_loop_adaptive)")
+    ap.add_argument("--drift", default="", help="dead_zone keys of the true actuator, e.g. b_l=-0.13,b_r=0.13")
     a = ap.parse_args()
 
     adp = os.path.join(a.host_build_dir, "tools", "adp")
@@ -115,11 +148,32 @@ def main():
     sil_csv = os.path.join(scratch, "sil.csv")
     sil_json = os.path.join(scratch, "sil.json")
 
+    with open(config) as f:
+        text = f.read()
+    if a.adapt:
+        text += "\n[adapt]\nenabled = true\n"
+        config = os.path.join(scratch, name + ".toml")
+        with open(config, "w") as f:
+            f.write(text)
     run([adp, "run", "--config", config, "--out", out_dir], scratch, a.timeout, "adp run")
     if not os.path.isfile(params):
         raise Failure(f"adp run left no {params}")
-    run([adp, "sil", "--config", config, "--params", params, "--x0", a.x0, "--steps", str(a.steps),
-         "--csv", sil_csv, "--json", sil_json], scratch, a.timeout, "adp sil")
+    sil_config, force = config, []
+    if a.drift:
+        keys = [kv.split("=") for kv in a.drift.split(",")]
+        if any(len(kv) != 2 or kv[0] not in DEAD_ZONE_KEYS for kv in keys):
+            raise Failure(f"--drift '{a.drift}' is not key=value pairs of {', '.join(DEAD_ZONE_KEYS)}")
+        extra = "".join(f", {k} = {number(v)}" for k, v in keys)
+        drifted, count = re.subn(r'(dead_zone = \[\{ preset = "[a-z-]+")', lambda mt: mt.group(1) + extra, text)
+        if count != 1:
+            raise Failure(f"{config}: no single `dead_zone = [{{ preset = ... }}]` line to drift")
+        os.makedirs(os.path.join(scratch, "drift"))
+        sil_config = os.path.join(scratch, "drift", name + ".toml")
+        with open(sil_config, "w") as f:
+            f.write(drifted)
+        force = ["--force"]  # the blob was exported from the nominal actuator's settings
+    run([adp, "sil", "--config", sil_config, "--params", params, "--x0", a.x0, "--steps", str(a.steps),
+         "--csv", sil_csv, "--json", sil_json] + force, scratch, a.timeout, "adp sil")
 
     with open(sil_json) as f:
         summary = json.load(f)
@@ -142,7 +196,8 @@ def main():
     semihosting = "enable=on,target=native," + ",".join("arg=" + qemu_arg(s) for s in pil_args)
     qemu = [a.qemu, "-M", a.machine, "-nographic", "-monitor", "none", "-icount", "shift=0,sleep=off",
             "-semihosting-config", semihosting, "-kernel", os.path.abspath(a.image)]
-    pil_text = run(qemu, scratch, a.timeout, "pil_loop under QEMU")
+    pil_text = run(qemu, scratch, a.timeout, "pil_loop under QEMU", keep_stderr=True)
+    pil_text, pil_err = pil_text
     with open(os.path.join(scratch, "pil.csv"), "w") as f:
         f.write(pil_text)
 
@@ -174,6 +229,8 @@ def main():
     if first_bad is not None:
         k, label, s, p = first_bad
         raise Failure(f"trajectories differ first at k = {k}, {label}: sil {s!r}, pil {p!r}")
+    if a.adapt:
+        compare_estimates(summary, pil_err, a.tolerance, bool(a.drift))
     print("PIL and SIL agree")
     return 0
 
