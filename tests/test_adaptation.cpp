@@ -50,10 +50,24 @@ const std::vector<std::uint8_t>& trained_blob() {
   return blob;
 }
 
-// The blob's breakpoints (b_l, b_r) of input 0.
-std::pair<double, double> blob_breakpoints() {
+// The pendulum (configs/pendulum.toml) with [adapt] enabled, and its blob.
+const adp::cli::Config& pendulum() {
+  static const adp::cli::Config c = [] {
+    adp::cli::Config k = adp::cli::load_config(std::string(std::getenv("ADP_SOURCE_DIR")) + "/configs/pendulum.toml");
+    k.adapt = true;
+    return k;
+  }();
+  return c;
+}
+
+const std::vector<std::uint8_t>& pendulum_blob() {
+  static const std::vector<std::uint8_t> blob = adp::test::trained_blob(pendulum());
+  return blob;
+}
+
+// A blob's breakpoints (b_l, b_r) of input 0 (Example 1's by default).
+std::pair<double, double> blob_breakpoints(const std::vector<std::uint8_t>& b = trained_blob()) {
   auto p = std::make_unique<adp::Params<S>>();
-  const auto& b = trained_blob();
   REQUIRE(adp::blob::load(b.data(), b.size(), *p) == adp::blob::Status::Ok);
   return {p->table[0].v_neg[0], p->table[0].v_pos[0]};
 }
@@ -67,21 +81,21 @@ struct Outcome {
 };
 
 // Warm-up of `warmup` ticks on the actuator `zone`, then the recorded run
-// from the config's x0.
-Outcome run(const adp::sim::DeadZone& zone, int warmup, bool output_sensor) {
-  adp::cli::Config c = example1();
+// from the config's x0 (Example 1 and its blob unless given).
+Outcome run(const adp::sim::DeadZone& zone, int warmup, bool output_sensor, const adp::cli::Config& cfg = example1(),
+            const std::vector<std::uint8_t>& blob = trained_blob()) {
+  adp::cli::Config c = cfg;
   c.dead_zone = {zone};
   c.adapt_output_sensor = output_sensor;
   auto plant = adp::sim::make_plant(c.plant);
   adp::cli::WarmUp w;
   w.ticks = warmup;
   w.keep = true;
-  adp::sim::SilSetup setup = adp::cli::sil_setup(c, *plant, trained_blob(), c.x0, c.steps, w);
+  adp::sim::SilSetup setup = adp::cli::sil_setup(c, *plant, blob, c.x0, c.steps, w);
   setup.keep_warmup_telemetry = true;
   Outcome o{adp::sim::run_sil<S, adp::FloatNetworks, adp::DeadZoneAdaptation>(setup)};
-  const auto& cfg = example1();
-  const double shift_l = cfg.adapt_breakpoint_range * -blob_breakpoints().first;
-  const double shift_r = cfg.adapt_breakpoint_range * blob_breakpoints().second;
+  const double shift_l = cfg.adapt_breakpoint_range * -blob_breakpoints(blob).first;
+  const double shift_r = cfg.adapt_breakpoint_range * blob_breakpoints(blob).second;
   auto check = [&](const adp::AdaptationRecord<S::m>& a) {
     for (int s = 0; s < 2; ++s) {
       const double lim = s == 0 ? shift_l : shift_r;
@@ -238,4 +252,29 @@ TEST_CASE("Adaptation: adp robustness's adaptive column over the +-30% drift cas
   // Measured: 0.084% at worst against the target of 0.5% (issue 13).
   CHECK(j.at("adaptive_summary").at("all_meet_cost_target").get<bool>());
   CHECK(cases[0].at("shipped").at("cost_rise").get<double>() == 0.0);
+}
+
+TEST_CASE("Adaptation: a step of both side gains is learnt, not held as a model fault", "[adapt][sil]") {
+  // The pendulum (its model residual holds the safe state) with both side
+  // gains 30% off from the warm-up's first tick. Each command's output error
+  // scales with the output asked for, so the next, smaller command's error
+  // confirms the pending one once scaled to it, and the part the estimator's
+  // step explains is no longer pending: the residual the monitor tests stays
+  // under its limit. Before both, the residual monitor held the safe state
+  // on 72 (gains -30%) and 49 (+30%) of these warm-up ticks, and the frozen
+  // estimates ended short of the truth.
+  for (double k : {0.7, 1.3}) {
+    const adp::sim::DeadZone z = adp::cli::with_dead_zone_scaled(pendulum(), 1.0, 1.0, k, k).dead_zone[0];
+    const Outcome o = run(z, 1000, false, pendulum(), pendulum_blob());
+    print(k < 1.0 ? "pendulum, gains -30%, inferred output" : "pendulum, gains +30%, inferred output", o);
+    CHECK(o.res.warmup_held_ticks == 0);
+    CHECK(o.model_fault_ticks == 0);
+    CHECK(o.estimates_in_range);
+    CHECK(o.commands_ok);
+    const auto& a = o.res.warmup_adaptation.back();
+    // Each gain a third of the way or more to the truth (measured: the right
+    // side within 0.015, the left, less excited from these starts, 0.16-0.18
+    // off).
+    for (int s = 0; s < 2; ++s) CHECK(std::fabs(a.gain[0][s] - k) < 0.2);
+  }
 }

@@ -293,7 +293,16 @@ struct DeadZoneAdaptation {
           now_.confirmed[j] = inside;
           taken[j] = inside;
         } else {
-          const float conf = confirm(now_.candidate[j], inside);
+          // The pending error as this one predicts it: a drift gives errors
+          // in proportion to the commands' regressors (a gain change to the
+          // output asked for), so this error is scaled by the ratio of
+          // their sizes |psi~|_1, by at most 4 (a command that teaches far
+          // less than the pending one's confirms little of it).
+          const Step& was = now_.prev[j];
+          const Observation& now = now_.last[j];
+          const float size_was = __builtin_fabsf(was.psi_k) + __builtin_fabsf(was.psi_d);
+          const float size_now = __builtin_fabsf(now.psi_k) + __builtin_fabsf(now.psi_d);
+          const float conf = confirm(now_.candidate[j], inside * size_was, detail::larger(size_now, 0.25f * size_was));
           now_.confirmed[j] = conf;
           // This tick's candidate out; the last one's unconfirmed part back in.
           taken[j] = inside - (now_.candidate[j] - conf);
@@ -332,7 +341,7 @@ struct DeadZoneAdaptation {
         const float pd = q.p_kd * psi_k + q.p_dd * psi_d;
         const float inv_den = 1.0f / (lambda_ + psi_k * pk + psi_d * pd);
         // P = (P - K (P psi)') / lambda, the forgetting paused at the ceiling.
-        const float f = select(q.p_kk + q.p_dd <= trace_max_, inv_lambda_, 1.0f);
+        const float f = detail::select_le(q.p_kk + q.p_dd, trace_max_, inv_lambda_, 1.0f);
         const float gk = pk * inv_den, gd = pd * inv_den;
         q.p_kk = (q.p_kk - gk * pk) * f;
         q.p_kd = (q.p_kd - gk * pd) * f;
@@ -342,6 +351,12 @@ struct DeadZoneAdaptation {
         const float d1 = q.shift + half_[j][s][1] * gd * e;
         q.gain = clamp_nan_low(k1, r[kGainMin + 2 * s], r[kGainMax + 2 * s]);
         q.shift = clamp_nan_low(d1, r[kShiftMin + 2 * s], r[kShiftMax + 2 * s]);
+        if constexpr (!Measured) {
+          // The pending error was made under the estimates before this
+          // step; the part of it the step explains is no longer pending.
+          const Step& next = now_.last[j];
+          now_.candidate[j] -= (next.psi_k * gk + next.psi_d * gd) * e;
+        }
         pushed = pushed | (q.gain != k1) | (q.shift != d1);
         adapting |= (o.learn & static_cast<std::uint32_t>(ok)) << j;
       }
@@ -433,13 +448,12 @@ struct DeadZoneAdaptation {
       float lo, hi;
     };
 
-    static float smaller(float a, float b) noexcept { return detail::select(a < b, a, b); }
-    static float larger(float a, float b) noexcept { return detail::select(a > b, a, b); }
-
-    // The part of a that b confirms: the smaller of the two when both have
-    // the same sign, else 0; as a times b / a clamped to [0, 1] (a = 0 gives
-    // 0 / 0, a NaN, which the clamp takes to 0).
-    static float confirm(float a, float b) noexcept { return a * detail::clamp_nan_low(b / a, 0.0f, 1.0f); }
+    // The part of a that b / den confirms: the smaller of the two when both
+    // have the same sign, else 0; as a times b / (a den) clamped to [0, 1]
+    // (a = 0 or den = 0 gives 0 / 0, a NaN, which the clamp takes to 0).
+    static float confirm(float a, float b, float den) noexcept {
+      return a * detail::clamp_nan_low(b / (a * den), 0.0f, 1.0f);
+    }
 
     // a x = b for the m x m symmetric positive definite a, in place (b
     // becomes x): elimination without pivoting, unrolled.

@@ -1,5 +1,5 @@
 // Branch-free primitives of the tick: the bit pattern of a float, a float
-// select, the two clamps (how each treats a NaN) and the finiteness test.
+// select (and two that compare floats themselves), the two clamps (how each treats a NaN) and the finiteness test.
 // The controller, the inverse table and the fixed-point networks use them so
 // that the same instructions run whatever the operands.
 //
@@ -49,6 +49,39 @@ inline float select(bool c, float a, float b) noexcept {
   return b;
 #else
   return c ? a : b;
+#endif
+}
+
+// a > b ? a : b (a NaN on either side gives b), in one compare where
+// select(a > b, a, b) takes two: the adaptive tick's maxima.
+inline float larger(float a, float b) noexcept {
+#ifdef ADP_ARM_FP_ASM
+  asm("vcmp.f32 %1, %0\n\t"
+      "vmrs APSR_nzcv, fpscr\n\t"
+      "it gt\n\t"
+      "vmovgt.f32 %0, %1"
+      : "+t"(b)
+      : "t"(a)
+      : "cc", "vfpcc");
+  return b;
+#else
+  return a > b ? a : b;
+#endif
+}
+
+// x <= y ? a : b (a NaN gives b), in one compare.
+inline float select_le(float x, float y, float a, float b) noexcept {
+#ifdef ADP_ARM_FP_ASM
+  asm("vcmp.f32 %1, %2\n\t"
+      "vmrs APSR_nzcv, fpscr\n\t"
+      "it ls\n\t"
+      "vmovls.f32 %0, %3"
+      : "+t"(b)
+      : "t"(x), "t"(y), "t"(a)
+      : "cc", "vfpcc");
+  return b;
+#else
+  return x <= y ? a : b;
 #endif
 }
 

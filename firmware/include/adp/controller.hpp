@@ -427,7 +427,7 @@ class Controller {
   void monitor_residual(int i, float r, Record& rec, float& ratio, bool& biased) noexcept {
     rec.residual[i] = r;
     const float ar = __builtin_fabsf(r) / params_.residual_limit[i];
-    ratio = detail::select(ar > ratio, ar, ratio);
+    ratio = detail::larger(ar, ratio);
     bias_[i] = bias_decay_ * bias_[i] + r;
     rec.residual_filtered[i] = bias_[i];
     biased = biased | (__builtin_fabsf(bias_[i]) > params_.bias_limit[i]);
