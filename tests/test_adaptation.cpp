@@ -34,14 +34,17 @@ using S = adp::PaperShape;
 constexpr std::uint32_t kModelFaults =
     adp::fault_bit(adp::FaultCode::ModelResidual) | adp::fault_bit(adp::FaultCode::AdaptationLimit);
 
+// A shipped config (configs/<name>.toml) with [adapt] enabled.
+adp::cli::Config adaptive_config(const char* name) {
+  const char* d = std::getenv("ADP_SOURCE_DIR");
+  REQUIRE(d != nullptr);
+  adp::cli::Config k = adp::cli::load_config(std::string(d) + "/configs/" + name + ".toml");
+  k.adapt = true;
+  return k;
+}
+
 const adp::cli::Config& example1() {
-  static const adp::cli::Config c = [] {
-    const char* d = std::getenv("ADP_SOURCE_DIR");
-    REQUIRE(d != nullptr);
-    adp::cli::Config k = adp::cli::load_config(std::string(d) + "/configs/example1.toml");
-    k.adapt = true;
-    return k;
-  }();
+  static const adp::cli::Config c = adaptive_config("example1");
   return c;
 }
 
@@ -50,13 +53,9 @@ const std::vector<std::uint8_t>& trained_blob() {
   return blob;
 }
 
-// The pendulum (configs/pendulum.toml) with [adapt] enabled, and its blob.
+// The pendulum with [adapt] enabled, and its blob.
 const adp::cli::Config& pendulum() {
-  static const adp::cli::Config c = [] {
-    adp::cli::Config k = adp::cli::load_config(std::string(std::getenv("ADP_SOURCE_DIR")) + "/configs/pendulum.toml");
-    k.adapt = true;
-    return k;
-  }();
+  static const adp::cli::Config c = adaptive_config("pendulum");
   return c;
 }
 

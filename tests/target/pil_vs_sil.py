@@ -196,8 +196,7 @@ def main():
     semihosting = "enable=on,target=native," + ",".join("arg=" + qemu_arg(s) for s in pil_args)
     qemu = [a.qemu, "-M", a.machine, "-nographic", "-monitor", "none", "-icount", "shift=0,sleep=off",
             "-semihosting-config", semihosting, "-kernel", os.path.abspath(a.image)]
-    pil_text = run(qemu, scratch, a.timeout, "pil_loop under QEMU", keep_stderr=True)
-    pil_text, pil_err = pil_text
+    pil_text, pil_err = run(qemu, scratch, a.timeout, "pil_loop under QEMU", keep_stderr=True)
     with open(os.path.join(scratch, "pil.csv"), "w") as f:
         f.write(pil_text)
 

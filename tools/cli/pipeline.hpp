@@ -134,6 +134,9 @@ std::string sil_csv(const Config& c, const SilRun& run);
 // Refuses a run whose state or cost left the range of double (the plant
 // diverged), naming the tick; then the summary JSON.
 json sil_summary(const Config& c, const SilRun& run);
+// Tick counts by FaultCode index (SilRun::warmup_held_by_fault) as
+// {fault name: ticks}, the faults with none left out.
+json ticks_by_fault(const std::vector<long long>& by);
 
 // How closely the fixed-point backend (adp::FixedNetworks) represents the
 // blob's action and model networks: "status" (the backend's load status)

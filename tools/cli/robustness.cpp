@@ -167,9 +167,6 @@ json adaptive_case(const Config& c, const Config& d, const std::vector<std::uint
       ++held;
       if (run.fault[k] < by.size()) ++by[run.fault[k]];
     }
-  json held_by = json::object();
-  for (std::size_t f = 1; f < by.size(); ++f)
-    if (by[f] > 0) held_by[fault_name(static_cast<FaultCode>(f))] = by[f];
   const Estimates& e = run.warmup_estimates;
   const Eigen::Index end = e.gain.cols() - 1;
   json gains = json::array(), breakpoints = json::array(), true_breakpoints = json::array();
@@ -186,7 +183,7 @@ json adaptive_case(const Config& c, const Config& d, const std::vector<std::uint
               {"gap", v["gap"]},
               {"settle_ticks", settle_ticks(e, ramp)},
               {"held_ticks", held},
-              {"held_by_fault", held_by},
+              {"held_by_fault", ticks_by_fault(by)},
               {"max_abs_state", v["max_abs_state"]},
               {"bounded", v["bounded"]},
               {"gains", gains},

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "adp/blob_reader.hpp"
+#include "adp/fault.hpp"
 #include "adp/sim/sil.hpp"
 #include "blob_io.hpp"
 #include "provenance.hpp"
@@ -148,6 +149,13 @@ std::string sil_csv(const Config& c, const SilRun& run) {
                              fmt::format("x0 [{}], {} ticks", fmt::join(x0.data(), x0.data() + x0.size(), ", "),
                                          run.commands.cols())) +
          sim::trajectory_csv(t);
+}
+
+json ticks_by_fault(const std::vector<long long>& by) {
+  json out = json::object();
+  for (std::size_t f = 1; f < by.size(); ++f)
+    if (by[f] > 0) out[fault_name(static_cast<FaultCode>(f))] = by[f];
+  return out;
 }
 
 json sil_summary(const Config& c, const SilRun& run) {

@@ -257,14 +257,11 @@ void verb_sil(const Args& a) {
   const SilRun run = sil_stage(c, bytes, x0, steps, warmup);
   json summary = sil_summary(c, run);
   if (a.warmup > 0) {
-    json by = json::object();
-    for (std::size_t f = 1; f < run.warmup_held_by_fault.size(); ++f)
-      if (run.warmup_held_by_fault[f] > 0) by[fault_name(static_cast<FaultCode>(f))] = run.warmup_held_by_fault[f];
     summary["warmup"] = json{{"ticks", a.warmup},
                              {"restart_ticks", warmup.restart},
                              {"seed", warmup.seed},
                              {"held_ticks", run.warmup_held_ticks},
-                             {"held_ticks_by_fault", by}};
+                             {"held_ticks_by_fault", ticks_by_fault(run.warmup_held_by_fault)}};
   }
   if (!a.csv.empty()) out.write(a.csv, sil_csv(c, run));
   if (!a.json_out.empty()) out.write(a.json_out, json_text(summary));

@@ -1,5 +1,6 @@
 // Branch-free primitives of the tick: the bit pattern of a float, a float
-// select (and two that compare floats themselves), the two clamps (how each treats a NaN) and the finiteness test.
+// select (and two that compare floats themselves), the two clamps (how each
+// treats a NaN) and the finiteness test.
 // The controller, the inverse table and the fixed-point networks use them so
 // that the same instructions run whatever the operands.
 //
