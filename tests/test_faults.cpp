@@ -16,6 +16,7 @@
 #include "adp/params.hpp"
 #include "adp/sim/plant.hpp"
 #include "config.hpp"
+#include "fault_scoring.hpp"
 #include "faults.hpp"
 #include "pipeline.hpp"
 #include "support/reference_params.hpp"
@@ -262,4 +263,63 @@ TEST_CASE("Fault schedules: malformed, unknown or out-of-run entries are one-lin
     for (const auto& f : d.faults) found = found || f.type == name;
     CHECK(found);
   }
+}
+
+// The campaign's scoring of an actuator change an adaptive controller did
+// not detect in its run (tools/cli/fault_scoring.cpp): adapted, detected
+// only when the loop restarted on it, or silent.
+TEST_CASE("Fault scoring: an undetected actuator change is adapted, detected at the restart, or silent", "[faults]") {
+  namespace f = adp::cli::faults;
+  Campaign k;
+  k.steps = 100;
+  k.window = 50;
+  k.loop_tolerance = 0.01;
+  const f::TypeInfo& type = f::type_info("actuator_dead_zone");
+  const int onset = 30;
+  // A run of k.steps ticks whose true state follows the reference's, off
+  // by `off` from onset on, with no monitor raised.
+  auto run = [&](double off) {
+    f::RunResult r;
+    for (int t = 0; t < k.steps; ++t) {
+      r.x.push_back(Eigen::VectorXd::Constant(2, t >= onset ? off : 0.0));
+      r.raised.push_back(0u);
+      r.fault.push_back(0u);
+      r.residual_ratio.push_back(0.0);
+      r.bias_ratio.push_back(0.0);
+      r.step_ratio.push_back(0.0);
+      r.moved.push_back(0.0);
+    }
+    r.ticks = k.steps;
+    return r;
+  };
+  const f::RunResult reference = run(0.0), at_rest = run(0.001), moved_loop = run(0.05);
+  adp::cli::FaultSpec spec{"actuator_dead_zone", 0, 0.3, 0};
+  const Eigen::VectorXd x0 = Eigen::VectorXd::Zero(2);
+  f::AdaptedCheck caught;  // beyond the ranges, caught 4 ticks into the restart
+  caught.restart_latency = 4;
+  f::AdaptedCheck missed;   // beyond the ranges, never caught
+  f::AdaptedCheck adapted;  // inside the ranges: the estimates moved, the cost came back
+  adapted.explainable = true;
+  adapted.moved = 0.05;
+  adapted.gap = 0.001;
+  f::Scoreboard board(k, 10, 3);
+  for (int i = 0; i < 5; ++i) board.injected(type);
+  board.faulty(type, spec, x0, onset, at_rest, reference, &caught);      // no effect in its run: at the restart
+  board.faulty(type, spec, x0, onset, moved_loop, reference, &caught);   // moved the loop undetected: silent, late
+  board.faulty(type, spec, x0, onset, at_rest, reference, &missed);      // never caught: silent
+  board.faulty(type, spec, x0, onset, moved_loop, reference, &adapted);  // adapted
+  adapted.gap = 0.02;                                                    // the cost did not come back: silent
+  board.faulty(type, spec, x0, onset, at_rest, reference, &adapted);
+  const auto out = board.summary();
+  INFO(out.dump(1));
+  CHECK(out["faults_detected"].get<int>() == 0);
+  CHECK(out["faults_detected_at_restart"].get<int>() == 1);
+  CHECK(out["faults_adapted"].get<int>() == 1);
+  CHECK(out["faults_silent"].get<int>() == 3);
+  CHECK(out["target_violations"].get<int>() == 1);  // the loop moved and nothing caught it in time
+  const auto& per = out["per_fault"]["actuator_dead_zone"];
+  CHECK(per["detected_at_restart"].get<int>() == 1);
+  CHECK(per["max_restart_latency_ticks"].get<int>() == 4);
+  CHECK(per["undetected_runs_adaptation"].size() == 5);
+  CHECK(per["undetected_runs_adaptation"][0]["detected_at_restart"].get<bool>());
 }

@@ -102,6 +102,10 @@ void Scoreboard::faulty(const TypeInfo& type, const FaultSpec& spec, const Eigen
   // An adaptive controller that adapted to an actuator change it did not
   // detect has done what it should.
   const bool was_adapted = d.latency < 0 && adapted != nullptr && adapted->adapted();
+  // A change the loop did not feel in its run, caught once the loop
+  // restarted on it.
+  const bool at_restart =
+      d.latency < 0 && !was_adapted && adapted != nullptr && !d.changes && adapted->restart_latency >= 0;
   if (adapted != nullptr) {
     if (d.latency < 0) {
       json entry{{"x0", to_vector(x0)},
@@ -111,11 +115,18 @@ void Scoreboard::faulty(const TypeInfo& type, const FaultSpec& spec, const Eigen
                  {"estimates_moved_fault_free", adapted->moved_reference},
                  {"explainable", adapted->explainable},
                  {"gap_after", adapted->gap},
-                 {"adapted", was_adapted}};
+                 {"restart_latency_ticks",
+                  adapted->restart_latency < 0 ? json(nullptr) : json(adapted->restart_latency)},
+                 {"adapted", was_adapted},
+                 {"detected_at_restart", at_restart}};
       ts.adapted_runs.push_back(entry);
       if (was_adapted) {
         ++ts.adapted;
         ++adapted_;
+      } else if (at_restart) {
+        ++ts.at_restart;
+        ++at_restart_;
+        ts.max_restart_latency = std::max(ts.max_restart_latency, adapted->restart_latency);
       } else {
         ++ts.silent;
         ++silent_;
@@ -155,6 +166,8 @@ void Scoreboard::faulty(const TypeInfo& type, const FaultSpec& spec, const Eigen
             std::to_string(residual_persist_) + " ticks in a row), largest filtered residual " + num(d.bias_max) +
             " x its limit; closed-loop deviation " + num(d.effect);
     if (was_adapted) return;
+    if (at_restart)
+      why += "; detected " + std::to_string(adapted->restart_latency) + " ticks into the restart at x0 on it";
     ts.undetected.push_back({{"x0", to_vector(x0)},
                              {"onset", onset},
                              {"channel", spec.channel},
@@ -182,6 +195,9 @@ json Scoreboard::summary() const {
                    {"late", s.late}};
     if (!s.adapted_runs.empty()) {
       per[t.name]["adapted"] = s.adapted;
+      per[t.name]["detected_at_restart"] = s.at_restart;
+      per[t.name]["max_restart_latency_ticks"] =
+          s.max_restart_latency < 0 ? json(nullptr) : json(s.max_restart_latency);
       per[t.name]["silent"] = s.silent;
       per[t.name]["undetected_runs_adaptation"] = s.adapted_runs;
     }
@@ -198,6 +214,7 @@ json Scoreboard::summary() const {
           {"target_violations", violations_},
           {"ticks", ticks_},
           {"faults_adapted", adapted_},
+          {"faults_detected_at_restart", at_restart_},
           {"faults_silent", silent_},
           {"per_fault", per}};
 }

@@ -47,6 +47,17 @@ struct Limits {
   std::vector<double> band_width;  // per input, b_r - b_l of the blob's table
 };
 
+// How far an adaptive controller's estimates are from the blob's dead-zone:
+// the sum over inputs and sides of |k - 1| + |d| / (b_r - b_l).
+template <int M>
+double moved(const AdaptationRecord<M>& a, const Limits& lim) {
+  double sum = 0.0;
+  for (int j = 0; j < M; ++j)
+    for (int s = 0; s < 2; ++s)
+      sum += std::abs(a.gain[j][s] - 1.0) + std::abs(a.shift[j][s]) / lim.band_width[static_cast<std::size_t>(j)];
+  return sum;
+}
+
 // What the scoring reads from one SIL run (run with true_cost off and
 // boot_must_succeed off): the true states, the monitors' view per tick and
 // the commands against their limits (a disarmed controller's only
@@ -82,14 +93,7 @@ RunResult record(sim::SilResult<N, M>&& sil, const Limits& lim) {
     r.residual_ratio.push_back(rr);
     r.bias_ratio.push_back(br);
     r.step_ratio.push_back(sr);
-    if (!sil.adaptation.empty()) {
-      const AdaptationRecord<M>& a = sil.adaptation[k];
-      double moved = 0.0;
-      for (int j = 0; j < M; ++j)
-        for (int s = 0; s < 2; ++s)
-          moved += std::abs(a.gain[j][s] - 1.0) + std::abs(a.shift[j][s]) / lim.band_width[static_cast<std::size_t>(j)];
-      r.moved.push_back(moved);
-    }
+    if (!sil.adaptation.empty()) r.moved.push_back(moved(sil.adaptation[k], lim));
     for (int j = 0; j < M; ++j) {
       const auto jj = static_cast<std::size_t>(j);
       const double v = row.v(j);  // the float command, exactly
@@ -118,11 +122,13 @@ Detection detect(const TypeInfo& type, const Campaign& k, int onset, int target,
 // What an actuator change did to an adaptive controller that did not detect
 // it in the window: adapted when the change lies inside the controller's
 // ranges, the estimates moved beyond the fault-free run's (by more than
-// kShows) and the loop, restarted at the config's x0 on the changed
-// actuator after the run, costs within kTolerance of that plant's optimum.
-// A change beyond the ranges (a gain loss past the gain range, a band wider
-// than the breakpoint range) and a stuck actuator, which is no dead-zone,
-// can only be detected.
+// kShows, over the run and the restart) and the loop, restarted at the
+// config's x0 on the changed actuator after the run, costs within
+// kTolerance of that plant's optimum. A change beyond the ranges (a gain
+// loss past the gain range, a band wider than the breakpoint range) and a
+// stuck actuator, which is no dead-zone, can only be detected: in the
+// window, or, for a change the loop at rest never felt in its run (no
+// effect on the closed loop), in the restart's window.
 struct AdaptedCheck {
   static constexpr double kShows = 0.01;
   static constexpr double kTolerance = 0.005;
@@ -130,6 +136,7 @@ struct AdaptedCheck {
   double moved = 0.0;            // largest distance of the estimates from the blob's dead-zone after onset
   double moved_reference = 0.0;  // the same over the whole fault-free run
   double gap = 0.0;              // the restarted loop's cost over the changed plant's optimum, less 1
+  int restart_latency = -1;      // the restart's first tick with a matching monitor, in its window; -1: none
   bool shows() const { return moved > moved_reference + kShows; }
   bool adapted() const { return explainable && shows() && gap <= kTolerance; }
 };
@@ -158,8 +165,11 @@ class Scoreboard {
  private:
   struct TypeStats {
     long long injected = 0, detected = 0, loop_changing = 0, loop_changing_detected = 0, within_target = 0;
-    long long violations = 0;           // changed the closed loop within the target latency, not detected within it
-    long long adapted = 0, silent = 0;  // actuator changes, adaptive controller: adapted; neither detected nor adapted
+    long long violations = 0;  // changed the closed loop within the target latency, not detected within it
+    // Actuator changes, adaptive controller: adapted; detected only in the
+    // restart (no effect on the closed loop in their run); neither.
+    long long adapted = 0, at_restart = 0, silent = 0;
+    int max_restart_latency = -1;
     int max_latency = -1;
     nlohmann::json adapted_runs = nlohmann::json::array();
     nlohmann::json undetected = nlohmann::json::array();
@@ -170,7 +180,7 @@ class Scoreboard {
   const Campaign& k_;
   int stuck_window_, residual_persist_;
   long long runs_ = 0, ticks_ = 0, injected_ = 0, detected_ = 0, fp_ticks_ = 0, oob_ = 0, nonfinite_ = 0;
-  long long crashes_ = 0, violations_ = 0, adapted_ = 0, silent_ = 0;
+  long long crashes_ = 0, violations_ = 0, adapted_ = 0, at_restart_ = 0, silent_ = 0;
   int max_latency_ = 0;
   nlohmann::json crash_list_ = nlohmann::json::array();
   std::map<std::string, TypeStats> stats_;

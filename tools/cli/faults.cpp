@@ -94,24 +94,23 @@ bool changed_dead_zones(const Config& c, const FaultSpec& spec, Kind kind, std::
 // The adaptive controller after an actuator change it did not detect: the
 // faulty run again as a warm-up (the same injector, the fault staying on),
 // then the plant restarted at the config's x0 on the changed actuator for
-// verify's horizon, its cost against that plant's optimum (V*, cached per
-// fault in `optimum`).
+// verify's horizon. Its cost against that plant's optimum (V*, cached per
+// fault in `optimum`; a stuck actuator has none), the estimates' movement
+// over both runs and the restart's first matching monitor: a change the
+// loop at rest never exercised shows only there.
 template <class S>
 AdaptedCheck adapted_check(const Config& c, const sim::Plant& plant, const std::vector<std::uint8_t>& blob,
                            const Eigen::VectorXd& x0, const Campaign& k, Injector inj, const FaultSpec& spec,
-                           const RunResult& run, const RunResult& reference, int onset, double& optimum) {
+                           const RunResult& run, const RunResult& reference, const Limits& lim, int onset,
+                           double& optimum) {
   AdaptedCheck a;
   for (std::size_t t = static_cast<std::size_t>(onset); t < run.moved.size(); ++t)
     a.moved = std::max(a.moved, run.moved[t]);
   for (double m : reference.moved) a.moved_reference = std::max(a.moved_reference, m);
   std::vector<sim::DeadZone> changed;
-  a.explainable = inside_ranges(c, spec, inj.type->kind) && changed_dead_zones(c, spec, inj.type->kind, changed);
-  if (!a.explainable) return a;
-  Config d = c;
-  d.dead_zone = changed;
-  const verify::Problem problem =
-      verify::dead_zone_problem(d.Q, d.R.diagonal(), d.dead_zone, d.command_min, d.command_max, d.gamma);
-  if (!(optimum > 0.0)) optimum = verify::optimal_cost(plant, problem, d.x0).cost;
+  const bool dead_zone = changed_dead_zones(c, spec, inj.type->kind, changed);
+  a.explainable = dead_zone && inside_ranges(c, spec, inj.type->kind);
+  const std::uint32_t match = inj.type->match;
   const int horizon = verify::horizon(c.gamma);
   sim::SilSetup setup = sil_setup(c, plant, blob, c.x0, horizon);
   setup.true_cost = false;
@@ -120,6 +119,17 @@ AdaptedCheck adapted_check(const Config& c, const sim::Plant& plant, const std::
   setup.warmup_start = x0;
   inj.end = std::numeric_limits<std::uint32_t>::max();
   const auto res = sim::run_sil<S, FloatNetworks, DeadZoneAdaptation>(setup, inj);
+  const auto last =
+      static_cast<int>(std::min<std::size_t>(res.telemetry.size(), static_cast<std::size_t>(k.window) + 1));
+  for (int t = 0; t < last && a.restart_latency < 0; ++t)
+    if ((res.telemetry[static_cast<std::size_t>(t)].raised & match) != 0u) a.restart_latency = t;
+  for (const auto& e : res.adaptation) a.moved = std::max(a.moved, moved(e, lim));
+  if (!dead_zone) return a;
+  Config d = c;
+  d.dead_zone = changed;
+  const verify::Problem problem =
+      verify::dead_zone_problem(d.Q, d.R.diagonal(), d.dead_zone, d.command_min, d.command_max, d.gamma);
+  if (!(optimum > 0.0)) optimum = verify::optimal_cost(plant, problem, d.x0).cost;
   Eigen::MatrixXd states(c.n, horizon + 1), outputs(c.m, horizon);
   for (int t = 0; t < horizon; ++t) {
     states.col(t) = res.trajectory.rows[static_cast<std::size_t>(t)].x;
@@ -231,7 +241,7 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
             if constexpr (A::active) {
               if (is_actuator(ti.kind) && detect(ti, k, onset, board.target_latency(ti), r, reference[i]).latency < 0) {
                 check = adapted_check<S>(c, *nominal, blob, k.initial_states[i], k, pristine, spec, r, reference[i],
-                                         onset, optimum);
+                                         lim, onset, optimum);
                 checked = true;
               }
             }
@@ -305,8 +315,11 @@ void register_faults_verb(CLI::App& app) {
         out["nonfinite_commands"].get<long long>(), out["crashes"].get<long long>(),
         out["target_violations"].get<long long>());
     if (out["adaptive"].get<bool>())
-      fmt::print("faults: adaptive controller: {} actuator changes adapted, {} neither detected nor adapted\n",
-                 out["faults_adapted"].get<long long>(), out["faults_silent"].get<long long>());
+      fmt::print(
+          "faults: adaptive controller: {} actuator changes adapted, {} detected only when the loop restarted on "
+          "them (no effect on the closed loop before), {} neither detected nor adapted\n",
+          out["faults_adapted"].get<long long>(), out["faults_detected_at_restart"].get<long long>(),
+          out["faults_silent"].get<long long>());
   });
 }
 
