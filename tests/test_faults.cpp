@@ -303,23 +303,25 @@ TEST_CASE("Fault scoring: an undetected actuator change is adapted, detected at 
   adapted.moved = 0.05;
   adapted.gap = 0.001;
   f::Scoreboard board(k, 10, 3);
-  for (int i = 0; i < 5; ++i) board.injected(type);
+  for (int i = 0; i < 6; ++i) board.injected(type);
   board.faulty(type, spec, x0, onset, at_rest, reference, &caught);      // no effect in its run: at the restart
   board.faulty(type, spec, x0, onset, moved_loop, reference, &caught);   // moved the loop undetected: silent, late
   board.faulty(type, spec, x0, onset, at_rest, reference, &missed);      // never caught: silent
   board.faulty(type, spec, x0, onset, moved_loop, reference, &adapted);  // adapted
   adapted.gap = 0.02;                                                    // the cost did not come back: silent
   board.faulty(type, spec, x0, onset, at_rest, reference, &adapted);
+  adapted.tolerance = 0.025;  // a scenario whose own gap at x0 is 2.3%: the same cost is adapted
+  board.faulty(type, spec, x0, onset, at_rest, reference, &adapted);
   const auto out = board.summary();
   INFO(out.dump(1));
   CHECK(out["faults_detected"].get<int>() == 0);
   CHECK(out["faults_detected_at_restart"].get<int>() == 1);
-  CHECK(out["faults_adapted"].get<int>() == 1);
+  CHECK(out["faults_adapted"].get<int>() == 2);
   CHECK(out["faults_silent"].get<int>() == 3);
   CHECK(out["target_violations"].get<int>() == 1);  // the loop moved and nothing caught it in time
   const auto& per = out["per_fault"]["actuator_dead_zone"];
   CHECK(per["detected_at_restart"].get<int>() == 1);
   CHECK(per["max_restart_latency_ticks"].get<int>() == 4);
-  CHECK(per["undetected_runs_adaptation"].size() == 5);
+  CHECK(per["undetected_runs_adaptation"].size() == 6);
   CHECK(per["undetected_runs_adaptation"][0]["detected_at_restart"].get<bool>());
 }

@@ -124,21 +124,22 @@ Detection detect(const TypeInfo& type, const Campaign& k, int onset, int target,
 // ranges, the estimates moved beyond the fault-free run's (by more than
 // kShows, over the run and the restart) and the loop, restarted at the
 // config's x0 on the changed actuator after the run, costs within
-// kTolerance of that plant's optimum. A change beyond the ranges (a gain
+// `tolerance` of that plant's optimum (adapted_cost_target: 0.5%, or the
+// blob's own gap at x0 plus 0.2%). A change beyond the ranges (a gain
 // loss past the gain range, a band wider than the breakpoint range) and a
 // stuck actuator, which is no dead-zone, can only be detected: in the
 // window, or, for a change the loop at rest never felt in its run (no
 // effect on the closed loop), in the restart's window.
 struct AdaptedCheck {
   static constexpr double kShows = 0.01;
-  static constexpr double kTolerance = 0.005;
   bool explainable = false;      // a dead-zone change inside the ranges
   double moved = 0.0;            // largest distance of the estimates from the blob's dead-zone after onset
   double moved_reference = 0.0;  // the same over the whole fault-free run
   double gap = 0.0;              // the restarted loop's cost over the changed plant's optimum, less 1
   int restart_latency = -1;      // the restart's first tick with a matching monitor, in its window; -1: none
+  double tolerance = 0.005;      // the largest gap that counts as adapted
   bool shows() const { return moved > moved_reference + kShows; }
-  bool adapted() const { return explainable && shows() && gap <= kTolerance; }
+  bool adapted() const { return explainable && shows() && gap <= tolerance; }
 };
 
 // The campaign's tallies, overall and per fault type.

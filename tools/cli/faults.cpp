@@ -26,6 +26,7 @@
 #include "pipeline.hpp"
 #include "provenance.hpp"
 #include "resources.hpp"
+#include "robustness.hpp"
 #include "shapes.hpp"
 
 namespace adp::cli {
@@ -170,6 +171,9 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
     const int clear = static_cast<int>(p->monitor_ticks[kFaultClear]);
     const int stuck_window = static_cast<int>(p->monitor_ticks[kStuckWindow]);
     Scoreboard board(k, stuck_window, static_cast<int>(p->monitor_ticks[kResidualPersist]));
+    // An adapted change's cost target, from the blob's own gap at x0.
+    const double tolerance =
+        A::active ? adapted_cost_target(verify_stage(c, blob, {c.x0}, false)["points"][0]["gap"].get<double>()) : 0.0;
 
     long long total_faulty = 0, faulty_done = 0;
     for (const FaultSpec& spec : k.faults)
@@ -242,6 +246,7 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
               if (is_actuator(ti.kind) && detect(ti, k, onset, board.target_latency(ti), r, reference[i]).latency < 0) {
                 check = adapted_check<S>(c, *nominal, blob, k.initial_states[i], k, pristine, spec, r, reference[i],
                                          lim, onset, optimum);
+                check.tolerance = tolerance;
                 checked = true;
               }
             }
@@ -256,6 +261,7 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
 
     out = board.summary();
     out["adaptive"] = A::active;
+    if constexpr (A::active) out["adapted_cost_target"] = tolerance;
     out["fault_free_runs"] = k.fault_free_runs * static_cast<long long>(k.initial_states.size());
     out["steps_per_run"] = k.steps;
     out["noise_sigma"] = std::vector<double>(k.noise_sigma.data(), k.noise_sigma.data() + c.n);

@@ -323,9 +323,7 @@ json drift_study(const Config& c, const std::vector<std::uint8_t>& blob, const D
            {"shipped_cases_bounded", shipped_bounded},
            {"adaptive", adapt}};
   if (adapt) {
-    // Issue 13's cost target: within 0.5% of the drifted optimum, or the
-    // no-drift gap plus 0.2%, whichever is larger.
-    const double target = std::max(0.005, nominal_gap + 0.002);
+    const double target = adapted_cost_target(nominal_gap);
     double worst_step = 0.0, worst_ramp = 0.0;
     long long worst_settle = 0, worst_ramp_settle = 0, held = 0;
     bool meets = true;

@@ -14,6 +14,7 @@
 //     fresh data and verify reports eta and the gaps, as for the config.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <vector>
@@ -54,6 +55,11 @@ nlohmann::json drift_study(const Config& c, const std::vector<std::uint8_t>& blo
 // breakpoint's as a share of the band's width), their largest excursion from
 // the blob's dead-zone, and the ticks held or raising adaptation_limit.
 nlohmann::json noise_study(const Config& c, const std::vector<std::uint8_t>& blob, long long ticks);
+
+// The cost target of an adaptive controller on a changed actuator:
+// within 0.5% of that plant's optimum, or within the scenario's no-drift gap
+// plus 0.2%, whichever is larger (adp robustness, and adp faults' adapted).
+inline double adapted_cost_target(double no_drift_gap) { return std::max(0.005, no_drift_gap + 0.002); }
 
 // The pipeline (collect with seed, identify, train, export) on config d.
 struct Retrained {
