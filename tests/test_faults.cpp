@@ -324,4 +324,17 @@ TEST_CASE("Fault scoring: an undetected actuator change is adapted, detected at 
   CHECK(per["max_restart_latency_ticks"].get<int>() == 4);
   CHECK(per["undetected_runs_adaptation"].size() == 6);
   CHECK(per["undetected_runs_adaptation"][0]["detected_at_restart"].get<bool>());
+  CHECK(out["faulty_runs_left_envelope"].get<int>() == 0);
+
+  // A run whose true state left the fault envelope is counted, per type too.
+  f::Scoreboard gone(k, 10, 3);
+  f::RunResult away = moved_loop;
+  away.left_envelope = true;
+  gone.injected(type);
+  gone.faulty(type, spec, x0, onset, away, reference);
+  gone.fault_free(away);
+  const auto out2 = gone.summary();
+  CHECK(out2["faulty_runs_left_envelope"].get<int>() == 1);
+  CHECK(out2["fault_free_runs_left_envelope"].get<int>() == 1);
+  CHECK(out2["per_fault"]["actuator_dead_zone"]["runs_left_envelope"].get<int>() == 1);
 }

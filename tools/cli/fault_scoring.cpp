@@ -78,6 +78,7 @@ void Scoreboard::tally(const RunResult& run) {
 
 void Scoreboard::fault_free(const RunResult& run) {
   tally(run);
+  fault_free_left_envelope_ += run.left_envelope ? 1 : 0;
   for (std::size_t t = 0; t < run.raised.size(); ++t) fp_ticks_ += (run.raised[t] != 0u || run.fault[t] != 0u);
 }
 
@@ -95,6 +96,10 @@ void Scoreboard::faulty(const TypeInfo& type, const FaultSpec& spec, const Eigen
                         const RunResult& run, const RunResult& reference, const AdaptedCheck* adapted) {
   tally(run);
   TypeStats& ts = stats_[type.name];
+  if (run.left_envelope) {
+    ++ts.left_envelope;
+    ++left_envelope_;
+  }
   const int target = target_latency(type);
   const Detection d = detect(type, k_, onset, target, run, reference);
   if (d.changes) ++ts.loop_changing;
@@ -190,6 +195,7 @@ json Scoreboard::summary() const {
                    {"target_latency_ticks", target_latency(t)},
                    {"detected_within_target", s.within_target},
                    {"target_violations", s.violations},
+                   {"runs_left_envelope", s.left_envelope},
                    {"magnitude", t.magnitude},
                    {"undetected", s.undetected},
                    {"late", s.late}};
@@ -212,6 +218,8 @@ json Scoreboard::summary() const {
           {"crashes", crashes_},
           {"crash_messages", crash_list_},
           {"target_violations", violations_},
+          {"faulty_runs_left_envelope", left_envelope_},
+          {"fault_free_runs_left_envelope", fault_free_left_envelope_},
           {"ticks", ticks_},
           {"faults_adapted", adapted_},
           {"faults_detected_at_restart", at_restart_},

@@ -35,6 +35,7 @@ struct RunResult {
   // |k - 1| + |d| / (b_r - b_l), their distance from the blob's dead-zone
   // (empty for the default controller).
   std::vector<double> moved;
+  bool left_envelope = false;                  // the true state left the fault envelope (or was not finite)
   long long out_of_bounds = 0, nonfinite = 0;  // commands
   bool refused = false;                        // the controller refused the blob
   std::string refused_reason;
@@ -44,7 +45,8 @@ struct RunResult {
 // The blob's limits the runs are measured against.
 struct Limits {
   std::vector<double> command_min, command_max, residual, spike, bias;
-  std::vector<double> band_width;  // per input, b_r - b_l of the blob's table
+  std::vector<double> band_width;                  // per input, b_r - b_l of the blob's table
+  std::vector<double> envelope_min, envelope_max;  // the config's fault envelope, for the true state
 };
 
 // How far an adaptive controller's estimates are from the blob's dead-zone:
@@ -78,6 +80,10 @@ RunResult record(sim::SilResult<N, M>&& sil, const Limits& lim) {
   for (std::size_t k = 0; k < steps; ++k) {
     sim::TrajectoryRow& row = sil.trajectory.rows[k];
     const Telemetry<N, M>& t = sil.telemetry[k];
+    for (std::size_t i = 0; i < lim.envelope_min.size(); ++i) {
+      const double xi = row.x(static_cast<Eigen::Index>(i));
+      r.left_envelope = r.left_envelope || !(xi >= lim.envelope_min[i] && xi <= lim.envelope_max[i]);
+    }
     r.x.push_back(std::move(row.x));
     r.raised.push_back(t.raised);
     r.fault.push_back(t.fault);
@@ -170,6 +176,7 @@ class Scoreboard {
     // Actuator changes, adaptive controller: adapted; detected only in the
     // restart (no effect on the closed loop in their run); neither.
     long long adapted = 0, at_restart = 0, silent = 0;
+    long long left_envelope = 0;  // faulty runs whose true state left the fault envelope
     int max_restart_latency = -1;
     int max_latency = -1;
     nlohmann::json adapted_runs = nlohmann::json::array();
@@ -182,6 +189,7 @@ class Scoreboard {
   int stuck_window_, residual_persist_;
   long long runs_ = 0, ticks_ = 0, injected_ = 0, detected_ = 0, fp_ticks_ = 0, oob_ = 0, nonfinite_ = 0;
   long long crashes_ = 0, violations_ = 0, adapted_ = 0, at_restart_ = 0, silent_ = 0;
+  long long left_envelope_ = 0, fault_free_left_envelope_ = 0;
   int max_latency_ = 0;
   nlohmann::json crash_list_ = nlohmann::json::array();
   std::map<std::string, TypeStats> stats_;

@@ -163,6 +163,8 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
       lim.command_max.push_back(p->command_max[j]);
     }
     for (int j = 0; j < S::m; ++j) lim.band_width.push_back(p->table[j].v_pos[0] - p->table[j].v_neg[0]);
+    lim.envelope_min.assign(c.fault_min.data(), c.fault_min.data() + c.fault_min.size());
+    lim.envelope_max.assign(c.fault_max.data(), c.fault_max.data() + c.fault_max.size());
     for (int i = 0; i < S::n; ++i) {
       lim.residual.push_back(p->residual_limit[i]);
       lim.spike.push_back(p->spike_limit[i]);
@@ -314,12 +316,14 @@ void register_faults_verb(CLI::App& app) {
     outputs.commit();
     fmt::print(
         "faults: {} runs, {} ticks: {} of {} faults detected (max latency {} ticks), {} false-positive ticks, "
-        "{} commands out of bounds, {} non-finite, {} crashes, {} missed targets\n",
+        "{} commands out of bounds, {} non-finite, {} crashes, {} missed targets; {} faulty and {} fault-free runs "
+        "left the fault envelope\n",
         out["runs"].get<long long>(), out["ticks"].get<long long>(), out["faults_detected"].get<long long>(),
         out["faults_injected"].get<long long>(), out["max_detection_latency_ticks"].get<int>(),
         out["false_positive_ticks"].get<long long>(), out["command_out_of_bounds"].get<long long>(),
         out["nonfinite_commands"].get<long long>(), out["crashes"].get<long long>(),
-        out["target_violations"].get<long long>());
+        out["target_violations"].get<long long>(), out["faulty_runs_left_envelope"].get<long long>(),
+        out["fault_free_runs_left_envelope"].get<long long>());
     if (out["adaptive"].get<bool>())
       fmt::print(
           "faults: adaptive controller: {} actuator changes adapted, {} detected only when the loop restarted on "
