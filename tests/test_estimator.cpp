@@ -17,7 +17,6 @@
 #include <cstdio>
 #include <limits>
 #include <memory>
-#include <random>
 #include <vector>
 
 #include "adp/adaptation.hpp"
@@ -68,8 +67,16 @@ adp::sim::DeadZone drifted(double b_l, double b_r, double s_l, double s_r) {
   return z;
 }
 
+// Gaussian from the portable generator (Box-Muller), so that every
+// standard library draws the same sequence.
+double gauss(adp::test::SplitMix64& rng) {
+  const double a = 0.5 * (rng.symmetric() + 1.0) + 0x1.0p-60, b = 0.5 * (rng.symmetric() + 1.0);
+  return std::sqrt(-2.0 * std::log(a)) * std::cos(6.283185307179586 * b);
+}
+
 struct Run {
   double gain[2] = {}, breakpoint[2] = {};        // at the end
+  int adapting_ticks = 0;                         // ticks on which it learnt (the adapting flag)
   double gain_sd[2] = {}, breakpoint_sd[2] = {};  // over the last half
   int limit_ticks = 0;                            // ticks raising AdaptationLimit
   bool in_range = true, commands_ok = true;
@@ -87,10 +94,7 @@ Run run(const adp::sim::DeadZone& z, int ticks, double sigma, std::uint32_t seed
   // x' = A x + B u: a damped oscillator, stable open loop.
   const double A[2][2] = {{1.0, 0.05}, {-0.05, 0.95}}, B[2] = {0.0, 0.1};
   const float gain[S::n * S::m] = {static_cast<float>(B[0]), static_cast<float>(B[1])};
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> level(-1.5, 1.5);
-  std::uniform_int_distribution<int> hold(5, 40);
-  std::normal_distribution<double> noise(0.0, 1.0);
+  adp::test::SplitMix64 rng(seed);
   double x[2] = {0.0, 0.0}, read_prev[2] = {0.0, 0.0};
   float u_aimed[S::m] = {0.0f}, u_true[S::m] = {0.0f};
   double desired = 0.0;
@@ -101,7 +105,7 @@ Run run(const adp::sim::DeadZone& z, int ticks, double sigma, std::uint32_t seed
     // This tick's reading, and the residual of the exact model's prediction
     // from the last reading and the output the last command aimed for.
     double read[2];
-    for (int i = 0; i < 2; ++i) read[i] = x[i] + sigma * noise(rng);
+    for (int i = 0; i < 2; ++i) read[i] = x[i] + sigma * gauss(rng);
     float r[S::n];
     for (int i = 0; i < 2; ++i)
       r[i] = static_cast<float>(
@@ -110,8 +114,8 @@ Run run(const adp::sim::DeadZone& z, int ticks, double sigma, std::uint32_t seed
     out.limit_ticks += (est->raised() & adp::fault_bit(adp::FaultCode::AdaptationLimit)) != 0u;
     est->update(true);
     if (left-- <= 0) {
-      desired = level(rng);
-      left = hold(rng);
+      desired = 1.5 * rng.symmetric();
+      left = 5 + static_cast<int>(rng.next() % 36);
     }
     const auto c = est->command(0, p, static_cast<float>(desired), true);
     out.commands_ok = out.commands_ok && std::isfinite(c.v) && c.v >= kVMin && c.v <= kVMax;
@@ -124,6 +128,7 @@ Run run(const adp::sim::DeadZone& z, int ticks, double sigma, std::uint32_t seed
       x[i] = next[i];
     }
     est->record(rec[static_cast<std::size_t>(k)]);
+    out.adapting_ticks += rec[static_cast<std::size_t>(k)].adapting != 0u;
     for (int s = 0; s < 2; ++s) {
       const auto& a = rec[static_cast<std::size_t>(k)];
       out.in_range = out.in_range && a.gain[0][s] >= kGainMin && a.gain[0][s] <= kGainMax &&
@@ -163,6 +168,7 @@ void converges(const adp::sim::DeadZone& z, int ticks, double gain_tol, double b
   CHECK(r.in_range);
   CHECK(r.commands_ok);
   CHECK(r.limit_ticks == 0);
+  CHECK(r.adapting_ticks > ticks / 2);
   CHECK(r.gain[0] == Approx(z.s_l).margin(gain_tol));
   CHECK(r.gain[1] == Approx(z.s_r).margin(gain_tol));
   CHECK(r.breakpoint[0] == Approx(z.b_l).margin(band_tol * kBand));
@@ -174,17 +180,18 @@ void converges(const adp::sim::DeadZone& z, int ticks, double gain_tol, double b
 TEST_CASE("Estimator on a linear plant: a drifted dead-zone inside the ranges is learnt", "[unit]") {
   // Breakpoints -0.12 and 0.075 (the band 20% wider on the left, 25%
   // narrower on the right), slopes 0.8 and 1.25.
-  // Measured: 4000 ticks leave the left breakpoint 0.004 short of the
-  // wider band (the band edge is learnt only as far as commands reach past
-  // it); 20000 bring it within 0.001.
+  // 4000 ticks leave the left breakpoint about 0.004 short of the wider
+  // band (a band edge is learnt only as far as commands reach past it);
+  // 20000 bring every estimate to the truth.
   const adp::sim::DeadZone z = drifted(-0.12, 0.075, 0.8, 1.25);
   SECTION("measured output, 4000 ticks") { converges<true>(z, 4000, 0.005, 0.025); }
   SECTION("inferred from the model residual, 4000 ticks") { converges<false>(z, 4000, 0.005, 0.025); }
-  SECTION("inferred from the model residual, 20000 ticks") { converges<false>(z, 20000, 0.002, 0.005); }
+  SECTION("inferred from the model residual, 20000 ticks") { converges<false>(z, 20000, 5e-4, 1e-3); }
 }
 
 TEST_CASE("Estimator on a linear plant: the blob's own dead-zone stays put", "[unit]") {
   const Run r = run<false>(adp::sim::DeadZone::paper_linear(), 4000, 0.0);
+  CHECK(r.adapting_ticks > 2000);  // it learns, and what it learns is the blob's dead-zone
   for (int s = 0; s < 2; ++s) {
     CHECK(r.gain[s] == Approx(1.0).margin(1e-3));
     CHECK(r.breakpoint[s] == Approx(s == 0 ? -0.1 : 0.1).margin(1e-3 * kBand));
@@ -224,20 +231,18 @@ TEST_CASE("Estimator: whatever it is fed, estimates stay in their ranges and com
   const adp::Params<S>& p = *blob.p;
   constexpr float kInf = std::numeric_limits<float>::infinity(), kNaN = std::numeric_limits<float>::quiet_NaN();
   const float odd[] = {kNaN, kInf, -kInf, 1e30f, -1e30f, 1e-30f, 0.0f, -0.0f, 3.0f, -3.0f};
-  std::mt19937_64 rng(7);
-  std::uniform_int_distribution<std::size_t> pick(0, std::size(odd) - 1);
-  std::uniform_real_distribution<float> any(-2.0f, 2.0f);
-  std::bernoulli_distribution weird(0.3);
-  auto value = [&] { return weird(rng) ? odd[pick(rng)] : any(rng); };
+  adp::test::SplitMix64 rng(7);
+  auto weird = [&] { return rng.next() % 10 < 3; };  // 30% of the draws
+  auto value = [&] { return weird() ? odd[rng.next() % std::size(odd)] : static_cast<float>(2.0 * rng.symmetric()); };
   auto check = [&](auto& est) {
     REQUIRE(est.load(blob.bytes.data(), blob.bytes.size(), p) == adp::blob::Status::Ok);
     bool ok = true;
     float u_aimed[S::m] = {0.0f};
     for (int k = 0; k < 20000; ++k) {
       float gain[S::n * S::m] = {value(), value()}, r[S::n] = {value(), value()}, u_read[S::m] = {value()};
-      est.explain(gain, r, u_aimed, u_read, weird(rng));
-      est.update(!weird(rng));
-      const auto c = est.command(0, p, value(), !weird(rng));
+      est.explain(gain, r, u_aimed, u_read, weird());
+      est.update(!weird());
+      const auto c = est.command(0, p, value(), !weird());
       ok = ok && std::isfinite(c.v) && c.v >= kVMin && c.v <= kVMax && std::isfinite(c.u) && std::isfinite(c.w);
       u_aimed[0] = c.u;
       adp::AdaptationRecord<S::m> a{};

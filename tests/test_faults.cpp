@@ -338,3 +338,35 @@ TEST_CASE("Fault scoring: an undetected actuator change is adapted, detected at 
   CHECK(out2["fault_free_runs_left_envelope"].get<int>() == 1);
   CHECK(out2["per_fault"]["actuator_dead_zone"]["runs_left_envelope"].get<int>() == 1);
 }
+
+// record(): the true state against the fault envelope, a NaN state counting
+// as outside it, the final state included.
+TEST_CASE("Fault scoring: a run whose true state leaves the envelope, or is not finite, is counted", "[faults]") {
+  namespace f = adp::cli::faults;
+  f::Limits lim;
+  lim.command_min = {-2.0};
+  lim.command_max = {2.0};
+  lim.residual = lim.spike = lim.bias = {1.0, 1.0};
+  lim.band_width = {0.2};
+  lim.envelope_min = Eigen::Vector2d(-4.0, -4.0);
+  lim.envelope_max = Eigen::Vector2d(4.0, 4.0);
+  auto sil = [](std::vector<Eigen::Vector2d> xs, Eigen::Vector2d last) {
+    adp::sim::SilResult<2, 1> r;
+    r.status = adp::blob::Status::Ok;
+    for (std::size_t k = 0; k < xs.size(); ++k) {
+      r.trajectory.rows.push_back(
+          {static_cast<std::uint32_t>(k), xs[k], Eigen::VectorXd::Zero(1), Eigen::VectorXd::Zero(1)});
+      r.telemetry.emplace_back();
+    }
+    r.final_state = last;
+    return r;
+  };
+  const Eigen::Vector2d in(1.0, -3.9), out(1.0, 4.1), nan(std::nan(""), 0.0);
+  CHECK_FALSE(f::record(sil({in, in, in}, in), lim).left_envelope);
+  CHECK(f::record(sil({in, out, in}, in), lim).left_envelope);
+  CHECK(f::record(sil({in, nan, in}, in), lim).left_envelope);
+  CHECK(f::record(sil({in, in, in}, out), lim).left_envelope);  // the state after the last tick
+  lim.envelope_min.resize(0);                                   // no envelope: nothing is checked
+  lim.envelope_max.resize(0);
+  CHECK_FALSE(f::record(sil({in, out, in}, in), lim).left_envelope);
+}

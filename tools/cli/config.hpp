@@ -152,6 +152,14 @@ struct Config {
 // line: `verify` needs gamma < 1 and a horizon it can afford, `controller`
 // a shape adp has a compiled controller for, `run` enough collected samples
 // for identify and train (unless it reads a log).
+// Every state (the columns of `states`) finite and inside [lo, hi] in every
+// component: a run inside the config's fault envelope (fault_min, fault_max).
+template <class Derived>
+bool inside_envelope(const Eigen::MatrixBase<Derived>& states, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
+  return states.allFinite() && ((states.colwise() - lo).array() >= 0.0).all() &&
+         ((states.colwise() - hi).array() <= 0.0).all();
+}
+
 struct ConfigUse {
   bool verify = false;
   bool controller = false;

@@ -109,8 +109,8 @@ void Scoreboard::faulty(const TypeInfo& type, const FaultSpec& spec, const Eigen
   const bool was_adapted = d.latency < 0 && adapted != nullptr && adapted->adapted();
   // A change the loop did not feel in its run, caught once the loop
   // restarted on it.
-  const bool at_restart =
-      d.latency < 0 && !was_adapted && adapted != nullptr && !d.changes && adapted->restart_latency >= 0;
+  const bool at_restart = d.latency < 0 && !was_adapted && adapted != nullptr && !d.changes &&
+                          adapted->restart_latency >= 0 && adapted->restart_trusted;
   if (adapted != nullptr) {
     if (d.latency < 0) {
       json entry{{"x0", to_vector(x0)},

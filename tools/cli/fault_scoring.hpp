@@ -45,8 +45,8 @@ struct RunResult {
 // The blob's limits the runs are measured against.
 struct Limits {
   std::vector<double> command_min, command_max, residual, spike, bias;
-  std::vector<double> band_width;                  // per input, b_r - b_l of the blob's table
-  std::vector<double> envelope_min, envelope_max;  // the config's fault envelope, for the true state
+  std::vector<double> band_width;              // per input, b_r - b_l of the blob's table
+  Eigen::VectorXd envelope_min, envelope_max;  // the config's fault envelope, for the true state (empty: unchecked)
 };
 
 // How far an adaptive controller's estimates are from the blob's dead-zone:
@@ -80,10 +80,8 @@ RunResult record(sim::SilResult<N, M>&& sil, const Limits& lim) {
   for (std::size_t k = 0; k < steps; ++k) {
     sim::TrajectoryRow& row = sil.trajectory.rows[k];
     const Telemetry<N, M>& t = sil.telemetry[k];
-    for (std::size_t i = 0; i < lim.envelope_min.size(); ++i) {
-      const double xi = row.x(static_cast<Eigen::Index>(i));
-      r.left_envelope = r.left_envelope || !(xi >= lim.envelope_min[i] && xi <= lim.envelope_max[i]);
-    }
+    if (lim.envelope_min.size() > 0)
+      r.left_envelope = r.left_envelope || !inside_envelope(row.x, lim.envelope_min, lim.envelope_max);
     r.x.push_back(std::move(row.x));
     r.raised.push_back(t.raised);
     r.fault.push_back(t.fault);
@@ -109,6 +107,8 @@ RunResult record(sim::SilResult<N, M>&& sil, const Limits& lim) {
     }
     ++r.ticks;
   }
+  if (lim.envelope_min.size() > 0 && sil.final_state.size() > 0)
+    r.left_envelope = r.left_envelope || !inside_envelope(sil.final_state, lim.envelope_min, lim.envelope_max);
   return r;
 }
 
@@ -139,11 +139,12 @@ Detection detect(const TypeInfo& type, const Campaign& k, int onset, int target,
 struct AdaptedCheck {
   static constexpr double kShows = 0.01;
   bool explainable = false;      // a dead-zone change inside the ranges
-  double moved = 0.0;            // largest distance of the estimates from the blob's dead-zone after onset
-  double moved_reference = 0.0;  // the same over the whole fault-free run
+  double moved = 0.0;            // largest distance of the estimates from the blob's dead-zone, onset to restart end
+  double moved_reference = 0.0;  // the same over the whole fault-free run and its restart
   double gap = 0.0;              // the restarted loop's cost over the changed plant's optimum, less 1
   int restart_latency = -1;      // the restart's first tick with a matching monitor, in its window; -1: none
   double tolerance = 0.005;      // the largest gap that counts as adapted
+  bool restart_trusted = true;   // the fault-free restart of the same initial state raised nothing
   bool shows() const { return moved > moved_reference + kShows; }
   bool adapted() const { return explainable && shows() && gap <= tolerance; }
 };

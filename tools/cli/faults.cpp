@@ -92,45 +92,74 @@ bool changed_dead_zones(const Config& c, const FaultSpec& spec, Kind kind, std::
   }
 }
 
-// The adaptive controller after an actuator change it did not detect: the
-// faulty run again as a warm-up (the same injector, the fault staying on),
-// then the plant restarted at the config's x0 on the changed actuator for
-// verify's horizon. Its cost against that plant's optimum (V*, cached per
-// fault in `optimum`; a stuck actuator has none), the estimates' movement
-// over both runs and the restart's first matching monitor: a change the
-// loop at rest never exercised shows only there.
+// A run played again as the warm-up of an adaptive controller (the same
+// injector, its fault, if any, staying on), then the plant restarted at the
+// config's x0 for verify's horizon: the restart's first tick in its window
+// raising a monitor of `match`, and the estimates' largest distance from the
+// blob's dead-zone over the restart.
+struct Restart {
+  int latency = -1;
+  double moved = 0.0;
+};
+
 template <class S>
-AdaptedCheck adapted_check(const Config& c, const sim::Plant& plant, const std::vector<std::uint8_t>& blob,
-                           const Eigen::VectorXd& x0, const Campaign& k, Injector inj, const FaultSpec& spec,
-                           const RunResult& run, const RunResult& reference, const Limits& lim, int onset,
-                           double& optimum) {
-  AdaptedCheck a;
-  for (std::size_t t = static_cast<std::size_t>(onset); t < run.moved.size(); ++t)
-    a.moved = std::max(a.moved, run.moved[t]);
-  for (double m : reference.moved) a.moved_reference = std::max(a.moved_reference, m);
-  std::vector<sim::DeadZone> changed;
-  const bool dead_zone = changed_dead_zones(c, spec, inj.type->kind, changed);
-  a.explainable = dead_zone && inside_ranges(c, spec, inj.type->kind);
-  const std::uint32_t match = inj.type->match;
-  const int horizon = verify::horizon(c.gamma);
-  sim::SilSetup setup = sil_setup(c, plant, blob, c.x0, horizon);
+sim::SilResult<S::n, S::m> restart_run(const Config& c, const sim::Plant& plant, const std::vector<std::uint8_t>& blob,
+                                       const Eigen::VectorXd& x0, const Campaign& k, Injector inj, std::uint32_t match,
+                                       const Limits& lim, Restart& out) {
+  sim::SilSetup setup = sil_setup(c, plant, blob, c.x0, verify::horizon(c.gamma));
   setup.true_cost = false;
   setup.warmup = k.steps;
   setup.warmup_restart = 0;
   setup.warmup_start = x0;
   inj.end = std::numeric_limits<std::uint32_t>::max();
-  const auto res = sim::run_sil<S, FloatNetworks, DeadZoneAdaptation>(setup, inj);
+  auto res = sim::run_sil<S, FloatNetworks, DeadZoneAdaptation>(setup, inj);
   const auto last =
       static_cast<int>(std::min<std::size_t>(res.telemetry.size(), static_cast<std::size_t>(k.window) + 1));
-  for (int t = 0; t < last && a.restart_latency < 0; ++t)
-    if ((res.telemetry[static_cast<std::size_t>(t)].raised & match) != 0u) a.restart_latency = t;
-  for (const auto& e : res.adaptation) a.moved = std::max(a.moved, moved(e, lim));
+  for (int t = 0; t < last && out.latency < 0; ++t)
+    if ((res.telemetry[static_cast<std::size_t>(t)].raised & match) != 0u) out.latency = t;
+  for (const auto& e : res.adaptation) out.moved = std::max(out.moved, moved(e, lim));
+  return res;
+}
+
+// The fault-free restart of an initial state (its reference run's noise
+// stream): how far the estimates move with no fault over the run and the
+// restart, and whether any monitor fired in the restart's window.
+struct RestartReference {
+  double moved = 0.0;
+  bool quiet = true;
+};
+
+// The adaptive controller after an actuator change it did not detect: the
+// faulty run's restart (restart_run). Its cost against the changed plant's
+// optimum (V*, cached per fault in `optimum`; a stuck actuator has none),
+// the estimates' movement over the run and the restart against the
+// fault-free run's and its restart's, and the restart's first matching
+// monitor: a change the loop at rest never exercised shows only there.
+template <class S>
+AdaptedCheck adapted_check(const Config& c, const sim::Plant& plant, const std::vector<std::uint8_t>& blob,
+                           const Eigen::VectorXd& x0, const Campaign& k, const Injector& inj, const FaultSpec& spec,
+                           const RunResult& run, const RestartReference& reference, const Limits& lim, int onset,
+                           double tolerance, double& optimum) {
+  AdaptedCheck a;
+  a.tolerance = tolerance;
+  a.restart_trusted = reference.quiet;
+  a.moved_reference = reference.moved;
+  for (std::size_t t = static_cast<std::size_t>(onset); t < run.moved.size(); ++t)
+    a.moved = std::max(a.moved, run.moved[t]);
+  std::vector<sim::DeadZone> changed;
+  const bool dead_zone = changed_dead_zones(c, spec, inj.type->kind, changed);
+  a.explainable = dead_zone && inside_ranges(c, spec, inj.type->kind);
+  Restart r;
+  const auto res = restart_run<S>(c, plant, blob, x0, k, inj, inj.type->match, lim, r);
+  a.restart_latency = r.latency;
+  a.moved = std::max(a.moved, r.moved);
   if (!dead_zone) return a;
   Config d = c;
   d.dead_zone = changed;
   const verify::Problem problem =
       verify::dead_zone_problem(d.Q, d.R.diagonal(), d.dead_zone, d.command_min, d.command_max, d.gamma);
   if (!(optimum > 0.0)) optimum = verify::optimal_cost(plant, problem, d.x0).cost;
+  const int horizon = verify::horizon(c.gamma);
   Eigen::MatrixXd states(c.n, horizon + 1), outputs(c.m, horizon);
   for (int t = 0; t < horizon; ++t) {
     states.col(t) = res.trajectory.rows[static_cast<std::size_t>(t)].x;
@@ -163,8 +192,8 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
       lim.command_max.push_back(p->command_max[j]);
     }
     for (int j = 0; j < S::m; ++j) lim.band_width.push_back(p->table[j].v_pos[0] - p->table[j].v_neg[0]);
-    lim.envelope_min.assign(c.fault_min.data(), c.fault_min.data() + c.fault_min.size());
-    lim.envelope_max.assign(c.fault_max.data(), c.fault_max.data() + c.fault_max.size());
+    lim.envelope_min = c.fault_min;
+    lim.envelope_max = c.fault_max;
     for (int i = 0; i < S::n; ++i) {
       lim.residual.push_back(p->residual_limit[i]);
       lim.spike.push_back(p->spike_limit[i]);
@@ -173,9 +202,15 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
     const int clear = static_cast<int>(p->monitor_ticks[kFaultClear]);
     const int stuck_window = static_cast<int>(p->monitor_ticks[kStuckWindow]);
     Scoreboard board(k, stuck_window, static_cast<int>(p->monitor_ticks[kResidualPersist]));
-    // An adapted change's cost target, from the blob's own gap at x0.
-    const double tolerance =
-        A::active ? adapted_cost_target(verify_stage(c, blob, {c.x0}, false)["points"][0]["gap"].get<double>()) : 0.0;
+    // An adapted change's cost target, from the no-drift gap at x0 of the
+    // blob's fixed inverse (as adp robustness takes it; a run that does not
+    // reach the optimum's cost at all counts as no gap).
+    double tolerance = 0.0;
+    long long restart_noise = 0;  // fault-free restarts on which a monitor fired in the window
+    if constexpr (A::active) {
+      const json gap = verify_stage(c, without_adaptation(blob), {c.x0}, false)["points"][0]["gap"];
+      tolerance = adapted_cost_target(gap.is_number() && std::isfinite(gap.get<double>()) ? gap.get<double>() : 0.0);
+    }
 
     long long total_faulty = 0, faulty_done = 0;
     for (const FaultSpec& spec : k.faults)
@@ -209,6 +244,18 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
         }
       }
     }
+
+    // An adaptive controller: each initial state's fault-free restart.
+    std::vector<RestartReference> restarts(k.initial_states.size());
+    if constexpr (A::active)
+      for (std::size_t i = 0; i < k.initial_states.size(); ++i) {
+        Restart r;
+        restart_run<S>(c, *nominal, blob, k.initial_states[i], k, make_injector(i * 1000), ~0u, lim, r);
+        restarts[i].quiet = r.latency < 0;
+        restarts[i].moved = r.moved;
+        for (double m : reference[i].moved) restarts[i].moved = std::max(restarts[i].moved, m);
+        restart_noise += r.latency >= 0 ? 1 : 0;
+      }
 
     for (const FaultSpec& spec : k.faults) {
       const TypeInfo& ti = type_info(spec.type);
@@ -246,9 +293,8 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
             // detect: did it adapt?
             if constexpr (A::active) {
               if (is_actuator(ti.kind) && detect(ti, k, onset, board.target_latency(ti), r, reference[i]).latency < 0) {
-                check = adapted_check<S>(c, *nominal, blob, k.initial_states[i], k, pristine, spec, r, reference[i],
-                                         lim, onset, optimum);
-                check.tolerance = tolerance;
+                check = adapted_check<S>(c, *nominal, blob, k.initial_states[i], k, pristine, spec, r, restarts[i], lim,
+                                         onset, tolerance, optimum);
                 checked = true;
               }
             }
@@ -263,7 +309,10 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
 
     out = board.summary();
     out["adaptive"] = A::active;
-    if constexpr (A::active) out["adapted_cost_target"] = tolerance;
+    if constexpr (A::active) {
+      out["adapted_cost_target"] = tolerance;
+      out["fault_free_restarts_raising"] = restart_noise;
+    }
     out["fault_free_runs"] = k.fault_free_runs * static_cast<long long>(k.initial_states.size());
     out["steps_per_run"] = k.steps;
     out["noise_sigma"] = std::vector<double>(k.noise_sigma.data(), k.noise_sigma.data() + c.n);

@@ -94,15 +94,6 @@ std::vector<std::uint8_t> without_model_monitors(const std::vector<std::uint8_t>
   return blobio::write(d.dims, d.sections);
 }
 
-// The same blob with its Adaptation flag cleared: today's fixed inverse of
-// the same parameters and monitors.
-std::vector<std::uint8_t> without_adaptation(const std::vector<std::uint8_t>& blob) {
-  blobio::Decoded d = blobio::read(blob);
-  std::vector<float>& a = blobio::at(d.sections, blob::Section::Adaptation);
-  if (!a.empty()) a[kAdaptEnabled] = 0.0f;
-  return blobio::write(d.dims, d.sections, d.provenance);
-}
-
 // One drift case for one blob: the cost from x0 over the verify horizon on
 // the drifted plant, its optimum, and a long run for stability.
 json drift_case(const Config& d, const std::vector<std::uint8_t>& blob, const Eigen::VectorXd& x0, int long_steps) {
@@ -110,8 +101,7 @@ json drift_case(const Config& d, const std::vector<std::uint8_t>& blob, const Ei
   const SilRun run = sil_stage(d, blob, x0, long_steps);
   const double largest = max_abs(run.states);
   // Bounded: every state inside its own fault envelope throughout.
-  const bool inside = run.states.allFinite() && ((run.states.colwise() - d.fault_min).array() >= 0.0).all() &&
-                      ((run.states.colwise() - d.fault_max).array() <= 0.0).all();
+  const bool inside = inside_envelope(run.states, d.fault_min, d.fault_max);
   long long faulted = 0;
   for (unsigned f : run.fault) faulted += f != 0 ? 1 : 0;
   return json{{"policy_cost", v["policy_cost"]},
@@ -192,6 +182,13 @@ json adaptive_case(const Config& c, const Config& d, const std::vector<std::uint
 }
 
 }  // namespace
+
+std::vector<std::uint8_t> without_adaptation(const std::vector<std::uint8_t>& blob) {
+  blobio::Decoded d = blobio::read(blob);
+  std::vector<float>& a = blobio::at(d.sections, blob::Section::Adaptation);
+  if (!a.empty()) a[kAdaptEnabled] = 0.0f;
+  return blobio::write(d.dims, d.sections, d.provenance);
+}
 
 json noise_study(const Config& c, const std::vector<std::uint8_t>& blob, long long ticks) {
   const blobio::Decoded dec = blobio::read(blob);

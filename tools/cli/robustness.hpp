@@ -61,6 +61,10 @@ nlohmann::json noise_study(const Config& c, const std::vector<std::uint8_t>& blo
 // plus 0.2%, whichever is larger (adp robustness, and adp faults' adapted).
 inline double adapted_cost_target(double no_drift_gap) { return std::max(0.005, no_drift_gap + 0.002); }
 
+// The same blob with its Adaptation flag cleared: the fixed inverse of the
+// same parameters and monitors.
+std::vector<std::uint8_t> without_adaptation(const std::vector<std::uint8_t>& blob);
+
 // The pipeline (collect with seed, identify, train, export) on config d.
 struct Retrained {
   IdentifyResult id;
