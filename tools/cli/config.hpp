@@ -147,11 +147,6 @@ struct Config {
   bool adapt_output_sensor = false;
 };
 
-// What a verb does with the config beyond identify and train, so that a
-// value a later stage could not take is refused at load, with its key and
-// line: `verify` needs gamma < 1 and a horizon it can afford, `controller`
-// a shape adp has a compiled controller for, `run` enough collected samples
-// for identify and train (unless it reads a log).
 // Every state (the columns of `states`) finite and inside [lo, hi] in every
 // component: a run inside the config's fault envelope (fault_min, fault_max).
 template <class Derived>
@@ -160,6 +155,11 @@ bool inside_envelope(const Eigen::MatrixBase<Derived>& states, const Eigen::Vect
          ((states.colwise() - hi).array() <= 0.0).all();
 }
 
+// What a verb does with the config beyond identify and train, so that a
+// value a later stage could not take is refused at load, with its key and
+// line: `verify` needs gamma < 1 and a horizon it can afford, `controller`
+// a shape adp has a compiled controller for, `run` enough collected samples
+// for identify and train (unless it reads a log).
 struct ConfigUse {
   bool verify = false;
   bool controller = false;

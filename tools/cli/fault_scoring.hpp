@@ -131,7 +131,7 @@ Detection detect(const TypeInfo& type, const Campaign& k, int onset, int target,
 // kShows, over the run and the restart) and the loop, restarted at the
 // config's x0 on the changed actuator after the run, costs within
 // `tolerance` of that plant's optimum (adapted_cost_target: 0.5%, or the
-// blob's own gap at x0 plus 0.2%). A change beyond the ranges (a gain
+// gap at x0 of the blob's fixed inverse plus 0.2%). A change beyond the ranges (a gain
 // loss past the gain range, a band wider than the breakpoint range) and a
 // stuck actuator, which is no dead-zone, can only be detected: in the
 // window, or, for a change the loop at rest never felt in its run (no

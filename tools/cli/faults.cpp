@@ -96,7 +96,9 @@ bool changed_dead_zones(const Config& c, const FaultSpec& spec, Kind kind, std::
 // injector, its fault, if any, staying on), then the plant restarted at the
 // config's x0 for verify's horizon: the restart's first tick in its window
 // raising a monitor of `match`, and the estimates' largest distance from the
-// blob's dead-zone over the restart.
+// blob's dead-zone over the restart. For an initial state's fault-free
+// restart (the reference), `moved` also covers its fault-free run, and a
+// latency means a monitor fired with no fault.
 struct Restart {
   int latency = -1;
   double moved = 0.0;
@@ -121,14 +123,6 @@ sim::SilResult<S::n, S::m> restart_run(const Config& c, const sim::Plant& plant,
   return res;
 }
 
-// The fault-free restart of an initial state (its reference run's noise
-// stream): how far the estimates move with no fault over the run and the
-// restart, and whether any monitor fired in the restart's window.
-struct RestartReference {
-  double moved = 0.0;
-  bool quiet = true;
-};
-
 // The adaptive controller after an actuator change it did not detect: the
 // faulty run's restart (restart_run). Its cost against the changed plant's
 // optimum (V*, cached per fault in `optimum`; a stuck actuator has none),
@@ -138,11 +132,11 @@ struct RestartReference {
 template <class S>
 AdaptedCheck adapted_check(const Config& c, const sim::Plant& plant, const std::vector<std::uint8_t>& blob,
                            const Eigen::VectorXd& x0, const Campaign& k, const Injector& inj, const FaultSpec& spec,
-                           const RunResult& run, const RestartReference& reference, const Limits& lim, int onset,
+                           const RunResult& run, const Restart& reference, const Limits& lim, int onset,
                            double tolerance, double& optimum) {
   AdaptedCheck a;
   a.tolerance = tolerance;
-  a.restart_trusted = reference.quiet;
+  a.restart_trusted = reference.latency < 0;
   a.moved_reference = reference.moved;
   for (std::size_t t = static_cast<std::size_t>(onset); t < run.moved.size(); ++t)
     a.moved = std::max(a.moved, run.moved[t]);
@@ -206,7 +200,6 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
     // blob's fixed inverse (as adp robustness takes it; a run that does not
     // reach the optimum's cost at all counts as no gap).
     double tolerance = 0.0;
-    long long restart_noise = 0;  // fault-free restarts on which a monitor fired in the window
     if constexpr (A::active) {
       const json gap = verify_stage(c, without_adaptation(blob), {c.x0}, false)["points"][0]["gap"];
       tolerance = adapted_cost_target(gap.is_number() && std::isfinite(gap.get<double>()) ? gap.get<double>() : 0.0);
@@ -246,15 +239,11 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
     }
 
     // An adaptive controller: each initial state's fault-free restart.
-    std::vector<RestartReference> restarts(k.initial_states.size());
+    std::vector<Restart> restarts(k.initial_states.size());
     if constexpr (A::active)
       for (std::size_t i = 0; i < k.initial_states.size(); ++i) {
-        Restart r;
-        restart_run<S>(c, *nominal, blob, k.initial_states[i], k, make_injector(i * 1000), ~0u, lim, r);
-        restarts[i].quiet = r.latency < 0;
-        restarts[i].moved = r.moved;
+        restart_run<S>(c, *nominal, blob, k.initial_states[i], k, make_injector(i * 1000), ~0u, lim, restarts[i]);
         for (double m : reference[i].moved) restarts[i].moved = std::max(restarts[i].moved, m);
-        restart_noise += r.latency >= 0 ? 1 : 0;
       }
 
     for (const FaultSpec& spec : k.faults) {
@@ -311,7 +300,8 @@ json run_campaign(const Config& c, const std::vector<std::uint8_t>& blob, const 
     out["adaptive"] = A::active;
     if constexpr (A::active) {
       out["adapted_cost_target"] = tolerance;
-      out["fault_free_restarts_raising"] = restart_noise;
+      out["fault_free_restarts_raising"] =
+          std::count_if(restarts.begin(), restarts.end(), [](const Restart& r) { return r.latency >= 0; });
     }
     out["fault_free_runs"] = k.fault_free_runs * static_cast<long long>(k.initial_states.size());
     out["steps_per_run"] = k.steps;
