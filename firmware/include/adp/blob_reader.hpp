@@ -9,6 +9,7 @@
 
 #include "adp/blob_layout.hpp"
 #include "adp/branchless.hpp"
+#include "adp/config.hpp"
 #include "adp/fault.hpp"
 #include "adp/params.hpp"
 
@@ -59,7 +60,7 @@ inline bool same_dims(const Dims& a, const Dims& b) noexcept {
 
 // Semantic checks on values that all passed the finiteness check.
 template <class S>
-Status check_values(const Params<S>& p) noexcept {
+ADP_BOOT Status check_values(const Params<S>& p) noexcept {
   constexpr int n = S::n, m = S::m, L = S::lut_points;
   for (int i = 0; i < n; ++i) {
     if (!(p.envelope_min[i] < p.envelope_max[i])) return Status::BadRange;
@@ -110,7 +111,7 @@ Status check_values(const Params<S>& p) noexcept {
 
 // Full load: header, shapes against S, CRC, every float finite, then values.
 template <class S>
-Status load(const std::uint8_t* data, std::size_t size, Params<S>& out) noexcept {
+ADP_BOOT Status load(const std::uint8_t* data, std::size_t size, Params<S>& out) noexcept {
   Header h{};
   const Status hs = read_header(data, size, h);
   if (hs != Status::Ok) return hs;

@@ -13,9 +13,11 @@
 //                   and IT blocks (branchless.hpp).
 //   ADP_UNROLL      full unrolling of the fixed-size loops (GCC 8+, Clang);
 //                   empty elsewhere.
-//   ADP_BOOT        code that runs at init or a restart, never in the tick
-//                   (the adaptive estimator's loading): cold, compiled for
-//                   size (GCC, Clang).
+//   ADP_BOOT        code that runs at init, a restart or a parameter
+//                   update, never in the tick (blob::load and its checks,
+//                   the adaptive estimator's loading): cold, compiled for
+//                   size (GCC, Clang). On the blob reader it saves 852-940 B
+//                   of core flash on the three parts.
 //   ADP_OUT_OF_TICK code called from the tick but kept out of it and
 //                   compiled for size (the adaptive estimator's update):
 //                   measured on the Cortex-M4, inlined it cost the adaptive

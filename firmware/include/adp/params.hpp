@@ -5,6 +5,7 @@
 
 #include "adp/activation.hpp"
 #include "adp/blob_layout.hpp"
+#include "adp/config.hpp"
 #include "adp/inverse_table.hpp"
 #include "adp/mlp.hpp"
 
@@ -75,7 +76,7 @@ struct Params {
   // of that section (per-input tables share one section). This is the one
   // definition of the payload order; the reader and the writer follow it.
   template <class F>
-  void for_each_section(F&& f) noexcept {
+  ADP_BOOT void for_each_section(F&& f) noexcept {
     using blob::Section;
     auto arr = [&](Section s, float* p, int count, int first = 0) { f(s, first, p, count); };
     arr(Section::StateOffset, state_offset, n);
