@@ -136,6 +136,16 @@ TEST_CASE("datalog: rows with a missing or non-finite field are skipped, counted
   CHECK(read(many, 1, 0.2).size() == 18);
 }
 
+TEST_CASE("datalog: a field with a NUL byte inside is bad, and its example shows the byte") {
+  std::string text = "x1,x2,v1,u1,x1_next,x2_next\n";
+  for (int k = 0; k < 40; ++k) text += k == 7 ? std::string("0.5\0junk,0,0,0,0,0\n", 19) : "0,0,0,0,0,0\n";
+  const DataLog log = read(text);
+  CHECK(log.info.skipped == 1);
+  CHECK(log.size() == 39);
+  REQUIRE(log.info.skipped_examples.size() == 1);
+  CHECK_THAT(log.info.skipped_examples[0], Contains("line 9: field 1 ('x1') is '0.5\\x00junk', not a finite number"));
+}
+
 TEST_CASE("datalog: an episode or t column cuts the log into runs; no transition crosses a break") {
   SECTION("transition rows, episodes") {
     const DataLog log = read(

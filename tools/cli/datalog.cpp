@@ -70,8 +70,10 @@ bool parse_finite(const std::string& text, double& out) {
   errno = 0;
   out = std::strtod(p, &end);
   if (end == p || errno == ERANGE || !std::isfinite(out)) return false;
-  while (*end == ' ' || *end == '\t') ++end;
-  return *end == '\0';
+  // The whole field: strtod stops at an embedded NUL, which is not the end.
+  const char* last = p + text.size();
+  while (end < last && (*end == ' ' || *end == '\t')) ++end;
+  return end == last;
 }
 
 // x<i>, v<j>, u<j>, x<i>_next: the reserved names; returns the kind and the
@@ -173,7 +175,7 @@ DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double
     if (names[c].empty()) continue;
     const auto it = seen.find(names[c]);
     if (it != seen.end())
-      throw std::runtime_error(where + "column '" + names[c] + "' is named twice (columns " +
+      throw std::runtime_error(where + "column '" + printable(names[c]) + "' is named twice (columns " +
                                std::to_string(it->second + 1) + " and " + std::to_string(c + 1) + ")");
     seen.emplace(names[c], c);
   }
@@ -257,8 +259,8 @@ DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double
       for (std::size_t i = 0; i < cols.size() && ok; ++i) {
         const std::size_t c = static_cast<std::size_t>(cols[i]);
         if (!parse_finite(f[c], out[i])) {
-          skip("field " + std::to_string(c + 1) + " ('" + names[c] + "') is " +
-               (f[c].empty() ? std::string("missing") : "'" + f[c].substr(0, 40) + "', not a finite number"));
+          skip("field " + std::to_string(c + 1) + " ('" + printable(names[c]) + "') is " +
+               (f[c].empty() ? std::string("missing") : "'" + printable(f[c], 40) + "', not a finite number"));
           ok = false;
         }
       }
