@@ -169,6 +169,13 @@ TEST_CASE("malformed JSON names its line and column and echoes no raw bytes", "[
   }
 }
 
+TEST_CASE("a number beyond double's range is malformed JSON at its line and column", "[sil][needs:chain]") {
+  Sandbox s("overflow");
+  write_text(s / "identified.json", "{\n  \"dead_zone\": [1e400]\n}\n");
+  fs::copy_file(chain() / "trained.json", s / "trained.json");
+  check_refused(export_in(s), {"identified.json:2:17: malformed JSON (number overflow parsing '1e400')"});
+}
+
 TEST_CASE("a blob cut short or with a flipped byte is refused with the reason", "[sil][needs:chain]") {
   Sandbox s("blob");
   const std::string blob = read_text(chain() / "params.bin");

@@ -112,27 +112,45 @@ Eigen::VectorXd JsonIn::vector(Eigen::Index count) const {
 
 json read_json_file(const std::string& path, std::uint64_t limit, const std::string& what) {
   const std::string text = files::read_file(path, limit, what, input_limit_hint());
+  // ":line:col" of byte `at`.
+  const auto line_col = [&](std::size_t at) {
+    std::size_t line = 1, col = 1;
+    for (std::size_t i = 0; i < at; ++i) {
+      if (text[i] == '\n') ++line, col = 1;
+      else ++col;
+    }
+    return ":" + std::to_string(line) + ":" + std::to_string(col);
+  };
   try {
     return json::parse(text);
   } catch (const json::parse_error& e) {
     // Line and column of the byte where parsing stopped; the library's own
     // text may quote raw input, so only its reason is kept, made printable.
     const std::size_t at = std::min<std::size_t>(e.byte > 0 ? e.byte - 1 : 0, text.size());
-    std::size_t line = 1, col = 1;
-    for (std::size_t i = 0; i < at; ++i) {
-      if (text[i] == '\n') ++line, col = 1;
-      else ++col;
-    }
     std::string reason = e.what();
     const auto colon = reason.find(": ", reason.find("column"));
     if (colon != std::string::npos) reason = reason.substr(colon + 2);
     const auto last = reason.find("; last read");
     if (last != std::string::npos) reason = reason.substr(0, last);
-    throw std::runtime_error(path + ":" + std::to_string(line) + ":" + std::to_string(col) + ": malformed JSON (" +
-                             printable(reason) + ")");
+    throw std::runtime_error(path + line_col(at) + ": malformed JSON (" + printable(reason) + ")");
+  } catch (const json::out_of_range& e) {
+    // A number beyond double's range ("number overflow parsing '1e400'"):
+    // the library gives no position, so the token it quotes is looked up.
+    std::string reason = e.what();
+    const auto tag = reason.find("] ");
+    if (tag != std::string::npos) reason = reason.substr(tag + 2);
+    std::string where;
+    const auto q0 = reason.find('\''), q1 = reason.rfind('\'');
+    if (q0 != std::string::npos && q1 > q0 + 1) {
+      const std::size_t at = text.find(reason.substr(q0 + 1, q1 - q0 - 1));
+      if (at != std::string::npos) where = line_col(at);
+    }
+    throw std::runtime_error(path + where + ": malformed JSON (" + printable(reason) + ")");
   }
 }
 
 std::string json_text(const json& j) { return j.dump(2, ' ', false, json::error_handler_t::replace) + "\n"; }
+
+std::string json_line(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
 
 }  // namespace adp::cli

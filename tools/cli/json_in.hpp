@@ -54,5 +54,8 @@ json read_json_file(const std::string& path, std::uint64_t limit, const std::str
 // JSON text as the tools write it: two-space indent, a final newline, and
 // invalid UTF-8 in strings (a path in another encoding) replaced, never a throw.
 std::string json_text(const json& j);
+// The same on one line, no newline: for a summary printed after the outputs
+// are committed, which must not fail then.
+std::string json_line(const json& j);
 
 }  // namespace adp::cli

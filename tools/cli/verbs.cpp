@@ -204,7 +204,7 @@ void verb_identify(const Args& a) {
         "identify: the log has {} transitions; identification used {} of them, evenly spaced "
         "(collect.max_transitions)\n",
         id.log_transitions, id.used_transitions);
-  fmt::print("identify: {}\n", identify_report(id).dump());
+  fmt::print("identify: {}\n", json_line(identify_report(id)));
 }
 
 void verb_train(const Args& a) {
@@ -267,7 +267,7 @@ void verb_sil(const Args& a) {
   if (!a.json_out.empty()) out.write(a.json_out, json_text(summary));
   out.commit();
   fmt::print("sil: {} steps, discounted cost {:.10g}, final state {}\n", steps, run.discounted_cost,
-             summary["final_state"].dump());
+             json_line(summary["final_state"]));
 }
 
 void verb_verify(const Args& a) {
