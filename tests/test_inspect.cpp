@@ -155,4 +155,21 @@ TEST_CASE("inspect: the verb writes JSON, prints it or a table, and refuses what
   refused("inspect params.bin --json params.bin", "is also the input");
   CHECK(read_text(t / "params.bin") == bin);
   refused("inspect missing.bin", "missing.bin");
+
+  // A file adp did not make is replaced only with --force, which the error names.
+  write_text(t / "mine.json", "mine\n");
+  refused("inspect params.bin --json mine.json", "--force");
+  CHECK(read_text(t / "mine.json") == "mine\n");
+  REQUIRE(t.adp("inspect params.bin --json mine.json --force").code == 0);
+  CHECK(json::parse(read_text(t / "mine.json")).at("provenance").at("made_by") == "adp inspect");
+
+  // A config name in another encoding (a byte that is not UTF-8), which the
+  // firmware accepts: printed with the byte replaced, as the file gets it.
+  const auto p = adp::test::reference_params<adp::PaperShape>(adp::sim::DeadZone::paper_linear(), -2.1, 2.1, 7);
+  const auto named = adp::blobio::write(adp::PaperShape::dims(), adp::blobio::sections_of(p), {0, "lat\xe9n"});
+  write_text(t / "named.bin", std::string(named.begin(), named.end()));
+  const Run printed = t.adp("inspect named.bin --json");
+  INFO("stderr: " << printed.err);
+  REQUIRE(printed.code == 0);
+  CHECK(json::parse(printed.out).at("exported_from").at("config") == "lat\xef\xbf\xbdn");
 }

@@ -86,6 +86,7 @@ json inspect_blob(const std::vector<std::uint8_t>& bytes) {
 void register_inspect_verb(CLI::App& app) {
   struct Args {
     std::string params, json_out;
+    bool force = false;
   };
   auto a = std::make_shared<Args>();
   CLI::App* s = app.add_subcommand("inspect", "A parameter blob's header fields and sections (shapes and values)");
@@ -93,15 +94,16 @@ void register_inspect_verb(CLI::App& app) {
   CLI::Option* json_opt =
       s->add_option("--json", a->json_out, "Write the whole blob as JSON to this file, or to stdout without one")
           ->expected(0, 1);
+  s->add_flag("--force", a->force, "Replace an existing --json file that adp did not make");
   s->callback([a, json_opt] {
     const bool to_file = json_opt->count() > 0 && !a->json_out.empty();
-    Outputs outputs({{"params", a->params}}, false);
+    Outputs outputs({{"params", a->params}}, a->force);
     if (to_file) outputs.declare("--json", a->json_out, OutputKind::Json);
     const std::string text = files::read_file(a->params, input_limits().blob, "parameter blob", input_limit_hint());
     json out = inspect_blob(std::vector<std::uint8_t>(text.begin(), text.end()));
     if (json_opt->count() > 0) {
       if (!to_file) {
-        std::cout << out.dump(2) << "\n";
+        std::cout << json_text(out);
         return;
       }
       json file = out;
