@@ -277,6 +277,10 @@ TEST_CASE("adp monitor and adp update: one-line errors on a wrong socket, a wron
                                {"monitor", "--connect", (s / "junk.bin").string(), "--csv", (s / "junk.bin").string()}),
                        "is also the input --connect");
   CHECK(fs::file_size(s / "junk.bin") == 300);  // the input is untouched
+  // A device that never stops sending bytes that make no frame: the timeout
+  // is for a frame, not for a byte.
+  check_one_line_error(run_adp(s, {"monitor", "--connect", "/dev/zero", "--timeout", "0.2"}),
+                       "timeout: no telemetry from '/dev/zero' within 0.2 s");
   {
     AppServer silent(s / "silent.sock", true);
     check_one_line_error(run_adp(s, {"update", "--connect", (s / "silent.sock").string(), (s / "junk.bin").string()}),

@@ -10,6 +10,7 @@
 #include <arpa/inet.h>
 #include <netinet/in.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -91,8 +92,10 @@ LinkStream::~LinkStream() {
   if (fd_ >= 0) ::close(fd_);
 }
 
-LinkStream::Read LinkStream::next(Frame& out, double timeout_s) {
+LinkStream::Read LinkStream::next(Frame& out, double timeout_s, const std::atomic<bool>* stop) {
   using clock = std::chrono::steady_clock;
+  const auto until = clock::now() + std::chrono::duration<double>(std::max(0.0, timeout_s));
+  const std::uint64_t bytes_at_entry = bytes_;
   for (;;) {
     while (at_ < used_) {
       const std::uint8_t b = buffer_[at_++];
@@ -104,9 +107,11 @@ LinkStream::Read LinkStream::next(Frame& out, double timeout_s) {
       }
     }
     at_ = used_ = 0;
+    if (stop != nullptr && stop->load()) return Read::Stopped;
+    // Bytes keep coming but make no frame (a file or device always ready).
+    if (timeout_s >= 0.0 && bytes_ != bytes_at_entry && clock::now() >= until) return Read::Timeout;
     if (timeout_s >= 0.0) {
       pollfd p{fd_, POLLIN, 0};
-      const auto until = clock::now() + std::chrono::duration<double>(timeout_s);
       int ready = 0;
       for (;;) {
         const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(until - clock::now()).count();

@@ -5,6 +5,7 @@
 // the firmware's own decoder. adp monitor and adp update use it.
 #pragma once
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -33,11 +34,12 @@ class LinkStream {
     std::uint16_t sequence = 0;
     std::vector<std::uint8_t> payload;
   };
-  enum class Read { Frame, End, Timeout };
-  // The next valid frame, waiting at most timeout_s for each byte (a
-  // negative timeout waits for ever). End: the peer closed, or the file
-  // ended.
-  Read next(Frame& out, double timeout_s);
+  enum class Read { Frame, End, Timeout, Stopped };
+  // The next valid frame, waiting at most timeout_s for it (a negative
+  // timeout waits for ever): bytes that make no frame, such as a stream of
+  // zeros, do not extend the wait. End: the peer closed, or the file ended.
+  // Stopped: *stop became true (checked at least once per read).
+  Read next(Frame& out, double timeout_s, const std::atomic<bool>* stop = nullptr);
 
   // Sends one frame (a 0x00 first: whatever half frame the firmware holds
   // ends there). Throws if the connection is gone.

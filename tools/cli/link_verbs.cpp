@@ -208,8 +208,8 @@ void verb_monitor(const MonitorArgs& a) {
   };
 
   while (!g_stop.load()) {
-    const LinkStream::Read r = s.next(f, a.timeout);
-    if (r == LinkStream::Read::End) break;
+    const LinkStream::Read r = s.next(f, a.timeout, &g_stop);
+    if (r == LinkStream::Read::End || r == LinkStream::Read::Stopped) break;
     if (r == LinkStream::Read::Timeout) {
       timed_out = true;
       break;
@@ -429,7 +429,7 @@ void register_link_verbs(CLI::App& app) {
     s->add_option("--json", a->json_out, "Summary to write (frames, gaps, the firmware's last status)");
     s->add_flag("--force", a->force, "Replace an existing --csv or --json file that adp did not make");
     s->add_option("--count", a->count, "Stop after this many telemetry records")->check(integer_in(1, 1000000000000LL));
-    s->add_option("--timeout", a->timeout, "Seconds to wait for a byte before giving up (default 10)")
+    s->add_option("--timeout", a->timeout, "Seconds to wait for a frame before giving up (default 10)")
         ->check(CLI::Range(0.01, 86400.0));
     s->callback([a] { verb_monitor(*a); });
   }
