@@ -10,8 +10,10 @@
 // an argument vector.
 #include <catch2/catch.hpp>
 
+#include <fcntl.h>
 #include <poll.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/un.h>
 #include <unistd.h>
 
@@ -260,6 +262,39 @@ TEST_CASE("adp monitor decodes a capture into data-log columns, record by record
   CHECK(j["ended"] == "end of stream");
   CHECK(j["telemetry_records"] == rows);
   CHECK(j["tick_steps_uneven"] == 0);
+
+  // The same capture through a FIFO whose writer comes later: the open does
+  // not wait for it, the wait for a frame does; without a writer, the
+  // timeout ends it.
+  const fs::path fifo = s / "capture.fifo";
+  REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+  check_one_line_error(run_adp(s, {"monitor", "--connect", fifo.string(), "--timeout", "0.2"}),
+                       "timeout: no telemetry");
+  std::thread writer([&] {
+    // Once the monitor holds the read end (a write end opens without
+    // waiting only then), and at most 10 s on: no hang if it never does.
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    for (int tries = 0; tries < 1000; ++tries) {
+      const int fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+      if (fd < 0) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        continue;
+      }
+      ::fcntl(fd, F_SETFL, 0);
+      for (std::size_t sent = 0; sent < h.board.wire.size();) {
+        const ssize_t w = ::write(fd, h.board.wire.data() + sent, h.board.wire.size() - sent);
+        if (w <= 0) break;
+        sent += static_cast<std::size_t>(w);
+      }
+      ::close(fd);
+      return;
+    }
+  });
+  const Run f = run_adp(s, {"monitor", "--connect", fifo.string(), "--json", (s / "f.json").string()});
+  writer.join();
+  INFO(f.output);
+  REQUIRE(f.code == 0);
+  CHECK(nlohmann::json::parse(test_support::read_text(s / "f.json"))["telemetry_records"] == rows);
 }
 
 TEST_CASE("adp monitor and adp update: one-line errors on a wrong socket, a wrong blob or a timeout") {

@@ -84,8 +84,16 @@ LinkStream::LinkStream(const std::string& where, bool allow_file) : name_(where)
   if (!allow_file) throw std::runtime_error("'" + where + "' is not a socket (a Unix socket's path, or tcp:HOST:PORT)");
   if (!S_ISREG(st.st_mode) && !S_ISFIFO(st.st_mode) && !S_ISCHR(st.st_mode))
     throw std::runtime_error("'" + where + "' is neither a socket, a file nor a FIFO");
-  fd_ = ::open(where.c_str(), O_RDONLY | O_CLOEXEC);
+  // A FIFO opens without waiting for its writer (a blocking open would
+  // ignore the timeout); reads then block again, after next() has polled.
+  const bool fifo = S_ISFIFO(st.st_mode);
+  fd_ = ::open(where.c_str(), O_RDONLY | O_CLOEXEC | (fifo ? O_NONBLOCK : 0));
   if (fd_ < 0) throw std::runtime_error("cannot open '" + where + "': " + error_text());
+  if (fifo && ::fcntl(fd_, F_SETFL, ::fcntl(fd_, F_GETFL) & ~O_NONBLOCK) != 0) {
+    const std::string why = error_text();
+    ::close(fd_);
+    throw std::runtime_error("cannot read '" + where + "': " + why);
+  }
 }
 
 LinkStream::~LinkStream() {
