@@ -234,6 +234,8 @@ TEST_CASE("Fault schedules: malformed, unknown or out-of-run entries are one-lin
       {"[[fault]]\ntype = \"sensor_bias\"\nchannel = 2\n", "'fault.channel' = 2 is outside [0, 1]"},
       {"[[fault]]\ntype = \"actuator_gain\"\nchannel = 1\n", "'fault.channel' = 1 is outside [0, 0]"},
       {"[[fault]]\ntype = \"clock_overrun\"\n", "clock_overrun needs a magnitude"},
+      {"[[fault]]\ntype = \"blob_truncate\"\nmagnitude = 2e19\n",
+       "blob_truncate needs an integer magnitude (bytes) in [0, 1e9]"},
       {"[campaign]\nnoise_sigma = [1e-3]\n", "has 1 entries, expected 2"},
       {"[campaign]\ninitial_states = [[9.0, 0.0]]\n[[fault]]\ntype = \"sensor_nan\"\n",
        "outside the firmware envelope"},
