@@ -530,6 +530,12 @@ TEST_CASE("cli: bad options and verbs are refused") {
   expect_refused(t, "collect --config " + cfg + " --out log.csv --seed 99999999999999999999",
                  {"--seed: 1e+20 is outside [0, "});
   expect_refused(t, "collect --config " + cfg + " --out log.csv --seed 1.5", {"--seed: 1.5 is not a whole number"});
+  expect_refused(t, "collect --config " + cfg + " --out log.csv --samples 1e3",
+                 {"--samples: '1e3' is not written in decimal digits (write 1000)"});
+  expect_refused(t, "sil --config " + cfg + " --params " + params + " --seed 18446744073709551616",
+                 {"--seed: 1.84467e+19 is outside [0, "});
+  expect_refused(t, "sil --config " + cfg + " --params " + params + " --warmup 0x10",
+                 {"--warmup: '0x10' is not written in decimal digits (write 16)"});
   expect_refused(t, "sil --config " + cfg + " --params " + params + " --x0 1,2,3 --csv t.csv --json s.json",
                  {"--x0", "expected 2 values, got 3"});
   expect_refused(t, "sil --config " + cfg + " --params " + params + " --x0 1 --csv t.csv", {"--x0", "expected 2"});
@@ -742,6 +748,11 @@ TEST_CASE("cli: log kinds, excitation, a closed loop on a blob, coverage in veri
     write_text(t / "badkey.toml", "[collect]\nmode = \"trajectory\"\nsensor_nois = 1e-3\n");
     expect_refused(t, "collect --config " + cfg + " --collect badkey.toml --out x.csv",
                    {"badkey.toml", "unknown key 'collect.sensor_nois'"});
+    // A quantiser step that would divide the readings into infinities.
+    write_text(t / "tiny.toml", "[collect]\nmode = \"trajectory\"\nsensor_resolution = 1e-320\n");
+    expect_refused(t, "collect --config " + cfg + " --collect tiny.toml --out x.csv",
+                   {"tiny.toml", "'collect.sensor_resolution' must be 0 or in [1e-12, 1e6]"});
+    CHECK(!fs::exists(t / "x.csv"));
   }
   SECTION("verify --identified marks the grid states outside the log's coverage") {
     const Run r = adp(t, "verify --config " + cfg + " --params " + q(a / "params.bin") + " --grid 3 --identified " +

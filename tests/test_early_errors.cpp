@@ -93,6 +93,13 @@ TEST_CASE("too few collected samples for training are refused naming the need", 
   CHECK_THAT(run_refused("samples = 1500", "samples = 50"), Contains("'collect.samples' = 50 is outside [100,"));
 }
 
+TEST_CASE("adaptation settings a float cannot hold are refused naming the key", "[sil]") {
+  CHECK_THAT(run_refused("[monitor]\n", "[adapt]\ncovariance = 1e-38\n\n[monitor]\n"),
+             Contains("'adapt.covariance' must be in [1e-6, 1e6]"));
+  CHECK_THAT(run_refused("[monitor]\n", "[adapt]\ngain_range = [1e-38, 16]\n\n[monitor]\n"),
+             Contains("'adapt.gain_range' must be [min, max] with 0.01 <= min"));
+}
+
 TEST_CASE("a command limit of 1e308 is refused", "[sil]") {
   CHECK_THAT(run_refused("command_min = [-2.1]", "command_min = [-1e308]"), Contains("within +-1e6"));
 }

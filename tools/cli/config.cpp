@@ -29,9 +29,13 @@ Eigen::VectorXd get_nonnegative(Table& t, const std::string& key, int count) {
   if (n == nullptr) return v;
   if (n->as_array() != nullptr) v = t.vector(key, n, count);
   else v.setConstant(t.number(key, n));
-  if (!v.allFinite() || (v.array() < 0).any())
+  // A noise or a step past 1e6, or a step under 1e-12 (a quantiser that
+  // divides by it), gives a log of infinities.
+  const bool ok = v.allFinite() && ((v.array() == 0) || (v.array() >= 1e-12 && v.array() <= 1e6)).all();
+  if (!ok)
     fail(t.file(), n,
-         "'" + t.qualified(key) + "' must be >= 0 (a number, or an array of " + std::to_string(count) + ")");
+         "'" + t.qualified(key) + "' must be 0 or in [1e-12, 1e6] (a number, or an array of " + std::to_string(count) +
+             ")");
   return v;
 }
 
@@ -397,13 +401,15 @@ Config load_config(const std::string& path, const ConfigUse& use, const std::str
     if (!(c.adapt_forgetting >= 0.5 && c.adapt_forgetting <= 1.0))
       fail(path, t.find("forgetting"), "'adapt.forgetting' must be in [0.5, 1]");
     c.adapt_covariance = t.get_number("covariance", c.adapt_covariance);
-    if (!(c.adapt_covariance > 0.0 && c.adapt_covariance <= 1e6))
-      fail(path, t.find("covariance"), "'adapt.covariance' must be in (0, 1e6]");
+    // Bounds a float keeps: a covariance or gain under float's normal range
+    // would reach the blob as 0 and be refused only at export.
+    if (!(c.adapt_covariance >= 1e-6 && c.adapt_covariance <= 1e6))
+      fail(path, t.find("covariance"), "'adapt.covariance' must be in [1e-6, 1e6]");
     c.adapt_edge_ticks = t.get_int("edge_ticks", c.adapt_edge_ticks, 1, 10000000);
     if (const toml::node* g = t.find("gain_range")) {
       const Eigen::VectorXd r = t.vector("gain_range", g, 2);
-      if (!(r(0) > 0.0 && r(0) <= 1.0 && r(1) >= 1.0 && r(1) <= 16.0))
-        fail(path, g, "'adapt.gain_range' must be [min, max] with 0 < min <= 1 <= max <= 16");
+      if (!(r(0) >= 0.01 && r(0) <= 1.0 && r(1) >= 1.0 && r(1) <= 16.0))
+        fail(path, g, "'adapt.gain_range' must be [min, max] with 0.01 <= min <= 1 <= max <= 16");
       c.adapt_gain_min = r(0);
       c.adapt_gain_max = r(1);
     }
