@@ -34,6 +34,9 @@ CLI::Validator integer_in(long long lo, long long hi) {
         const bool number = !text.empty() && end == text.c_str() + text.size() && std::isfinite(d);
         if (!number) return shown(text) + " is not a whole number";
         if (!whole && d != std::floor(d)) return number_text(d) + " is not a whole number";
+        // 1e3, 0x10: a whole number, but not in decimal digits.
+        if (!whole && std::abs(d) < 1e18)
+          return shown(text) + " is not written in decimal digits (write " + number_text(d) + ")";
         return (whole && !overflow ? std::to_string(v) : number_text(d)) + " is outside " + range;
       },
       "in " + range, "INTEGER_IN");

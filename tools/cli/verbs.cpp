@@ -389,9 +389,9 @@ void register_verbs(CLI::App& app) {
                   "First run N ticks on the same plant, restarting from seeded random states of the training box "
                   "every 200 ticks, the controller's state (dead-zone estimates included) kept; then record the "
                   "run from --x0 (default 0)")
-        ->check(CLI::Range(0, 100000000));
+        ->check(integer_in(0, 100000000));
     s->add_option("--seed", a->seed, "Seed of the warm-up's restart states (default: config seed)")
-        ->check(CLI::NonNegativeNumber);
+        ->check(integer_in(0, std::numeric_limits<long long>::max()));
     force_option(s, *a);
     input_option(s, *a);
     s->callback([a = a] { verb_sil(*a); });
