@@ -795,6 +795,12 @@ TEST_CASE("cli: robustness, drift without retraining and retraining on an unseen
   expect_refused(t, "robustness --config " + cfg + " --params " + params + " --settle 0", {"--settle"});
   expect_refused(t, "robustness --config " + cfg + " --params " + params + " --noise-ticks 5000 --json n.json",
                  {"--noise-ticks", "adaptive blob"});
+  // A band so wide that +30% leaves the command limits: said before any case runs.
+  write_text(t / "wide.toml", edit(read_text(a / "small.toml"), "dead_zone = [{ preset = \"paper-linear\" }]",
+                                   "dead_zone = [{ b_l = -2.0, b_r = 2.0 }]"));
+  expect_refused(t, "robustness --config wide.toml --params " + params + " --force --json w.json",
+                 {"the drift case 'b_l +30%' gives input 1 a dead-zone band [-2.6, 2]", "command limits [-2.1, 2.1]"});
+  fs::remove(t / "wide.toml");
   CHECK(t.files().empty());
 
   const Run r = adp(t, "robustness --config " + cfg + " --params " + params +

@@ -151,14 +151,11 @@ AdaptedCheck adapted_check(const Config& c, const sim::Plant& plant, const std::
   // A change that leaves no dead-zone within the command limits (a reversed
   // or falling gain, a band past a limit) has no optimum to compare with,
   // and no range holds it: not adapted.
-  for (int j = 0; j < c.m; ++j) {
-    const sim::DeadZone& z = changed[static_cast<std::size_t>(j)];
-    const double lo = c.command_min(j), hi = c.command_max(j);
-    if (!(z.b_l > lo && z.b_r < hi) || !z.monotone_on(lo, hi)) {
+  for (int j = 0; j < c.m; ++j)
+    if (!changed[static_cast<std::size_t>(j)].fits(c.command_min(j), c.command_max(j))) {
       a.explainable = false;
       return a;
     }
-  }
   Config d = c;
   d.dead_zone = changed;
   const verify::Problem problem =

@@ -265,6 +265,20 @@ json drift_study(const Config& c, const std::vector<std::uint8_t>& blob, const D
   const bool adapt = adaptive(blobio::read(blob));
   const std::vector<std::uint8_t> fixed = adapt ? without_adaptation(blob) : blob;
   const std::vector<std::uint8_t> law = without_model_monitors(fixed);
+  // Every case's actuator must be a dead-zone inside the command limits
+  // (the verifier needs one): said before any case runs.
+  for (const Case& k : kDriftCases) {
+    const Config d = with_dead_zone_scaled(c, k.kb_l, k.kb_r, k.ks_l, k.ks_r);
+    for (int j = 0; j < d.m; ++j) {
+      const sim::DeadZone& z = d.dead_zone[static_cast<std::size_t>(j)];
+      const double lo = d.command_min(j), hi = d.command_max(j);
+      if (!z.fits(lo, hi))
+        throw std::runtime_error(fmt::format(
+            "the drift case '{}' gives input {} a dead-zone band [{:.6g}, {:.6g}] that is not inside its command "
+            "limits [{:.6g}, {:.6g}], or not monotone there: the +-30% cases need a dead_zone well inside them",
+            k.name, j + 1, z.b_l, z.b_r, lo, hi));
+    }
+  }
   json cases = json::array();
   double nominal_law = 0.0, nominal_shipped = 0.0, nominal_adaptive = 0.0, nominal_gap = 0.0;
   double worst_breakpoint_rise = 0.0;

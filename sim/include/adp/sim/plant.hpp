@@ -62,6 +62,9 @@ struct DeadZone : models::DeadZoneParams<double> {
   // with dPhi/dv > 0 throughout (proved cell by cell with a bound on the
   // second derivative, not merely sampled).
   bool monotone_on(double v_min, double v_max) const;
+  // The band strictly inside [v_min, v_max] and Phi monotone there: an
+  // actuator the command limits can drive on both sides.
+  bool fits(double v_min, double v_max) const { return v_min < b_l && b_r < v_max && monotone_on(v_min, v_max); }
 
   static DeadZone paper_linear();
   static DeadZone paper_nonlinear();
