@@ -28,9 +28,9 @@ using test_support::write_text;
 namespace {
 
 template <class S>
-std::vector<std::uint8_t> blob_of(std::uint64_t seed) {
+std::vector<std::uint8_t> blob_of(std::uint64_t seed, const adp::blobio::Provenance& provenance = {}) {
   const auto p = adp::test::reference_params<S>(adp::sim::DeadZone::paper_linear(), -2.1, 2.1, seed);
-  return adp::blobio::write(S::dims(), adp::blobio::sections_of(p));
+  return adp::blobio::write(S::dims(), adp::blobio::sections_of(p), provenance);
 }
 
 struct Run {
@@ -165,8 +165,7 @@ TEST_CASE("inspect: the verb writes JSON, prints it or a table, and refuses what
 
   // A config name in another encoding (a byte that is not UTF-8), which the
   // firmware accepts: printed with the byte replaced, as the file gets it.
-  const auto p = adp::test::reference_params<adp::PaperShape>(adp::sim::DeadZone::paper_linear(), -2.1, 2.1, 7);
-  const auto named = adp::blobio::write(adp::PaperShape::dims(), adp::blobio::sections_of(p), {0, "lat\xe9n"});
+  const auto named = blob_of<adp::PaperShape>(7, {0, "lat\xe9n"});
   write_text(t / "named.bin", std::string(named.begin(), named.end()));
   const Run printed = t.adp("inspect named.bin --json");
   INFO("stderr: " << printed.err);

@@ -22,8 +22,9 @@ namespace {
 using toml_read::fail;
 using toml_read::Table;
 
-// A number for every entry, or an array of `count` numbers; each finite and >= 0.
-Eigen::VectorXd get_nonnegative(Table& t, const std::string& key, int count) {
+// A noise sigma or a quantisation step: a number for every entry, or an
+// array of `count` numbers; each 0 (none) or in [1e-12, 1e6].
+Eigen::VectorXd get_noise_or_step(Table& t, const std::string& key, int count) {
   const toml::node* n = t.find(key);
   Eigen::VectorXd v = Eigen::VectorXd::Zero(count);
   if (n == nullptr) return v;
@@ -81,10 +82,10 @@ CollectSettings read_collect(Table& t, int n, int m, const std::string& file) {
   }
   k.dither = t.get_number("dither", k.dither);
   if (!(k.dither >= 0 && k.dither <= 1)) fail(file, t.find("dither"), "'collect.dither' must be in [0, 1]");
-  k.sensor_noise = get_nonnegative(t, "sensor_noise", n);
-  k.sensor_resolution = get_nonnegative(t, "sensor_resolution", n);
-  k.output_noise = get_nonnegative(t, "output_noise", m);
-  k.output_resolution = get_nonnegative(t, "output_resolution", m);
+  k.sensor_noise = get_noise_or_step(t, "sensor_noise", n);
+  k.sensor_resolution = get_noise_or_step(t, "sensor_resolution", n);
+  k.output_noise = get_noise_or_step(t, "output_noise", m);
+  k.output_resolution = get_noise_or_step(t, "output_resolution", m);
   k.layout = t.get_string("layout", k.layout, {"transitions", "per_tick"});
   t.finish();
   if (k.mode == "closed_loop") {

@@ -116,9 +116,9 @@ LinkStream::Read LinkStream::next(Frame& out, double timeout_s, const std::atomi
     }
     at_ = used_ = 0;
     if (stop != nullptr && stop->load()) return Read::Stopped;
-    // Bytes keep coming but make no frame (a file or device always ready).
-    if (timeout_s >= 0.0 && bytes_ != bytes_at_entry && clock::now() >= until) return Read::Timeout;
     if (timeout_s >= 0.0) {
+      // Bytes keep coming but make no frame (a file or device always ready).
+      if (bytes_ != bytes_at_entry && clock::now() >= until) return Read::Timeout;
       pollfd p{fd_, POLLIN, 0};
       int ready = 0;
       for (;;) {
