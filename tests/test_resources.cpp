@@ -106,6 +106,20 @@ TEST_CASE("a setting that needs more memory than is free is refused with the est
                       "available"));
 }
 
+TEST_CASE("a warm-up is held against memory by the ticks it records and not by its length", "[sil][needs:chain]") {
+  Sandbox s("warmup-memory");
+  const std::string cfg = (chain() / "small.toml").string(), blob = (chain() / "params.bin").string();
+  // 2 million warm-up ticks keep no record (the estimate was 448 B a tick, 896 MB).
+  const Result r = run_adp(s, {"sil", "--config", cfg, "--params", blob, "--warmup", "2000000", "--json", "s.json"},
+                           {{"ADP_MEMORY_AVAILABLE_MB", "50"}});
+  INFO("stderr: " << r.err);
+  CHECK(r.code == 0);
+  // A recorded run of a million ticks holds them.
+  CHECK_THAT(refused(s, {"sil", "--config", cfg, "--params", blob, "--steps", "1000000", "--json", "t.json"},
+                     {{"ADP_MEMORY_AVAILABLE_MB", "50"}}),
+             Contains("sil would need about") && Contains("(1000000 ticks), more than the 50.0 MB available"));
+}
+
 TEST_CASE("a setting that would take hours is warned about before the work starts", "[sil]") {
   Sandbox s("hours");
   std::string t = edit(small_config_text(), "iterations = 5\nsamples = 300", "iterations = 100000\nsamples = 2000");

@@ -109,10 +109,15 @@ Estimate estimate_train(const Config& c) {
                   bytes, seconds};
 }
 
-Estimate estimate_sil(const Config& c, long long steps) {
-  const double per = (c.n + 2.0 * c.m) * 8 * 4 + 200 + (1.0 + c.n + 2.0 * c.m) * 24;
-  return Estimate{"sil", std::to_string(steps) + " ticks", per * static_cast<double>(steps),
-                  kSilSecondsPerTick * static_cast<double>(steps)};
+Estimate estimate_sil(const Config& c, long long steps, long long warmup, bool keep_warmup) {
+  // A recorded tick: its telemetry record, and its trajectory row. Measured
+  // on the paper's shape (n 2, m 1): 330 B a recorded tick against 448 here,
+  // 90 B a kept warm-up tick against kRecord.
+  constexpr double kRecord = 200;
+  const double per = (c.n + 2.0 * c.m) * 8 * 4 + kRecord + (1.0 + c.n + 2.0 * c.m) * 24;
+  const double held = per * static_cast<double>(steps) + (keep_warmup ? kRecord * static_cast<double>(warmup) : 0.0);
+  return Estimate{"sil", std::to_string(steps + warmup) + " ticks", held,
+                  kSilSecondsPerTick * static_cast<double>(steps + warmup)};
 }
 
 Estimate estimate_verify(const Config& c, long long points) {

@@ -40,7 +40,9 @@ Estimate estimate_collect(const Config& c, long long samples);
 Estimate estimate_read_log(std::uint64_t file_bytes);
 Estimate estimate_identify(const Config& c, long long transitions);
 Estimate estimate_train(const Config& c);
-Estimate estimate_sil(const Config& c, long long steps);
+// A run of `steps` recorded ticks after a warm-up of `warmup` ticks, whose
+// telemetry is held only if `keep_warmup` (adp robustness's studies).
+Estimate estimate_sil(const Config& c, long long steps, long long warmup = 0, bool keep_warmup = false);
 Estimate estimate_verify(const Config& c, long long points);
 Estimate estimate_faults(const Config& c, long long runs, long long steps);
 // Every stage of adp run.

@@ -460,9 +460,17 @@ void register_robustness_verb(CLI::App& app) {
     if (a->noise_ticks > 0 && !adapt)
       throw std::runtime_error(
           "--noise-ticks needs an adaptive blob ([adapt] enabled = true in the config it was exported from)");
-    if (a->noise_ticks > 0) work.push_back(estimate_sil(c, 2 * a->noise_ticks));
-    if (adapt)
-      work.push_back(estimate_sil(c, cases * 2 * (a->drift.ramp + 2LL * a->drift.settle + a->drift.long_steps)));
+    // The runs follow one another: memory is one run's, time all of them.
+    if (a->noise_ticks > 0) work.push_back(estimate_sil(c, 1, a->noise_ticks, true));
+    if (adapt) {
+      // Per case, a step and a ramp: each a verify from x0 after a warm-up,
+      // then the run that keeps its warm-up's records.
+      const long long warm = a->drift.ramp + static_cast<long long>(a->drift.settle);
+      Estimate e = estimate_sil(c, a->drift.long_steps, warm, true);
+      e.seconds = 2.0 * static_cast<double>(cases) * (e.seconds + estimate_sil(c, 0, warm).seconds);
+      e.what = std::to_string(2 * cases) + " runs of " + e.what;
+      work.push_back(e);
+    }
     const int retrains = a->retrain + (a->drift.retrain ? static_cast<int>(cases) : 0);
     for (int r = 0; r < retrains; ++r)
       for (const Estimate& e : estimate_run(c)) work.push_back(e);

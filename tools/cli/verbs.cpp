@@ -249,7 +249,7 @@ void verb_sil(const Args& a) {
   if (!a.json_out.empty()) out.declare("--json", a.json_out, OutputKind::Json);
   const Eigen::VectorXd x0 = initial_state(a, c);
   const int steps = a.steps > 0 ? a.steps : c.steps;
-  check_resources({estimate_sil(c, steps + a.warmup)});
+  check_resources({estimate_sil(c, steps, a.warmup)});
   const auto bytes = read_blob(a.params, c, a.force);
   WarmUp warmup;
   warmup.ticks = a.warmup;

@@ -26,6 +26,7 @@
 // dead-zone may drift during the warm-up (warmup_ramp).
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -338,7 +339,11 @@ SilResult<S::n, S::m> run_sil_on(const SilSetup& setup, Faults& faults) {
                 : setup.warmup_start.size() > 0 ? setup.warmup_start
                                                 : draws.draw(setup.warmup_min, setup.warmup_max),
                 hal::ParamView{setup.blob, setup.blob_size}, faults, setup.clock_counts_per_reading);
-  world.reserve_records(static_cast<std::size_t>(setup.steps) + static_cast<std::size_t>(setup.warmup));
+  // The recorded run's records, and the warm-up's only where they are kept
+  // (otherwise each warm-up tick's record is dropped once read).
+  const bool keep_warmup = warm && setup.keep_warmup_telemetry;
+  world.reserve_records(static_cast<std::size_t>(std::max(setup.steps, 1)) +
+                        (keep_warmup ? static_cast<std::size_t>(setup.warmup) : 0u));
   auto controller = std::make_unique<Controller<S, Backend, Nets, Adapt>>(world);
   const hal::ParamView store = world.params();
   const blob::Status status = controller->init(store.data, store.size);
@@ -363,17 +368,23 @@ SilResult<S::n, S::m> run_sil_on(const SilSetup& setup, Faults& faults) {
       ++result.warmup_held_ticks;
       ++result.warmup_held_by_fault[last.fault & 15u];
     }
+    if (!keep_warmup) {
+      world.records().clear();
+      world.adaptation_records().clear();
+    }
     world.advance();
   }
   if (warm) {
     auto& rec = world.records();
     auto& ad = world.adaptation_records();
-    if (setup.keep_warmup_telemetry) {
-      result.warmup_telemetry.assign(rec.begin(), rec.end());
-      result.warmup_adaptation.assign(ad.begin(), ad.end());
+    if (keep_warmup) {
+      // Handed over, not copied; the recorded run gets a reservation of its own.
+      result.warmup_telemetry = std::move(rec);
+      result.warmup_adaptation = std::move(ad);
     }
     rec.clear();
     ad.clear();
+    if (keep_warmup) world.reserve_records(static_cast<std::size_t>(std::max(setup.steps, 1)));
     world.set_state(setup.x0);
     controller->restart();
   }
