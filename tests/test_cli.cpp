@@ -742,6 +742,12 @@ TEST_CASE("cli: log kinds, excitation, a closed loop on a blob, coverage in veri
     const auto f1 = split(lines[1], ','), f2 = split(lines[2], ',');
     CHECK(f1[4] == f2[0]);
     CHECK(f1[6] == f2[6]);
+    // A file that is no blob: refused naming it.
+    write_text(t / "notablob.bin", "not a blob at all, but long enough to have a header\n");
+    write_text(t / "badblob.toml",
+               "[collect]\nmode = \"closed_loop\"\ncontroller = \"blob\"\nparams = \"notablob.bin\"\n");
+    expect_refused(t, "collect --config " + cfg + " --collect badblob.toml --out x.csv",
+                   {"notablob.bin: parameter blob refused"});
     write_text(t / "noblob.toml", "[collect]\nmode = \"closed_loop\"\ncontroller = \"blob\"\n");
     expect_refused(t, "collect --config " + cfg + " --collect noblob.toml --out x.csv",
                    {"noblob.toml", "controller = \"blob\" needs 'collect.params'"});

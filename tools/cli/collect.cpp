@@ -79,7 +79,14 @@ Policy blob_policy(const Config& c) {
   const std::string text =
       files::read_file(c.collect.params, input_limits().blob, "parameter blob (collect.params)", input_limit_hint());
   auto bytes = std::make_shared<std::vector<std::uint8_t>>(text.begin(), text.end());
-  const blobio::Decoded dec = blobio::read(*bytes);
+  // Any blob of the plant's shape may stabilise the loop, so its provenance
+  // is not held against this config (read_blob would).
+  blobio::Decoded dec;
+  try {
+    dec = blobio::read(*bytes);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(c.collect.params + ": " + e.what());
+  }
   if (dec.dims.n_states != c.n || dec.dims.m_inputs != c.m)
     throw std::runtime_error(c.collect.params + ": the closed-loop controller's blob has " + dims_text(dec.dims) +
                              ", the config's plant n=" + std::to_string(c.n) + " m=" + std::to_string(c.m));
