@@ -135,6 +135,9 @@ TEST_CASE("sil and verify refuse an x0 outside the fault envelope", "[sil][needs
              Contains("--x0: x1 = 1e+06 lies outside the fault envelope [-4, 4]"));
   CHECK_THAT(refused(s, {"verify", "--config", cfg, "--params", blob, "--x0", "0,4.5"}),
              Contains("--x0: x2 = 4.5 lies outside the fault envelope"));
+  // Just past the bound: printed as written, not rounded onto the bound.
+  CHECK_THAT(refused(s, {"sil", "--config", cfg, "--params", blob, "--x0", "4.0000001,0", "--json", "s.json"}),
+             Contains("--x0: x1 = 4.0000001 lies outside the fault envelope [-4, 4]"));
 }
 
 TEST_CASE("a constant state in the log is refused with the reason", "[sil][needs:chain]") {

@@ -439,7 +439,7 @@ Config load_config(const std::string& path, const ConfigUse& use, const std::str
 void check_in_envelope(const Config& c, const Eigen::VectorXd& x, const std::string& what) {
   for (int i = 0; i < c.n; ++i)
     if (!(x(i) >= c.fault_min(i) && x(i) <= c.fault_max(i)))
-      throw std::runtime_error(what + ": x" + std::to_string(i + 1) + " = " + num(x(i)) +
+      throw std::runtime_error(what + ": x" + std::to_string(i + 1) + " = " + exact_text(x(i)) +
                                " lies outside the fault envelope [" + num(c.fault_min(i)) + ", " + num(c.fault_max(i)) +
                                "] (envelope.fault_min/max of " + c.name + ")");
 }
