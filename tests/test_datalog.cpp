@@ -20,6 +20,7 @@
 namespace fs = std::filesystem;
 using adp::cli::DataLog;
 using adp::cli::read_datalog;
+using adp::cli::ReadingBounds;
 using Catch::Matchers::Contains;
 
 namespace {
@@ -134,6 +135,40 @@ TEST_CASE("datalog: rows with a missing or non-finite field are skipped, counted
   CHECK_THAT(refusal(many), Contains("2 of 20 data rows (10.0%) have a missing or non-finite field, at most 5% may"));
   CHECK_THAT(refusal(many), Contains("line 5: 3 fields, the header has 6"));
   CHECK(read(many, 1, 0.2).size() == 18);
+}
+
+TEST_CASE("datalog: a reading outside the bounds given is a bad row, skipped and counted") {
+  std::string text = "x1,x2,v1,u1,x1_next,x2_next\n";
+  for (int k = 0; k < 40; ++k) {
+    const std::string x = std::to_string(0.01 * k);
+    if (k == 5) text += "1e30,0,1,0.9," + x + ",0\n";        // a glitch of the sensor
+    else if (k == 7) text += x + ",0,1,0.9,0,-4.0000001\n";  // just outside, in x_next
+    else text += x + ",0,1,0.9," + x + ",0\n";
+  }
+  const TempFile f(text);
+  const ReadingBounds fault{Eigen::Vector2d(-4, -4), Eigen::Vector2d(4, 4), "the fault envelope"};
+  const DataLog log = read_datalog(f.path(), 2, 1, 1, 0.05, fault);
+  CHECK(log.info.skipped == 2);
+  CHECK(log.size() == 38);
+  REQUIRE(log.info.skipped_examples.size() == 2);
+  CHECK_THAT(log.info.skipped_examples[0],
+             Contains("line 7: field 1 ('x1') is 1e+30, outside the fault envelope [-4, 4]"));
+  CHECK_THAT(log.info.skipped_examples[1],
+             Contains("line 9: field 6 ('x2_next') is -4.0000001, outside the fault envelope [-4, 4]"));
+  CHECK((log.X.array().abs() <= 4).all());
+  // Without bounds every finite reading is data.
+  CHECK(read_datalog(f.path(), 2, 1, 1).size() == 40);
+  // Above 5% of the rows the log is refused, saying why.
+  std::string bad = "x1,x2,v1,u1,x1_next,x2_next\n";
+  for (int k = 0; k < 20; ++k) bad += k % 10 == 3 ? "9,0,0,0,0,0\n" : "0,0,0,0,0,0\n";
+  const TempFile g(bad);
+  try {
+    read_datalog(g.path(), 2, 1, 1, 0.05, fault);
+    FAIL("the log was read");
+  } catch (const std::runtime_error& e) {
+    CHECK_THAT(e.what(), Contains("2 of 20 data rows (10.0%) have a missing or non-finite field or a reading "
+                                  "outside the fault envelope, at most 5% may"));
+  }
 }
 
 TEST_CASE("datalog: a field with a NUL byte inside is bad, and its example shows the byte") {

@@ -495,3 +495,35 @@ TEST_CASE("noisy outputs: breakpoints, inverse table and W against the truth", "
         CHECK(d.model.b_l() <= d.b_l_bracket[1]);
       }
 }
+
+TEST_CASE("Model identification: a glitch of the sensor inside the envelope is left out and the model fitted again",
+          "[identify]") {
+  // x' = A x + B u on uniform states and outputs, readings with noise 1e-3.
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  std::normal_distribution<double> noise(0.0, 1e-3);
+  const int N = 1500;
+  MatrixXd X(2, N), U(1, N), Xn(2, N);
+  for (int k = 0; k < N; ++k) {
+    X.col(k) << uni(rng), uni(rng);
+    U(0, k) = uni(rng);
+    Xn(0, k) = X(0, k) + 0.05 * X(1, k) + noise(rng);
+    Xn(1, k) = 0.95 * X(1, k) - 0.05 * X(0, k) + 0.1 * U(0, k) + noise(rng);
+  }
+  trainer::ModelIdentifyOptions o;
+  o.hidden = 6;
+  const trainer::ModelIdentification clean = trainer::identify_model(X, U, Xn, o);
+  CHECK(clean.outliers.empty());
+  MatrixXd spiked = Xn;
+  spiked(0, 700) = 3.0;  // one reading of 3 where the state moves by about 0.05 a tick
+  const trainer::ModelIdentification fit = trainer::identify_model(X, U, spiked, o);
+  CHECK(fit.outliers == std::vector<Eigen::Index>{700});
+  CHECK(fit.holdout_rms.maxCoeff() < 1.5 * clean.holdout_rms.maxCoeff());
+  // Without the second fit the one reading sets the held-out error.
+  o.outlier_sigmas = 0;
+  const trainer::ModelIdentification kept = trainer::identify_model(X, U, spiked, o);
+  CHECK(kept.outliers.empty());
+  CHECK(kept.holdout_rms.maxCoeff() > 3 * clean.holdout_rms.maxCoeff());
+  std::printf("model with one glitch: held-out RMS %.2e left out, %.2e kept, %.2e clean\n", fit.holdout_rms.maxCoeff(),
+              kept.holdout_rms.maxCoeff(), clean.holdout_rms.maxCoeff());
+}

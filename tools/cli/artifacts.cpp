@@ -236,14 +236,16 @@ IdentifyResult identified_from_json(const JsonIn& j, const Config& c) {
                                   maybe_vec_from(mj["sensor_noise"], n),
                                   maybe_vec_from(mj["noise_floor"], n),
                                   maybe_from(mj["noise_floor_total"]),
-                                  mj["noise_pairs"].integer(0, kMaxCount)};
+                                  mj["noise_pairs"].integer(0, kMaxCount),
+                                  {}};
   if (!(mi.holdout_rms.minCoeff() >= 0.0)) mj["holdout_rms"].fail("must not be negative");
   IdentifyResult out{trainer::Identification{std::move(out_dz), std::move(mi), j["model_input_identified"].boolean()},
                      j["max_increment"].vector(n),
                      0,
                      0,
                      Coverage(),
-                     json::object()};
+                     json::object(),
+                     {}};
   if (!(out.max_increment.minCoeff() >= 0.0)) j["max_increment"].fail("must not be negative");
   if (j.has("data")) {
     out.log_transitions = j["data"]["log_transitions"].integer(0, kMaxCount);

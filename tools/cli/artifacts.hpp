@@ -32,6 +32,9 @@ struct IdentifyResult {
   long long used_transitions = 0;  // rows identification used (evenly spaced when fewer)
   Coverage coverage;
   json data_log = json::object();
+  // The log lines of the transitions the model fit left out (its outliers,
+  // trainer::ModelIdentification::outliers), where the log has lines.
+  std::vector<int> outlier_lines;
 };
 
 json to_json(const trainer::Network& net);

@@ -1,5 +1,6 @@
 #include "datalog.hpp"
 
+#include "adp/format.hpp"
 #include "text.hpp"
 
 #include <algorithm>
@@ -132,7 +133,10 @@ std::string datalog_header(int n, int m) {
   return h;
 }
 
-DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double max_bad_share) {
+DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double max_bad_share,
+                     const ReadingBounds& bounds) {
+  if (bounds.min.size() != 0 && (bounds.min.size() != n || bounds.max.size() != n))
+    throw std::invalid_argument("read_datalog: reading bounds of another dimension");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(path + ": cannot open data log");
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -265,10 +269,24 @@ DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double
         }
       }
     };
+    // A reading outside the bounds, after its fields parsed.
+    const auto inside = [&](const std::vector<long>& cols, const std::vector<double>& x) {
+      for (std::size_t i = 0; i < cols.size() && ok && bounds.min.size() != 0; ++i) {
+        const auto k = static_cast<Eigen::Index>(i);
+        if (!(x[i] >= bounds.min(k) && x[i] <= bounds.max(k))) {
+          const std::size_t c = static_cast<std::size_t>(cols[i]);
+          skip("field " + std::to_string(c + 1) + " ('" + printable(names[c]) + "') is " + exact_text(x[i]) +
+               ", outside " + bounds.name + " [" + exact_text(bounds.min(k)) + ", " + exact_text(bounds.max(k)) + "]");
+          ok = false;
+        }
+      }
+    };
     get(cx, r.x);
     get(cv, r.v);
     get(cu, r.u);
     if (!per_tick) get(cn, r.xn);
+    inside(cx, r.x);
+    if (!per_tick) inside(cn, r.xn);
     if (ok && c_episode >= 0) {
       r.episode = f[static_cast<std::size_t>(c_episode)];
       if (r.episode.empty()) {
@@ -292,8 +310,10 @@ DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double
     std::snprintf(share, sizeof share, "%.1f%%",
                   100.0 * static_cast<double>(info.skipped) / static_cast<double>(info.rows));
     throw std::runtime_error(path + ": " + std::to_string(info.skipped) + " of " + std::to_string(info.rows) +
-                             " data rows (" + share + ") have a missing or non-finite field, at most " +
-                             std::to_string(static_cast<int>(std::lround(100 * max_bad_share))) + "% may (" + ex + ")");
+                             " data rows (" + share + ") have a missing or non-finite field" +
+                             (bounds.min.size() != 0 ? " or a reading outside " + bounds.name : std::string()) +
+                             ", at most " + std::to_string(static_cast<int>(std::lround(100 * max_bad_share))) +
+                             "% may (" + ex + ")");
   }
 
   // Breaks between consecutive good rows: a skipped row, a new episode, a
@@ -354,6 +374,7 @@ DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double
   log.Xnext.resize(n, T);
   for (Eigen::Index k = 0; k < T; ++k) {
     const Row& r = rows[from_row[static_cast<std::size_t>(k)]];
+    log.line.push_back(r.line);
     for (int i = 0; i < n; ++i) log.X(i, k) = r.x[static_cast<std::size_t>(i)];
     for (int j = 0; j < m; ++j) {
       log.V(j, k) = r.v[static_cast<std::size_t>(j)];
@@ -440,6 +461,7 @@ DataLog subsample(const DataLog& log, Eigen::Index max_rows) {
     out.U.col(i) = log.U.col(k);
     out.Xnext.col(i) = log.Xnext.col(k);
     if (!log.run.empty()) out.run.push_back(log.run[static_cast<std::size_t>(k)]);
+    if (!log.line.empty()) out.line.push_back(log.line[static_cast<std::size_t>(k)]);
   }
   // A kept transition stays chained to the next kept one only where that is
   // the transition right after it in the log.

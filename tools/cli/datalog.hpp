@@ -17,8 +17,10 @@
 // Accepted as files come: a UTF-8 byte-order mark, CRLF line ends, lines
 // starting with '#' (comments, a provenance line), blank lines, fields in
 // double quotes, ';' or tab as the separator when the header has no ','.
-// Rows with a missing or non-finite field (or the wrong field count) are
-// skipped and counted; above max_bad_share of the rows the log is refused.
+// Rows with a missing or non-finite field (or the wrong field count), or a
+// reading outside the given bounds (the fault envelope: a reading there is
+// a fault or a glitch of the sensor, not data), are skipped and counted;
+// above max_bad_share of the rows the log is refused.
 #pragma once
 
 #include <Eigen/Dense>
@@ -32,7 +34,7 @@ struct DataLogInfo {
   std::string layout = "transitions";         // or "per_tick"
   std::string run_columns;                    // "episode", "t", "episode, t" or "none"
   Eigen::Index rows = 0;                      // data rows in the file
-  Eigen::Index skipped = 0;                   // rows with a missing or non-finite field
+  Eigen::Index skipped = 0;                   // rows with a bad field or a reading outside the bounds
   std::vector<std::string> skipped_examples;  // the first few, "line L: reason"
   std::vector<std::string> ignored_columns;
   Eigen::Index runs = 0;
@@ -48,6 +50,8 @@ struct DataLog {
   // chained[k]: transition k + 1 starts from the very reading transition k
   // ended on (same run); empty means none does.
   std::vector<char> chained;
+  // line[k]: the file's line (1-based) of the row transition k starts from.
+  std::vector<int> line;
   DataLogInfo info;
   Eigen::Index size() const { return X.cols(); }
   // The run of transition k (k itself when run is empty).
@@ -60,7 +64,14 @@ std::string datalog_header(int n, int m);
 // the columns of n states and m inputs (naming what it has), a column named
 // twice, too many skipped rows (with the first examples), fewer than
 // min_rows transitions.
-DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double max_bad_share = 0.05);
+// The readings a log's x and x_next may hold (empty: any finite one), and
+// what the range is called in the skipped rows' examples.
+struct ReadingBounds {
+  Eigen::VectorXd min, max;
+  std::string name;  // "the fault envelope"
+};
+DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double max_bad_share = 0.05,
+                     const ReadingBounds& bounds = {});
 
 // The log as CSV text: `comment` (a '#' line, see provenance.hpp) first,
 // then the header and transition rows in time order, at full precision,

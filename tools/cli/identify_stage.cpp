@@ -3,9 +3,12 @@
 
 #include <fmt/core.h>
 
+#include <algorithm>
 #include <cmath>
+#include <set>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "resources.hpp"
 
@@ -75,17 +78,45 @@ IdentifyResult identify_stage(const Config& c, const DataLog& full) {
       throw std::runtime_error(std::string("identify: ") + e.what());
     }
   }();
+  // The largest one-tick change (the spike monitor's limit) over the whole
+  // log, without the transitions the model fit left out.
+  std::vector<int> lines;
+  std::set<Eigen::Index> left_out;
+  for (const Eigen::Index k : identification.model.outliers) {
+    if (!log.line.empty()) lines.push_back(log.line[static_cast<std::size_t>(k)]);
+    left_out.insert(k);
+  }
+  const std::set<int> left_lines(lines.begin(), lines.end());
+  Eigen::VectorXd max_increment = Eigen::VectorXd::Zero(full.n);
+  for (Eigen::Index k = 0; k < full.size(); ++k) {
+    const bool out = full.line.empty() ? (log.size() == full.size() && left_out.count(k) != 0)
+                                       : left_lines.count(full.line[static_cast<std::size_t>(k)]) != 0;
+    if (!out) max_increment = max_increment.cwiseMax((full.Xnext.col(k) - full.X.col(k)).cwiseAbs());
+  }
   return IdentifyResult{std::move(identification),
-                        (full.Xnext - full.X).cwiseAbs().rowwise().maxCoeff(),
+                        max_increment,
                         static_cast<long long>(full.size()),
                         static_cast<long long>(log.size()),
                         coverage_of(c, full),
-                        data_log_json(full.info)};
+                        data_log_json(full.info),
+                        std::move(lines)};
 }
 
 DataLog read_log(const Config& c, const std::string& path) {
-  return read_datalog(path, c.n, c.m, kMinLogTransitions, c.identify.max_bad_rows);
+  return read_datalog(path, c.n, c.m, kMinLogTransitions, c.identify.max_bad_rows,
+                      ReadingBounds{c.fault_min, c.fault_max, "the fault envelope (envelope.fault_min/max)"});
 }
+
+namespace {
+
+// The first few of a list of log lines, for a report.
+json first_lines(const std::vector<int>& lines) {
+  constexpr std::size_t kShown = 10;
+  return json(
+      std::vector<int>(lines.begin(), lines.begin() + static_cast<std::ptrdiff_t>(std::min(kShown, lines.size()))));
+}
+
+}  // namespace
 
 json data_log_json(const DataLogInfo& i) {
   return json{{"path", i.path},
@@ -148,7 +179,9 @@ json identify_report(const IdentifyResult& id) {
                                                                    : "logged actuator output"},
                 {"train_samples", mi.train_samples},
                 {"holdout_samples", mi.holdout_samples},
-                {"fit_iterations", mi.fit.iterations}}},
+                {"fit_iterations", mi.fit.iterations},
+                {"outliers_left_out", mi.outliers.size()},
+                {"outlier_lines", first_lines(id.outlier_lines)}}},
               {"coverage",
                {{"share", cov.share()},
                 {"covered_cells", cov.covered_cells()},

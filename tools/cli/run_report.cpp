@@ -141,6 +141,12 @@ void print_run_summary(const Config& c, const json& report, const std::string& o
   if (!model["noise_floor"].is_null())
     fmt::print("  {:<34} {:>14.4g}\n", "model held-out RMS / noise floor",
                model["holdout_over_noise_floor"].get<double>());
+  if (model.contains("outliers_left_out") && model["outliers_left_out"].get<long long>() > 0) {
+    std::string lines;
+    for (const json& l : model["outlier_lines"]) lines += (lines.empty() ? "" : ", ") + std::to_string(l.get<int>());
+    fmt::print("  note: the model was fitted without {} transitions it leaves far off (a glitch of the sensor?){}\n",
+               model["outliers_left_out"].get<long long>(), lines.empty() ? "" : ", log lines " + lines);
+  }
   const json& cov = report["identify"]["coverage"];
   fmt::print("  {:<34} {:>13.1f}%\n", "envelope covered by the log", 100.0 * cov["share"].get<double>());
   const int iterations = tr["iterations"].get<int>();

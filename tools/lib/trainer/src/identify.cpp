@@ -102,6 +102,67 @@ Eigen::MatrixXd ModelNet::jacobian_x(const Eigen::VectorXd& x, const Eigen::Vect
   return jacobian(x, u).leftCols(n_);
 }
 
+namespace {
+
+double median(std::vector<double> v) {
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+// The transitions whose residual under `net` lies beyond `sigmas` robust
+// standard deviations of its state and beyond half the state's RMS
+// increment (ModelIdentifyOptions::outlier_sigmas).
+std::vector<Eigen::Index> far_off(const ModelNet& net, const Eigen::MatrixXd& X, const Eigen::MatrixXd& U,
+                                  const Eigen::MatrixXd& Xnext, double sigmas) {
+  const Eigen::MatrixXd R = net.predict_batch(X, U) - Xnext;
+  const Eigen::VectorXd inc = row_rms(Xnext - X);
+  std::vector<char> far(static_cast<std::size_t>(X.cols()), 0);
+  for (Eigen::Index i = 0; i < R.rows(); ++i) {
+    std::vector<double> r(static_cast<std::size_t>(R.cols()));
+    for (Eigen::Index k = 0; k < R.cols(); ++k) r[static_cast<std::size_t>(k)] = R(i, k);
+    const double mid = median(r);
+    for (double& x : r) x = std::abs(x - mid);
+    const double limit = std::max(sigmas * 1.4826 * median(r), 0.5 * inc(i));
+    for (Eigen::Index k = 0; k < R.cols(); ++k) far[static_cast<std::size_t>(k)] |= std::abs(R(i, k) - mid) > limit;
+  }
+  std::vector<Eigen::Index> out;
+  for (Eigen::Index k = 0; k < X.cols(); ++k)
+    if (far[static_cast<std::size_t>(k)]) out.push_back(k);
+  return out;
+}
+
+// The model fitted again without the transitions `drop` (rising), which
+// the result lists; a run keeps its blocks, a chain is cut where a
+// transition is left out.
+ModelIdentification without(const Eigen::MatrixXd& X, const Eigen::MatrixXd& U, const Eigen::MatrixXd& Xnext,
+                            const ModelIdentifyOptions& opt, const std::vector<Eigen::Index>& drop) {
+  const Eigen::Index N = X.cols(), kept = N - static_cast<Eigen::Index>(drop.size());
+  std::vector<char> out_of(static_cast<std::size_t>(N), 0);
+  for (const Eigen::Index k : drop) out_of[static_cast<std::size_t>(k)] = 1;
+  Eigen::MatrixXd Xs(X.rows(), kept), Us(U.rows(), kept), Ns(X.rows(), kept);
+  ModelIdentifyOptions o = opt;
+  o.outlier_sigmas = 0;
+  o.run.clear();
+  o.chained.clear();
+  Eigen::Index c = 0;
+  for (Eigen::Index k = 0; k < N; ++k) {
+    const auto ks = static_cast<std::size_t>(k);
+    if (out_of[ks]) continue;
+    Xs.col(c) = X.col(k);
+    Us.col(c) = U.col(k);
+    Ns.col(c) = Xnext.col(k);
+    if (!opt.run.empty()) o.run.push_back(opt.run[ks]);
+    if (!opt.chained.empty()) o.chained.push_back(static_cast<char>(opt.chained[ks] && k + 1 < N && !out_of[ks + 1]));
+    ++c;
+  }
+  ModelIdentification m = identify_model(Xs, Us, Ns, o);
+  m.outliers = drop;
+  return m;
+}
+
+}  // namespace
+
 ModelIdentification identify_model(const Eigen::MatrixXd& X, const Eigen::MatrixXd& U, const Eigen::MatrixXd& Xnext,
                                    const ModelIdentifyOptions& opt) {
   check_log(X, nullptr, U, Xnext, 2);
@@ -217,7 +278,8 @@ ModelIdentification identify_model(const Eigen::MatrixXd& X, const Eigen::Matrix
                           unknown,
                           unknown,
                           std::numeric_limits<double>::quiet_NaN(),
-                          0};
+                          0,
+                          {}};
   (void)n_train;
 
   // The noise floor from the chained transitions' residuals.
@@ -241,6 +303,20 @@ ModelIdentification identify_model(const Eigen::MatrixXd& X, const Eigen::Matrix
     out.sensor_noise = var.cwiseSqrt();
     out.noise_floor = (var + j2 * var).cwiseSqrt();
     out.noise_floor_total = std::sqrt(out.noise_floor.squaredNorm() / n);
+  }
+  // A first fit pulled by an outlier is off elsewhere too: what the fit
+  // without the candidates still leaves far off is what is left out.
+  const auto few = [&](const std::vector<Eigen::Index>& far) {
+    return !far.empty() && static_cast<double>(far.size()) <= opt.outlier_share * static_cast<double>(N);
+  };
+  if (opt.outlier_sigmas > 0) {
+    const std::vector<Eigen::Index> far = far_off(out.net, X, U, Xnext, opt.outlier_sigmas);
+    if (few(far)) {
+      ModelIdentification refit = without(X, U, Xnext, opt, far);
+      const std::vector<Eigen::Index> still = far_off(refit.net, X, U, Xnext, opt.outlier_sigmas);
+      if (still == far) return refit;
+      if (few(still)) return without(X, U, Xnext, opt, still);
+    }
   }
   return out;
 }
@@ -274,7 +350,9 @@ Identification identify(const Eigen::MatrixXd& X, const Eigen::MatrixXd& V, cons
                                     number_text(ulo) + ", " + number_text(uhi) + "]: are the v and u columns swapped?");
       throw std::invalid_argument("identification: command limits [" + number_text(vmin) + ", " + number_text(vmax) +
                                   "] of channel " + std::to_string(j) + " reach beyond the logged commands [" +
-                                  number_text(lo) + ", " + number_text(hi) + "]");
+                                  number_text(lo) + ", " + number_text(hi) +
+                                  "] by more than 2% of their range (the inverse table would be extrapolated "
+                                  "there): log commands out to the limits, or set the limits to what was logged");
     }
     dead_zone.push_back(identify_dead_zone(v, u, vmin, vmax, opt.r_diag(j), opt.dead_zone, static_cast<int>(j)));
   }

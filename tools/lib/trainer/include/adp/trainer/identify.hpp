@@ -66,6 +66,15 @@ struct ModelIdentifyOptions {
   std::vector<Eigen::Index> run;
   std::vector<char> chained;
   Eigen::Index holdout_block = 0;
+  // Transitions the first fit leaves far off (a glitch of the sensor inside
+  // the envelope: one reading of 3 among increments of 0.07) are left out
+  // and the model fitted again: a residual beyond outlier_sigmas robust
+  // standard deviations (1.4826 times the median absolute deviation) of its
+  // state, and beyond half the state's RMS increment, in any state. At most
+  // outlier_share of the transitions; more than that is the model's own
+  // error, and nothing is left out. outlier_sigmas 0: no second fit.
+  double outlier_sigmas = 10.0;
+  double outlier_share = 0.01;
   LevenbergMarquardtOptions lm{};
 };
 
@@ -93,6 +102,9 @@ struct ModelIdentification {
   Eigen::VectorXd sensor_noise, noise_floor;
   double noise_floor_total = std::numeric_limits<double>::quiet_NaN();
   Eigen::Index noise_pairs = 0;
+  // The transitions left out (indices into the log's transitions, rising),
+  // and their count; the figures above are those of the fit without them.
+  std::vector<Eigen::Index> outliers;
 };
 
 constexpr Eigen::Index kNoiseMinPairs = 50;
