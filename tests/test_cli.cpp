@@ -528,12 +528,12 @@ TEST_CASE("cli: bad options and verbs are refused") {
   }
   expect_refused(t, "collect --config " + cfg + " --out log.csv --seed -1", {"--seed: -1 is outside [0, "});
   expect_refused(t, "collect --config " + cfg + " --out log.csv --seed 99999999999999999999",
-                 {"--seed: 1e+20 is outside [0, "});
+                 {"--seed: '99999999999999999999' is outside [0, "});
   expect_refused(t, "collect --config " + cfg + " --out log.csv --seed 1.5", {"--seed: 1.5 is not a whole number"});
   expect_refused(t, "collect --config " + cfg + " --out log.csv --samples 1e3",
                  {"--samples: '1e3' is not written in decimal digits (write 1000)"});
   expect_refused(t, "sil --config " + cfg + " --params " + params + " --seed 18446744073709551616",
-                 {"--seed: 1.84467e+19 is outside [0, "});
+                 {"--seed: '18446744073709551616' is outside [0, "});
   expect_refused(t, "sil --config " + cfg + " --params " + params + " --warmup 0x10",
                  {"--warmup: '0x10' is not written in decimal digits (write 16)"});
   expect_refused(t, "sil --config " + cfg + " --params " + params + " --x0 1,2,3 --csv t.csv --json s.json",

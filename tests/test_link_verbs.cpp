@@ -178,7 +178,105 @@ class AppServer {
   std::thread thread_;
 };
 
+// A firmware that answers an update's chunks wrongly: PingPong sends the
+// host from offset 0 to 128 and back (OutOfOrder), Stall acknowledges each
+// chunk without moving on. Its Hello is the real application's.
+class RogueFirmware {
+ public:
+  enum class Mode { PingPong, Stall };
+  RogueFirmware(const fs::path& path, Mode mode) : mode_(mode) {
+    adp::sim::NorFlashModel flash;
+    Host host(flash);
+    host.boot();
+    host.frames.clear();
+    host.send(adp::app::link::Type::Query);
+    for (const auto& f : host.frames)
+      if (f.type == static_cast<std::uint8_t>(adp::app::link::Type::Hello)) hello_ = f.payload;
+    REQUIRE(!hello_.empty());
+    listener_ = listen_unix(path);
+    thread_ = std::thread([this] { serve(); });
+  }
+  ~RogueFirmware() {
+    stop_ = true;
+    thread_.join();
+    ::close(listener_);
+  }
+  long chunks() const { return chunks_; }
+
+ private:
+  void serve() {
+    using adp::app::link::Type;
+    while (!stop_) {
+      pollfd p{listener_, POLLIN, 0};
+      if (::poll(&p, 1, 10) <= 0) continue;
+      const int fd = ::accept(listener_, nullptr, nullptr);
+      if (fd < 0) continue;
+      adp::app::frame::Decoder<adp::app::link::kMaxPayload> in;
+      while (!stop_) {
+        pollfd c{fd, POLLIN, 0};
+        if (::poll(&c, 1, 10) <= 0) continue;
+        std::uint8_t buf[512];
+        const ssize_t n = ::read(fd, buf, sizeof buf);
+        if (n <= 0) break;
+        for (ssize_t i = 0; i < n; ++i) {
+          if (!in.feed(buf[i])) continue;
+          const auto type = static_cast<Type>(in.type());
+          Bytes out;
+          if (type == Type::Query) {
+            out = Host::encode(Type::Hello, hello_);
+          } else {
+            adp::app::link::Ack a;
+            a.acked = in.type();
+            if (type == Type::UpdateChunk) {
+              ++chunks_;
+              const std::uint32_t offset = adp::app::frame::get_u32(in.payload());
+              if (mode_ == Mode::PingPong) {
+                a.result = static_cast<std::uint8_t>(adp::app::link::Result::OutOfOrder);
+                a.value = offset == 0u ? 128u : 0u;
+              } else {
+                a.value = offset;
+              }
+            }
+            Bytes payload(adp::app::link::Ack::kBytes);
+            a.encode(payload.data());
+            out = Host::encode(Type::Ack, payload);
+          }
+          if (::send(fd, out.data(), out.size(), MSG_NOSIGNAL) < 0) break;
+        }
+      }
+      ::close(fd);
+    }
+  }
+
+  Mode mode_;
+  Bytes hello_;
+  int listener_ = -1;
+  std::atomic<bool> stop_{false};
+  std::atomic<long> chunks_{0};
+  std::thread thread_;
+};
+
 }  // namespace
+
+TEST_CASE("adp update gives up on a firmware that keeps moving its offset or never moves it") {
+  Scratch s;
+  write_bytes(s / "b.bin", blob(8));
+  {
+    RogueFirmware f(s / "pingpong.sock", RogueFirmware::Mode::PingPong);
+    const Run r = run_adp(s, {"update", "--connect", (s / "pingpong.sock").string(), (s / "b.bin").string(),
+                              "--timeout", "1", "--retries", "1"});
+    check_one_line_error(r, "the firmware kept asking for other offsets");
+    CHECK_THAT(r.output, Contains("nothing committed"));
+    CHECK(f.chunks() < 200);  // bounded: 4 times the blob's chunks and 16
+  }
+  {
+    RogueFirmware f(s / "stall.sock", RogueFirmware::Mode::Stall);
+    const Run r = run_adp(s, {"update", "--connect", (s / "stall.sock").string(), (s / "b.bin").string(), "--timeout",
+                              "1", "--retries", "1"});
+    check_one_line_error(r, "acknowledged the chunk at offset 0 with offset 0, not 128");
+    CHECK(f.chunks() == 1);
+  }
+}
 
 TEST_CASE("adp update sends a blob to the running application, which switches to it") {
   Scratch s;
@@ -211,6 +309,69 @@ TEST_CASE("adp update sends a blob to the running application, which switches to
   CHECK(j["hello"]["record_bytes"] == sizeof(adp::Telemetry<2, 1>));
   CHECK(j["status"]["active_sequence"] == 2);
   CHECK(j["sequence_gaps"] == 0);
+}
+
+TEST_CASE("adp monitor counts a repeated frame, a frame cut short at the end, and names a capture of no telemetry") {
+  Scratch s;
+  adp::sim::NorFlashModel flash;
+  Host h(flash);
+  h.boot();
+  for (int k = 0; k < 20; ++k) h.tick();
+  // The wire cut into its frames, each with its delimiter.
+  std::vector<Bytes> wire_frames;
+  Bytes current;
+  for (const std::uint8_t b : h.board.wire) {
+    current.push_back(b);
+    if (b == 0u) {
+      if (current.size() > 1) wire_frames.push_back(current);
+      current.clear();
+    }
+  }
+  REQUIRE(wire_frames.size() == h.frames.size());
+  REQUIRE(h.frames.back().type == static_cast<std::uint8_t>(adp::app::link::Type::Telemetry));
+  const auto summary = [&](const std::vector<Bytes>& frames, std::size_t cut, const std::string& name) {
+    Bytes bytes;
+    for (const Bytes& f : frames) bytes.insert(bytes.end(), f.begin(), f.end());
+    bytes.resize(bytes.size() - cut);
+    write_bytes(s / name, bytes);
+    const Run r = run_adp(s, {"monitor", "--connect", (s / name).string(), "--json", (s / (name + ".json")).string()});
+    INFO(r.output);
+    REQUIRE(r.code == 0);
+    return nlohmann::json::parse(test_support::read_text(s / (name + ".json")));
+  };
+  const auto plain = summary(wire_frames, 0, "plain.bin");
+  CHECK(plain["sequence_gaps"] == 0);
+  CHECK(plain["sequence_repeats"] == 0);
+  CHECK(plain["link_errors"]["cut_short_at_end"] == 0);
+  // The last frame heard twice: a repeat, not 65535 lost frames.
+  std::vector<Bytes> twice = wire_frames;
+  twice.push_back(wire_frames.back());
+  const auto repeated = summary(twice, 0, "repeated.bin");
+  CHECK(repeated["sequence_gaps"] == 0);
+  CHECK(repeated["sequence_repeats"] == 1);
+  // The last frame cut short by the end of the capture.
+  const auto cut = summary(wire_frames, 5, "cut.bin");
+  CHECK(cut["link_errors"]["cut_short_at_end"] == 1);
+  CHECK(cut["telemetry_records"].get<long long>() == plain["telemetry_records"].get<long long>() - 1);
+  // A capture of the firmware's Hello alone: no telemetry, one line saying what it had.
+  REQUIRE(h.frames.front().type == static_cast<std::uint8_t>(adp::app::link::Type::Hello));
+  write_bytes(s / "hello.bin", wire_frames.front());
+  check_one_line_error(run_adp(s,
+                               {"monitor", "--connect", (s / "hello.bin").string(), "--csv", (s / "h.csv").string()}),
+                       "carried no telemetry frame (only 1 hello)");
+  CHECK(!fs::exists(s / "h.csv"));
+  // A capture whose name has a newline: the CSV's first line stays one line.
+  const fs::path odd = s / "cap\nk,x1,x2.bin";
+  fs::copy_file(s / "plain.bin", odd);
+  const Run r = run_adp(s, {"monitor", "--connect", odd.string(), "--csv", (s / "odd.csv").string()});
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  std::istringstream csv(test_support::read_text(s / "odd.csv"));
+  std::string first, header;
+  std::getline(csv, first);
+  std::getline(csv, header);
+  CHECK_THAT(first, StartsWith("# adp monitor: ") && Contains("cap\\x0Ak,x1,x2.bin"));
+  CHECK_THAT(header, StartsWith("episode,tick,x1,x2"));
 }
 
 TEST_CASE("adp monitor decodes a capture into data-log columns, record by record") {
@@ -316,6 +477,14 @@ TEST_CASE("adp monitor and adp update: one-line errors on a wrong socket, a wron
   // is for a frame, not for a byte.
   check_one_line_error(run_adp(s, {"monitor", "--connect", "/dev/zero", "--timeout", "0.2"}),
                        "timeout: no telemetry from '/dev/zero' within 0.2 s");
+  // A timeout that is no number would never expire: refused before anything is read.
+  for (const char* bad : {"nan", "inf", "-1", "0"})
+    check_one_line_error(run_adp(s, {"monitor", "--connect", "/dev/zero", "--timeout", bad}), "--timeout");
+  check_one_line_error(run_adp(s, {"monitor", "--connect", "/dev/zero", "--timeout", "nan"}),
+                       "'nan' is not a finite number");
+  check_one_line_error(run_adp(s, {"update", "--connect", (s / "nowhere.sock").string(), (s / "b.bin").string(),
+                                   "--timeout", "nan"}),
+                       "--timeout: 'nan' is not a finite number");
   {
     AppServer silent(s / "silent.sock", true);
     check_one_line_error(run_adp(s, {"update", "--connect", (s / "silent.sock").string(), (s / "junk.bin").string()}),

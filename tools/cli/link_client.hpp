@@ -46,6 +46,8 @@ class LinkStream {
   void send(app::link::Type type, const std::uint8_t* payload, std::size_t size);
 
   const app::frame::DecodeErrors& errors() const noexcept { return decoder_.errors(); }
+  // Bytes of a frame the stream has begun and not ended.
+  std::size_t pending() const noexcept { return decoder_.pending(); }
   std::uint64_t bytes() const noexcept { return bytes_; }
 
  private:

@@ -32,6 +32,7 @@
 #include "outputs.hpp"
 #include "resources.hpp"
 #include "shapes.hpp"
+#include "text.hpp"
 
 namespace adp::cli {
 
@@ -172,6 +173,13 @@ struct MonitorArgs {
   bool force = false;
 };
 
+// "2 Hello, 1 Status": the frames heard, by type.
+std::string frame_list(const std::map<std::string, long long>& frames) {
+  std::string out;
+  for (const auto& [type, count] : frames) out += (out.empty() ? "" : ", ") + std::to_string(count) + " " + type;
+  return out;
+}
+
 void verb_monitor(const MonitorArgs& a) {
   Outputs outputs({{"--connect", a.connect}}, a.force);
   if (!a.csv.empty()) outputs.declare("--csv", a.csv, OutputKind::Csv);
@@ -186,7 +194,8 @@ void verb_monitor(const MonitorArgs& a) {
   std::optional<link::Status> status;
   std::string csv, header;
   std::size_t record_bytes = 0;
-  long long records = 0, sequence_gaps = 0, tick_steps_uneven = 0, wrong_size = 0, episode = 0, boots_seen = 0;
+  long long records = 0, sequence_gaps = 0, sequence_repeats = 0, tick_steps_uneven = 0, wrong_size = 0, episode = 0,
+            boots_seen = 0;
   std::optional<std::uint16_t> last_sequence;
   std::optional<std::uint32_t> first_tick, last_tick, step;
   std::uint32_t max_duration = 0, last_fault = 0;
@@ -228,8 +237,15 @@ void verb_monitor(const MonitorArgs& a) {
       }
       hello = h;
     }
-    if (last_sequence) sequence_gaps += static_cast<std::uint16_t>(f.sequence - *last_sequence - 1u);
-    last_sequence = f.sequence;
+    // Frames lost between two sequence numbers; a frame heard again (the
+    // same number, or one from up to half the sequence space back) is a
+    // repeat, not 65535 lost frames.
+    if (last_sequence) {
+      const auto ahead = static_cast<std::uint16_t>(f.sequence - *last_sequence);
+      if (ahead == 0u || ahead >= 0x8000u) ++sequence_repeats;
+      else sequence_gaps += ahead - 1;
+    }
+    if (!last_sequence || static_cast<std::uint16_t>(f.sequence - *last_sequence) < 0x8000u) last_sequence = f.sequence;
     switch (static_cast<link::Type>(f.type)) {
       case link::Type::Hello: break;
       case link::Type::Status:
@@ -275,14 +291,15 @@ void verb_monitor(const MonitorArgs& a) {
     }
     if (a.count > 0 && records >= a.count) break;
   }
-  if (records == 0 && (timed_out || frames.empty()))
+  if (records == 0 && (timed_out || frames.empty() || !g_stop.load()))
     throw std::runtime_error(timed_out
                                  ? fmt::format("timeout: no telemetry from '{}' within {} s", a.connect, a.timeout)
-                                 : fmt::format("'{}' carried no telemetry frame", a.connect));
+                                 : fmt::format("'{}' carried no telemetry frame{}", a.connect,
+                                               frames.empty() ? "" : " (only " + frame_list(frames) + ")"));
   files::stop_softly(nullptr);
   if (!a.csv.empty())
-    outputs.write(a.csv,
-                  "# adp monitor: " + a.connect + ", " + std::to_string(records) + " records\n" + header + "\n" + csv);
+    outputs.write(a.csv, "# adp monitor: " + printable(a.connect) + ", " + std::to_string(records) + " records\n" +
+                             header + "\n" + csv);
   if (!a.json_out.empty()) {
     json j{{"source", a.connect},
            {"bytes", s.bytes()},
@@ -292,8 +309,12 @@ void verb_monitor(const MonitorArgs& a) {
            {"boots_seen", boots_seen},
            {"records_of_wrong_size", wrong_size},
            {"sequence_gaps", sequence_gaps},
+           {"sequence_repeats", sequence_repeats},
            {"link_errors",
-            {{"too_long", s.errors().too_long}, {"malformed", s.errors().malformed}, {"bad_crc", s.errors().bad_crc}}},
+            {{"too_long", s.errors().too_long},
+             {"malformed", s.errors().malformed},
+             {"bad_crc", s.errors().bad_crc},
+             {"cut_short_at_end", s.pending() > 0 ? 1 : 0}}},
            {"first_tick", first_tick ? json(*first_tick) : json(nullptr)},  // of the first episode
            {"last_tick", last_tick ? json(*last_tick) : json(nullptr)},     // of the last
            {"tick_step", step ? json(*step) : json(nullptr)},
@@ -392,7 +413,15 @@ void verb_update(const UpdateArgs& a) {
   link::Ack ack = exchange(s, link::Type::UpdateBegin, p, a);
   if (ack.result != 0u) fail("begin", ack);
   std::size_t offset = 0, chunks = 0;
+  // Lost acknowledgements move the offset back a chunk at a time; a firmware
+  // that keeps sending it elsewhere is given up on, uncommitted.
+  const std::size_t needed = (bytes.size() + chunk - 1) / chunk, most = 4 * needed + 16;
   while (offset < bytes.size()) {
+    if (chunks >= most)
+      throw std::runtime_error(
+          fmt::format("the firmware kept asking for other offsets ({} chunks sent for a blob of "
+                      "{}): the update was abandoned, nothing committed",
+                      chunks, needed));
     const std::size_t take = std::min(chunk, bytes.size() - offset);
     std::vector<std::uint8_t> c(4 + take);
     app::frame::put_u32(c.data(), static_cast<std::uint32_t>(offset));
@@ -405,6 +434,11 @@ void verb_update(const UpdateArgs& a) {
       continue;
     }
     if (ack.result != 0u) fail(fmt::format("offset {}", offset).c_str(), ack);
+    if (ack.value != offset + take)
+      throw std::runtime_error(
+          fmt::format("the firmware acknowledged the chunk at offset {} with offset {}, not {}: "
+                      "the update was abandoned, nothing committed",
+                      offset, ack.value, offset + take));
     offset = ack.value;
   }
   ack = exchange(s, link::Type::UpdateCommit, {}, a);
@@ -430,7 +464,7 @@ void register_link_verbs(CLI::App& app) {
     s->add_flag("--force", a->force, "Replace an existing --csv or --json file that adp did not make");
     s->add_option("--count", a->count, "Stop after this many telemetry records")->check(integer_in(1, 1000000000000LL));
     s->add_option("--timeout", a->timeout, "Seconds to wait for a frame before giving up (default 10)")
-        ->check(CLI::Range(0.01, 86400.0));
+        ->check(number_in(0.01, 86400.0));
     s->callback([a] { verb_monitor(*a); });
   }
   {
@@ -442,7 +476,7 @@ void register_link_verbs(CLI::App& app) {
     s->add_option("--connect", a->connect, "A Unix socket's path or tcp:HOST:PORT")->required();
     s->add_option("params", a->params, "Parameter blob (params.bin)")->required()->check(CLI::ExistingFile);
     s->add_option("--timeout", a->timeout, "Seconds to wait for each acknowledgement (default 5)")
-        ->check(CLI::Range(0.01, 3600.0));
+        ->check(number_in(0.01, 3600.0));
     s->add_option("--retries", a->retries, "Resends of a command that got no answer (default 3)")
         ->check(integer_in(0, 100));
     s->callback([a] { verb_update(*a); });

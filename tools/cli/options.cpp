@@ -37,9 +37,23 @@ CLI::Validator integer_in(long long lo, long long hi) {
         // 1e3, 0x10: a whole number, but not in decimal digits.
         if (!whole && std::abs(d) < 1e18)
           return shown(text) + " is not written in decimal digits (write " + number_text(d) + ")";
-        return (whole && !overflow ? std::to_string(v) : number_text(d)) + " is outside " + range;
+        return (whole && !overflow ? std::to_string(v) : shown(text)) + " is outside " + range;
       },
       "in " + range, "INTEGER_IN");
+}
+
+CLI::Validator number_in(double lo, double hi) {
+  const std::string range = "[" + number_text(lo) + ", " + number_text(hi) + "]";
+  return CLI::Validator(
+      [lo, hi, range](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double d = std::strtod(text.c_str(), &end);
+        const bool number = !text.empty() && end == text.c_str() + text.size();
+        if (!number || !std::isfinite(d)) return shown(text) + " is not a finite number";
+        if (d >= lo && d <= hi) return {};
+        return shown(text) + " is outside " + range;
+      },
+      "in " + range, "NUMBER_IN");
 }
 
 }  // namespace adp::cli

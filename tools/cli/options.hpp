@@ -11,4 +11,9 @@ namespace adp::cli {
 // (CLI11's NonNegativeNumber printed its bound, DBL_MAX, in 309 digits).
 CLI::Validator integer_in(long long lo, long long hi);
 
+// A number option in [lo, hi]: finite, and in range as written (CLI::Range
+// lets a NaN through, since it compares false both ways, and a --timeout nan
+// then waited for ever).
+CLI::Validator number_in(double lo, double hi);
+
 }  // namespace adp::cli

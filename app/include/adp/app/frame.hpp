@@ -110,6 +110,9 @@ class Decoder {
   std::size_t size() const noexcept { return size_; }
   std::uint32_t frames() const noexcept { return frames_; }
   const DecodeErrors& errors() const noexcept { return errors_; }
+  // Bytes of a frame begun and not yet ended by its delimiter (a stream
+  // that stops there cut its last frame short).
+  std::size_t pending() const noexcept { return used_; }
 
  private:
   std::uint8_t buffer_[kMaxEncoded] = {};
