@@ -265,6 +265,46 @@ TEST_CASE("a file adp made is replaced without force", "[sil]") {
   CHECK(line_count(read_text(s / "log.csv")) == 302);
 }
 
+TEST_CASE("an output of another verb is replaced only with force", "[sil][needs:chain]") {
+  Sandbox s("other-verb");
+  copy_chain(s, {"trained.json", "log.csv"});
+  const std::string trained = read_text(s / "trained.json"), log = read_text(s / "log.csv");
+  const std::string cfg = (chain() / "small.toml").string(), params = (chain() / "params.bin").string();
+  CHECK_THAT(refused(s, {"sil", "--config", cfg, "--params", params, "--json", "trained.json"}),
+             Contains("'trained.json' is an output of adp train, which adp sil would replace") && Contains("--force"));
+  CHECK_THAT(refused(s, {"sil", "--config", cfg, "--params", params, "--csv", "log.csv"}),
+             Contains("'log.csv' is an output of adp collect, which adp sil would replace"));
+  CHECK_THAT(refused(s, {"inspect", params, "--json", "trained.json"}),
+             Contains("an output of adp train, which adp inspect would replace"));
+  CHECK(read_text(s / "trained.json") == trained);
+  CHECK(read_text(s / "log.csv") == log);
+  // The same verb replaces its own; --force any.
+  REQUIRE(run_adp(s, {"sil", "--config", cfg, "--params", params, "--json", "s.json", "--steps", "5"}).code == 0);
+  CHECK(run_adp(s, {"sil", "--config", cfg, "--params", params, "--json", "s.json", "--steps", "6"}).code == 0);
+  CHECK(run_adp(s, {"sil", "--config", cfg, "--params", params, "--json", "trained.json", "--force"}).code == 0);
+}
+
+TEST_CASE("an output name with no room for its temporary file is refused before the work", "[sil][needs:chain]") {
+  Sandbox s("long-name");
+  const std::string name = std::string(240, 'L') + ".json";  // legal, but its temporary sibling would not be
+  const std::string err = refused(s, {"identify", "--config", (chain() / "small.toml").string(), "--log",
+                                      (chain() / "log.csv").string(), "--out", name});
+  CHECK_THAT(err, Contains("--out: the name") && Contains("has 245 bytes, more than the") &&
+                      Contains("it writes a temporary file beside it"));
+  CHECK_THAT(refused(s, {"run", "--config", (chain() / "small.toml").string(), "--out", std::string(240, 'D')}),
+             Contains("has 240 bytes"));
+}
+
+TEST_CASE("run's default folder takes a plain name from the log's file name", "[sil][needs:chain]") {
+  Sandbox s("default-name");
+  fs::copy_file(chain() / "log.csv", s / "my log\n$(x);1.csv");
+  fs::copy_file(chain() / "small.toml", s / "small.toml");
+  const Result r = run_adp(s, {"run", "--config", "small.toml", "--log", "my log\n$(x);1.csv"});
+  INFO("stderr: " << r.err);
+  REQUIRE(r.code == 0);
+  CHECK(fs::is_directory(s / "out" / "example1-my_log___x__1"));  // the space, newline, $, (, ) and ; each a _
+}
+
 TEST_CASE("a report over a JSON file of the user is refused", "[sil][needs:chain]") {
   Sandbox s("json");
   write_text(s / "results.json", "{\"mine\": true}\n");

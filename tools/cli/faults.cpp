@@ -347,7 +347,8 @@ void register_faults_verb(CLI::App& app) {
     if (a->max_input_mb > 0) raise_input_limits(a->max_input_mb);
     const Config c = load_config(a->config, ConfigUse{false, true, false});
     require_simulator(c, "faults");
-    Outputs outputs({{"--config", a->config}, {"--params", a->params}, {"--schedule", a->schedule}}, a->force);
+    Outputs outputs({{"--config", a->config}, {"--params", a->params}, {"--schedule", a->schedule}}, a->force,
+                    "adp faults");
     if (!a->json_out.empty()) outputs.declare("--json", a->json_out, OutputKind::Json);
     const auto bytes = read_blob(a->params, c, a->force);
     if (!a->schedule.empty())

@@ -97,7 +97,7 @@ void register_inspect_verb(CLI::App& app) {
   s->add_flag("--force", a->force, "Replace an existing --json file that adp did not make");
   s->callback([a, json_opt] {
     const bool to_file = json_opt->count() > 0 && !a->json_out.empty();
-    Outputs outputs({{"params", a->params}}, a->force);
+    Outputs outputs({{"params", a->params}}, a->force, "adp inspect");
     if (to_file) outputs.declare("--json", a->json_out, OutputKind::Json);
     const std::string text = files::read_file(a->params, input_limits().blob, "parameter blob", input_limit_hint());
     json out = inspect_blob(std::vector<std::uint8_t>(text.begin(), text.end()));

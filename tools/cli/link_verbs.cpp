@@ -181,7 +181,7 @@ std::string frame_list(const std::map<std::string, long long>& frames) {
 }
 
 void verb_monitor(const MonitorArgs& a) {
-  Outputs outputs({{"--connect", a.connect}}, a.force);
+  Outputs outputs({{"--connect", a.connect}}, a.force, "adp monitor");
   if (!a.csv.empty()) outputs.declare("--csv", a.csv, OutputKind::Csv);
   if (!a.json_out.empty()) outputs.declare("--json", a.json_out, OutputKind::Json);
   LinkStream s(a.connect, true);

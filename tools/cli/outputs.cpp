@@ -95,7 +95,8 @@ fs::path normal_path(const std::string& typed, const std::string& option) {
 
 // ------------------------------------------------------------------ Outputs
 
-Outputs::Outputs(std::vector<Input> inputs, bool force) : inputs_(std::move(inputs)), force_(force) {}
+Outputs::Outputs(std::vector<Input> inputs, bool force, std::string maker)
+    : inputs_(std::move(inputs)), force_(force), maker_(std::move(maker)) {}
 
 void Outputs::declare(const std::string& option, const std::string& typed, OutputKind kind) {
   const fs::path p = normal_path(typed, option);
@@ -123,7 +124,18 @@ void Outputs::declare(const std::string& option, const std::string& typed, Outpu
     if (!force_ && !adp_made(kind, p))
       throw std::runtime_error(option + " " + q(typed) + " exists and adp did not make it (" + provenance_hint(kind) +
                                "): choose another name, or pass --force to replace it");
+    const std::string by = kind == OutputKind::Json  ? adp_maker_json(p.string())
+                           : kind == OutputKind::Csv ? adp_maker_csv(p.string())
+                                                     : maker_;
+    if (!force_ && by != maker_)
+      throw std::runtime_error(option + " " + q(typed) + " is an output of " + by + ", which " + maker_ +
+                               " would replace: choose another name, or pass --force to replace it");
   }
+  const std::size_t longest = files::longest_name(p);
+  if (p.filename().string().size() > longest)
+    throw std::runtime_error(option + ": the name " + q(p.filename().string().substr(0, 40) + "...") + " has " +
+                             std::to_string(p.filename().string().size()) + " bytes, more than the " +
+                             std::to_string(longest) + " adp can write there (it writes a temporary file beside it)");
   check_parent(option, typed, p);
   outs_.push_back(Out{option, typed, p});
 }
@@ -198,6 +210,11 @@ RunFolder::RunFolder(const std::string& typed, const std::vector<Input>& inputs)
     throw std::runtime_error(
         "--out " + q(typed) +
         (S_ISLNK(st.st_mode) ? " is a symbolic link; give the folder itself" : " is a file, not a folder"));
+  const std::size_t longest = files::longest_name(final_);
+  if (final_.filename().string().size() > longest)
+    throw std::runtime_error("--out: the name " + q(final_.filename().string().substr(0, 40) + "...") + " has " +
+                             std::to_string(final_.filename().string().size()) + " bytes, more than the " +
+                             std::to_string(longest) + " adp can write there (it stages the folder beside it)");
   tx_.make_parent_folders(final_);
   try {
     lock_ = std::make_unique<files::TargetLock>(final_);

@@ -1,11 +1,13 @@
 // Where a verb may write, checked before any work starts.
 //
 // A single-file output (identify --out, export --out and --header, sil --csv
-// and --json, ...) may be a new file in an existing folder, or a file adp
-// made (its provenance says so, provenance.hpp); --force replaces any other
-// regular file. Never allowed, --force or not: an output that is one of the
-// verb's inputs (the same file, by path or by inode), two outputs that are
-// one file, a folder, a symbolic link, a device or FIFO, a path ending in
+// and --json, ...) may be a new file in an existing folder, or a file the
+// same adp verb made (its provenance says which, provenance.hpp: a sil
+// summary does not replace a trained.json); --force replaces any other
+// regular file. Its name must leave room for the temporary file beside it
+// (files::longest_name), so that a long name is refused before the work. Never allowed, --force or not: an output that
+// is one of the verb's inputs (the same file, by path or by inode), two outputs that are one file, a folder, a symbolic
+// link, a device or FIFO, a path ending in
 // '/'. Outputs are written through one files::Transaction: all of them, or
 // none.
 //
@@ -45,7 +47,8 @@ std::filesystem::path normal_path(const std::string& typed, const std::string& o
 
 class Outputs {
  public:
-  Outputs(std::vector<Input> inputs, bool force);
+  // maker: the verb that writes, as its outputs' provenance names it ("adp sil").
+  Outputs(std::vector<Input> inputs, bool force, std::string maker);
 
   // Checks that path may be written as the output named by option (see
   // above); throws a one-line error otherwise. Call for every output before
@@ -63,6 +66,7 @@ class Outputs {
   };
   std::vector<Input> inputs_;
   bool force_;
+  std::string maker_;
   std::vector<Out> outs_;
   files::Transaction tx_;
 };

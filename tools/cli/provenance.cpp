@@ -198,15 +198,27 @@ void check_blob_provenance(const std::vector<std::uint8_t>& blob, const std::str
   throw std::runtime_error(msg + ": " + hint);
 }
 
-bool adp_made_json(const std::string& path) {
+std::string adp_maker_json(const std::string& path) {
   try {
     const json j = read_json_file(path, input_limits().artifact, "file");
-    if (!j.is_object() || !j.contains("provenance") || !j["provenance"].is_object()) return false;
+    if (!j.is_object() || !j.contains("provenance") || !j["provenance"].is_object()) return "";
     const json& p = j["provenance"];
-    return p.contains("made_by") && p["made_by"].is_string() && p["made_by"].get<std::string>().rfind("adp ", 0) == 0;
+    if (!p.contains("made_by") || !p["made_by"].is_string()) return "";
+    const std::string by = p["made_by"].get<std::string>();
+    return by.rfind("adp ", 0) == 0 ? by : "";
   } catch (const std::exception&) {
-    return false;
+    return "";
   }
+}
+
+bool adp_made_json(const std::string& path) { return !adp_maker_json(path).empty(); }
+
+// "# adp <verb>: ..." or "# adp <verb> ...": "adp <verb>".
+std::string adp_maker_csv(const std::string& path) {
+  const std::string head = files::read_head(path, 64);
+  if (head.rfind("# adp ", 0) != 0) return "";
+  const std::size_t end = head.find_first_of(": \n", 6);
+  return end == std::string::npos || end == 6 ? "" : head.substr(2, end - 2);
 }
 
 bool adp_made_csv(const std::string& path) { return files::read_head(path, 6) == "# adp "; }

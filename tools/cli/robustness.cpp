@@ -451,7 +451,7 @@ void register_robustness_verb(CLI::App& app) {
     if (a->max_input_mb > 0) raise_input_limits(a->max_input_mb);
     const Config c = load_config(a->config, ConfigUse{true, true, a->retrain > 0 || a->drift.retrain});
     require_simulator(c, "robustness");
-    Outputs outputs({{"--config", a->config}, {"--params", a->params}}, a->force);
+    Outputs outputs({{"--config", a->config}, {"--params", a->params}}, a->force, "adp robustness");
     if (!a->json_out.empty()) outputs.declare("--json", a->json_out, OutputKind::Json);
     const auto bytes = read_blob(a->params, c, a->force);
     const bool adapt = adaptive(blobio::read(bytes));

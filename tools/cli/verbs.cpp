@@ -2,6 +2,7 @@
 
 #include <fmt/core.h>
 
+#include <cctype>
 #include <filesystem>
 #include <limits>
 #include <memory>
@@ -101,7 +102,7 @@ std::string bytes_view(const std::vector<std::uint8_t>& b) { return std::string(
 void verb_collect(const Args& a) {
   begin(a);
   const Config c = load(a, {});
-  Outputs out(inputs(a, c, {{"--config", a.config}}), a.force);
+  Outputs out(inputs(a, c, {{"--config", a.config}}), a.force, "adp collect");
   out.declare("--out", a.out, OutputKind::Csv);
   const int samples = a.samples > 0 ? a.samples : c.collect.samples;
   const std::uint64_t seed = a.seed >= 0 ? static_cast<std::uint64_t>(a.seed) : c.seed;
@@ -123,7 +124,7 @@ void verb_collect(const Args& a) {
 void verb_excite(const Args& a) {
   begin(a);
   const Config c = load(a, {});
-  Outputs files_out(inputs(a, c, {{"--config", a.config}}), a.force);
+  Outputs files_out(inputs(a, c, {{"--config", a.config}}), a.force, "adp excite");
   files_out.declare("--out", a.out, OutputKind::Csv);
   if (!a.json_out.empty()) files_out.declare("--json", a.json_out, OutputKind::Json);
   const std::uint64_t seed = a.seed >= 0 ? static_cast<std::uint64_t>(a.seed) : c.seed;
@@ -191,7 +192,7 @@ void verb_excite(const Args& a) {
 void verb_identify(const Args& a) {
   begin(a);
   const Config c = load(a, {});
-  Outputs out(inputs(a, c, {{"--config", a.config}, {"--log", a.log}}), a.force);
+  Outputs out(inputs(a, c, {{"--config", a.config}, {"--log", a.log}}), a.force, "adp identify");
   out.declare("--out", a.out, OutputKind::Json);
   const DataLog log = read_log(a, c, {Estimate{"identify", "", 0, 0}});
   const IdentifyResult id = identify_stage(c, log);
@@ -210,7 +211,8 @@ void verb_identify(const Args& a) {
 void verb_train(const Args& a) {
   begin(a);
   const Config c = load(a, {});
-  Outputs out(inputs(a, c, {{"--config", a.config}, {"--log", a.log}, {"--identified", a.identified}}), a.force);
+  Outputs out(inputs(a, c, {{"--config", a.config}, {"--log", a.log}, {"--identified", a.identified}}), a.force,
+              "adp train");
   out.declare("--out", a.out, OutputKind::Json);
   const IdentifyResult id = read_identified(a.identified, c, a.force);
   const DataLog log = read_log(a, c, {estimate_train(c)});
@@ -229,7 +231,8 @@ void verb_export(const Args& a) {
   const Config c = load_config(a.config);
   const std::string header =
       a.header.empty() ? (std::filesystem::path(a.out).parent_path() / header_file_name(c)).string() : a.header;
-  Outputs out({{"--config", a.config}, {"--identified", a.identified}, {"--trained", a.trained}}, a.force);
+  Outputs out({{"--config", a.config}, {"--identified", a.identified}, {"--trained", a.trained}}, a.force,
+              "adp export");
   out.declare("--out", a.out, OutputKind::Blob);
   out.declare(a.header.empty() ? "the header beside --out" : "--header", header, OutputKind::Header);
   const IdentifyResult id = read_identified(a.identified, c, a.force);
@@ -244,7 +247,7 @@ void verb_export(const Args& a) {
 void verb_sil(const Args& a) {
   begin(a);
   const Config c = load_config(a.config, ConfigUse{false, true, false});
-  Outputs out({{"--config", a.config}, {"--params", a.params}}, a.force);
+  Outputs out({{"--config", a.config}, {"--params", a.params}}, a.force, "adp sil");
   if (!a.csv.empty()) out.declare("--csv", a.csv, OutputKind::Csv);
   if (!a.json_out.empty()) out.declare("--json", a.json_out, OutputKind::Json);
   const Eigen::VectorXd x0 = initial_state(a, c);
@@ -276,7 +279,7 @@ void verb_verify(const Args& a) {
   require_simulator(c, "verify");
   std::vector<Input> ins{{"--config", a.config}, {"--params", a.params}};
   if (!a.identified.empty()) ins.push_back({"--identified", a.identified});
-  Outputs out(ins, a.force);
+  Outputs out(ins, a.force, "adp verify");
   if (!a.json_out.empty()) out.declare("--json", a.json_out, OutputKind::Json);
   const Eigen::VectorXd x0 = initial_state(a, c);
   check_resources({estimate_verify(c, 1 + static_cast<long long>(a.grid) * a.grid)});
@@ -307,6 +310,18 @@ void verb_verify(const Args& a) {
   }
 }
 
+// A file's stem as a word of the default run folder's name: letters,
+// digits, '.', '-' and '_' kept, anything else (a newline, a space, '$')
+// as '_', no leading '.', at most 64 bytes.
+std::string folder_word(const std::string& path) {
+  std::string w = std::filesystem::path(path).stem().string();
+  for (char& ch : w)
+    if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '.' || ch == '-' || ch == '_')) ch = '_';
+  w.erase(0, w.find_first_not_of('.'));
+  if (w.size() > 64) w.resize(64);
+  return w.empty() ? "log" : w;
+}
+
 void verb_run(const Args& a) {
   begin(a);
   ConfigUse use{true, true, true};
@@ -315,8 +330,8 @@ void verb_run(const Args& a) {
   std::string out = a.out;
   if (out.empty()) {
     out = "out/" + c.name;
-    if (!a.collect.empty()) out += "-" + std::filesystem::path(a.collect).stem().string();
-    if (!a.log.empty()) out += "-" + std::filesystem::path(a.log).stem().string();
+    if (!a.collect.empty()) out += "-" + folder_word(a.collect);
+    if (!a.log.empty()) out += "-" + folder_word(a.log);
   }
   run_all(c, out, a.log, a.collect);
 }

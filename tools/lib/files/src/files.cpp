@@ -79,6 +79,18 @@ fs::path sibling(const fs::path& target, const char* kind) {
          ("." + base_name(target) + ".adp-" + kind + "-" + std::to_string(::getpid()) + "-" + random_tag());
 }
 
+}  // namespace
+
+std::size_t longest_name(const fs::path& target) {
+  const long limit = ::pathconf(parent_of(target).c_str(), _PC_NAME_MAX);
+  // '.' + ".adp-" + "new" + '-' + a pid of up to 10 digits + '-' + 16 hex
+  constexpr std::size_t kAdded = 1 + 5 + 3 + 1 + 10 + 1 + 16;
+  const std::size_t name_max = limit > 0 ? static_cast<std::size_t>(limit) : 255u;
+  return name_max > kAdded ? name_max - kAdded : 0u;
+}
+
+namespace {
+
 // entry is .<base>.adp-<kind>-<pid>-<16 hex>: its kind and pid.
 bool parse_sibling(const std::string& entry, const std::string& base, std::string& kind, long& pid) {
   for (const char* k : {"new", "old"}) {

@@ -92,6 +92,13 @@ void write_new_file(const fs::path& path, std::string_view bytes);
 // (.T.adp-lock, created if missing, removed with the lock). A lock left by a
 // process that is gone is taken over. Throws std::runtime_error naming the
 // process that holds it.
+// The longest name, in bytes, that a file or folder `target` may have for
+// a transaction to replace it and a lock to guard it: the file system's
+// name limit there (NAME_MAX) less what the temporary siblings add
+// (".T.adp-new-<pid>-<16 hex>"). A longer name would fail only at the
+// write, after the work.
+std::size_t longest_name(const std::filesystem::path& target);
+
 class TargetLock {
  public:
   explicit TargetLock(const fs::path& target);
