@@ -26,6 +26,7 @@ namespace {
 using adp::PaperShape;
 using adp::cli::Campaign;
 using adp::cli::Config;
+using Catch::Matchers::Contains;
 using S = PaperShape;
 
 std::string source_dir() {
@@ -339,6 +340,17 @@ TEST_CASE("Fault scoring: an undetected actuator change is adapted, detected at 
   CHECK(out2["faulty_runs_left_envelope"].get<int>() == 1);
   CHECK(out2["fault_free_runs_left_envelope"].get<int>() == 1);
   CHECK(out2["per_fault"]["actuator_dead_zone"]["runs_left_envelope"].get<int>() == 1);
+  // Its reason says the state left the envelope, and when the envelope
+  // monitor held, not that the monitors' thresholds were not reached.
+  const std::string why = out2["per_fault"]["actuator_dead_zone"]["undetected"][0]["reason"].get<std::string>();
+  CHECK_THAT(why, Contains("the true state left the fault envelope before a monitor of this fault fired"));
+  CHECK_THAT(why, !Contains("below the monitors' thresholds"));
+  f::Scoreboard held(k, 10, 3);
+  away.raised[static_cast<std::size_t>(onset + 2)] = adp::fault_bit(adp::FaultCode::OutOfEnvelope);
+  held.injected(type);
+  held.faulty(type, spec, x0, onset, away, reference);
+  CHECK_THAT(held.summary()["per_fault"]["actuator_dead_zone"]["undetected"][0]["reason"].get<std::string>(),
+             Contains("the envelope or finiteness monitor raised a fault 2 ticks after onset"));
 }
 
 // record(): the true state against the fault envelope, a NaN state counting

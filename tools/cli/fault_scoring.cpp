@@ -165,7 +165,19 @@ void Scoreboard::faulty(const TypeInfo& type, const FaultSpec& spec, const Eigen
     else if (!d.changes)
       why = "no effect on the closed loop: the true state stays within " + num(k_.loop_tolerance) +
             " of the fault-free run (max " + num(d.effect) + ")";
-    else
+    else if (run.left_envelope) {
+      // Driven out of the envelope (or to readings no longer finite) faster
+      // than a model monitor fires: what held, and when.
+      constexpr std::uint32_t kState = bit(FaultCode::OutOfEnvelope) | bit(FaultCode::NonFiniteState);
+      int held = -1;
+      for (std::size_t t = static_cast<std::size_t>(onset); t < run.raised.size() && held < 0; ++t)
+        if ((run.raised[t] & kState) != 0u) held = static_cast<int>(t) - onset;
+      why = "the true state left the fault envelope before a monitor of this fault fired" +
+            (held >= 0 ? "; the envelope or finiteness monitor raised a fault " + std::to_string(held) +
+                             " ticks after onset and held the safe state"
+                       : std::string()) +
+            "; closed-loop deviation " + num(d.effect);
+    } else
       why = "below the monitors' thresholds: largest one-tick step " + num(d.step_max) +
             " x spike limit, largest residual " + num(d.residual_max) + " x residual limit (needs " +
             std::to_string(residual_persist_) + " ticks in a row), largest filtered residual " + num(d.bias_max) +
