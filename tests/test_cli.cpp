@@ -542,6 +542,13 @@ TEST_CASE("cli: bad options and verbs are refused") {
   expect_refused(t, "sil --config " + cfg + " --params " + params + " --x0 1,abc --csv t.csv --json s.json",
                  {"--x0", "'1,abc'", "not a comma-separated list of numbers"});
   expect_refused(t, "sil --config " + cfg + " --params " + params + " --x0 1,nan --csv t.csv", {"--x0", "finite"});
+  expect_refused(t, "sil --config " + cfg + " --params " + params + " --x0 0x1,0 --json s.json",
+                 {"--x0", "'0x1,0'", "not a comma-separated list of numbers"});
+  expect_refused(t, "sil --config " + cfg + " --params " + params + " --x0 '' --json s.json",
+                 {"--x0", "the list is empty"});
+  // Spaces around the numbers are fine, either side.
+  CHECK(adp(t, "sil --config " + cfg + " --params " + params + " --x0 '1,-1 ' --steps 2 --json s.json").code == 0);
+  CHECK(adp(t, "sil --config " + cfg + " --params " + params + " --x0 ' 1, -1' --steps 2 --json s.json").code == 0);
   expect_refused(t, "verify --config " + cfg + " --params " + params + " --x0 0.5 --json v.json",
                  {"--x0", "expected 2 values, got 1"});
 }
@@ -801,6 +808,10 @@ TEST_CASE("cli: robustness, drift without retraining and retraining on an unseen
   expect_refused(t, "robustness --config " + cfg + " --params " + params + " --settle 0", {"--settle"});
   expect_refused(t, "robustness --config " + cfg + " --params " + params + " --noise-ticks 5000 --json n.json",
                  {"--noise-ticks", "adaptive blob"});
+  expect_refused(t, "robustness --config " + cfg + " --params " + params + " --settle 50 --json n.json",
+                 {"--settle", "adaptive blob"});
+  expect_refused(t, "robustness --config " + cfg + " --params " + params + " --ramp 50 --json n.json",
+                 {"--ramp", "adaptive blob"});
   // A band so wide that +30% leaves the command limits: said before any case runs.
   write_text(t / "wide.toml", edit(read_text(a / "small.toml"), "dead_zone = [{ preset = \"paper-linear\" }]",
                                    "dead_zone = [{ b_l = -2.0, b_r = 2.0 }]"));

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <set>
 #include <sstream>
@@ -448,15 +449,20 @@ Eigen::VectorXd parse_vector(const std::string& text, int expected, const std::s
   std::vector<double> vals;
   std::stringstream ss(text);
   std::string item;
+  if (text.empty()) throw std::runtime_error(what + ": the list is empty");
   while (std::getline(ss, item, ',')) {
-    std::size_t used = 0;
-    double v = 0.0;
-    try {
-      v = std::stod(item, &used);
-    } catch (const std::exception&) {
+    // Spaces around a number are fine; a hexadecimal one (which stod reads) is not.
+    const std::size_t b = item.find_first_not_of(' '), e = item.find_last_not_of(' ');
+    item = b == std::string::npos ? std::string() : item.substr(b, e - b + 1);
+    // strtod, not stod: a number beyond a double's range reads as inf (said
+    // below), one below its normal range as itself.
+    const bool hex = item.find_first_of("xX") != std::string::npos;
+    char* end = nullptr;
+    const double v = hex || item.empty() ? 0.0 : std::strtod(item.c_str(), &end);
+    const std::size_t used = end == nullptr ? 0 : static_cast<std::size_t>(end - item.c_str());
+    if (hex || used == 0 || used != item.size())
       throw std::runtime_error(what + ": '" + printable(text) + "' is not a comma-separated list of numbers");
-    }
-    if (used != item.size() || !std::isfinite(v))
+    if (!std::isfinite(v))
       throw std::runtime_error(what + ": '" + printable(text) + "' is not a comma-separated list of finite numbers");
     vals.push_back(v);
   }

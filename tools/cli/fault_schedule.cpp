@@ -99,9 +99,11 @@ Campaign read_campaign(const toml::table& root, const std::string& where, const 
       if (kind == Kind::ActuatorDeadZone && !(f.magnitude >= 0.0))
         fail(where, &e, "actuator_dead_zone needs a magnitude >= 0");
       if (kind == Kind::SensorNoise && !(f.magnitude > 0.0)) fail(where, &e, "sensor_noise needs a magnitude > 0");
+      // A byte offset may be 0; a cut of 0 bytes would damage nothing.
+      const double least = kind == Kind::BlobTruncate ? 1.0 : 0.0;
       if (faults::is_blob(kind) &&
-          !(f.magnitude >= 0.0 && f.magnitude <= 1.0e9 && f.magnitude == std::floor(f.magnitude)))
-        fail(where, &e, f.type + " needs an integer magnitude (bytes) in [0, 1e9]");
+          !(f.magnitude >= least && f.magnitude <= 1.0e9 && f.magnitude == std::floor(f.magnitude)))
+        fail(where, &e, f.type + " needs an integer magnitude (bytes) in [" + (least > 0 ? "1" : "0") + ", 1e9]");
       k.faults.push_back(f);
     }
   }

@@ -100,7 +100,12 @@ void register_inspect_verb(CLI::App& app) {
     Outputs outputs({{"params", a->params}}, a->force, "adp inspect");
     if (to_file) outputs.declare("--json", a->json_out, OutputKind::Json);
     const std::string text = files::read_file(a->params, input_limits().blob, "parameter blob", input_limit_hint());
-    json out = inspect_blob(std::vector<std::uint8_t>(text.begin(), text.end()));
+    json out;
+    try {
+      out = inspect_blob(std::vector<std::uint8_t>(text.begin(), text.end()));
+    } catch (const std::runtime_error& e) {
+      throw std::runtime_error(a->params + ": " + e.what());  // as sil, verify and faults name it
+    }
     if (json_opt->count() > 0) {
       if (!to_file) {
         std::cout << json_text(out);

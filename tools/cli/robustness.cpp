@@ -432,11 +432,14 @@ void register_robustness_verb(CLI::App& app) {
       ->check(integer_in(0, std::numeric_limits<long long>::max()));
   s->add_option("--long-steps", a->drift.long_steps, "Ticks of the stability run per drift case (default 2000)")
       ->check(integer_in(1, 1000000));
-  s->add_option("--settle", a->drift.settle,
-                "Adaptive blob: warm-up ticks after the drift's step or ramp before the cost from x0 (default 1000)")
-      ->check(integer_in(1, 1000000));
-  s->add_option("--ramp", a->drift.ramp, "Adaptive blob: ticks of the slow drift's ramp (default 2000)")
-      ->check(integer_in(1, 1000000));
+  CLI::Option* settle =
+      s->add_option(
+           "--settle", a->drift.settle,
+           "Adaptive blob: warm-up ticks after the drift's step or ramp before the cost from x0 (default 1000)")
+          ->check(integer_in(1, 1000000));
+  CLI::Option* ramp =
+      s->add_option("--ramp", a->drift.ramp, "Adaptive blob: ticks of the slow drift's ramp (default 2000)")
+          ->check(integer_in(1, 1000000));
   s->add_option("--noise-ticks", a->noise_ticks,
                 "Adaptive blob: the estimates under the campaign's sensor noise over this many ticks (e.g. 1000000)")
       ->check(integer_in(1000, 100000000));
@@ -447,7 +450,7 @@ void register_robustness_verb(CLI::App& app) {
               "Replace an existing output adp did not make, and use a blob exported from other settings");
   s->add_option("--max-input-mb", a->max_input_mb, "Raise the size limit of every input file to this many MB")
       ->check(integer_in(1, 1000000));
-  s->callback([a] {
+  s->callback([a, settle, ramp] {
     if (a->max_input_mb > 0) raise_input_limits(a->max_input_mb);
     const Config c = load_config(a->config, ConfigUse{true, true, a->retrain > 0 || a->drift.retrain});
     require_simulator(c, "robustness");
@@ -460,6 +463,10 @@ void register_robustness_verb(CLI::App& app) {
     if (a->noise_ticks > 0 && !adapt)
       throw std::runtime_error(
           "--noise-ticks needs an adaptive blob ([adapt] enabled = true in the config it was exported from)");
+    if ((settle->count() > 0 || ramp->count() > 0) && !adapt)
+      throw std::runtime_error(std::string(settle->count() > 0 ? "--settle" : "--ramp") +
+                               " needs an adaptive blob ([adapt] enabled = true in the config it was exported "
+                               "from): the fixed inverse has no warm-up");
     // The runs follow one another: memory is one run's, time all of them.
     if (a->noise_ticks > 0) work.push_back(estimate_sil(c, 1, a->noise_ticks, true));
     if (adapt) {

@@ -395,7 +395,10 @@ void register_verbs(CLI::App& app) {
     auto [s, a] = add("sil", "Run the firmware controller against the simulated plant, in lockstep");
     config_option(s, *a);
     s->add_option("--params", a->params, "Parameter blob")->required()->check(CLI::ExistingFile);
-    s->add_option("--x0", a->x0, "Initial state, comma-separated, inside the fault envelope (default: config run.x0)");
+    s->add_option("--x0", a->x0, "Initial state, comma-separated, inside the fault envelope (default: config run.x0)")
+        ->check(
+            CLI::Validator([](std::string& t) { return t.empty() ? std::string("the list is empty") : std::string(); },
+                           "LIST", "NONEMPTY"));
     s->add_option("--steps", a->steps, "Ticks to run (default: config run.steps)")->check(integer_in(1, 10000000));
     s->add_option("--csv", a->csv,
                   "Trajectory CSV to write (k,x1..xn,v..,u.., then utility, critic_value, cost_to_go)");
@@ -415,7 +418,10 @@ void register_verbs(CLI::App& app) {
     auto [s, a] = add("verify", "Ground truth: V*(x0) by trajectory optimisation on the true plant, gap and eta");
     config_option(s, *a);
     s->add_option("--params", a->params, "Parameter blob")->required()->check(CLI::ExistingFile);
-    s->add_option("--x0", a->x0, "Initial state, comma-separated, inside the fault envelope (default: config run.x0)");
+    s->add_option("--x0", a->x0, "Initial state, comma-separated, inside the fault envelope (default: config run.x0)")
+        ->check(
+            CLI::Validator([](std::string& t) { return t.empty() ? std::string("the list is empty") : std::string(); },
+                           "LIST", "NONEMPTY"));
     s->add_option("--grid", a->grid, "Also a GxG grid of initial states on [-1.5, 1.5]^2, with eta")
         ->check(integer_in(2, 101));
     s->add_option("--identified", a->identified,
