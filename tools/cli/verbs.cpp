@@ -5,6 +5,7 @@
 #include <cctype>
 #include <filesystem>
 #include <limits>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -114,8 +115,20 @@ void verb_collect(const Args& a) {
                                                                seed)),
                                c.collect.layout == "per_tick"));
   out.commit();
-  fmt::print("collect: {} transitions of {} ({}, {} runs, {} rows) -> {}\n", log.size(), c.plant, c.collect.mode,
-             log.info.runs, c.collect.layout == "per_tick" ? "per-tick" : "transition", a.out);
+  if (c.collect.layout == "per_tick") {
+    // A per-tick row per transition; a run's last row has no next reading,
+    // so the file gives one transition fewer per run (and a run of one row none).
+    std::map<Eigen::Index, long long> rows;
+    for (Eigen::Index k = 0; k < log.size(); ++k) ++rows[log.run_of(k)];
+    long long runs = 0;
+    for (const auto& [run, count] : rows) runs += count >= 2 ? 1 : 0;
+    fmt::print("collect: {} per-tick rows of {} ({}, {} runs), which give {} transitions in {} runs -> {}\n",
+               log.size(), c.plant, c.collect.mode, rows.size(), log.size() - static_cast<long long>(rows.size()),
+               runs, a.out);
+  } else {
+    fmt::print("collect: {} transitions of {} ({}, {} runs, transition rows) -> {}\n", log.size(), c.plant,
+               c.collect.mode, log.info.runs, a.out);
+  }
 }
 
 // The commands a user plays on a real plant; with a simulator, the envelope
