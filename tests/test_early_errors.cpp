@@ -78,6 +78,14 @@ TEST_CASE("a gamma of 1 is refused where verify runs naming cost.gamma and its l
   CHECK_NOTHROW(adp::cli::load_config((s / "c.toml").string()));
 }
 
+TEST_CASE("a value outside its range is shown as written", "[sil]") {
+  CHECK_THAT(run_refused("\ngamma = 0.35", "\ngamma = 1.0000001"),
+             Contains("'cost.gamma' must be in (0, 1] (it is 1.0000001)"));
+  CHECK_THAT(run_refused("[networks]\n", "[identify]\nholdout = 0.95\n\n[networks]\n"),
+             Contains("'identify.holdout' must be in (0, 0.9) (it is 0.95)"));
+  CHECK_THAT(run_refused("[networks]\n", "[identify]\noutput_noise = -1\n\n[networks]\n"), Contains("(it is -1)"));
+}
+
 TEST_CASE("a gamma whose verify horizon is too long is refused", "[sil]") {
   CHECK_THAT(run_refused("\ngamma = 0.35", "\ngamma = 0.99999"), Contains("more than 100000 steps"));
 }

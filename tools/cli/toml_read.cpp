@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "adp/files/files.hpp"
+#include "adp/format.hpp"
 #include "resources.hpp"
 #include "text.hpp"
 
@@ -19,6 +20,12 @@ void fail(const std::string& file, const toml::node* node, const std::string& ms
   os << file;
   if (node != nullptr && node->source().begin.line > 0) os << ":" << node->source().begin.line;
   os << ": " << msg;
+  // A range the value misses: the value too, as written.
+  if (node != nullptr && msg.find(" must be ") != std::string::npos) {
+    if (const auto* f = node->as_floating_point()) os << " (it is " << exact_text(f->get()) << ")";
+    else if (const auto* i = node->as_integer()) os << " (it is " << i->get() << ")";
+    else if (const auto* t = node->as_string()) os << " (it is '" << printable(t->get(), 40) << "')";
+  }
   throw std::runtime_error(os.str());
 }
 

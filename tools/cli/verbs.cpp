@@ -123,8 +123,8 @@ void verb_collect(const Args& a) {
     long long runs = 0;
     for (const auto& [run, count] : rows) runs += count >= 2 ? 1 : 0;
     fmt::print("collect: {} per-tick rows of {} ({}, {} runs), which give {} transitions in {} runs -> {}\n",
-               log.size(), c.plant, c.collect.mode, rows.size(), log.size() - static_cast<long long>(rows.size()),
-               runs, a.out);
+               log.size(), c.plant, c.collect.mode, rows.size(), log.size() - static_cast<long long>(rows.size()), runs,
+               a.out);
   } else {
     fmt::print("collect: {} transitions of {} ({}, {} runs, transition rows) -> {}\n", log.size(), c.plant,
                c.collect.mode, log.info.runs, a.out);
