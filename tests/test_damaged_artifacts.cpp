@@ -13,9 +13,11 @@
 #include <vector>
 
 #include "artifacts.hpp"
+#include "blob_io.hpp"
 #include "config.hpp"
 #include "pipeline.hpp"
 #include "support/adp_process.hpp"
+#include "support/refusal.hpp"
 
 namespace fs = std::filesystem;
 using Catch::Matchers::Contains;
@@ -224,4 +226,29 @@ TEST_CASE("every damage to trained.json is an error naming the key or harmless",
     (void)r.value(config().x0, adp::cli::hdp_options(config()));
     (void)r.policy(config().x0, adp::cli::hdp_options(config()));
   });
+}
+
+TEST_CASE("a blob edited after export and sealed again is refused naming the section", "[sil][needs:chain]") {
+  Sandbox s("resealed");
+  const std::string text = read_text(chain() / "params.bin");
+  const adp::blobio::Decoded d = adp::blobio::read(std::vector<std::uint8_t>(text.begin(), text.end()));
+  const auto resealed = [&](adp::blob::Section id, std::size_t at, float value, const std::string& name) {
+    adp::blobio::Sections sec = d.sections;
+    adp::blobio::at(sec, id)[at] = value;
+    const std::vector<std::uint8_t> b = adp::blobio::write(d.dims, sec, d.provenance);  // a CRC of its own
+    write_text(s / name, std::string(b.begin(), b.end()));
+    return (s / name).string();
+  };
+  const std::string cfg = (chain() / "small.toml").string();
+  const std::string wide = resealed(adp::blob::Section::EnvelopeMin, 0, -1e38f, "wide.bin");
+  CHECK_THAT(refused(s, {"sil", "--config", cfg, "--params", wide, "--json", "a.json"}),
+             Contains("wide.bin: its envelope_min differs from what config 'example1' exports") &&
+                 Contains("edited after export?"));
+  const std::string on = resealed(adp::blob::Section::Adaptation, adp::kAdaptEnabled, 1.0f, "on.bin");
+  CHECK_THAT(refused(s, {"faults", "--config", cfg, "--params", on, "--json", "b.json"}),
+             Contains("on.bin: its adaptation settings differ"));
+  // --force takes it as it is; the exported blob itself passes.
+  CHECK(run_adp(s, {"sil", "--config", cfg, "--params", wide, "--json", "c.json", "--force"}).code == 0);
+  CHECK(run_adp(s, {"sil", "--config", cfg, "--params", (chain() / "params.bin").string(), "--json", "d.json"}).code ==
+        0);
 }

@@ -21,6 +21,7 @@
 
 namespace adp::cli {
 
+using blob::Section;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
@@ -82,12 +83,23 @@ void check_link_budget(const Config& c, const Params<S>& p) {
 
 }  // namespace
 
-std::vector<float> adaptation_section(const Config& c, const IdentifyResult& id) {
-  std::vector<float> a(kAdaptSettingCount + kAdaptRangeCount * static_cast<std::size_t>(c.m));
+namespace {
+
+// The Adaptation section's settings, from the config alone.
+std::vector<float> adaptation_settings(const Config& c) {
+  std::vector<float> a(kAdaptSettingCount);
   a[kAdaptEnabled] = c.adapt ? 1.0f : 0.0f;
   a[kAdaptForgetting] = static_cast<float>(c.adapt_forgetting);
   a[kAdaptCovariance] = static_cast<float>(c.adapt_covariance);
   a[kAdaptEdgeTicks] = static_cast<float>(c.adapt_edge_ticks);
+  return a;
+}
+
+}  // namespace
+
+std::vector<float> adaptation_section(const Config& c, const IdentifyResult& id) {
+  std::vector<float> a = adaptation_settings(c);
+  a.resize(kAdaptSettingCount + kAdaptRangeCount * static_cast<std::size_t>(c.m));
   for (int j = 0; j < c.m; ++j) {
     float* r = a.data() + kAdaptSettingCount + kAdaptRangeCount * static_cast<std::ptrdiff_t>(j);
     const auto& model = id.identification.dead_zone[static_cast<std::size_t>(j)].model;
@@ -110,8 +122,58 @@ MonitorLimits monitor_limits(const Config& c, const VectorXd& holdout_rms, const
                        c.bias_window * c.bias_sigmas * holdout_rms + floor};
 }
 
+blobio::Sections config_sections(const Config& c) {
+  blobio::Sections s;
+  auto set = [&](Section id, std::vector<float> v) { blobio::at(s, id) = std::move(v); };
+  set(Section::EnvelopeMin, floats(c.fault_min));
+  set(Section::EnvelopeMax, floats(c.fault_max));
+  set(Section::CommandMin, inward(c.command_min, true));
+  set(Section::CommandMax, inward(c.command_max, false));
+  set(Section::Gamma, {static_cast<float>(c.gamma)});
+  set(Section::Q, floats(c.Q));
+  set(Section::R, floats(c.R));
+  set(Section::MonitorTicks,
+      {static_cast<float>(c.residual_persist), static_cast<float>(c.fault_clear), static_cast<float>(c.stuck_window),
+       static_cast<float>(c.tick_budget), static_cast<float>(c.bias_window)});
+  std::uint32_t report_only = 0;
+  for (const std::string& f : c.report_only)
+    report_only |= fault_bit(f == "model_residual"  ? FaultCode::ModelResidual
+                             : f == "deadline_miss" ? FaultCode::DeadlineMiss
+                                                    : FaultCode::AdaptationLimit);
+  set(Section::FaultReportOnly, {static_cast<float>(report_only)});
+  std::vector<float> real_time(kRealTimeCount);
+  real_time[kSamplePeriod] = static_cast<float>(c.sample_period);
+  real_time[kTelemetryDecimation] = static_cast<float>(c.telemetry_decimation);
+  real_time[kLinkBaud] = static_cast<float>(c.link_baud);
+  set(Section::RealTime, real_time);
+  return s;
+}
+
+void check_config_sections(const std::vector<std::uint8_t>& blob, const std::string& file, const Config& c) {
+  const blobio::Decoded d = blobio::read(blob);
+  const blobio::Sections want = config_sections(c);
+  for (int k = 0; k < static_cast<int>(Section::Count); ++k) {
+    const auto id = static_cast<Section>(k);
+    const std::vector<float>& w = blobio::at(want, id);
+    // The real-time settings are not in the settings hash (a config may
+    // change its [run] sample_period or [link] after export).
+    if (w.empty() || id == Section::RealTime) continue;
+    const std::vector<float>& got = blobio::at(d.sections, id);
+    if (got != w)
+      throw std::runtime_error(file + ": its " + blobio::section_name(id) + " differs from what config '" + c.name +
+                               "' exports, though its settings hash matches: edited after export? Export it again, "
+                               "or pass --force to use it as it is");
+  }
+  // The Adaptation section's settings (not its ranges, which come from the identification).
+  const std::vector<float>& a = blobio::at(d.sections, Section::Adaptation);
+  const std::vector<float> mine = adaptation_settings(c);
+  if (a.size() < mine.size() || !std::equal(mine.begin(), mine.end(), a.begin()))
+    throw std::runtime_error(file + ": its adaptation settings differ from what config '" + c.name +
+                             "' exports, though its settings hash matches: edited after export? Export it again, or "
+                             "pass --force to use it as it is");
+}
+
 std::vector<std::uint8_t> export_blob(const Config& c, const IdentifyResult& id, const hdp::Result& r) {
-  using blob::Section;
   const hdp::Options o = hdp_options(c);
   const auto& model = id.identification.model.net;
   blob::Dims d{static_cast<std::uint16_t>(c.n),
@@ -120,12 +182,10 @@ std::vector<std::uint8_t> export_blob(const Config& c, const IdentifyResult& id,
                static_cast<std::uint16_t>(r.critic.hidden()),
                static_cast<std::uint16_t>(model.network().hidden()),
                static_cast<std::uint16_t>(c.lut_points)};
-  blobio::Sections s;
+  blobio::Sections s = config_sections(c);
   auto set = [&](Section id_, std::vector<float> v) { blobio::at(s, id_) = std::move(v); };
   set(Section::StateOffset, floats(o.state_offset));
   set(Section::StateScale, floats(o.state_scale));
-  set(Section::EnvelopeMin, floats(c.fault_min));
-  set(Section::EnvelopeMax, floats(c.fault_max));
   VectorXd umin(c.m), umax(c.m), neutral(c.m);
   std::vector<float> vpos, vneg, wpos, wneg;
   for (int j = 0; j < c.m; ++j) {
@@ -148,12 +208,7 @@ std::vector<std::uint8_t> export_blob(const Config& c, const IdentifyResult& id,
   set(Section::OutputMax, floats(umax));
   set(Section::ActionOutOffset, floats(r.action_out_offset));
   set(Section::ActionOutScale, floats(r.action_out_scale));
-  set(Section::CommandMin, inward(c.command_min, true));
-  set(Section::CommandMax, inward(c.command_max, false));
   set(Section::CommandNeutral, floats(neutral));
-  set(Section::Gamma, {static_cast<float>(c.gamma)});
-  set(Section::Q, floats(c.Q));
-  set(Section::R, floats(c.R));
   put_network(s, r.action, Section::ActionW1, Section::ActionB1, Section::ActionW2, Section::ActionB2);
   put_network(s, r.critic, Section::CriticW1, Section::CriticB1, Section::CriticW2, Section::CriticB2);
   set(Section::CriticOutScale, {static_cast<float>(r.critic_scale)});
@@ -171,20 +226,6 @@ std::vector<std::uint8_t> export_blob(const Config& c, const IdentifyResult& id,
   set(Section::ResidualLimit, floats(lim.residual));
   set(Section::SpikeLimit, floats(lim.spike));
   set(Section::BiasLimit, floats(lim.bias));
-  set(Section::MonitorTicks,
-      {static_cast<float>(c.residual_persist), static_cast<float>(c.fault_clear), static_cast<float>(c.stuck_window),
-       static_cast<float>(c.tick_budget), static_cast<float>(c.bias_window)});
-  std::uint32_t report_only = 0;
-  for (const std::string& f : c.report_only)
-    report_only |= fault_bit(f == "model_residual"  ? FaultCode::ModelResidual
-                             : f == "deadline_miss" ? FaultCode::DeadlineMiss
-                                                    : FaultCode::AdaptationLimit);
-  set(Section::FaultReportOnly, {static_cast<float>(report_only)});
-  std::vector<float> real_time(kRealTimeCount);
-  real_time[kSamplePeriod] = static_cast<float>(c.sample_period);
-  real_time[kTelemetryDecimation] = static_cast<float>(c.telemetry_decimation);
-  real_time[kLinkBaud] = static_cast<float>(c.link_baud);
-  set(Section::RealTime, real_time);
   set(Section::Adaptation, adaptation_section(c, id));
   std::vector<std::uint8_t> bytes = blobio::write(d, s, blobio::Provenance{settings_hash(c, Stage::Export), c.name});
   // Refuse to export what the firmware would refuse to arm with.

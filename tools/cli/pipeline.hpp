@@ -13,6 +13,7 @@
 #include "adp/hdp/hdp.hpp"
 #include "adp/trainer/identify.hpp"
 #include "artifacts.hpp"
+#include "blob_io.hpp"
 #include "config.hpp"
 #include "coverage.hpp"
 #include "datalog.hpp"
@@ -73,6 +74,15 @@ MonitorLimits monitor_limits(const Config& c, const Eigen::VectorXd& holdout_rms
 // The blob's Adaptation section from the config's [adapt] and the
 // identified breakpoints (each may move by adapt.breakpoint_range of itself).
 std::vector<float> adaptation_section(const Config& c, const IdentifyResult& id);
+
+// The blob's sections that come from the config alone (envelope, command
+// limits, cost, monitor ticks, report-only faults, real-time settings).
+blobio::Sections config_sections(const Config& c);
+// Refuses a blob (file names it) whose config-only sections that the
+// settings hash covers (all but the real-time ones) or adaptation settings
+// differ from what c exports: its settings hash matches, so it was edited
+// after export.
+void check_config_sections(const std::vector<std::uint8_t>& blob, const std::string& file, const Config& c);
 
 // The firmware parameter blob, and the C++ header that bakes it into flash.
 std::vector<std::uint8_t> export_blob(const Config& c, const IdentifyResult& id, const hdp::Result& r);
