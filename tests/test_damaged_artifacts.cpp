@@ -6,6 +6,7 @@
 // JSON names its line and column without echoing raw bytes.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <filesystem>
 #include <functional>
 #include <nlohmann/json.hpp>
@@ -251,4 +252,23 @@ TEST_CASE("a blob edited after export and sealed again is refused naming the sec
   CHECK(run_adp(s, {"sil", "--config", cfg, "--params", wide, "--json", "c.json", "--force"}).code == 0);
   CHECK(run_adp(s, {"sil", "--config", cfg, "--params", (chain() / "params.bin").string(), "--json", "d.json"}).code ==
         0);
+}
+
+TEST_CASE("an inverse table that runs backwards is refused naming the key", "[unit][needs:chain]") {
+  json j = chain_json("identified.json");
+  json& v = j["dead_zone"][0]["table"]["v_pos"];
+  std::reverse(v.begin(), v.end());
+  CHECK_THROWS_WITH(adp::cli::identified_from_json(adp::cli::JsonIn(j, "identified.json"), config()),
+                    Contains("identified.json: dead_zone[0].table.v_pos: must rise strictly (entry 1)"));
+}
+
+TEST_CASE("an export the firmware would refuse names the section and its source", "[sil][needs:chain]") {
+  Sandbox s("export-culprit");
+  json j = chain_json("identified.json");
+  j["model"]["network"]["params"][0] = 1e300;  // a double, but no float
+  write_text(s / "identified.json", j.dump());
+  fs::copy_file(chain() / "trained.json", s / "trained.json");
+  check_refused(export_in(s), {"exported blob would be refused by the firmware: non-finite number",
+                               "section model_w1, entry 0", "from the identification (--identified)"});
+  CHECK(!fs::exists(s / "params.bin"));
 }

@@ -85,6 +85,17 @@ trainer::InverseTableData table_from(const JsonIn& j) {
   t.v_neg = j["v_neg"].vector(L);
   t.w_pos = j["w_pos"].vector(L);
   t.w_neg = j["w_neg"].vector(L);
+  // As the firmware's reader holds them (blob_reader.hpp): commands rising
+  // (falling) strictly away from the band, W from 0 and never falling.
+  if (!(t.v_neg(0) <= 0.0 && t.v_pos(0) >= 0.0))
+    j["v_pos"].fail("the table must start at the band: v_neg[0] <= 0 <= v_pos[0]");
+  if (!(t.w_pos(0) == 0.0 && t.w_neg(0) == 0.0)) j["w_pos"].fail("W must start at 0 (w_pos[0] = w_neg[0] = 0)");
+  for (Eigen::Index i = 1; i < L; ++i) {
+    if (!(t.v_pos(i) > t.v_pos(i - 1))) j["v_pos"].fail("must rise strictly (entry " + std::to_string(i) + ")");
+    if (!(t.v_neg(i) < t.v_neg(i - 1))) j["v_neg"].fail("must fall strictly (entry " + std::to_string(i) + ")");
+    if (!(t.w_pos(i) >= t.w_pos(i - 1))) j["w_pos"].fail("must not fall (entry " + std::to_string(i) + ")");
+    if (!(t.w_neg(i) >= t.w_neg(i - 1))) j["w_neg"].fail("must not fall (entry " + std::to_string(i) + ")");
+  }
   return t;
 }
 

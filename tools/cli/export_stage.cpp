@@ -173,6 +173,39 @@ void check_config_sections(const std::vector<std::uint8_t>& blob, const std::str
                              "pass --force to use it as it is");
 }
 
+namespace {
+
+// Where a section's numbers come from, for an export error.
+const char* origin(Section id) {
+  const std::string name = blobio::section_name(id);
+  if (name.rfind("action_", 0) == 0 || name.rfind("critic_", 0) == 0) return "the trained networks (--trained)";
+  if (name.rfind("model_", 0) == 0 || name.rfind("lut_", 0) == 0 || name.rfind("output_", 0) == 0 ||
+      name.find("_limit") != std::string::npos || name == "command_neutral" || name == "adaptation")
+    return "the identification (--identified)";
+  return "the config";
+}
+
+// For an export the firmware would refuse: the first section that holds a
+// number a float cannot (a non-finite blob), or the table (not monotone),
+// and where it came from; "" otherwise.
+std::string culprit(const blobio::Sections& s, blob::Status st) {
+  if (st == blob::Status::NonFinite) {
+    for (int k = 0; k < static_cast<int>(Section::Count); ++k) {
+      const auto id = static_cast<Section>(k);
+      const std::vector<float>& v = blobio::at(s, id);
+      for (std::size_t i = 0; i < v.size(); ++i)
+        if (!std::isfinite(v[i]))
+          return fmt::format(" (section {}, entry {}: a number a float cannot hold, from {})", blobio::section_name(id),
+                             i, origin(id));
+    }
+  }
+  if (st == blob::Status::NotMonotone)
+    return " (the lut_v_pos and lut_v_neg tables, from the identification: --identified)";
+  return "";
+}
+
+}  // namespace
+
 std::vector<std::uint8_t> export_blob(const Config& c, const IdentifyResult& id, const hdp::Result& r) {
   const hdp::Options o = hdp_options(c);
   const auto& model = id.identification.model.net;
@@ -239,7 +272,7 @@ std::vector<std::uint8_t> export_blob(const Config& c, const IdentifyResult& id,
       if (st == blob::Status::Ok) st = blob::load_adaptation(bytes.data(), bytes.size(), *p, adaptation);
       if (st != blob::Status::Ok)
         throw std::runtime_error(std::string("exported blob would be refused by the firmware: ") +
-                                 blob::status_name(st));
+                                 blob::status_name(st) + culprit(s, st));
       check_link_budget(c, *p);
       checked = true;
     });
