@@ -150,6 +150,12 @@ TEST_CASE("a table cut short is one error naming it", "[sil][needs:chain]") {
   damage_file(s, "identified.json", [](json& j) { j["dead_zone"][0]["table"]["w_neg"].erase(3); });
   fs::copy_file(chain() / "trained.json", s / "trained.json");
   check_refused(export_in(s), {"dead_zone[0].table.w_neg: expected 97 numbers, found 96"});
+  // The first table cut short is the one named, against networks.lut_points.
+  damage_file(s, "identified.json", [](json& j) {
+    json& v = j["dead_zone"][0]["table"]["v_pos"];
+    v.erase(v.begin() + 3, v.end());
+  });
+  check_refused(export_in(s), {"dead_zone[0].table.v_pos: expected 97 numbers, found 3"});
 }
 
 TEST_CASE("trained networks with a missing history are one error", "[sil][needs:chain]") {

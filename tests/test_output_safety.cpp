@@ -142,6 +142,19 @@ TEST_CASE("run refuses an earlier result with a file added", "[sil]") {
   CHECK_THAT(refused(s, {"run", "--config", "small.toml", "--out", "res"}), Contains("'notes.txt'"));
 }
 
+TEST_CASE("run refuses an earlier result whose manifest lists a path outside it", "[sil]") {
+  Sandbox s("manifest-path");
+  small_config(s);
+  fake_earlier_result(s / "res");
+  json m = json::parse(read_text(s / "res" / "adp-manifest.json"));
+  m["files"]["../precious.txt"] = {{"bytes", 1}, {"fnv1a64", "0000000000000000"}};
+  write_text(s / "res" / "adp-manifest.json", m.dump(2));
+  write_text(s / "precious.txt", "x");
+  CHECK_THAT(refused(s, {"run", "--config", "small.toml", "--out", "res"}),
+             Contains("lists '../precious.txt', which is not a file adp run writes in its folder"));
+  CHECK(read_text(s / "precious.txt") == "x");
+}
+
 TEST_CASE("run refuses an earlier result with a changed file", "[sil]") {
   Sandbox s("changed");
   small_config(s);

@@ -73,14 +73,15 @@ json table_json(const trainer::InverseTableData& t) {
               {"v_neg", vec(t.v_neg)}, {"w_pos", vec(t.w_pos)}, {"w_neg", vec(t.w_neg)}};
 }
 
-trainer::InverseTableData table_from(const JsonIn& j) {
+// points: the config's networks.lut_points, which every table must have.
+trainer::InverseTableData table_from(const JsonIn& j, int points) {
   trainer::InverseTableData t;
   t.u_min = j["u_min"].number();
   t.u_max = j["u_max"].number();
   if (!(t.u_min < 0.0 && t.u_max > 0.0)) j["u_min"].fail("the table needs u_min < 0 < u_max");
   t.r_diag = j["r_diag"].number();
   if (!(t.r_diag > 0.0)) j["r_diag"].fail("must be positive");
-  const auto L = static_cast<Eigen::Index>(j["v_pos"].size(2, 65535));
+  const auto L = static_cast<Eigen::Index>(points);
   t.v_pos = j["v_pos"].vector(L);
   t.v_neg = j["v_neg"].vector(L);
   t.w_pos = j["w_pos"].vector(L);
@@ -201,7 +202,7 @@ IdentifyResult identified_from_json(const JsonIn& j, const Config& c) {
     trainer::DeadZoneModel mdl = checked(d, [&] {
       return trainer::DeadZoneModel(std::move(gain), v_offset, v_scale, g_offset, g_scale, b_l, b_r, vmin, vmax);
     });
-    trainer::InverseTableData table = table_from(d["table"]);
+    trainer::InverseTableData table = table_from(d["table"], c.lut_points);
     trainer::DeadZoneIdentification di{mdl, table, fit_from(d["fit"]), {}, {}, 0, 0, 0, 0.0};
     const Eigen::VectorXd bl = d["b_l_bracket"].vector(2), br = d["b_r_bracket"].vector(2);
     di.b_l_bracket[0] = bl(0);

@@ -165,6 +165,10 @@ void check_earlier_result(const std::string& typed, const fs::path& dir) {
   if (in["made_by"].string() != "adp run") in["made_by"].fail("not made by adp run");
   const JsonIn listed = in["files"];
   if (!listed.raw().is_object()) listed.fail("expected an object");
+  // adp run lists the plain names of the files it wrote, and nothing else.
+  for (const auto& [name, entry] : listed.raw().items())
+    if (name.empty() || name == "." || name == ".." || name.find('/') != std::string::npos || name == kManifestName)
+      listed.fail("lists " + q(name) + ", which is not a file adp run writes in its folder");
   for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
     const std::string name = it->path().filename().string();
     if (name == kManifestName) continue;
