@@ -124,7 +124,8 @@ std::vector<Eigen::Index> far_off(const ModelNet& net, const Eigen::MatrixXd& X,
     const double mid = median(r);
     for (double& x : r) x = std::abs(x - mid);
     const double limit = std::max(sigmas * 1.4826 * median(r), 0.5 * inc(i));
-    for (Eigen::Index k = 0; k < R.cols(); ++k) far[static_cast<std::size_t>(k)] |= std::abs(R(i, k) - mid) > limit;
+    for (Eigen::Index k = 0; k < R.cols(); ++k)
+      if (std::abs(R(i, k) - mid) > limit) far[static_cast<std::size_t>(k)] = 1;
   }
   std::vector<Eigen::Index> out;
   for (Eigen::Index k = 0; k < X.cols(); ++k)
