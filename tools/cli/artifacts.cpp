@@ -355,7 +355,7 @@ std::vector<std::uint8_t> read_blob(const std::string& path, const Config& c, bo
     throw std::runtime_error(path + ": parameter blob has " + dims_text(d.dims) +
                              ", the config's plant n=" + std::to_string(c.n) + " m=" + std::to_string(c.m));
   check_blob_provenance(bytes, path, c, force);
-  if (!force) check_config_sections(bytes, path, c);
+  if (!force) check_config_sections(d, path, c);
   return bytes;
 }
 

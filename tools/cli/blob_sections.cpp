@@ -80,8 +80,7 @@ blobio::Sections config_sections(const Config& c) {
   return s;
 }
 
-void check_config_sections(const std::vector<std::uint8_t>& blob, const std::string& file, const Config& c) {
-  const blobio::Decoded d = blobio::read(blob);
+void check_config_sections(const blobio::Decoded& d, const std::string& file, const Config& c) {
   const blobio::Sections want = config_sections(c);
   for (int k = 0; k < static_cast<int>(Section::Count); ++k) {
     const auto id = static_cast<Section>(k);

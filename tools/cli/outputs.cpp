@@ -48,14 +48,16 @@ bool same_file(const fs::path& a, const fs::path& b) {
   return canonical_or_normal(a) == canonical_or_normal(b);
 }
 
-bool adp_made(OutputKind kind, const fs::path& p) {
+// The adp verb that made the file p ("adp sil"), "" if adp did not make
+// it; blobs and headers only adp export makes.
+std::string maker_of(OutputKind kind, const fs::path& p) {
   switch (kind) {
-    case OutputKind::Json: return adp_made_json(p.string());
-    case OutputKind::Csv: return adp_made_csv(p.string());
-    case OutputKind::Blob: return adp_made_blob(p.string());
-    case OutputKind::Header: return adp_made_header(p.string());
+    case OutputKind::Json: return adp_maker_json(p.string());
+    case OutputKind::Csv: return adp_maker_csv(p.string());
+    case OutputKind::Blob: return adp_made_blob(p.string()) ? "adp export" : "";
+    case OutputKind::Header: return adp_made_header(p.string()) ? "adp export" : "";
   }
-  return false;
+  return "";
 }
 
 const char* provenance_hint(OutputKind kind) {
@@ -121,13 +123,12 @@ void Outputs::declare(const std::string& option, const std::string& typed, Outpu
     if (S_ISDIR(st.st_mode)) throw std::runtime_error(option + " " + q(typed) + " is a folder; give a file name");
     if (!S_ISREG(st.st_mode))
       throw std::runtime_error(option + " " + q(typed) + " is not a regular file (a device, a FIFO or a socket)");
-    if (!force_ && !adp_made(kind, p))
+    // Read once, and only when it decides something.
+    const std::string by = force_ ? maker_ : maker_of(kind, p);
+    if (by.empty())
       throw std::runtime_error(option + " " + q(typed) + " exists and adp did not make it (" + provenance_hint(kind) +
                                "): choose another name, or pass --force to replace it");
-    const std::string by = kind == OutputKind::Json  ? adp_maker_json(p.string())
-                           : kind == OutputKind::Csv ? adp_maker_csv(p.string())
-                                                     : maker_;
-    if (!force_ && by != maker_)
+    if (by != maker_)
       throw std::runtime_error(option + " " + q(typed) + " is an output of " + by + ", which " + maker_ +
                                " would replace: choose another name, or pass --force to replace it");
   }

@@ -78,11 +78,11 @@ std::vector<float> adaptation_section(const Config& c, const IdentifyResult& id)
 // The blob's sections that come from the config alone (envelope, command
 // limits, cost, monitor ticks, report-only faults, real-time settings).
 blobio::Sections config_sections(const Config& c);
-// Refuses a blob (file names it) whose config-only sections that the
+// Refuses a blob (decoded, file names it) whose config-only sections that the
 // settings hash covers (all but the real-time ones) or adaptation settings
 // differ from what c exports: its settings hash matches, so it was edited
 // after export.
-void check_config_sections(const std::vector<std::uint8_t>& blob, const std::string& file, const Config& c);
+void check_config_sections(const blobio::Decoded& d, const std::string& file, const Config& c);
 
 // The firmware parameter blob, and the C++ header that bakes it into flash.
 std::vector<std::uint8_t> export_blob(const Config& c, const IdentifyResult& id, const hdp::Result& r);

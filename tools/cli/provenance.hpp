@@ -55,12 +55,10 @@ void check_provenance(const json& artifact, const std::string& file, const Confi
 // The same for a parameter blob (its provenance section, blobio::read).
 void check_blob_provenance(const std::vector<std::uint8_t>& blob, const std::string& file, const Config& c, bool force);
 
-// Did adp make this existing file? (Its provenance, by kind.)
-// The verb an adp JSON or CSV file names as its maker ("adp sil"), "" if none.
+// Did adp make this existing file? (Its provenance, by kind: for a JSON or
+// CSV file the verb it names as its maker, "adp sil", or "" if none.)
 std::string adp_maker_json(const std::string& path);
 std::string adp_maker_csv(const std::string& path);
-bool adp_made_json(const std::string& path);
-bool adp_made_csv(const std::string& path);
 bool adp_made_header(const std::string& path);
 bool adp_made_blob(const std::string& path);
 

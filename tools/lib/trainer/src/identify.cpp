@@ -110,12 +110,11 @@ double median(std::vector<double> v) {
   return *mid;
 }
 
-// The transitions whose residual under `net` lies beyond `sigmas` robust
-// standard deviations of its state and beyond half the state's RMS
+// The transitions whose residual R = x_next - F(x, u) lies beyond `sigmas`
+// robust standard deviations of its state and beyond half the state's RMS
 // increment (ModelIdentifyOptions::outlier_sigmas).
-std::vector<Eigen::Index> far_off(const ModelNet& net, const Eigen::MatrixXd& X, const Eigen::MatrixXd& U,
-                                  const Eigen::MatrixXd& Xnext, double sigmas) {
-  const Eigen::MatrixXd R = net.predict_batch(X, U) - Xnext;
+std::vector<Eigen::Index> far_off(const Eigen::MatrixXd& R, const Eigen::MatrixXd& X, const Eigen::MatrixXd& Xnext,
+                                  double sigmas) {
   const Eigen::VectorXd inc = row_rms(Xnext - X);
   std::vector<char> far(static_cast<std::size_t>(X.cols()), 0);
   for (Eigen::Index i = 0; i < R.rows(); ++i) {
@@ -283,13 +282,30 @@ ModelIdentification identify_model(const Eigen::MatrixXd& X, const Eigen::Matrix
                           {}};
   (void)n_train;
 
+  // Every transition's residual: for the outliers and the noise floor.
+  const Eigen::MatrixXd R = Xnext - out.net.predict_batch(X, U);
+  // A first fit pulled by an outlier is off elsewhere too: what the fit
+  // without the candidates still leaves far off is what is left out.
+  const auto few = [&](const std::vector<Eigen::Index>& far) {
+    return !far.empty() && static_cast<double>(far.size()) <= opt.outlier_share * static_cast<double>(N);
+  };
+  if (opt.outlier_sigmas > 0) {
+    const std::vector<Eigen::Index> far = far_off(R, X, Xnext, opt.outlier_sigmas);
+    if (few(far)) {
+      ModelIdentification refit = without(X, U, Xnext, opt, far);
+      const std::vector<Eigen::Index> still =
+          far_off(Xnext - refit.net.predict_batch(X, U), X, Xnext, opt.outlier_sigmas);
+      if (still == far) return refit;
+      if (few(still)) return without(X, U, Xnext, opt, still);
+    }
+  }
+
   // The noise floor from the chained transitions' residuals.
   std::vector<Eigen::Index> pairs;
   for (std::size_t k = 0; k + 1 < opt.chained.size(); ++k)
     if (opt.chained[k]) pairs.push_back(static_cast<Eigen::Index>(k));
   out.noise_pairs = static_cast<Eigen::Index>(pairs.size());
   if (out.noise_pairs >= kNoiseMinPairs) {
-    const Eigen::MatrixXd R = Xnext - out.net.predict_batch(X, U);
     Eigen::VectorXd cross = Eigen::VectorXd::Zero(n), jdiag = Eigen::VectorXd::Zero(n);
     Eigen::MatrixXd j2 = Eigen::MatrixXd::Zero(n, n);
     for (const Eigen::Index k : pairs) {
@@ -304,20 +320,6 @@ ModelIdentification identify_model(const Eigen::MatrixXd& X, const Eigen::Matrix
     out.sensor_noise = var.cwiseSqrt();
     out.noise_floor = (var + j2 * var).cwiseSqrt();
     out.noise_floor_total = std::sqrt(out.noise_floor.squaredNorm() / n);
-  }
-  // A first fit pulled by an outlier is off elsewhere too: what the fit
-  // without the candidates still leaves far off is what is left out.
-  const auto few = [&](const std::vector<Eigen::Index>& far) {
-    return !far.empty() && static_cast<double>(far.size()) <= opt.outlier_share * static_cast<double>(N);
-  };
-  if (opt.outlier_sigmas > 0) {
-    const std::vector<Eigen::Index> far = far_off(out.net, X, U, Xnext, opt.outlier_sigmas);
-    if (few(far)) {
-      ModelIdentification refit = without(X, U, Xnext, opt, far);
-      const std::vector<Eigen::Index> still = far_off(refit.net, X, U, Xnext, opt.outlier_sigmas);
-      if (still == far) return refit;
-      if (few(still)) return without(X, U, Xnext, opt, still);
-    }
   }
   return out;
 }
