@@ -294,6 +294,14 @@ TEST_CASE("cli: an unknown plant is refused and the known ones listed") {
                  {"'plant.model' = 'no_such_plant' is not one of", "example1"});
 }
 
+TEST_CASE("cli: train.critic_weight_floor outside [0.001, 1e6] is refused") {
+  for (const std::string f : {"0", "-1", "0.0001", "1e7"})
+    expect_edit_refused_at("[train]\n", "[train]\ncritic_weight_floor = " + f + "\n", "critic_weight_floor",
+                           "'train.critic_weight_floor' must be in [0.001, 1e6]");
+  expect_edit_refused_at("[train]\n", "[train]\ncritic_weight_floor = nan\n", "critic_weight_floor",
+                         "'train.critic_weight_floor' must be a finite number");
+}
+
 TEST_CASE("cli: an unknown optimizer is refused") {
   TempDir t("optimizer");
   config(t, edit(example1_text(), "[train]\noptimizer = \"lm\"", "[train]\noptimizer = \"sgd\""));

@@ -300,3 +300,39 @@ TEST_CASE("HDP's V^i(x0) follows the exact value iteration and is nondecreasing 
       "iterations, the largest %.3f%% of V*\n",
       critic_output(t.r).c_str(), 100.0 * worst_track, decreases, t.r.history.size(), 100.0 * worst_drop / vstar);
 }
+
+// The critic's sample weights, mean / (target + f mean): a smaller floor f
+// weighs the valley more, so the critic's relative error there falls. On
+// the linear plant, mean |V/V* - 1| over the states of the grid (step 0.05)
+// with 0.1 <= |x| <= 0.35, the valley, against the run with f = 1.
+TEST_CASE("HDP's critic weight floor weighs the valley and must be positive") {
+  const Linear p;
+  const Mat P = dare(p);
+  const auto valley_error = [&](double floor) {
+    adp::hdp::Options o = linear_options(p, 30);
+    o.critic_weight_floor = floor;
+    const adp::hdp::Result r =
+        adp::hdp::train(linear_identified(p), o, uniform_states(400, 11), uniform_states(100, 12), vec2(0.6, -0.5));
+    double sum = 0;
+    int count = 0;
+    for (int i = -7; i <= 7; ++i)
+      for (int j = -7; j <= 7; ++j) {
+        const Vec x = vec2(0.05 * i, 0.05 * j);
+        if (x.norm() < 0.1 || x.norm() > 0.35) continue;
+        sum += std::abs(r.value(x, o) / quad(x, P) - 1.0);
+        ++count;
+      }
+    return sum / count;
+  };
+  const double at_one = valley_error(1.0), at_tenth = valley_error(0.1);
+  std::printf("hdp linear: valley mean |V/V* - 1| %.3f%% with weight floor 1, %.3f%% with 0.1\n", 100 * at_one,
+              100 * at_tenth);
+  CHECK(at_tenth < at_one);
+  adp::hdp::Options o = linear_options(p, 1);
+  for (const double bad : {0.0, -1.0, std::nan("")}) {
+    o.critic_weight_floor = bad;
+    CHECK_THROWS_WITH(adp::hdp::train(linear_identified(p), o, uniform_states(40, 11), uniform_states(10, 12),
+                                      vec2(0.6, -0.5)),
+                      Catch::Matchers::Contains("weight floor must be positive"));
+  }
+}

@@ -19,6 +19,7 @@
 #include "adp/params.hpp"
 #include "blob_io.hpp"
 #include "config.hpp"
+#include "pipeline.hpp"
 #include "provenance.hpp"
 #include "support/adp_process.hpp"
 
@@ -107,6 +108,7 @@ TEST_CASE("the settings hash follows every setting identify and train and export
       {"[networks]\n", "[identify]\ncoverage_cells = 8\n\n[networks]\n", Stage::Identify},
       {"[networks]\n", "[identify]\ncoverage_min_samples = 4\n\n[networks]\n", Stage::Identify},
       {"samples = 300", "samples = 300\ncoverage_margin = 2", Stage::Train},
+      {"samples = 300", "samples = 300\ncritic_weight_floor = 0.5", Stage::Train},
       {"\ngamma = 0.35", "\ngamma = 0.4", Stage::Train},
       {"Q = [[1.0, 0.0], [0.0, 1.0]]", "Q = [[2.0, 0.0], [0.0, 1.0]]", Stage::Train},
       {"critic_hidden = 8", "critic_hidden = 9", Stage::Train},
@@ -137,6 +139,16 @@ TEST_CASE("the settings hash follows every setting identify and train and export
       else CHECK(hash(c, st) != hash(base, st));
     }
   }
+}
+
+TEST_CASE("train.critic_weight_floor reaches the trainer: 1 by default and 0.1 in example1-g095", "[unit]") {
+  const std::string configs = test_support::env("ADP_SOURCE_DIR") + "/configs/";
+  const adp::cli::Config plain = adp::cli::load_config(configs + "example1.toml");
+  const adp::cli::Config g095 = adp::cli::load_config(configs + "example1-g095.toml");
+  CHECK(plain.critic_weight_floor == 1.0);
+  CHECK(adp::cli::hdp_options(plain).critic_weight_floor == 1.0);
+  CHECK(g095.critic_weight_floor == 0.1);
+  CHECK(adp::cli::hdp_options(g095).critic_weight_floor == 0.1);
 }
 
 TEST_CASE("every output carries its provenance", "[sil][needs:chain]") {

@@ -360,6 +360,9 @@ Config load_config(const std::string& path, const ConfigUse& use, const std::str
     c.max_iterations = t.get_int("max_iterations", std::max(c.iterations, 50), c.iterations, 100000);
     c.train_samples = t.get_int("samples", c.train_samples, 20, 1000000);
     c.coverage_margin = t.get_int("coverage_margin", c.coverage_margin, 0, 1000);
+    c.critic_weight_floor = t.get_number("critic_weight_floor", c.critic_weight_floor);
+    if (!(c.critic_weight_floor >= 1e-3 && c.critic_weight_floor <= 1e6))
+      fail(path, t.find("critic_weight_floor"), "'train.critic_weight_floor' must be in [0.001, 1e6]");
     t.finish();
     for (double lr : {c.critic_learning_rate, c.action_learning_rate})
       if (!(lr > 0.0 && lr < 10.0)) fail(path, nullptr, "learning rates must be in (0, 10)");

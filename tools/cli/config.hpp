@@ -102,6 +102,9 @@ struct Config {
   bool until_converged = false;  // go on until the Bellman residual stops falling
   int max_iterations = 50;
   int train_samples = 1000;
+  // The critic's sample weights, mean / (target + critic_weight_floor * mean)
+  // (hdp::Options; docs/design-choices.md).
+  double critic_weight_floor = 1.0;
   // Trajectory logs: HDP's states are drawn over the covered cells grown by
   // this many cells (0: the covered cells alone).
   int coverage_margin = 1;

@@ -94,6 +94,7 @@ std::vector<std::pair<std::string, std::string>> stage_settings(const Config& c,
       {"train.max_iterations", std::to_string(c.max_iterations)},
       {"train.samples", std::to_string(c.train_samples)},
       {"train.coverage_margin", std::to_string(c.coverage_margin)},
+      {"train.critic_weight_floor", num(c.critic_weight_floor)},
   };
   out.insert(out.end(), train.begin(), train.end());
   if (s == Stage::Train) return out;

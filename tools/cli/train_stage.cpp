@@ -29,6 +29,7 @@ hdp::Options hdp_options(const Config& c) {
   o.iterations = c.iterations;
   o.until_converged = c.until_converged;
   o.max_iterations = c.max_iterations;
+  o.critic_weight_floor = c.critic_weight_floor;
   o.seed = c.seed + 40;
   o.state_offset = 0.5 * (c.train_min + c.train_max);
   o.state_scale = (2.0 * VectorXd::Ones(c.n)).cwiseQuotient(c.train_max - c.train_min);

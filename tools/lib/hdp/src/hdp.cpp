@@ -100,6 +100,8 @@ Result train(const IdentifiedPlant& id, const Options& o, const Mat& train_state
   if (o.Q.rows() != n || o.Q.cols() != n || o.r_diag.size() != m || (o.r_diag.array() <= 0).any())
     throw std::invalid_argument("HDP: Q must be n x n and R's diagonal positive");
   if (!(o.gamma > 0 && o.gamma <= 1)) throw std::invalid_argument("HDP: gamma must be in (0, 1]");
+  if (!(o.critic_weight_floor > 0 && std::isfinite(o.critic_weight_floor)))
+    throw std::invalid_argument("HDP: the critic's weight floor must be positive and finite");
   const Eigen::Index N = train_states.cols(), H = holdout_states.cols();
 
   Result r;
@@ -154,12 +156,14 @@ Result train(const IdentifiedPlant& id, const Options& o, const Mat& train_state
     r.critic_offset = o.critic_output_floor;
     r.critic_scale = targets.maxCoeff() / 0.3;
     if (!(r.critic_scale > 0)) throw std::runtime_error("HDP: critic targets are not positive");
-    // Sample weights mean / (target + mean): the valley, where the policy is
-    // decided and V is small, counts up to twice as much as the rim
-    // (docs/design-choices.md has what it changed).
+    // Sample weights mean / (target + f mean), f = o.critic_weight_floor:
+    // the valley, where the policy is decided and V is small, counts up to
+    // (1 + f) / f times as much as a state of mean target, so the critic's
+    // error there is nearer a relative one (docs/design-choices.md has
+    // what it changed).
     Vec cw(N);
     const double mean_target = targets.mean();
-    for (Eigen::Index k = 0; k < N; ++k) cw(k) = mean_target / (targets(k) + mean_target);
+    for (Eigen::Index k = 0; k < N; ++k) cw(k) = mean_target / (targets(k) + o.critic_weight_floor * mean_target);
     cw *= static_cast<double>(N) / cw.sum();
     trainer::Samples cs{Xn, (targets.transpose() / r.critic_scale).array() + r.critic_offset, cw};
     const auto cfit = fit(r.critic, cs, o, o.critic_learning_rate, i == 0);

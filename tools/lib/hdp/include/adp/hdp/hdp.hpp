@@ -67,6 +67,9 @@ struct Options {
   int n_star = 1000;
   int critic_hidden = 8, action_hidden = 8;
   double critic_output_floor = 0.2;  // the logistic's value at V = 0
+  // The critic's sample weights are mean / (target + critic_weight_floor *
+  // mean), mean the targets' mean: smaller floors weight the valley more.
+  double critic_weight_floor = 1.0;
   Optimizer optimizer = Optimizer::LevenbergMarquardt;
   double critic_learning_rate = 0.05, action_learning_rate = 0.05;
   int iterations = 50;
