@@ -145,7 +145,9 @@ TEST_CASE("breakpoints: output noise 0.05, both paper dead-zones, 200 seeds", "[
     // dead-zone. The nonlinear one misses on its worst seeds (measured: 0.043
     // on the left, whose slope of 0.6 at the breakpoint gives 1.7 times the
     // error for the same noise, sd 0.013; 0.035 on the right), which the
-    // docs report; at least 95% of its seeds meet it on each side.
+    // docs report; at least 95% of its seeds meet it on each side. The
+    // spread is what the degree-4 gain allows, about 6 sigma / (slope
+    // sqrt(samples beyond the edge)); docs/data.md has the comparison.
     if (std::string(c.name) == "linear") {
       CHECK(r.left.max_abs() < 0.03);
       CHECK(r.right.max_abs() < 0.03);
