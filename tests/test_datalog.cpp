@@ -9,6 +9,8 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+
 #include <atomic>
 #include <filesystem>
 #include <string>
@@ -107,6 +109,18 @@ TEST_CASE("datalog: a byte-order mark, CRLF, comments, blank lines, quotes and '
   const DataLog c = read("x1\tx2\tv1\tu1\n0\t0\t1\t0.9\n0.1\t0\t1\t0.9\n");
   CHECK(c.info.layout == "per_tick");
   CHECK(c.size() == 1);
+  // Lines that end in a CR alone, as old spreadsheets export them: the same
+  // rows and line numbers as with LF.
+  std::string lf = "# a comment\nx1,x2,v1,u1,x1_next,x2_next\n";
+  for (int k = 0; k < 40; ++k) lf += k == 1 ? "1,2,0.5,oops,1,2\n" : std::to_string(k) + ",2,0.5,0.4,1,2\n";
+  std::string cr = lf;
+  std::replace(cr.begin(), cr.end(), '\n', '\r');
+  const DataLog from_lf = read(lf), from_cr = read(cr);
+  REQUIRE(from_cr.size() == 39);
+  CHECK(from_cr.X == from_lf.X);
+  CHECK(from_cr.line == from_lf.line);
+  REQUIRE(from_cr.info.skipped_examples.size() == 1);
+  CHECK_THAT(from_cr.info.skipped_examples[0], Contains("line 4: field 4 ('u1') is 'oops'"));
 }
 
 TEST_CASE("datalog: rows with a missing or non-finite field are skipped, counted and break the run") {
@@ -169,6 +183,28 @@ TEST_CASE("datalog: a reading outside the bounds given is a bad row, skipped and
     CHECK_THAT(e.what(), Contains("2 of 20 data rows (10.0%) have a missing or non-finite field or a reading "
                                   "outside the fault envelope, at most 5% may"));
   }
+}
+
+TEST_CASE("datalog: a command outside the command bounds given is a bad row, skipped and counted") {
+  std::string text = "x1,x2,v1,u1,x1_next,x2_next\n";
+  for (int k = 0; k < 40; ++k) text += k == 5 ? "0,0,1e30,0.9,0,0\n" : "0,0,1,0.9,0,0\n";
+  const TempFile f(text);
+  ReadingBounds b;
+  b.command_min = Eigen::VectorXd::Constant(1, -6.3);
+  b.command_max = Eigen::VectorXd::Constant(1, 6.3);
+  b.command_name = "the command limits widened by their span";
+  const DataLog log = read_datalog(f.path(), 2, 1, 1, 0.05, b);
+  CHECK(log.size() == 39);
+  REQUIRE(log.info.skipped_examples.size() == 1);
+  CHECK_THAT(log.info.skipped_examples[0],
+             Contains("line 7: field 3 ('v1') is 1e+30, outside the command limits widened by their span [-6.3, 6.3]"));
+  CHECK((log.V.array().abs() <= 6.3).all());
+  std::string many = "x1,x2,v1,u1,x1_next,x2_next\n";
+  for (int k = 0; k < 20; ++k) many += k % 10 == 3 ? "0,0,7,0,0,0\n" : "0,0,0,0,0,0\n";
+  const TempFile g(many);
+  CHECK_THROWS_WITH(read_datalog(g.path(), 2, 1, 1, 0.05, b),
+                    Contains("2 of 20 data rows (10.0%) have a missing or non-finite field or a command outside the "
+                             "command limits widened by their span, at most 5% may"));
 }
 
 TEST_CASE("datalog: a field with a NUL byte inside is bad, and its example shows the byte") {

@@ -135,7 +135,8 @@ std::string datalog_header(int n, int m) {
 
 DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double max_bad_share,
                      const ReadingBounds& bounds) {
-  if (bounds.min.size() != 0 && (bounds.min.size() != n || bounds.max.size() != n))
+  if ((bounds.min.size() != 0 && (bounds.min.size() != n || bounds.max.size() != n)) ||
+      (bounds.command_min.size() != 0 && (bounds.command_min.size() != m || bounds.command_max.size() != m)))
     throw std::invalid_argument("read_datalog: reading bounds of another dimension");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(path + ": cannot open data log");
@@ -144,10 +145,12 @@ DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double
   int lineno = 0;
   const auto next_line = [&](std::string& line) {
     if (pos >= text.size()) return false;
-    const std::size_t end = text.find('\n', pos);
+    // A line ends in LF, CRLF or a CR alone (old spreadsheet exports).
+    const std::size_t end = text.find_first_of("\r\n", pos);
     line = text.substr(pos, end == std::string::npos ? std::string::npos : end - pos);
-    pos = end == std::string::npos ? text.size() : end + 1;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
+    pos = end == std::string::npos                                              ? text.size()
+          : text[end] == '\r' && end + 1 < text.size() && text[end + 1] == '\n' ? end + 2
+                                                                                : end + 1;
     ++lineno;
     return true;
   };
@@ -270,13 +273,14 @@ DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double
       }
     };
     // A reading outside the bounds, after its fields parsed.
-    const auto inside = [&](const std::vector<long>& cols, const std::vector<double>& x) {
-      for (std::size_t i = 0; i < cols.size() && ok && bounds.min.size() != 0; ++i) {
+    const auto inside = [&](const std::vector<long>& cols, const std::vector<double>& x, const Eigen::VectorXd& lo,
+                            const Eigen::VectorXd& hi, const std::string& range) {
+      for (std::size_t i = 0; i < cols.size() && ok && lo.size() != 0; ++i) {
         const auto k = static_cast<Eigen::Index>(i);
-        if (!(x[i] >= bounds.min(k) && x[i] <= bounds.max(k))) {
+        if (!(x[i] >= lo(k) && x[i] <= hi(k))) {
           const std::size_t c = static_cast<std::size_t>(cols[i]);
           skip("field " + std::to_string(c + 1) + " ('" + printable(names[c]) + "') is " + exact_text(x[i]) +
-               ", outside " + bounds.name + " [" + exact_text(bounds.min(k)) + ", " + exact_text(bounds.max(k)) + "]");
+               ", outside " + range + " [" + exact_text(lo(k)) + ", " + exact_text(hi(k)) + "]");
           ok = false;
         }
       }
@@ -285,8 +289,9 @@ DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double
     get(cv, r.v);
     get(cu, r.u);
     if (!per_tick) get(cn, r.xn);
-    inside(cx, r.x);
-    if (!per_tick) inside(cn, r.xn);
+    inside(cx, r.x, bounds.min, bounds.max, bounds.name);
+    if (!per_tick) inside(cn, r.xn, bounds.min, bounds.max, bounds.name);
+    inside(cv, r.v, bounds.command_min, bounds.command_max, bounds.command_name);
     if (ok && c_episode >= 0) {
       r.episode = f[static_cast<std::size_t>(c_episode)];
       if (r.episode.empty()) {
@@ -309,11 +314,12 @@ DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double
     char share[32];
     std::snprintf(share, sizeof share, "%.1f%%",
                   100.0 * static_cast<double>(info.skipped) / static_cast<double>(info.rows));
-    throw std::runtime_error(path + ": " + std::to_string(info.skipped) + " of " + std::to_string(info.rows) +
-                             " data rows (" + share + ") have a missing or non-finite field" +
-                             (bounds.min.size() != 0 ? " or a reading outside " + bounds.name : std::string()) +
-                             ", at most " + std::to_string(static_cast<int>(std::lround(100 * max_bad_share))) +
-                             "% may (" + ex + ")");
+    throw std::runtime_error(
+        path + ": " + std::to_string(info.skipped) + " of " + std::to_string(info.rows) + " data rows (" + share +
+        ") have a missing or non-finite field" +
+        (bounds.min.size() != 0 ? " or a reading outside " + bounds.name : std::string()) +
+        (bounds.command_min.size() != 0 ? " or a command outside " + bounds.command_name : std::string()) +
+        ", at most " + std::to_string(static_cast<int>(std::lround(100 * max_bad_share))) + "% may (" + ex + ")");
   }
 
   // Breaks between consecutive good rows: a skipped row, a new episode, a

@@ -65,10 +65,13 @@ std::string datalog_header(int n, int m);
 // twice, too many skipped rows (with the first examples), fewer than
 // min_rows transitions.
 // The readings a log's x and x_next may hold (empty: any finite one), and
-// what the range is called in the skipped rows' examples.
+// what the range is called in the skipped rows' examples; the same for the
+// commands v (a reading far beyond what was sent is a glitch of the log).
 struct ReadingBounds {
   Eigen::VectorXd min, max;
   std::string name;  // "the fault envelope"
+  Eigen::VectorXd command_min, command_max;
+  std::string command_name;
 };
 DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double max_bad_share = 0.05,
                      const ReadingBounds& bounds = {});

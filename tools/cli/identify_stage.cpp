@@ -103,8 +103,20 @@ IdentifyResult identify_stage(const Config& c, const DataLog& full) {
 }
 
 DataLog read_log(const Config& c, const std::string& path) {
+  // Commands within the limits widened by their span each way: a log may
+  // have been played a little beyond the config's limits, but a command
+  // reading far beyond them is a glitch, which would stretch the identified
+  // dead-zone over a range no command reaches.
+  // (Rounded to 1e-9, so that the messages show -6.3, not -6.300000000000001.)
+  const Eigen::VectorXd span = c.command_max - c.command_min;
+  const auto rounded = [](Eigen::VectorXd x) {
+    for (double& e : x) e = std::round(e * 1e9) / 1e9;
+    return x;
+  };
   return read_datalog(path, c.n, c.m, kMinLogTransitions, c.identify.max_bad_rows,
-                      ReadingBounds{c.fault_min, c.fault_max, "the fault envelope (envelope.fault_min/max)"});
+                      ReadingBounds{c.fault_min, c.fault_max, "the fault envelope (envelope.fault_min/max)",
+                                    rounded(c.command_min - span), rounded(c.command_max + span),
+                                    "the command limits widened by their span (actuator.command_min/max)"});
 }
 
 namespace {
