@@ -246,6 +246,36 @@ TEST_CASE("an identification from other settings is refused naming the setting",
   CHECK(!fs::exists(s / "t.json"));
 }
 
+TEST_CASE("another stage's artifact is refused naming what it is and force does not take it", "[sil][needs:chain]") {
+  Sandbox s("otherstage");
+  for (const bool force : {false, true}) {
+    std::vector<std::string> args{"export",
+                                  "--config",
+                                  (chain() / "small.toml").string(),
+                                  "--identified",
+                                  (chain() / "trained.json").string(),
+                                  "--trained",
+                                  (chain() / "trained.json").string(),
+                                  "--out",
+                                  "p.bin"};
+    if (force) args.push_back("--force");
+    const Result r = run_adp(s, args);
+    INFO("stderr: " << r.err);
+    CHECK(r.code == 1);
+    CHECK(line_count(r.err) == 1);
+    CHECK_THAT(r.err, Contains("trained.json is not an identification (the identified.json of adp identify)") &&
+                          Contains("(provenance stage 'training')"));
+    CHECK(!fs::exists(s / "p.bin"));
+  }
+  const Result t = run_adp(s, {"export", "--config", (chain() / "small.toml").string(), "--identified",
+                               (chain() / "identified.json").string(), "--trained",
+                               (chain() / "identified.json").string(), "--out", "p.bin"});
+  INFO("stderr: " << t.err);
+  CHECK(t.code == 1);
+  CHECK_THAT(t.err, Contains("identified.json is not a training result (the trained.json of adp train)") &&
+                        Contains("(provenance stage 'identification')"));
+}
+
 TEST_CASE("an artifact without provenance is refused and force takes it with a warning", "[sil][needs:chain]") {
   Sandbox s("noprov");
   json tr = json::parse(read_text(chain() / "trained.json"));

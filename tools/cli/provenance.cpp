@@ -157,6 +157,16 @@ void check_provenance(const json& artifact, const std::string& file, const Confi
     throw std::runtime_error(msg + ": " + hint + " to use it anyway");
   }
   const JsonIn p = JsonIn(artifact, file)["provenance"];
+  // Another stage's artifact (trained.json given as --identified) is no
+  // matter of settings, and --force cannot make it one.
+  if (p.has("stage") && p["stage"].raw().is_string() && p["stage"].string() != stage_name(s)) {
+    const std::string by = p.has("made_by") && p["made_by"].raw().is_string() ? p["made_by"].string() : "adp";
+    throw std::runtime_error(file + " is not " +
+                             (s == Stage::Identify ? std::string("an identification (the identified.json of ")
+                                                   : std::string("a training result (the trained.json of ")) +
+                             verb_of(s) + "): it is an output of " + printable(by, 40) + " (provenance stage '" +
+                             printable(p["stage"].string(), 40) + "')");
+  }
   const std::string theirs = p["settings_hash"].string();
   const std::string ours = files::hex64(settings_hash(c, s));
   if (theirs == ours) return;
