@@ -231,6 +231,21 @@ TEST_CASE("a dead-zone beyond its monotone range is refused", "[identify]") {
                     Contains("dead-zone data is not monotone"));
 }
 
+TEST_CASE("an output noise given as 0 on noisy outputs is refused saying so", "[identify]") {
+  Log noisy = collect("example1", sim::DeadZone::paper_linear(), 500, -2.1, 2.1, 7);
+  for (Eigen::Index k = 0; k < noisy.U.cols(); ++k) noisy.U(0, k) += 0.01 * std::sin(37.0 * static_cast<double>(k));
+  trainer::DeadZoneIdentifyOptions o;
+  o.output_noise = 0;
+  CHECK_THROWS_WITH(trainer::identify_dead_zone(noisy.V.row(0).transpose(), noisy.U.row(0).transpose(), -2.1, 2.1, kR,
+                                                o),
+                    Contains("the output noise is given as 0 ([identify] output_noise)") &&
+                        Contains("leave output_noise out to estimate it"));
+  // Estimated, the same samples identify.
+  o.output_noise = -1;
+  CHECK(trainer::identify_dead_zone(noisy.V.row(0).transpose(), noisy.U.row(0).transpose(), -2.1, 2.1, kR, o)
+            .noise_sigma > 0);
+}
+
 TEST_CASE("identification refuses bad logs with a clear message", "[identify]") {
   const Log good = collect("example1", sim::DeadZone::paper_linear(), 300, -2.1, 2.1, 6);
   trainer::IdentifyOptions opt = options(-2.1, 2.1);

@@ -414,6 +414,11 @@ DeadZoneIdentification identify_dead_zone(const Eigen::VectorXd& v, const Eigen:
   double sigma = 0;
   BandEdges edges;
   if (exact) {
+    if (opt.output_noise == 0 && !exactly_consistent(v, u))
+      throw std::runtime_error(who +
+                               ": the output noise is given as 0 ([identify] output_noise), so the outputs are "
+                               "taken as exact, but their signs do not part into u < 0, u = 0 and u > 0 along the "
+                               "command: give the sensor's noise sigma, or leave output_noise out to estimate it");
     bd = exact_band(v, u, opt, who);
   } else {
     const SortedSamples s(v, u);
