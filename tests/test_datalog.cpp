@@ -275,6 +275,12 @@ TEST_CASE("datalog: headers that do not fit the config are refused, naming what 
   CHECK_THAT(refusal("x1,x2,v1,u1,v2,u2\n0,0,0,0,0,0\n0,0,0,0,0,0\n"), Contains("the data log has n=2 m=2"));
   CHECK_THAT(refusal("x1,x2,v1,x1_next,x2_next\n0,0,0,0,0\n"), Contains(":1: no column 'u1'"));
   CHECK_THAT(refusal("x1,x2,v1,u1,x1_next\n0,0,0,0,0\n"), Contains(":1: no column 'x2_next'"));
+  // A header of a megabyte (one long junk column) is shown cut short, its
+  // control characters escaped.
+  const std::string junk = refusal("x1,x2,v1,x1_next,x2_next,\x1b" + std::string(1 << 20, 'j') + "\n0,0,0,0,0,0\n");
+  CHECK_THAT(junk, Contains("no column 'u1'"));
+  CHECK(junk.size() < 1000);
+  CHECK(junk.find('\x1b') == std::string::npos);
   CHECK_THAT(refusal("x1,x2,v1,u1,u1\n0,0,0,0,0\n"), Contains("column 'u1' is named twice (columns 4 and 5)"));
   CHECK_THAT(refusal("# only a comment\n\n"), Contains("empty data log"));
   CHECK_THAT(refusal("x1,x2,v1,u1,x1_next,x2_next\n0,0,0,0,0,0\n", 2), Contains("1 transitions, at least 2 needed"));

@@ -229,7 +229,7 @@ DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double
     for (std::size_t i = 0; i < cols.size(); ++i)
       if (cols[i] < 0)
         throw std::runtime_error(where + "no column '" + base + std::to_string(i + 1) + tail + "' (the header has " +
-                                 std::to_string(names.size()) + " columns: '" + line + "'; expected " +
+                                 std::to_string(names.size()) + " columns: '" + printable(line, 200) + "'; expected " +
                                  datalog_header(n, m) + " or the same without the _next columns)");
   };
   missing(cx, "x", "");
