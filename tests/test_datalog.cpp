@@ -273,6 +273,17 @@ TEST_CASE("datalog: headers that do not fit the config are refused, naming what 
   CHECK_THAT(refusal("x1,x2,x3,v1,u1,x1_next,x2_next,x3_next\n0,0,0,0,0,0,0,0\n"),
              Contains(":1: the data log has n=3 m=1 (columns x1,x2,x3; v1; u1), the config's plant n=2 m=1"));
   CHECK_THAT(refusal("x1,x2,v1,u1,v2,u2\n0,0,0,0,0,0\n0,0,0,0,0,0\n"), Contains("the data log has n=2 m=2"));
+  // A state column skipped in the numbering is named; upper-case names get a hint.
+  CHECK_THAT(refusal("x1,x3,v1,u1\n0,0,0,0\n"),
+             Contains("the data log has n=3 m=1 (columns x1,x3 without x2; v1; u1), the config's plant n=2 m=1"));
+  CHECK_THAT(refusal("X1,X2,v1,u1\n0,0,0,0\n"), Contains("n=0 m=1 (columns no x column; v1; u1)") &&
+                                                    Contains("(column names are case-sensitive: 'X1' would be 'x1')"));
+  // A thousand state columns are listed cut short.
+  std::string wide;
+  for (int i = 1; i <= 1000; ++i) wide += "x" + std::to_string(i) + ",";
+  const std::string many = refusal(wide + "v1,u1\n0\n");
+  CHECK_THAT(many, Contains("x1,x2,x3,x4,x5,x6,x7,x8,... (1000 in all)"));
+  CHECK(many.size() < 1000);
   CHECK_THAT(refusal("x1,x2,v1,x1_next,x2_next\n0,0,0,0,0\n"), Contains(":1: no column 'u1'"));
   CHECK_THAT(refusal("x1,x2,v1,u1,x1_next\n0,0,0,0,0\n"), Contains(":1: no column 'x2_next'"));
   // A header of a megabyte (one long junk column) is shown cut short, its

@@ -4,6 +4,7 @@
 #include "text.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -108,9 +109,20 @@ std::string range_text(char kind, const std::vector<int>& have) {
   if (have.empty()) return std::string("no ") + kind + " column";
   const std::string base = kind == 'n' ? "x" : std::string(1, kind);
   const std::string tail = kind == 'n' ? "_next" : "";
+  constexpr std::size_t kShown = 8;
   std::string s;
-  for (std::size_t i = 0; i < have.size(); ++i) s += (i ? "," : "") + base + std::to_string(have[i]) + tail;
-  return s;
+  for (std::size_t i = 0; i < have.size() && i < kShown; ++i)
+    s += (i ? "," : "") + base + std::to_string(have[i]) + tail;
+  if (have.size() > kShown) s += ",... (" + std::to_string(have.size()) + " in all)";
+  // Indices below the largest that no column has: x1,x3 lacks x2.
+  std::string gaps;
+  int shown = 0;
+  for (int i = 1, j = 0; i < have.back() && shown < 3; ++i) {
+    while (j < static_cast<int>(have.size()) && have[static_cast<std::size_t>(j)] < i) ++j;
+    if (j < static_cast<int>(have.size()) && have[static_cast<std::size_t>(j)] == i) continue;
+    gaps += (shown++ ? ", " : "") + base + std::to_string(i) + tail;
+  }
+  return gaps.empty() ? s : s + " without " + gaps;
 }
 
 struct Row {
@@ -220,10 +232,21 @@ DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double
   // Dimensions: the log's own, from its x and v/u columns, against the config's.
   const int log_n = std::max(max_of('x'), max_of('n')), log_m = std::max(max_of('v'), max_of('u'));
   if (log_n != n || log_m != m) {
+    // Names are case-sensitive: X1 or V1 is no column of the log's.
+    std::string cased;
+    for (const std::string& nm : names) {
+      std::string lower = nm;
+      for (char& ch : lower) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+      if (lower != nm && reserved(lower).kind != 0) {
+        cased =
+            " (column names are case-sensitive: '" + printable(nm, 20) + "' would be '" + printable(lower, 20) + "')";
+        break;
+      }
+    }
     throw std::runtime_error(where + "the data log has n=" + std::to_string(log_n) + " m=" + std::to_string(log_m) +
                              " (columns " + range_text('x', have['x']) + "; " + range_text('v', have['v']) + "; " +
                              range_text('u', have['u']) + "), the config's plant n=" + std::to_string(n) +
-                             " m=" + std::to_string(m));
+                             " m=" + std::to_string(m) + cased);
   }
   const auto missing = [&](const std::vector<long>& cols, const std::string& base, const std::string& tail) {
     for (std::size_t i = 0; i < cols.size(); ++i)
