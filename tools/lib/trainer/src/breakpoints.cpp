@@ -365,18 +365,16 @@ void check_monotone_at(const SortedSamples& s, double sigma, std::size_t B, doub
   for (std::size_t j = 0; j < bins.size(); ++j) {
     if (j > 0 && best > bins[j].mean + sigmas * bins[j].se) {
       const Bin &a = bins[top], &b = bins[j];
-      double sv = 0, su = 0, svu = 0, svv = 0;
-      for (std::size_t k = 0; k < N; ++k) {
-        sv += s.v[k];
-        su += s.u[k];
-      }
-      const double vm = sv / static_cast<double>(N), um = su / static_cast<double>(N);
-      for (std::size_t k = 0; k < N; ++k) {
-        svu += (s.v[k] - vm) * (s.u[k] - um);
-        svv += (s.v[k] - vm) * (s.v[k] - vm);
-      }
-      const std::string hint =
-          svv > 0 && svu < 0 ? " (the output falls as the command rises overall: is its sign reversed?)" : "";
+      // Overall, by ranks (the samples are in command order), so that one
+      // gross glitch does not decide it: does the output fall as the command
+      // rises?
+      std::vector<std::size_t> by_u(N);
+      std::iota(by_u.begin(), by_u.end(), std::size_t{0});
+      std::stable_sort(by_u.begin(), by_u.end(), [&](std::size_t p, std::size_t q) { return s.u[p] < s.u[q]; });
+      double svu = 0;
+      const double mid = 0.5 * static_cast<double>(N - 1);
+      for (std::size_t r = 0; r < N; ++r) svu += (static_cast<double>(by_u[r]) - mid) * (static_cast<double>(r) - mid);
+      const std::string hint = svu < 0 ? " (the output falls as the command rises overall: is its sign reversed?)" : "";
       throw std::runtime_error("dead-zone data is not monotone: " + who + " has mean output " + num(a.mean) +
                                " for v in [" + num(a.v_lo) + ", " + num(a.v_hi) + "] (" + std::to_string(a.count) +
                                " samples) but " + num(b.mean) + " for v in [" + num(b.v_lo) + ", " + num(b.v_hi) +

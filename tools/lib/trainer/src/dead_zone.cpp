@@ -423,8 +423,13 @@ DeadZoneIdentification identify_dead_zone(const Eigen::VectorXd& v, const Eigen:
   } else {
     const SortedSamples s(v, u);
     // A floor far below any real sensor keeps the statistics finite when
-    // all but a few samples are exact.
-    const double floor = 1e-12 * std::max(1.0, u.cwiseAbs().maxCoeff());
+    // all but a few samples are exact; it scales with the outputs' 99th
+    // percentile, which one glitch (a 1e30) does not move.
+    std::vector<double> mag(u.data(), u.data() + u.size());
+    for (double& x : mag) x = std::abs(x);
+    const auto p99 = mag.begin() + static_cast<std::ptrdiff_t>(0.99 * static_cast<double>(mag.size() - 1));
+    std::nth_element(mag.begin(), p99, mag.end());
+    const double floor = 1e-12 * std::max(1.0, *p99);
     sigma = opt.output_noise > 0 ? opt.output_noise : std::max(output_noise_sigma(s), floor);
     check_monotone_beyond_noise(s, sigma, opt.edges.monotone_bin, opt.edges.monotone_sigmas, who);
     BandEdgeOptions eo = opt.edges;
