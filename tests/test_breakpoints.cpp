@@ -209,6 +209,20 @@ TEST_CASE("breakpoints: output that falls beyond the noise is refused, naming wh
                                                            "channel 0"),
                       Contains("(1 samples)"));
   }
+  SECTION("one glitch of 1e30 in noisy samples: the noise stays the sensor's and no sign hint") {
+    Samples d = draw(c, 0.01, 12);
+    Eigen::Index k = 0;
+    while (!(d.v(k) > -0.3 && d.v(k) < -0.2)) ++k;
+    d.u(k) = 1e30;
+    try {
+      trainer::identify_dead_zone(d.v, d.u, c.v_min, c.v_max, 0.05);
+      FAIL("the glitched samples were identified");
+    } catch (const std::runtime_error& e) {
+      const std::string what = e.what();
+      CHECK_THAT(what, Contains("mean output 1e+30") && Contains("(1 samples)") && Contains("(sigma 0.0"));
+      CHECK_THAT(what, !Contains("sign reversed"));
+    }
+  }
   SECTION("noisy but monotone: accepted at every seed of both dead-zones") {
     for (const Case& cc : {linear(), nonlinear()})
       for (const double sigma : {0.001, 0.05})
