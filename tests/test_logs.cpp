@@ -175,6 +175,21 @@ TEST_CASE("logs: adp run --log learns Example 1 from a noisy trajectory log, the
       t.at("verify").get<double>());
 }
 
+TEST_CASE("logs: a noise-free trajectory log runs end to end though it shows no noise floor") {
+  // The model's noise floor is 0 there, so held-out / floor has no value:
+  // the summary used to fail on it after every output was written.
+  const fs::path src = env("ADP_SOURCE_DIR");
+  TempDir tmp("exact");
+  write_text(tmp.path / "exact.toml", "[collect]\nmode = \"trajectory\"\nsamples = 4000\nepisode_length = 50\n");
+  const adp::cli::Config c =
+      adp::cli::load_config((src / "configs" / "example1.toml").string(), {}, (tmp.path / "exact.toml").string());
+  const fs::path out = tmp.path / "run";
+  CHECK_NOTHROW(adp::cli::run_all(c, out.string()));
+  const json report = read_json(out / "report.json");
+  CHECK(report.at("identify").at("model").at("holdout_over_noise_floor").is_null());
+  CHECK(fs::is_regular_file(out / "params.bin"));
+}
+
 TEST_CASE("logs: a config without a simulator learns from a log; sil and verify are left out and said so") {
   const fs::path src = env("ADP_SOURCE_DIR");
   TempDir tmp("nosim");

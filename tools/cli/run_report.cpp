@@ -138,7 +138,7 @@ void print_run_summary(const Config& c, const json& report, const std::string& o
   }
   const json& model = report["identify"]["model"];
   fmt::print("  {:<34} {:>14}\n", "model held-out RMS / RMS increment", pct(model["holdout_relative"]));
-  if (!model["noise_floor"].is_null())
+  if (model.contains("holdout_over_noise_floor") && model["holdout_over_noise_floor"].is_number())
     fmt::print("  {:<34} {:>14.4g}\n", "model held-out RMS / noise floor",
                model["holdout_over_noise_floor"].get<double>());
   if (model.contains("outliers_left_out") && model["outliers_left_out"].get<long long>() > 0) {
