@@ -359,6 +359,47 @@ TEST_CASE("cli: data logs with a few bad rows are read, the rows skipped and cou
   CHECK(id.at("model").at("train_samples").get<int>() + id.at("model").at("holdout_samples").get<int>() == 1494);
 }
 
+TEST_CASE("cli: a log the model cannot explain and an output offset each get a warning") {
+  const Artifacts& a = artifacts();
+  REQUIRE(a.collect.code == 0);
+  const std::vector<std::string> log = data_lines(read_text(a / "log.csv"));
+  const std::string cfg = q(a / "small.toml");
+  TempDir t("warnings");
+  // The clean log: no warning.
+  const Run clean = adp(t, "identify --config " + cfg + " --log " + q(a / "log.csv") + " --out clean.json");
+  REQUIRE(clean.code == 0);
+  CHECK(clean.err.empty());
+  // 2% of the rows with x1_next = 3, inside the fault envelope: more than the
+  // 1% the model fit leaves out.
+  auto glitched = log;
+  for (std::size_t i = 1; i < glitched.size(); i += 50) {
+    auto f = split(glitched[i], ',');
+    f[4] = "3.0";
+    glitched[i] = join(f, ',');
+  }
+  write_text(t / "glitched.csv", join_lines(glitched));
+  const Run g = adp(t, "identify --config " + cfg + " --log glitched.csv --out g.json");
+  INFO(g.err);
+  CHECK(g.code == 0);
+  CHECK(count_lines(g.err) == 1);
+  CHECK_THAT(g.err, Contains("adp: warning: glitched.csv: the model network's held-out error is") &&
+                        Contains("a controller learnt from it will be poor"));
+  // A noisy output read 0.02 high everywhere.
+  auto offset = log;
+  for (std::size_t i = 1; i < offset.size(); ++i) {
+    auto f = split(offset[i], ',');
+    f[3] = std::to_string(std::stod(f[3]) + 0.02 + 0.01 * std::sin(37.0 * static_cast<double>(i)));
+    offset[i] = join(f, ',');
+  }
+  write_text(t / "offset.csv", join_lines(offset));
+  const Run o = adp(t, "identify --config " + cfg + " --log offset.csv --out o.json");
+  INFO(o.err);
+  CHECK(o.code == 0);
+  CHECK(count_lines(o.err) == 1);
+  CHECK_THAT(o.err,
+             Contains("adp: warning: offset.csv: u1 averages 0.02") && Contains("an offset of the output sensor"));
+}
+
 TEST_CASE("cli: data logs that cannot be read are refused with the file, the line and the reason") {
   const Artifacts& a = artifacts();
   REQUIRE(a.collect.code == 0);

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "provenance.hpp"
 #include "resources.hpp"
 
 namespace adp::cli {
@@ -78,6 +79,30 @@ IdentifyResult identify_stage(const Config& c, const DataLog& full) {
       throw std::runtime_error(std::string("identify: ") + e.what());
     }
   }();
+  // Logs that identify but should not be trusted as they are: a warning
+  // each, the work goes on.
+  const std::string which = full.info.path.empty() ? std::string("the log") : full.info.path;
+  {
+    const trainer::ModelIdentification& mi = identification.model;
+    const double share = mi.holdout_rms_total / mi.increment_rms_total;
+    const bool floor_known = std::isfinite(mi.noise_floor_total) && mi.noise_floor_total > 0;
+    const double over_floor = floor_known ? mi.holdout_rms_total / mi.noise_floor_total : 0;
+    if (share > 0.25 && (!floor_known || over_floor > 3))
+      warn(
+          fmt::format("{}: the model network's held-out error is {:.0f}% of the state's RMS increment{}: glitches "
+                      "beyond the 1% the fit leaves out, runs joined with no episode or t column between them, or a "
+                      "plant the model cannot fit; a controller learnt from it will be poor",
+                      which, 100 * share,
+                      floor_known ? fmt::format(" and {:.1f} times the noise floor the log shows", over_floor) : ""));
+  }
+  for (std::size_t j = 0; j < identification.dead_zone.size(); ++j) {
+    const trainer::DeadZoneIdentification& d = identification.dead_zone[j];
+    if (d.band_mean_se > 0 && std::abs(d.band_mean) > 5 * d.band_mean_se)
+      warn(
+          fmt::format("{}: u{} averages {:.4g} inside the dead band, {:.0f} standard errors from 0: an offset of the "
+                      "output sensor shifts each breakpoint by about -offset / slope; remove it from the log",
+                      which, j + 1, d.band_mean, std::abs(d.band_mean) / d.band_mean_se));
+  }
   // The largest one-tick change (the spike monitor's limit) over the whole
   // log, without the transitions the model fit left out.
   std::vector<int> lines;
