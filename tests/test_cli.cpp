@@ -302,6 +302,11 @@ TEST_CASE("cli: train.critic_weight_floor outside [0.001, 1e6] is refused") {
                          "'train.critic_weight_floor' must be a finite number");
 }
 
+TEST_CASE("cli: a learning rate outside (0, 10) is refused with its key and line") {
+  expect_edit_refused_at("critic_learning_rate = 0.05", "critic_learning_rate = 20", "critic_learning_rate",
+                         "'train.critic_learning_rate' must be in (0, 10)");
+}
+
 TEST_CASE("cli: an unknown optimizer is refused") {
   TempDir t("optimizer");
   config(t, edit(example1_text(), "[train]\noptimizer = \"lm\"", "[train]\noptimizer = \"sgd\""));

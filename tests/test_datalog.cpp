@@ -185,6 +185,32 @@ TEST_CASE("datalog: a reading outside the bounds given is a bad row, skipped and
   }
 }
 
+TEST_CASE("datalog: logs joined end to end: the same header starts a new run, another one is refused") {
+  std::string one = "x1,x2,v1,u1,x1_next,x2_next\n";
+  for (int k = 0; k < 20; ++k) one += std::to_string(k) + ",0,1,0.9,0,0\n";
+  const DataLog same = read(one + one);
+  CHECK(same.size() == 40);
+  CHECK(same.info.rows == 40);
+  CHECK(same.info.skipped == 0);
+  CHECK(same.info.runs >= 2);
+  CHECK_THAT(refusal(one + "x2,x1,v1,u1,x2_next,x1_next\n0,0,1,0.9,0,0\n"),
+             Contains(":22: a header with other columns than line 1's (logs joined end to end?)"));
+  // A share just above the limit is not shown as the limit itself.
+  std::string over = "x1,x2,v1,u1,x1_next,x2_next\n";
+  for (int k = 0; k < 4000; ++k) over += k < 201 ? "nan,0,1,0.9,0,0\n" : "0,0,1,0.9,0,0\n";
+  CHECK_THAT(refusal(over), Contains("201 of 4000 data rows (5.025%)"));
+  // Numbers that underflow are finite, read as the nearest double; a decimal
+  // comma under ';' gets a hint.
+  const DataLog tiny = read("x1,x2,v1,u1,x1_next,x2_next\n1e-320,-1e-310,1,0.9,0,0\n");
+  CHECK(tiny.X(0, 0) > 0);
+  CHECK(tiny.X(1, 0) < 0);
+  std::string commas = "x1;x2;v1;u1;x1_next;x2_next\n";
+  for (int k = 0; k < 40; ++k) commas += k == 3 ? "0,5;0;1;0.9;0;0\n" : "0.5;0;1;0.9;0;0\n";
+  const DataLog c = read(commas);
+  REQUIRE(c.info.skipped_examples.size() == 1);
+  CHECK_THAT(c.info.skipped_examples[0], Contains("'0,5', not a finite number (a decimal comma?"));
+}
+
 TEST_CASE("datalog: a command outside the command bounds given is a bad row, skipped and counted") {
   std::string text = "x1,x2,v1,u1,x1_next,x2_next\n";
   for (int k = 0; k < 40; ++k) text += k == 5 ? "0,0,1e30,0.9,0,0\n" : "0,0,1,0.9,0,0\n";

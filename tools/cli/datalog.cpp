@@ -71,7 +71,9 @@ bool parse_finite(const std::string& text, double& out) {
   char* end = nullptr;
   errno = 0;
   out = std::strtod(p, &end);
-  if (end == p || errno == ERANGE || !std::isfinite(out)) return false;
+  // ERANGE with a result that is not huge is an underflow (1e-320): a
+  // finite number, read as the nearest double.
+  if (end == p || !std::isfinite(out) || (errno == ERANGE && std::abs(out) > 1.0)) return false;
   // The whole field: strtod stops at an embedded NUL, which is not the end.
   const char* last = p + text.size();
   while (end < last && (*end == ' ' || *end == '\t')) ++end;
@@ -275,8 +277,19 @@ DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double
   };
   while (next_line(line)) {
     if (skippable(line)) continue;
-    ++info.rows;
     const std::vector<std::string> f = split_fields(line, sep);
+    // The header again (logs joined end to end): the same columns start a
+    // new run; other columns are refused, since the rows after it would be
+    // read in the first header's order.
+    if (f == names) {
+      skipped_since_last = true;
+      continue;
+    }
+    if (std::count_if(f.begin(), f.end(), [](const std::string& s) { return reserved(s).kind != 0; }) >= 2)
+      throw std::runtime_error(path + ":" + std::to_string(lineno) + ": a header with other columns than line " +
+                               std::to_string(header_line) +
+                               "'s (logs joined end to end?): give each its own file, or the same header");
+    ++info.rows;
     if (f.size() != names.size()) {
       skip(std::to_string(f.size()) + " fields, the header has " + std::to_string(names.size()));
       continue;
@@ -289,8 +302,10 @@ DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double
       for (std::size_t i = 0; i < cols.size() && ok; ++i) {
         const std::size_t c = static_cast<std::size_t>(cols[i]);
         if (!parse_finite(f[c], out[i])) {
+          const bool decimal_comma = sep != ',' && f[c].find(',') != std::string::npos;
           skip("field " + std::to_string(c + 1) + " ('" + printable(names[c]) + "') is " +
-               (f[c].empty() ? std::string("missing") : "'" + printable(f[c], 40) + "', not a finite number"));
+               (f[c].empty() ? std::string("missing") : "'" + printable(f[c], 40) + "', not a finite number") +
+               (decimal_comma ? " (a decimal comma? numbers are read with a point)" : ""));
           ok = false;
         }
       }
@@ -335,8 +350,10 @@ DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double
     std::string ex;
     for (const auto& e : info.skipped_examples) ex += (ex.empty() ? "" : "; ") + e;
     char share[32];
-    std::snprintf(share, sizeof share, "%.1f%%",
-                  100.0 * static_cast<double>(info.skipped) / static_cast<double>(info.rows));
+    // One more decimal where one would round to the limit itself (5.0%).
+    const double pct = 100.0 * static_cast<double>(info.skipped) / static_cast<double>(info.rows);
+    std::snprintf(share, sizeof share,
+                  std::round(pct * 10) == std::round(100 * max_bad_share * 10) ? "%.3f%%" : "%.1f%%", pct);
     throw std::runtime_error(
         path + ": " + std::to_string(info.skipped) + " of " + std::to_string(info.rows) + " data rows (" + share +
         ") have a missing or non-finite field" +
