@@ -231,6 +231,42 @@ TEST_CASE("a dead-zone beyond its monotone range is refused", "[identify]") {
                     Contains("dead-zone data is not monotone"));
 }
 
+TEST_CASE("quantised outputs: their step is found and the intervals widened by it", "[identify]") {
+  // A sensor of resolution q, with and without noise below it: rounding
+  // moves each edge by up to q / 2 over its slope. With noise the samples
+  // used to be refused as not monotone (the noise estimate of equal
+  // neighbours is 0); without, they took the exact path, whose interval
+  // left out the truth (-0.139 [-0.160, -0.139] at q = 0.1).
+  for (const double q : {0.1, 0.05}) {
+    for (const double noise : {0.0, 0.01}) {
+      INFO("q " << q << " noise " << noise);
+      Log l = collect("example1", sim::DeadZone::paper_linear(), 4000, -2.1, 2.1, 8);
+      for (Eigen::Index k = 0; k < l.U.cols(); ++k)
+        l.U(0, k) = q * std::round((l.U(0, k) + noise * std::sin(37.0 * static_cast<double>(k))) / q);
+      const trainer::DeadZoneIdentification d =
+          trainer::identify_dead_zone(l.V.row(0).transpose(), l.U.row(0).transpose(), -2.1, 2.1, kR);
+      CHECK_FALSE(d.exact);
+      CHECK(d.output_step == Approx(q).epsilon(1e-9));
+      CHECK(d.noise_sigma >= (1 - 1e-9) * q / std::sqrt(12.0));
+      CHECK(d.b_l_bracket[0] <= -0.1);
+      CHECK(d.b_l_bracket[1] >= -0.1);
+      CHECK(d.b_r_bracket[0] <= 0.1);
+      CHECK(d.b_r_bracket[1] >= 0.1);
+      CHECK(std::abs(d.model.b_r() - 0.1) <= q / 2);
+    }
+  }
+  // Held commands repeat outputs too, but not on a lattice: still exact.
+  Log held = collect("example1", sim::DeadZone::paper_linear(), 4000, -2.1, 2.1, 9);
+  for (Eigen::Index k = 0; k < held.V.cols(); ++k) {
+    held.V(0, k) = held.V(0, k - k % 20);
+    held.U(0, k) = held.U(0, k - k % 20);
+  }
+  const trainer::DeadZoneIdentification e =
+      trainer::identify_dead_zone(held.V.row(0).transpose(), held.U.row(0).transpose(), -2.1, 2.1, kR);
+  CHECK(e.exact);
+  CHECK(e.output_step == 0);
+}
+
 TEST_CASE("an output noise given as 0 on noisy outputs is refused saying so", "[identify]") {
   Log noisy = collect("example1", sim::DeadZone::paper_linear(), 500, -2.1, 2.1, 7);
   for (Eigen::Index k = 0; k < noisy.U.cols(); ++k) noisy.U(0, k) += 0.01 * std::sin(37.0 * static_cast<double>(k));

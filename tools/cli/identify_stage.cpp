@@ -175,7 +175,10 @@ json identify_report(const IdentifyResult& id) {
            {"method", d.exact ? "exact" : "noisy"},
            {"b_l_interval", {d.b_l_bracket[0], d.b_l_bracket[1]}},
            {"b_r_interval", {d.b_r_bracket[0], d.b_r_bracket[1]}},
-           {"interval", d.exact ? "bracket of the samples" : "profile likelihood"},
+           {"interval", d.exact             ? "bracket of the samples"
+                        : d.output_step > 0 ? "profile likelihood, widened by half the output step over the slope"
+                                            : "profile likelihood"},
+           {"output_step", d.output_step},
            {"output_noise", d.noise_sigma},
            {"output_noise_estimated", d.noise_estimated},
            {"output_min", d.table.u_min},

@@ -346,6 +346,24 @@ bool exactly_consistent(const Eigen::VectorXd& v, const Eigen::VectorXd& u) {
   return neg_hi < pos_lo && neg_hi < zero_lo && zero_hi < pos_lo;
 }
 
+// The step of a quantised output (a sensor of coarse resolution): q when
+// every value is a whole multiple of q, the smallest gap between distinct
+// values, and there are fewer than a quarter as many distinct values as
+// samples; else 0. Held commands repeat values too, but not on a lattice;
+// exact zeros inside the band alone do not make one either.
+double output_step(const Eigen::VectorXd& u) {
+  std::vector<double> d(u.data(), u.data() + u.size());
+  std::sort(d.begin(), d.end());
+  d.erase(std::unique(d.begin(), d.end()), d.end());
+  if (d.size() < 3 || 4 * d.size() >= static_cast<std::size_t>(u.size())) return 0;
+  double q = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 1; i < d.size(); ++i) q = std::min(q, d[i] - d[i - 1]);
+  if (!(q > 0) || !std::isfinite(q)) return 0;
+  for (const double x : d)
+    if (std::abs(x / q - std::round(x / q)) > 1e-6) return 0;
+  return q;
+}
+
 // Exact outputs (u exactly 0 inside the band): the breakpoints from a local
 // quadratic through the samples nearest each band edge, inside the bracket
 // of the nearest samples of the two kinds.
@@ -409,7 +427,10 @@ DeadZoneIdentification identify_dead_zone(const Eigen::VectorXd& v, const Eigen:
                                 "output_noise");
 
   // Which path: exact outputs, or noisy ones with a sigma given or estimated.
-  const bool exact = opt.output_noise == 0 || (opt.output_noise < 0 && exactly_consistent(v, u));
+  // Quantised outputs are not exact: rounding moves the band's edges by up to
+  // half a step over the slope, and their noise is at least step / sqrt(12).
+  const double step = output_step(u);
+  const bool exact = opt.output_noise == 0 || (opt.output_noise < 0 && step == 0 && exactly_consistent(v, u));
   Band bd;
   double sigma = 0;
   BandEdges edges;
@@ -430,17 +451,21 @@ DeadZoneIdentification identify_dead_zone(const Eigen::VectorXd& v, const Eigen:
     const auto p99 = mag.begin() + static_cast<std::ptrdiff_t>(0.99 * static_cast<double>(mag.size() - 1));
     std::nth_element(mag.begin(), p99, mag.end());
     const double floor = 1e-12 * std::max(1.0, *p99);
-    sigma = opt.output_noise > 0 ? opt.output_noise : std::max(output_noise_sigma(s), floor);
+    sigma = opt.output_noise > 0 ? opt.output_noise : std::max({output_noise_sigma(s), floor, step / std::sqrt(12.0)});
     check_monotone_beyond_noise(s, sigma, opt.edges.monotone_bin, opt.edges.monotone_sigmas, who);
     BandEdgeOptions eo = opt.edges;
     eo.min_side_samples = opt.min_side_samples;
     edges = fit_band_edges(s, sigma, eo, who);
     bd.b_l = edges.left.value;
     bd.b_r = edges.right.value;
-    bd.l_bracket[0] = edges.left.lower;
-    bd.l_bracket[1] = edges.left.upper;
-    bd.r_bracket[0] = edges.right.lower;
-    bd.r_bracket[1] = edges.right.upper;
+    // Rounding to a step q moves an edge by up to q / 2 over its slope,
+    // which no noise model covers: the intervals are widened by that much.
+    const double widen_l = step > 0 ? 0.5 * step / std::max(edges.left.slope, 1e-3) : 0.0;
+    const double widen_r = step > 0 ? 0.5 * step / std::max(edges.right.slope, 1e-3) : 0.0;
+    bd.l_bracket[0] = edges.left.lower - widen_l;
+    bd.l_bracket[1] = edges.left.upper + widen_l;
+    bd.r_bracket[0] = edges.right.lower - widen_r;
+    bd.r_bracket[1] = edges.right.upper + widen_r;
     for (Eigen::Index k = 0; k < v.size(); ++k) {
       if (v(k) > bd.b_r) bd.pos.emplace_back(v(k), u(k));
       else if (v(k) < bd.b_l) bd.neg.emplace_back(v(k), u(k));
@@ -534,6 +559,7 @@ DeadZoneIdentification identify_dead_zone(const Eigen::VectorXd& v, const Eigen:
   out.exact = exact;
   out.noise_sigma = sigma;
   out.noise_estimated = !(opt.output_noise > 0);
+  out.output_step = step;
   if (!exact) {
     out.confidence = opt.edges.confidence;
     out.band_mean = edges.band_mean;

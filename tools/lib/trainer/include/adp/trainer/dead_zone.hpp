@@ -166,6 +166,7 @@ struct DeadZoneIdentification {
   double output_rms;                       // RMS of Phi_hat(v) - u over every sample
   bool exact = true;                       // which path identified the band
   double noise_sigma = 0;                  // the output noise used (0 on the exact path)
+  double output_step = 0;                  // the step of a quantised output (0: not quantised)
   bool noise_estimated = true;             // estimated from the samples, or given
   double confidence = 0;                   // of the noisy path's intervals (0: exact brackets)
   double band_mean = 0, band_mean_se = 0;  // noisy path: mean output inside the band
