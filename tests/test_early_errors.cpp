@@ -150,7 +150,7 @@ TEST_CASE("sil and verify refuse an x0 outside the fault envelope", "[sil][needs
 
 TEST_CASE("a constant state in the log is refused with the reason", "[sil][needs:chain]") {
   CHECK_THAT(identify_refused(log_with([](std::vector<std::string>& f) { f[1] = "0.5"; })),
-             Contains("x2 is 0.5 in every row"));
+             Contains("log.csv: x2 is 0.5 in every row"));
 }
 
 TEST_CASE("a state that never changes is refused with the reason", "[sil][needs:chain]") {

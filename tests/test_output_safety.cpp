@@ -289,6 +289,13 @@ TEST_CASE("an output of another verb is replaced only with force", "[sil][needs:
              Contains("'log.csv' is an output of adp collect, which adp sil would replace"));
   CHECK_THAT(refused(s, {"inspect", params, "--json", "trained.json"}),
              Contains("an output of adp train, which adp inspect would replace"));
+  // An adp file of another kind names its maker too, and is never replaced
+  // by a verb writing this kind without --force, the same verb or not.
+  CHECK_THAT(refused(s, {"collect", "--config", cfg, "--out", "trained.json"}),
+             Contains("'trained.json' is an output of adp train (a JSON file), not of this kind") &&
+                 Contains("--force"));
+  CHECK_THAT(refused(s, {"sil", "--config", cfg, "--params", params, "--json", "log.csv"}),
+             Contains("'log.csv' is an output of adp collect (a CSV file), not of this kind"));
   CHECK(read_text(s / "trained.json") == trained);
   CHECK(read_text(s / "log.csv") == log);
   // The same verb replaces its own; --force any.

@@ -31,18 +31,19 @@ json number_or_null(double x) { return std::isfinite(x) ? json(x) : json(nullptr
 }  // namespace
 
 void refuse_degenerate(const DataLog& log) {
+  const std::string who = log.info.path.empty() ? std::string("data log") : log.info.path;
   for (int i = 0; i < log.n; ++i) {
     const std::string x = "x" + std::to_string(i + 1);
     if (log.X.row(i).minCoeff() == log.X.row(i).maxCoeff())
-      throw std::runtime_error("data log: " + x + " is " + fmt::format("{}", log.X(i, 0)) +
+      throw std::runtime_error(who + ": " + x + " is " + fmt::format("{}", log.X(i, 0)) +
                                " in every row: a constant state cannot identify the model");
     if ((log.Xnext.row(i) - log.X.row(i)).cwiseAbs().maxCoeff() == 0.0)
-      throw std::runtime_error("data log: " + x + "_next equals " + x +
+      throw std::runtime_error(who + ": " + x + "_next equals " + x +
                                " in every row: a state that never changes leaves the model's error undefined");
   }
   for (int j = 0; j < log.m; ++j)
     if (log.V.row(j).minCoeff() == log.V.row(j).maxCoeff())
-      throw std::runtime_error("data log: the command v" + std::to_string(j + 1) +
+      throw std::runtime_error(who + ": the command v" + std::to_string(j + 1) +
                                " is constant: the dead-zone cannot be identified from it");
 }
 

@@ -125,6 +125,19 @@ void Outputs::declare(const std::string& option, const std::string& typed, Outpu
       throw std::runtime_error(option + " " + q(typed) + " is not a regular file (a device, a FIFO or a socket)");
     // Read once, and only when it decides something.
     const std::string by = force_ ? maker_ : maker_of(kind, p);
+    // Another kind of adp file (collect --out identified.json): say whose;
+    // a file of another kind is never replaced without --force.
+    if (by.empty())
+      for (const OutputKind other : {OutputKind::Json, OutputKind::Csv, OutputKind::Blob, OutputKind::Header}) {
+        const std::string theirs = other != kind ? maker_of(other, p) : std::string();
+        if (!theirs.empty())
+          throw std::runtime_error(option + " " + q(typed) + " is an output of " + theirs + " (" +
+                                   (other == OutputKind::Json   ? "a JSON file"
+                                    : other == OutputKind::Csv  ? "a CSV file"
+                                    : other == OutputKind::Blob ? "a parameter blob"
+                                                                : "a C++ header") +
+                                   "), not of this kind: choose another name, or pass --force to replace it");
+      }
     if (by.empty())
       throw std::runtime_error(option + " " + q(typed) + " exists and adp did not make it (" + provenance_hint(kind) +
                                "): choose another name, or pass --force to replace it");
@@ -224,7 +237,11 @@ RunFolder::RunFolder(const std::string& typed, const std::vector<Input>& inputs)
   try {
     lock_ = std::make_unique<files::TargetLock>(final_);
   } catch (const std::runtime_error& e) {
-    throw std::runtime_error(std::string("--out: ") + e.what() + " (a second adp run into one folder is refused)");
+    // Only a lock another process holds means a second run.
+    const std::string why = e.what();
+    throw std::runtime_error("--out: " + why +
+                             (why.rfind("another process", 0) == 0 ? " (a second adp run into one folder is refused)"
+                                                                   : " (is the folder it goes in writable?)"));
   }
   files::recover(final_);
   if (::lstat(final_.c_str(), &st) == 0) {
