@@ -16,6 +16,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -193,6 +194,13 @@ std::string join(const std::vector<std::string>& fields, char sep) {
   return s;
 }
 
+// A CSV line with its field `col` replaced by edit(field).
+void edit_field(std::string& line, std::size_t col, const std::function<std::string(const std::string&)>& edit) {
+  auto f = split(line, ',');
+  f[col] = edit(f[col]);
+  line = join(f, ',');
+}
+
 // The small-config chain collect -> identify -> train -> export, one verb at
 // a time, built once and shared by the tests that need a log or a blob.
 struct Artifacts {
@@ -342,11 +350,7 @@ TEST_CASE("cli: data logs with a few bad rows are read, the rows skipped and cou
   TempDir t("badrows");
   auto lines = log;
   const std::vector<std::string> bad{"nan", "inf", "1e999", "abc", ""};
-  for (std::size_t i = 0; i < bad.size(); ++i) {
-    auto f = split(lines[5 + 10 * i], ',');
-    f[i % 4] = bad[i];
-    lines[5 + 10 * i] = join(f, ',');
-  }
+  for (std::size_t i = 0; i < bad.size(); ++i) edit_field(lines[5 + 10 * i], i % 4, [&](auto&) { return bad[i]; });
   auto f = split(lines[77], ',');
   f.pop_back();
   lines[77] = join(f, ',');
@@ -377,11 +381,7 @@ TEST_CASE("cli: a log the model cannot explain and an output offset each get a w
   // 2% of the rows with x1_next = 3, inside the fault envelope: more than the
   // 1% the model fit leaves out.
   auto glitched = log;
-  for (std::size_t i = 1; i < glitched.size(); i += 50) {
-    auto f = split(glitched[i], ',');
-    f[4] = "3.0";
-    glitched[i] = join(f, ',');
-  }
+  for (std::size_t i = 1; i < glitched.size(); i += 50) edit_field(glitched[i], 4, [](auto&) { return "3.0"; });
   write_text(t / "glitched.csv", join_lines(glitched));
   const Run g = adp(t, "identify --config " + cfg + " --log glitched.csv --out g.json");
   INFO(g.err);
@@ -391,11 +391,10 @@ TEST_CASE("cli: a log the model cannot explain and an output offset each get a w
                         Contains("a controller learnt from it will be poor"));
   // A noisy output read 0.02 high everywhere.
   auto offset = log;
-  for (std::size_t i = 1; i < offset.size(); ++i) {
-    auto f = split(offset[i], ',');
-    f[3] = std::to_string(std::stod(f[3]) + 0.02 + 0.01 * std::sin(37.0 * static_cast<double>(i)));
-    offset[i] = join(f, ',');
-  }
+  for (std::size_t i = 1; i < offset.size(); ++i)
+    edit_field(offset[i], 3, [&](const std::string& u) {
+      return std::to_string(std::stod(u) + 0.02 + 0.01 * std::sin(37.0 * static_cast<double>(i)));
+    });
   write_text(t / "offset.csv", join_lines(offset));
   const Run o = adp(t, "identify --config " + cfg + " --log offset.csv --out o.json");
   INFO(o.err);
@@ -419,11 +418,7 @@ TEST_CASE("cli: data logs that cannot be read are refused with the file, the lin
   };
   SECTION("more than 5% bad rows: the count and the first lines") {
     auto lines = log;
-    for (std::size_t i = 1; i <= 80; ++i) {
-      auto f = split(lines[10 * i], ',');
-      f[2] = "nan";
-      lines[10 * i] = join(f, ',');
-    }
+    for (std::size_t i = 1; i <= 80; ++i) edit_field(lines[10 * i], 2, [](auto&) { return "nan"; });
     refused("many", lines, {"bad.csv", "80 of 1500 data rows (5.3%)", "at most 5%", "line 11: field 3 ('v1')"});
   }
   SECTION("a header without a needed column names it") {
@@ -500,11 +495,9 @@ TEST_CASE("cli: swapped v and u columns, and an output of reversed sign, are ref
                    {"channel 0", "commands v span only", "are the v and u columns swapped?"});
   }
   SECTION("u read with the wrong sign") {
-    for (std::size_t i = 1; i < lines.size(); ++i) {
-      auto f = split(lines[i], ',');
-      f[3] = f[3] == "0" ? "0" : (f[3][0] == '-' ? f[3].substr(1) : "-" + f[3]);
-      lines[i] = join(f, ',');
-    }
+    for (std::size_t i = 1; i < lines.size(); ++i)
+      edit_field(lines[i], 3,
+                 [](const std::string& u) { return u == "0" ? u : (u[0] == '-' ? u.substr(1) : "-" + u); });
     TempDir t("sign");
     write_text(t / "bad.csv", join_lines(lines));
     expect_refused(t, "identify --config " + q(a / "small.toml") + " --log bad.csv --out identified.json",

@@ -363,10 +363,9 @@ Config load_config(const std::string& path, const ConfigUse& use, const std::str
     c.critic_weight_floor = t.get_number("critic_weight_floor", c.critic_weight_floor);
     if (!(c.critic_weight_floor >= 1e-3 && c.critic_weight_floor <= 1e6))
       fail(path, t.find("critic_weight_floor"), "'train.critic_weight_floor' must be in [0.001, 1e6]");
-    for (const char* key : {"critic_learning_rate", "action_learning_rate"}) {
-      const double lr = std::string(key) == "critic_learning_rate" ? c.critic_learning_rate : c.action_learning_rate;
-      if (!(lr > 0.0 && lr < 10.0)) fail(path, t.find(key), "'train." + std::string(key) + "' must be in (0, 10)");
-    }
+    for (const auto& [key, lr] : {std::pair<std::string, double>{"critic_learning_rate", c.critic_learning_rate},
+                                  {"action_learning_rate", c.action_learning_rate}})
+      if (!(lr > 0.0 && lr < 10.0)) fail(path, t.find(key), "'train." + key + "' must be in (0, 10)");
     t.finish();
   }
   {

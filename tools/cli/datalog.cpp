@@ -119,11 +119,9 @@ std::string range_text(char kind, const std::vector<int>& have) {
   // Indices below the largest that no column has: x1,x3 lacks x2.
   std::string gaps;
   int shown = 0;
-  for (int i = 1, j = 0; i < have.back() && shown < 3; ++i) {
-    while (j < static_cast<int>(have.size()) && have[static_cast<std::size_t>(j)] < i) ++j;
-    if (j < static_cast<int>(have.size()) && have[static_cast<std::size_t>(j)] == i) continue;
-    gaps += (shown++ ? ", " : "") + base + std::to_string(i) + tail;
-  }
+  for (int i = 1; i < have.back() && shown < 3; ++i)
+    if (!std::binary_search(have.begin(), have.end(), i))
+      gaps += (shown++ ? ", " : "") + base + std::to_string(i) + tail;
   return gaps.empty() ? s : s + " without " + gaps;
 }
 

@@ -28,10 +28,13 @@ json vec(const VectorXd& v) {
 
 json number_or_null(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
 
+// How messages name a log: its file, or "data log" for one collected in memory.
+std::string log_name(const DataLog& log) { return log.info.path.empty() ? std::string("data log") : log.info.path; }
+
 }  // namespace
 
 void refuse_degenerate(const DataLog& log) {
-  const std::string who = log.info.path.empty() ? std::string("data log") : log.info.path;
+  const std::string who = log_name(log);
   for (int i = 0; i < log.n; ++i) {
     const std::string x = "x" + std::to_string(i + 1);
     if (log.X.row(i).minCoeff() == log.X.row(i).maxCoeff())
@@ -82,7 +85,7 @@ IdentifyResult identify_stage(const Config& c, const DataLog& full) {
   }();
   // Logs that identify but should not be trusted as they are: a warning
   // each, the work goes on.
-  const std::string which = full.info.path.empty() ? std::string("the log") : full.info.path;
+  const std::string which = log_name(full);
   {
     const trainer::ModelIdentification& mi = identification.model;
     const double share = mi.holdout_rms_total / mi.increment_rms_total;

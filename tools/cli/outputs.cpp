@@ -60,6 +60,16 @@ std::string maker_of(OutputKind kind, const fs::path& p) {
   return "";
 }
 
+const char* kind_name(OutputKind kind) {
+  switch (kind) {
+    case OutputKind::Json: return "a JSON file";
+    case OutputKind::Csv: return "a CSV file";
+    case OutputKind::Blob: return "a parameter blob";
+    case OutputKind::Header: return "a C++ header";
+  }
+  return "";
+}
+
 const char* provenance_hint(OutputKind kind) {
   switch (kind) {
     case OutputKind::Json: return "no \"provenance\" record of adp";
@@ -131,11 +141,7 @@ void Outputs::declare(const std::string& option, const std::string& typed, Outpu
       for (const OutputKind other : {OutputKind::Json, OutputKind::Csv, OutputKind::Blob, OutputKind::Header}) {
         const std::string theirs = other != kind ? maker_of(other, p) : std::string();
         if (!theirs.empty())
-          throw std::runtime_error(option + " " + q(typed) + " is an output of " + theirs + " (" +
-                                   (other == OutputKind::Json   ? "a JSON file"
-                                    : other == OutputKind::Csv  ? "a CSV file"
-                                    : other == OutputKind::Blob ? "a parameter blob"
-                                                                : "a C++ header") +
+          throw std::runtime_error(option + " " + q(typed) + " is an output of " + theirs + " (" + kind_name(other) +
                                    "), not of this kind: choose another name, or pass --force to replace it");
       }
     if (by.empty())

@@ -430,12 +430,13 @@ DeadZoneIdentification identify_dead_zone(const Eigen::VectorXd& v, const Eigen:
   // Quantised outputs are not exact: rounding moves the band's edges by up to
   // half a step over the slope, and their noise is at least step / sqrt(12).
   const double step = output_step(u);
-  const bool exact = opt.output_noise == 0 || (opt.output_noise < 0 && step == 0 && exactly_consistent(v, u));
+  const bool consistent = exactly_consistent(v, u);
+  const bool exact = opt.output_noise == 0 || (opt.output_noise < 0 && step == 0 && consistent);
   Band bd;
   double sigma = 0;
   BandEdges edges;
   if (exact) {
-    if (opt.output_noise == 0 && !exactly_consistent(v, u))
+    if (!consistent)
       throw std::runtime_error(who +
                                ": the output noise is given as 0 ([identify] output_noise), so the outputs are "
                                "taken as exact, but their signs do not part into u < 0, u = 0 and u > 0 along the "
