@@ -61,6 +61,24 @@ Result sil_with(const Sandbox& s, const std::string& config, const std::vector<s
   return run_adp(s, args);
 }
 
+// args (whose output is `out`) refused with one line holding every one of
+// mentions and nothing written; then with --force, one warning line.
+void check_refused_then_forced(const Sandbox& s, std::vector<std::string> args, const std::string& out,
+                               const std::vector<std::string>& mentions) {
+  const Result r = run_adp(s, args);
+  INFO("stderr: " << r.err);
+  CHECK(r.code == 1);
+  CHECK(line_count(r.err) == 1);
+  for (const std::string& m : mentions) CHECK_THAT(r.err, Contains(m));
+  CHECK(!fs::exists(s / out));
+  args.push_back("--force");
+  const Result f = run_adp(s, args);
+  INFO("stderr: " << f.err);
+  CHECK(f.code == 0);
+  CHECK(line_count(f.err) == 1);
+  CHECK_THAT(f.err, StartsWith("adp: warning:") && Contains("used anyway (--force)"));
+}
+
 }  // namespace
 
 TEST_CASE("the settings hash leaves out the plant and the dead-zone and the run and collect settings", "[unit]") {
@@ -302,4 +320,75 @@ TEST_CASE("an artifact without provenance is refused and force takes it with a w
   CHECK(line_count(f.err) == 1);
   CHECK_THAT(f.err, StartsWith("adp: warning:"));
   CHECK(read_text(s / "p.bin") == read_text(chain() / "params.bin"));
+}
+
+TEST_CASE("a log's fingerprint is of its content not of its file's bytes", "[unit][needs:chain]") {
+  Sandbox s("fingerprint");
+  const adp::cli::Config c = adp::cli::load_config((chain() / "small.toml").string());
+  const std::string text = read_text(chain() / "log.csv");
+  const std::string ours = adp::cli::log_fingerprint(adp::cli::read_log(c, (chain() / "log.csv").string()));
+  // CRLF line ends and a comment of the user's: the same log.
+  std::string crlf;
+  for (const char ch : text) crlf += ch == '\n' ? std::string("\r\n") : std::string(1, ch);
+  write_text(s / "crlf.csv", "# copied from the bench PC\n" + crlf);
+  CHECK(adp::cli::log_fingerprint(adp::cli::read_log(c, (s / "crlf.csv").string())) == ours);
+  // One reading changed in its fourth character (-1.4 -> -1.5 or so): another log.
+  const std::size_t line = text.find('\n', text.find("\nx1") + 1) + 1;
+  const std::size_t digit = text.find(',', line) + 4;
+  std::string changed = text;
+  changed[digit] = changed[digit] == '1' ? '2' : '1';
+  REQUIRE(changed != text);
+  write_text(s / "changed.csv", changed);
+  CHECK(adp::cli::log_fingerprint(adp::cli::read_log(c, (s / "changed.csv").string())) != ours);
+  // What identify records is what train computes.
+  const json id = json::parse(read_text(chain() / "identified.json"));
+  CHECK(id.at("data_log").at("fingerprint") == ours);
+  const json tr = json::parse(read_text(chain() / "trained.json"));
+  CHECK(tr.at("provenance").at("identification") == adp::cli::artifact_fingerprint(id));
+}
+
+TEST_CASE("train refuses an identification of another log naming both and force takes it", "[sil][needs:chain]") {
+  Sandbox s("otherlog");
+  const std::string config = (chain() / "small.toml").string();
+  REQUIRE(run_adp(s, {"collect", "--config", config, "--seed", "9", "--out", "other.csv"}).code == 0);
+  check_refused_then_forced(s,
+                            {"train", "--config", config, "--log", "other.csv", "--identified",
+                             (chain() / "identified.json").string(), "--out", "t.json"},
+                            "t.json",
+                            {"identified.json was identified from another data log (1500 transitions of 'log.csv'",
+                             "than other.csv (1500 transitions", "identify other.csv again", "--force"});
+}
+
+TEST_CASE("export refuses a training on another identification and force takes it", "[sil][needs:chain]") {
+  Sandbox s("otherid");
+  const std::string config = (chain() / "small.toml").string();
+  REQUIRE(run_adp(s, {"collect", "--config", config, "--seed", "9", "--out", "other.csv"}).code == 0);
+  REQUIRE(run_adp(s, {"identify", "--config", config, "--log", "other.csv", "--out", "other.json"}).code == 0);
+  check_refused_then_forced(s,
+                            {"export", "--config", config, "--identified", "other.json", "--trained",
+                             (chain() / "trained.json").string(), "--out", "p.bin"},
+                            "p.bin",
+                            {"trained.json was trained on another identification", "than other.json",
+                             "train again on other.json"});
+}
+
+TEST_CASE("artifacts of an older adp that record no log or identification are taken as before", "[sil][needs:chain]") {
+  Sandbox s("nofingerprint");
+  json id = json::parse(read_text(chain() / "identified.json"));
+  id.at("data_log").erase("fingerprint");
+  write_text(s / "identified.json", id.dump());
+  json tr = json::parse(read_text(chain() / "trained.json"));
+  tr.at("provenance").erase("identification");
+  write_text(s / "trained.json", tr.dump());
+  const std::string config = (chain() / "small.toml").string();
+  const Result t = run_adp(s, {"train", "--config", config, "--log", (chain() / "log.csv").string(), "--identified",
+                               "identified.json", "--out", "t.json"});
+  INFO("stderr: " << t.err);
+  CHECK(t.code == 0);
+  CHECK(t.err.empty());
+  const Result e = run_adp(s, {"export", "--config", config, "--identified", (chain() / "identified.json").string(),
+                               "--trained", "trained.json", "--out", "p.bin"});
+  INFO("stderr: " << e.err);
+  CHECK(e.code == 0);
+  CHECK(e.err.empty());
 }

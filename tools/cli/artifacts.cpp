@@ -1,6 +1,7 @@
 #include "artifacts.hpp"
 
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <memory>
 #include <stdexcept>
@@ -12,6 +13,7 @@
 #include "provenance.hpp"
 #include "resources.hpp"
 #include "shapes.hpp"
+#include "text.hpp"
 
 namespace adp::cli {
 
@@ -258,6 +260,7 @@ IdentifyResult identified_from_json(const JsonIn& j, const Config& c) {
                      0,
                      Coverage(),
                      json::object(),
+                     {},
                      {}};
   if (!(out.max_increment.minCoeff() >= 0.0)) j["max_increment"].fail("must not be negative");
   if (j.has("data")) {
@@ -333,13 +336,35 @@ hdp::Result hdp_from_json(const JsonIn& j, const Config& c) {
 IdentifyResult read_identified(const std::string& path, const Config& c, bool force) {
   const json j = read_json_file(path, input_limits().artifact, "identification");
   check_provenance(j, path, c, Stage::Identify, force);
-  return identified_from_json(JsonIn(j, path), c);
+  IdentifyResult id = identified_from_json(JsonIn(j, path), c);
+  id.fingerprint = artifact_fingerprint(j);
+  return id;
 }
 
-hdp::Result read_trained(const std::string& path, const Config& c, bool force) {
+hdp::Result read_trained(const std::string& path, const Config& c, bool force, std::string* identification) {
   const json j = read_json_file(path, input_limits().artifact, "trained networks");
   check_provenance(j, path, c, Stage::Train, force);
+  if (identification != nullptr) {
+    const json& p = j.contains("provenance") ? j["provenance"] : json();
+    *identification = p.is_object() && p.contains("identification") && p["identification"].is_string()
+                          ? p["identification"].get<std::string>()
+                          : "";
+  }
   return hdp_from_json(JsonIn(j, path), c);
+}
+
+std::string identified_log_fingerprint(const IdentifyResult& id) {
+  const json& f = id.data_log.contains("fingerprint") ? id.data_log["fingerprint"] : json();
+  return f.is_string() ? f.get<std::string>() : "";
+}
+
+std::string identified_log_text(const IdentifyResult& id) {
+  const json& path = id.data_log.contains("path") ? id.data_log["path"] : json();
+  const std::string name =
+      path.is_string() && !path.get<std::string>().empty()
+          ? " of '" + printable(std::filesystem::path(path.get<std::string>()).filename().string(), 60) + "'"
+          : "";
+  return std::to_string(id.log_transitions) + " transitions" + name;
 }
 
 std::vector<std::uint8_t> read_blob(const std::string& path, const Config& c, bool force) {

@@ -35,6 +35,9 @@ struct IdentifyResult {
   // The log lines of the transitions the model fit left out (its outliers,
   // trainer::ModelIdentification::outliers), where the log has lines.
   std::vector<int> outlier_lines;
+  // Read from a file (read_identified): that file's artifact_fingerprint,
+  // which a training made from it records; empty when made in memory.
+  std::string fingerprint;
 };
 
 json to_json(const trainer::Network& net);
@@ -53,7 +56,13 @@ hdp::Result hdp_from_json(const JsonIn& j, const Config& c);
 // The artifact files: size limit, JSON, provenance against the config's
 // settings (refused unless force), then the checked decoding.
 IdentifyResult read_identified(const std::string& path, const Config& c, bool force);
-hdp::Result read_trained(const std::string& path, const Config& c, bool force);
+// The same for trained.json; identification: where to put the fingerprint
+// of the identification it records it was trained on ("" if none).
+hdp::Result read_trained(const std::string& path, const Config& c, bool force, std::string* identification = nullptr);
+// What identified.json says of its log: its fingerprint ("" from an older
+// adp) and a few words naming it ("4000 transitions of 'log.csv'").
+std::string identified_log_fingerprint(const IdentifyResult& id);
+std::string identified_log_text(const IdentifyResult& id);
 
 // A parameter blob file: size limit, header and CRC (a blob of another
 // format version is refused naming both versions), then its provenance

@@ -1,5 +1,6 @@
 #include "datalog.hpp"
 
+#include "adp/files/files.hpp"
 #include "adp/format.hpp"
 #include "text.hpp"
 
@@ -7,6 +8,7 @@
 #include <cctype>
 #include <cerrno>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -15,6 +17,7 @@
 #include <map>
 #include <sstream>
 #include <stdexcept>
+#include <string_view>
 #include <vector>
 
 namespace adp::cli {
@@ -519,6 +522,31 @@ DataLog subsample(const DataLog& log, Eigen::Index max_rows) {
   }
   out.info = log.info;
   return out;
+}
+
+std::string log_fingerprint(const DataLog& log) {
+  std::uint64_t h = files::fnv1a64("adp log 1\n");
+  const auto add = [&h](const void* p, std::size_t bytes) {
+    h = files::fnv1a64(std::string_view(static_cast<const char*>(p), bytes), h);
+  };
+  const std::int64_t dims[3] = {log.n, log.m, static_cast<std::int64_t>(log.size())};
+  add(dims, sizeof dims);
+  for (Eigen::Index k = 0; k < log.size(); ++k) {
+    // -0.0 and 0.0 read the same, and so hash the same.
+    const auto column = [&](const Eigen::MatrixXd& M) {
+      for (Eigen::Index i = 0; i < M.rows(); ++i) {
+        const double v = M(i, k) == 0.0 ? 0.0 : M(i, k);
+        add(&v, sizeof v);
+      }
+    };
+    column(log.X);
+    column(log.V);
+    column(log.U);
+    column(log.Xnext);
+    const auto run = static_cast<std::int64_t>(log.run_of(k));
+    add(&run, sizeof run);
+  }
+  return files::hex64(h);
 }
 
 }  // namespace adp::cli

@@ -89,4 +89,10 @@ std::string datalog_csv(const DataLog& log, const std::string& comment, bool per
 // only to a kept neighbour.
 DataLog subsample(const DataLog& log, Eigen::Index max_rows);
 
+// The log's content, as 16 hex digits: a hash of its dimensions and of each
+// transition's readings and run, in order (not of the file's bytes: the
+// same log with other line ends, comments or column order gives the same;
+// a log collected in memory gives what its CSV reads back as). What an identification was made from (provenance.hpp).
+std::string log_fingerprint(const DataLog& log);
+
 }  // namespace adp::cli

@@ -127,8 +127,9 @@ IdentifyResult identify_stage(const Config& c, const DataLog& full) {
                         static_cast<long long>(full.size()),
                         static_cast<long long>(log.size()),
                         coverage_of(c, full),
-                        data_log_json(full.info),
-                        std::move(lines)};
+                        data_log_json(full),
+                        std::move(lines),
+                        {}};
 }
 
 DataLog read_log(const Config& c, const std::string& path) {
@@ -159,8 +160,10 @@ json first_lines(const std::vector<int>& lines) {
 
 }  // namespace
 
-json data_log_json(const DataLogInfo& i) {
-  return json{{"path", i.path},
+json data_log_json(const DataLog& log) {
+  const DataLogInfo& i = log.info;
+  return json{{"fingerprint", log_fingerprint(log)},
+              {"path", i.path},
               {"layout", i.layout},
               {"run_columns", i.run_columns},
               {"rows", i.rows},

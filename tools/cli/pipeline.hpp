@@ -6,6 +6,7 @@
 
 #include <Eigen/Dense>
 #include <cstdint>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -33,7 +34,9 @@ constexpr int kMinLogTransitions = kMinLogRows;
 // The data log of a config: read with the config's identify settings
 // (max_bad_rows) and identification's minimum of rows.
 DataLog read_log(const Config& c, const std::string& path);
-json data_log_json(const DataLogInfo& info);
+// What identified.json records of its log: its fingerprint
+// (log_fingerprint), file, layout, rows and runs.
+json data_log_json(const DataLog& log);
 
 // Refuses degenerate data with the reason (a constant state, a state that
 // never changes, no change at all), subsamples a log longer than
@@ -59,8 +62,10 @@ hdp::Options hdp_options(const Config& c);
 // independent draws (every transition its own run, as `collect` in states
 // mode writes), else drawn uniformly over the cells the log covers
 // (id.coverage) and a margin of train.coverage_margin cells around them,
-// the states the data supports.
-hdp::Result train_stage(const Config& c, const IdentifyResult& id, const DataLog& log);
+// the states the data supports. Refuses a log that cannot train (too few
+// rows, degenerate), then calls before_training (if any), then trains.
+hdp::Result train_stage(const Config& c, const IdentifyResult& id, const DataLog& log,
+                        const std::function<void()>& before_training = {});
 
 // The monitors' limits per state, from the model's held-out one-step RMS
 // error and the largest one-tick change in the log: residual = sigmas * rms

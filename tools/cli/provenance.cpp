@@ -209,6 +209,20 @@ void check_blob_provenance(const std::vector<std::uint8_t>& blob, const std::str
   throw std::runtime_error(msg + ": " + hint);
 }
 
+std::string artifact_fingerprint(const json& artifact) {
+  if (!artifact.is_object() || !artifact.contains("provenance")) return files::hex64(files::fnv1a64(artifact.dump()));
+  json content = artifact;
+  content.erase("provenance");
+  return files::hex64(files::fnv1a64(content.dump()));
+}
+
+void check_made_from(const std::string& recorded, const std::string& actual, const std::string& msg,
+                     const std::string& hint, bool force) {
+  if (recorded.empty() || recorded == actual) return;
+  if (force) return warn(msg + "; used anyway (--force)");
+  throw std::runtime_error(msg + ": " + hint + ", or pass --force to use it anyway");
+}
+
 std::string adp_maker_json(const std::string& path) {
   try {
     const json j = read_json_file(path, input_limits().artifact, "file");

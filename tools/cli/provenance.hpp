@@ -55,6 +55,17 @@ void check_provenance(const json& artifact, const std::string& file, const Confi
 // The same for a parameter blob (its provenance section, blobio::read).
 void check_blob_provenance(const std::vector<std::uint8_t>& blob, const std::string& file, const Config& c, bool force);
 
+// What an artifact was made from, beside its settings: identified.json
+// records the fingerprint of its data log (data_log.fingerprint,
+// log_fingerprint in datalog.hpp), trained.json that of its identification
+// (provenance.identification, artifact_fingerprint). A verb given both
+// refuses a pair that do not belong together, with msg and what to do
+// (hint); with force, a warning line instead. An artifact of an older adp
+// records none (recorded empty), and is not checked.
+std::string artifact_fingerprint(const json& artifact);  // of the JSON without its provenance
+void check_made_from(const std::string& recorded, const std::string& actual, const std::string& msg,
+                     const std::string& hint, bool force);
+
 // Did adp make this existing file? (Its provenance, by kind: for a JSON or
 // CSV file the verb it names as its maker, "adp sil", or "" if none.)
 std::string adp_maker_json(const std::string& path);

@@ -90,6 +90,7 @@ void run_all(const Config& c, const std::string& out_dir, const std::string& log
   const hdp::Result trained = train_stage(c, id, log);
   json trained_json = hdp_to_json(trained);
   trained_json["provenance"] = provenance(c, "run", Stage::Train);
+  trained_json["provenance"]["identification"] = artifact_fingerprint(identified);
   folder.write("trained.json", json_text(trained_json));
   timings["train"] = seconds_since(t);
 

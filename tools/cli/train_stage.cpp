@@ -36,7 +36,8 @@ hdp::Options hdp_options(const Config& c) {
   return o;
 }
 
-hdp::Result train_stage(const Config& c, const IdentifyResult& id, const DataLog& log) {
+hdp::Result train_stage(const Config& c, const IdentifyResult& id, const DataLog& log,
+                        const std::function<void()>& before_training) {
   const Eigen::Index holdout = train_holdout_rows(c.train_samples);
   refuse_degenerate(log);
   bool independent = true;
@@ -58,6 +59,7 @@ hdp::Result train_stage(const Config& c, const IdentifyResult& id, const DataLog
     train = id.coverage.draw(c.train_samples, c.seed + 50, c.coverage_margin);
     hold = id.coverage.draw(holdout, c.seed + 51, c.coverage_margin);
   }
+  if (before_training) before_training();
   Progress progress("train");
   hdp::Options o = hdp_options(c);
   o.on_iteration = [&](int i, int limit) { progress.update(fmt::format("HDP iteration {}/{}", i, limit)); };

@@ -29,6 +29,7 @@
 #include "provenance.hpp"
 #include "resources.hpp"
 #include "robustness.hpp"
+#include "text.hpp"
 
 namespace adp::cli {
 
@@ -229,9 +230,21 @@ void verb_train(const Args& a) {
   out.declare("--out", a.out, OutputKind::Json);
   const IdentifyResult id = read_identified(a.identified, c, a.force);
   const DataLog log = read_log(a, c, {estimate_train(c)});
-  const hdp::Result r = train_stage(c, id, log);
+  // The critic trains on the log's states inside what the identification
+  // covered: the two must be of one log (checked once the log is known to
+  // train at all).
+  const hdp::Result r = train_stage(c, id, log, [&] {
+    const std::string fingerprint = log_fingerprint(log);
+    check_made_from(identified_log_fingerprint(id), fingerprint,
+                    fmt::format("{} was identified from another data log ({}, fingerprint {}) than {} ({} "
+                                "transitions, fingerprint {})",
+                                a.identified, identified_log_text(id), identified_log_fingerprint(id), a.log,
+                                log.size(), fingerprint),
+                    "identify " + a.log + " again", a.force);
+  });
   json j = hdp_to_json(r);
   j["provenance"] = provenance(c, "train", Stage::Train);
+  j["provenance"]["identification"] = id.fingerprint;
   out.write(a.out, json_text(j));
   out.commit();
   const auto& last = r.history.back();
@@ -249,8 +262,14 @@ void verb_export(const Args& a) {
   out.declare("--out", a.out, OutputKind::Blob);
   out.declare(a.header.empty() ? "the header beside --out" : "--header", header, OutputKind::Header);
   const IdentifyResult id = read_identified(a.identified, c, a.force);
-  const hdp::Result r = read_trained(a.trained, c, a.force);
+  std::string trained_on;
+  const hdp::Result r = read_trained(a.trained, c, a.force, &trained_on);
   const auto bytes = export_blob(c, id, r);
+  // (After export_blob, whose refusals say more of a damaged artifact.)
+  check_made_from(trained_on, id.fingerprint,
+                  a.trained + " was trained on another identification (" + printable(trained_on, 20) + ") than " +
+                      a.identified + " (" + id.fingerprint + ")",
+                  "train again on " + a.identified, a.force);
   out.write(a.out, bytes_view(bytes));
   out.write(header, export_header(c, bytes));
   out.commit();
