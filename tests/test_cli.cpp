@@ -479,8 +479,36 @@ TEST_CASE("cli: dead-zone data that is not monotone is refused") {
   lines[at] = join(f, ',');
   TempDir t("monotone");
   write_text(t / "bad.csv", join_lines(lines));
+  // The row is named by its line (the header is line 1).
+  const std::string line = "line " + std::to_string(at + 1) + " (v1 = ";
   expect_refused(t, "identify --config " + q(a / "small.toml") + " --log bad.csv --out identified.json",
-                 {"dead-zone data is not monotone", "channel 0"});
+                 {"dead-zone data is not monotone", "channel 0", line, "u1 = 0.05) of bad.csv",
+                  "a glitch of the output reading would explain it (fix or delete that row)"});
+  // A glitch far outside the output's range: the fit's complaint is of a
+  // slope far from it, the row is named all the same.
+  f[3] = "50";
+  lines[at] = join(f, ',');
+  write_text(t / "far.csv", join_lines(lines));
+  expect_refused(t, "identify --config " + q(a / "small.toml") + " --log far.csv --out identified.json",
+                 {"dead-zone data is not monotone", line, "u1 = 50) of far.csv", "fix or delete that row"});
+}
+
+TEST_CASE("cli: a dead-zone that really falls is refused without naming a row") {
+  const Artifacts& a = artifacts();
+  REQUIRE(a.collect.code == 0);
+  auto lines = data_lines(read_text(a / "log.csv"));
+  // Every output above v = 0.5 falls as v rises: no few rows explain that.
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    auto f = split(lines[i], ',');
+    const double v = std::stod(f[2]);
+    if (v > 0.5) f[3] = std::to_string(0.4 - 0.5 * (v - 0.5));
+    lines[i] = join(f, ',');
+  }
+  TempDir t("falls");
+  write_text(t / "bad.csv", join_lines(lines));
+  const Run r = adp(t, "identify --config " + q(a / "small.toml") + " --log bad.csv --out identified.json");
+  check_refused(r, {"dead-zone data is not monotone"});
+  CHECK_THAT(r.err, !Contains("fix or delete"));
 }
 
 TEST_CASE("cli: swapped v and u columns, and an output of reversed sign, are refused and named") {

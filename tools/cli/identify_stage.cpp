@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -30,6 +31,57 @@ json number_or_null(double x) { return std::isfinite(x) ? json(x) : json(nullptr
 
 // How messages name a log: its file, or "data log" for one collected in memory.
 std::string log_name(const DataLog& log) { return log.info.path.empty() ? std::string("data log") : log.info.path; }
+
+// Where a log's dead-zone data is not monotone because of a few glitches:
+// the rows of input j whose output lies farthest outside the range a
+// rising dead-zone gives it, from the median output of the 10 rows below it
+// in v to that of the 10 above (of those there are, at the ends), named
+// when they stand out: each more than 3 times the 10th largest distance, at
+// most 3 of them. Many rows off by as much (a dead-zone that really falls,
+// or command limits beyond its monotone range) name none: "" then.
+std::string glitch_hint(const DataLog& log, int j) {
+  constexpr Eigen::Index kSide = 10;
+  const Eigen::Index N = log.size();
+  if (log.line.empty() || N < 2 * kSide) return "";
+  std::vector<Eigen::Index> order(static_cast<std::size_t>(N));
+  for (Eigen::Index k = 0; k < N; ++k) order[static_cast<std::size_t>(k)] = k;
+  std::sort(order.begin(), order.end(), [&](Eigen::Index a, Eigen::Index b) { return log.V(j, a) < log.V(j, b); });
+  std::vector<double> near;
+  // The median output of the sorted rows [from, to), or `none` if there are none.
+  const auto median = [&](Eigen::Index from, Eigen::Index to, double none) {
+    if (from >= to) return none;
+    near.clear();
+    for (Eigen::Index q = from; q < to; ++q) near.push_back(log.U(j, order[static_cast<std::size_t>(q)]));
+    const auto mid = near.begin() + static_cast<std::ptrdiff_t>(near.size() / 2);
+    std::nth_element(near.begin(), mid, near.end());
+    return *mid;
+  };
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  std::vector<std::pair<double, Eigen::Index>> off;  // (distance, transition)
+  for (Eigen::Index i = 0; i < N; ++i) {
+    const double below = median(std::max<Eigen::Index>(0, i - kSide), i, -kInf);
+    const double above = median(i + 1, std::min(N, i + 1 + kSide), kInf);
+    const Eigen::Index k = order[static_cast<std::size_t>(i)];
+    const double u = log.U(j, k);
+    off.emplace_back(std::max({0.0, below - u, u - above}), k);
+  }
+  std::sort(off.begin(), off.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  const double tenth = off[9].first;
+  std::vector<std::string> rows;
+  for (std::size_t q = 0; q < 3 && off[q].first > 3 * tenth && off[q].first > 0; ++q) {
+    const Eigen::Index k = off[q].second;
+    rows.push_back(fmt::format("{} (v{} = {:.6g}, u{} = {:.6g})", log.line[static_cast<std::size_t>(k)], j + 1,
+                               log.V(j, k), j + 1, log.U(j, k)));
+  }
+  if (rows.empty()) return "";
+  std::string list;
+  for (std::size_t q = 0; q < rows.size(); ++q) list += (q ? ", " : "") + rows[q];
+  const bool one = rows.size() == 1;
+  return fmt::format(
+      "; {} {} of {} {} far from the outputs of the rows nearest in v: a glitch of the output reading would "
+      "explain it (fix or delete {})",
+      one ? "line" : "lines", list, log_name(log), one ? "is" : "are", one ? "that row" : "those rows");
+}
 
 }  // namespace
 
@@ -81,6 +133,15 @@ IdentifyResult identify_stage(const Config& c, const DataLog& full) {
       return trainer::identify(log.X, log.V, log.U, log.Xnext, o);
     } catch (const std::invalid_argument& e) {
       throw std::runtime_error(std::string("identify: ") + e.what());
+    } catch (const std::runtime_error& e) {
+      // The trainer's "dead-zone data is not monotone: ... channel j ...":
+      // where a few rows cause it, name them.
+      const std::string what = e.what();
+      if (what.rfind("dead-zone data is not monotone", 0) != 0) throw;
+      std::string hint;
+      for (int j = 0; j < log.m && hint.empty(); ++j) hint = glitch_hint(log, j);
+      if (hint.empty()) throw;
+      throw std::runtime_error(what + hint);
     }
   }();
   // Logs that identify but should not be trusted as they are: a warning
