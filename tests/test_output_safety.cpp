@@ -278,6 +278,51 @@ TEST_CASE("a file adp made is replaced without force", "[sil]") {
   CHECK(line_count(read_text(s / "log.csv")) == 302);
 }
 
+TEST_CASE("a file adp made and the user edited since is replaced only with force", "[sil][needs:chain]") {
+  Sandbox s("edited");
+  copy_chain(s, {"identified.json", "log.csv"});
+  const std::string cfg = (chain() / "small.toml").string(), log = (chain() / "log.csv").string();
+  const std::vector<std::string> identify{"identify", "--config", cfg, "--log", log, "--out", "identified.json"};
+  // Reformatted only (the same JSON): replaced.
+  write_text(s / "identified.json", json::parse(read_text(s / "identified.json")).dump());
+  REQUIRE(run_adp(s, identify).code == 0);
+  // A value changed: refused, and the file kept.
+  json id = json::parse(read_text(s / "identified.json"));
+  id.at("dead_zone").at(0)["note"] = "checked on the bench";
+  write_text(s / "identified.json", id.dump(2));
+  const std::string edited = read_text(s / "identified.json");
+  CHECK_THAT(refused(s, identify), Contains("'identified.json' is an output of adp identify that was edited since") &&
+                                       Contains("pass --force"));
+  CHECK(read_text(s / "identified.json") == edited);
+  // A comment appended to a data log, or its line ends made CRLF: refused.
+  const std::vector<std::string> collect{"collect", "--config", cfg, "--out", "log.csv", "--samples", "200"};
+  const std::string original = read_text(s / "log.csv");
+  write_text(s / "log.csv", original + "# pump replaced after this run\n");
+  CHECK_THAT(refused(s, collect), Contains("'log.csv' is an output of adp collect that was edited since"));
+  std::string crlf;
+  for (const char ch : original) crlf += ch == '\n' ? std::string("\r\n") : std::string(1, ch);
+  write_text(s / "log.csv", crlf);
+  CHECK_THAT(refused(s, collect), Contains("that was edited since"));
+  // The export's header, edited: refused; --force replaces each.
+  const std::vector<std::string> exporting{"export",
+                                           "--config",
+                                           cfg,
+                                           "--identified",
+                                           (chain() / "identified.json").string(),
+                                           "--trained",
+                                           (chain() / "trained.json").string(),
+                                           "--out",
+                                           "p.bin"};
+  REQUIRE(run_adp(s, exporting).code == 0);
+  write_text(s / "params_example1.hpp", read_text(s / "params_example1.hpp") + "// tuned\n");
+  CHECK_THAT(refused(s, exporting), Contains("'params_example1.hpp' is an output of adp export that was edited since"));
+  for (std::vector<std::string> args : {identify, collect, exporting}) {
+    args.push_back("--force");
+    CHECK(run_adp(s, args).code == 0);
+  }
+  CHECK(read_text(s / "identified.json") != edited);
+}
+
 TEST_CASE("an output of another verb is replaced only with force", "[sil][needs:chain]") {
   Sandbox s("other-verb");
   copy_chain(s, {"trained.json", "log.csv"});

@@ -150,6 +150,11 @@ void Outputs::declare(const std::string& option, const std::string& typed, Outpu
     if (by != maker_)
       throw std::runtime_error(option + " " + q(typed) + " is an output of " + by + ", which " + maker_ +
                                " would replace: choose another name, or pass --force to replace it");
+    if (!force_ && (kind == OutputKind::Json || kind == OutputKind::Csv || kind == OutputKind::Header) &&
+        edited_since_made(p.string(), kind == OutputKind::Json))
+      throw std::runtime_error(option + " " + q(typed) + " is an output of " + by +
+                               " that was edited since (its content no longer has the hash adp recorded in it): "
+                               "choose another name, or pass --force to replace it");
   }
   const std::size_t longest = files::longest_name(p);
   if (p.filename().string().size() > longest)
@@ -157,12 +162,15 @@ void Outputs::declare(const std::string& option, const std::string& typed, Outpu
                              std::to_string(p.filename().string().size()) + " bytes, more than the " +
                              std::to_string(longest) + " adp can write there (it writes a temporary file beside it)");
   check_parent(option, typed, p);
-  outs_.push_back(Out{option, typed, p});
+  outs_.push_back(Out{option, typed, p, kind});
 }
 
 void Outputs::write(const std::string& typed, std::string_view bytes) {
-  for (const Out& o : outs_)
-    if (o.typed == typed) return tx_.write(o.path, bytes);
+  for (const Out& o : outs_) {
+    if (o.typed != typed) continue;
+    if (o.kind == OutputKind::Blob) return tx_.write(o.path, bytes);
+    return tx_.write(o.path, with_content_hash(bytes, o.kind == OutputKind::Json));
+  }
   throw std::logic_error("Outputs::write: " + typed + " was not declared");
 }
 

@@ -3,8 +3,9 @@
 // A single-file output (identify --out, export --out and --header, sil --csv
 // and --json, ...) may be a new file in an existing folder, or a file the
 // same adp verb made (its provenance says which, provenance.hpp: a sil
-// summary does not replace a trained.json); --force replaces any other
-// regular file. Its name must leave room for the temporary file beside it
+// summary does not replace a trained.json) and nobody edited since (the
+// content hash adp records in it, with_content_hash, still holds); --force
+// replaces any other regular file. Its name must leave room for the temporary file beside it
 // (files::longest_name), so that a long name is refused before the work. Never allowed, --force or not: an output that
 // is one of the verb's inputs (the same file, by path or by inode), two outputs that are one file, a folder, a symbolic
 // link, a device or FIFO, a path ending in
@@ -63,6 +64,7 @@ class Outputs {
   struct Out {
     std::string option, typed;
     std::filesystem::path path;
+    OutputKind kind;
   };
   std::vector<Input> inputs_;
   bool force_;

@@ -23,6 +23,7 @@
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -72,6 +73,17 @@ std::string adp_maker_json(const std::string& path);
 std::string adp_maker_csv(const std::string& path);
 bool adp_made_header(const std::string& path);
 bool adp_made_blob(const std::string& path);
+
+// What adp records of a single-file output's own content, so that a file
+// it made and the user edited since is not replaced without --force
+// (outputs.hpp): a JSON artifact with a provenance record gets
+// provenance.content (its artifact_fingerprint); a CSV or header whose
+// first line is adp's gets " [content H]" at the end of that line, H the
+// hash of every byte after it. Other text is returned as it is.
+std::string with_content_hash(std::string_view text, bool is_json);
+// Does the existing file path record a content hash that its content no
+// longer has? (False where it records none: a file of an older adp, a blob.)
+bool edited_since_made(const std::string& path, bool is_json);
 
 // A warning on stderr: "adp: warning: <text>" (one line).
 void warn(const std::string& text);
