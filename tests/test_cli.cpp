@@ -402,6 +402,19 @@ TEST_CASE("cli: a log the model cannot explain and an output offset each get a w
   CHECK(count_lines(o.err) == 1);
   CHECK_THAT(o.err,
              Contains("adp: warning: offset.csv: u1 averages 0.02") && Contains("an offset of the output sensor"));
+  // The episode column renamed t and frozen at one value (a logger's clock
+  // that stopped).
+  auto frozen = log;
+  frozen[0] = edit(frozen[0], "episode", "t");
+  for (std::size_t i = 1; i < frozen.size(); ++i) edit_field(frozen[i], 6, [](auto&) { return "12.5"; });
+  write_text(t / "frozen.csv", join_lines(frozen));
+  const Run f = adp(t, "identify --config " + cfg + " --log frozen.csv --out f.json");
+  INFO(f.err);
+  CHECK(f.code == 0);
+  CHECK(count_lines(f.err) == 1);
+  CHECK_THAT(f.err, Contains("adp: warning: frozen.csv: t does not rise from one row to the next in 1499 of 1499 "
+                             "pairs of rows") &&
+                        Contains("taken as runs of their own"));
 }
 
 TEST_CASE("cli: data logs that cannot be read are refused with the file, the line and the reason") {

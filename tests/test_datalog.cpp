@@ -295,6 +295,27 @@ TEST_CASE("datalog: an episode or t column cuts the log into runs; no transition
   }
 }
 
+TEST_CASE("datalog: a t that never rises is counted, and a per-tick log of it says why it has no transitions") {
+  std::string constant = "t,x1,x2,v1,u1\n", countdown = constant, transitions = "t,x1,x2,v1,u1,x1_next,x2_next\n";
+  for (int k = 0; k < 6; ++k) {
+    const std::string x = std::to_string(0.1 * k) + ",0,1,0.9";
+    constant += "5," + x + "\n";
+    countdown += std::to_string(10 - k) + "," + x + "\n";
+    transitions += "5," + x + "," + std::to_string(0.1 * k + 0.1) + ",0\n";
+  }
+  for (const std::string& text : {constant, countdown})
+    CHECK_THAT(refusal(text), Contains("0 transitions (per-tick rows, consecutive within a run)") &&
+                                  Contains("t does not rise from one row to the next in 5 of 5 pairs of rows"));
+  const DataLog log = read(transitions);
+  CHECK(log.size() == 6);
+  CHECK(log.info.t_pairs == 5);
+  CHECK(log.info.t_not_rising == 5);
+  CHECK(log.run == std::vector<Eigen::Index>{0, 1, 2, 3, 4, 5});
+  // A rising t: none, and a log too short says nothing of t.
+  CHECK(read("t,x1,x2,v1,u1\n0,0,0,1,0.9\n1,0.1,0,1,0.9\n").info.t_not_rising == 0);
+  CHECK_THAT(refusal("t,x1,x2,v1,u1\n0,0,0,1,0.9\n1,0.1,0,1,0.9\n", 5), !Contains("t does not rise"));
+}
+
 TEST_CASE("datalog: headers that do not fit the config are refused, naming what the log has") {
   CHECK_THAT(refusal("x1,x2,x3,v1,u1,x1_next,x2_next,x3_next\n0,0,0,0,0,0,0,0\n"),
              Contains(":1: the data log has n=3 m=1 (columns x1,x2,x3; v1; u1), the config's plant n=2 m=1"));

@@ -86,6 +86,24 @@ TEST_CASE("a value outside its range is shown as written", "[sil]") {
   CHECK_THAT(run_refused("[networks]\n", "[identify]\noutput_noise = -1\n\n[networks]\n"), Contains("(it is -1)"));
 }
 
+TEST_CASE("a coverage grid of one cell is refused naming the key", "[sil]") {
+  CHECK_THAT(run_refused("[networks]\n", "[identify]\ncoverage_cells = 1\n\n[networks]\n"),
+             Contains("'identify.coverage_cells' = 1 makes the whole envelope one cell") &&
+                 Contains("give 0 (chosen from the log's size) or at least 2"));
+}
+
+TEST_CASE("a held-out share of a handful of transitions is refused", "[sil][needs:chain]") {
+  Sandbox s("holdout");
+  for (const char* share : {"1e-9", "0.01"}) {
+    write_text(s / "c.toml", edit(small_config_text(), "[networks]\n",
+                                  std::string("[identify]\nholdout = ") + share + "\n\n[networks]\n"));
+    CHECK_THAT(refused(s,
+                       {"identify", "--config", "c.toml", "--log", (chain() / "log.csv").string(), "--out", "id.json"}),
+               Contains("of the 1500 transitions identification uses") && Contains("needs at least 20") &&
+                   Contains("set identify.holdout to at least 0.0133"));
+  }
+}
+
 TEST_CASE("a gamma whose verify horizon is too long is refused", "[sil]") {
   CHECK_THAT(run_refused("\ngamma = 0.35", "\ngamma = 0.99999"), Contains("more than 100000 steps"));
 }

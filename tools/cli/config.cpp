@@ -333,6 +333,10 @@ Config load_config(const std::string& path, const ConfigUse& use, const std::str
     if (!(d.max_bad_rows >= 0 && d.max_bad_rows < 0.5))
       fail(path, t.find("max_bad_rows"), "'identify.max_bad_rows' must be in [0, 0.5)");
     d.coverage_cells = t.get_int("coverage_cells", d.coverage_cells, 0, kMaxCellsPerState);
+    if (d.coverage_cells == 1)
+      fail(path, t.find("coverage_cells"),
+           "'identify.coverage_cells' = 1 makes the whole envelope one cell, always covered; give 0 (chosen from "
+           "the log's size) or at least 2");
     if (d.coverage_cells > 0 && std::pow(static_cast<double>(d.coverage_cells), n) > kMaxCells)
       fail(path, t.find("coverage_cells"),
            "'identify.coverage_cells' = " + std::to_string(d.coverage_cells) + " makes " +

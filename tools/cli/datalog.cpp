@@ -388,6 +388,21 @@ DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double
     return false;
   };
   const bool marked = c_episode >= 0 || c_t >= 0;
+  // Pairs of consecutive rows of one episode (no row skipped between) whose
+  // t does not rise: each is a break, which a t that never rises (a constant,
+  // or a countdown) makes of every pair.
+  if (c_t >= 0)
+    for (std::size_t i = 1; i < rows.size(); ++i) {
+      if (rows[i].after_skip || (c_episode >= 0 && rows[i].episode != rows[i - 1].episode)) continue;
+      ++info.t_pairs;
+      info.t_not_rising += !(rows[i].t - rows[i - 1].t > 0) ? 1 : 0;
+    }
+  const std::string t_text = info.t_pairs > 0 && 2 * info.t_not_rising >= info.t_pairs
+                                 ? "; t does not rise from one row to the next in " +
+                                       std::to_string(info.t_not_rising) + " of " + std::to_string(info.t_pairs) +
+                                       " pairs of rows, and each is a break between runs (within a run, t "
+                                       "must rise from row to row)"
+                                 : "";
 
   std::vector<std::size_t> from_row;  // per transition: its (first) row
   std::vector<Eigen::Index> run;
@@ -414,7 +429,7 @@ DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double
   if (T < min_rows)
     throw std::runtime_error(path + ": " + std::to_string(T) + " transitions" +
                              (per_tick ? " (per-tick rows, consecutive within a run)" : "") + ", at least " +
-                             std::to_string(min_rows) + " needed");
+                             std::to_string(min_rows) + " needed" + (per_tick ? t_text : std::string()));
   log.X.resize(n, T);
   log.V.resize(m, T);
   log.U.resize(m, T);

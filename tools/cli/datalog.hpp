@@ -39,6 +39,9 @@ struct DataLogInfo {
   std::vector<std::string> ignored_columns;
   Eigen::Index runs = 0;
   Eigen::Index chained = 0;  // transitions followed by one that starts from their x_next reading
+  // With a t column: pairs of consecutive rows of one episode, and of those
+  // the ones whose t does not rise (a break between runs each).
+  Eigen::Index t_pairs = 0, t_not_rising = 0;
 };
 
 struct DataLog {

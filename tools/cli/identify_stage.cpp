@@ -108,6 +108,17 @@ IdentifyResult identify_stage(const Config& c, const DataLog& full) {
                              ", the config's plant n=" + std::to_string(c.n) + " m=" + std::to_string(c.m));
   const DataLog log = subsample(full, c.collect_max_transitions);
   refuse_degenerate(log);
+  // The monitors' limits come from the model's held-out error: a handful of
+  // held-out transitions make it a guess. (The default share of the
+  // smallest log, 0.2 of 100, holds out this many.)
+  constexpr long long kMinHeldOut = 20;
+  const long long held = std::llround(c.identify.holdout * static_cast<double>(log.size()));
+  if (held < kMinHeldOut)
+    throw std::runtime_error(fmt::format(
+        "identify.holdout = {} holds out {} of the {} transitions identification uses; the model's held-out error, "
+        "from which the monitors' limits come, needs at least {}: set identify.holdout to at least {:.3g}",
+        c.identify.holdout, held, log.size(), kMinHeldOut,
+        static_cast<double>(kMinHeldOut) / static_cast<double>(log.size())));
   Progress progress("identify");
   trainer::IdentifyOptions o;
   o.command_min = c.command_min;
@@ -160,6 +171,13 @@ IdentifyResult identify_stage(const Config& c, const DataLog& full) {
                       which, 100 * share,
                       floor_known ? fmt::format(" and {:.1f} times the noise floor the log shows", over_floor) : ""));
   }
+  // (A per-tick log with such a t has no transitions, and is refused.)
+  if (full.info.t_pairs > 0 && 2 * full.info.t_not_rising >= full.info.t_pairs)
+    warn(
+        fmt::format("{}: t does not rise from one row to the next in {} of {} pairs of rows, and each is a break "
+                    "between runs: those rows are taken as runs of their own, as if drawn independently (within a "
+                    "run, t must rise from row to row)",
+                    which, full.info.t_not_rising, full.info.t_pairs));
   for (std::size_t j = 0; j < identification.dead_zone.size(); ++j) {
     const trainer::DeadZoneIdentification& d = identification.dead_zone[j];
     if (d.band_mean_se > 0 && std::abs(d.band_mean) > 5 * d.band_mean_se)
