@@ -402,6 +402,22 @@ TEST_CASE("cli: a log the model cannot explain and an output offset each get a w
   CHECK(count_lines(o.err) == 1);
   CHECK_THAT(o.err,
              Contains("adp: warning: offset.csv: u1 averages 0.02") && Contains("an offset of the output sensor"));
+  // An output sensor that reads 0 below 0.03 on an exact log: the exact
+  // path's breakpoints are where it starts reading (0.13), one warning per
+  // edge names the jump and the edge the sides point to (0.1, the truth).
+  auto blind = log;
+  for (std::size_t i = 1; i < blind.size(); ++i)
+    edit_field(blind[i], 3, [](const std::string& u) { return std::abs(std::stod(u)) < 0.03 ? "0" : u; });
+  write_text(t / "blind.csv", join_lines(blind));
+  const Run b = adp(t, "identify --config " + cfg + " --log blind.csv --out b.json");
+  INFO(b.err);
+  CHECK(b.code == 0);
+  CHECK(count_lines(b.err) == 2);
+  CHECK_THAT(b.err, Contains("adp: warning: blind.csv: u1 jumps from 0 to -0.03") &&
+                        Contains("at the left edge of the band") &&
+                        Contains("about -0.1 if the side goes on straight") &&
+                        Contains("at the right edge of the band") &&
+                        Contains("about 0.1 if the side goes on straight") && Contains("reads 0 below about 0.03"));
   // The episode column renamed t and frozen at one value (a logger's clock
   // that stopped).
   auto frozen = log;

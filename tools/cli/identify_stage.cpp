@@ -83,6 +83,41 @@ std::string glitch_hint(const DataLog& log, int j) {
       one ? "line" : "lines", list, log_name(log), one ? "is" : "are", one ? "that row" : "those rows");
 }
 
+// On the exact path: an output that jumps from 0 at a band edge, by more
+// than 3 times what the side's slope gives over the step from the last zero
+// to the first output (an output sensor that reads 0 below some level, and
+// so hides the true edge): a warning for each. The slope is that from the
+// side's first output to its 5th.
+void warn_edge_jumps(const DataLog& log, int j, const std::string& which) {
+  for (const double sign : {-1.0, 1.0}) {
+    // The side's outputs by distance from the band, and the last zero before them.
+    std::vector<std::pair<double, double>> side;  // (sign v, sign u)
+    double last_zero = -std::numeric_limits<double>::infinity();
+    for (Eigen::Index k = 0; k < log.size(); ++k) {
+      const double v = sign * log.V(j, k), u = sign * log.U(j, k);
+      if (u > 0) side.emplace_back(v, u);
+    }
+    if (side.size() < 5) continue;
+    std::sort(side.begin(), side.end());
+    for (Eigen::Index k = 0; k < log.size(); ++k) {
+      const double v = sign * log.V(j, k);
+      if (log.U(j, k) == 0 && v < side.front().first) last_zero = std::max(last_zero, v);
+    }
+    const auto [v1, u1] = side.front();
+    const auto [v5, u5] = side[4];
+    if (!std::isfinite(last_zero) || !(v5 > v1)) continue;
+    const double slope = (u5 - u1) / (v5 - v1);
+    if (!(slope > 0) || !(u1 > 3 * slope * (v1 - last_zero))) continue;
+    warn(fmt::format(
+        "{}: u{} jumps from 0 to {:.4g} at the {} edge of the band (v from {:.6g} to {:.6g}), {:.0f} times what the "
+        "side's slope {:.3g} gives over that step: an output sensor that reads 0 below about {:.3g} hides the "
+        "band's true edge, which then lies nearer the neutral command (about {:.4g} if the side goes on straight) "
+        "than the breakpoint and interval identified",
+        which, j + 1, sign * u1, sign < 0 ? "left" : "right", sign * last_zero, sign * v1,
+        u1 / (slope * (v1 - last_zero)), slope, u1, sign * (v1 - u1 / slope)));
+  }
+}
+
 }  // namespace
 
 void refuse_degenerate(const DataLog& log) {
@@ -180,6 +215,7 @@ IdentifyResult identify_stage(const Config& c, const DataLog& full) {
                     which, full.info.t_not_rising, full.info.t_pairs));
   for (std::size_t j = 0; j < identification.dead_zone.size(); ++j) {
     const trainer::DeadZoneIdentification& d = identification.dead_zone[j];
+    if (d.exact) warn_edge_jumps(log, static_cast<int>(j), which);
     if (d.band_mean_se > 0 && std::abs(d.band_mean) > 5 * d.band_mean_se)
       warn(
           fmt::format("{}: u{} averages {:.4g} inside the dead band, {:.0f} standard errors from 0: an offset of the "
