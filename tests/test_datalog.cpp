@@ -241,6 +241,15 @@ TEST_CASE("datalog: a field with a NUL byte inside is bad, and its example shows
   CHECK(log.size() == 39);
   REQUIRE(log.info.skipped_examples.size() == 1);
   CHECK_THAT(log.info.skipped_examples[0], Contains("line 9: field 1 ('x1') is '0.5\\x00junk', not a finite number"));
+  // In an episode id, a NUL is a damaged row too, not a new episode.
+  std::string runs = "x1,x2,v1,u1,episode\n";
+  for (int k = 0; k < 40; ++k)
+    runs += std::to_string(0.01 * k) + ",0,1,0.9," + (k == 7 ? std::string("run\0a", 5) : std::string("run a")) + "\n";
+  const DataLog per_tick = read(runs);
+  CHECK(per_tick.info.skipped == 1);
+  REQUIRE(per_tick.info.skipped_examples.size() == 1);
+  CHECK_THAT(per_tick.info.skipped_examples[0],
+             Contains("line 9: field 5 ('episode') is 'run\\x00a', which holds a control character"));
 }
 
 TEST_CASE("datalog: an episode or t column cuts the log into runs; no transition crosses a break") {

@@ -336,6 +336,13 @@ DataLog read_datalog(const std::string& path, int n, int m, int min_rows, double
       if (r.episode.empty()) {
         skip("field " + std::to_string(c_episode + 1) + " ('episode') is missing");
         ok = false;
+      } else if (std::any_of(r.episode.begin(), r.episode.end(),
+                             [](char ch) { return static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f; })) {
+        // A control byte (a NUL of a damaged file) in an id a logger wrote
+        // as text: a damaged field, not a new episode.
+        skip("field " + std::to_string(c_episode + 1) + " ('episode') is '" + printable(r.episode, 40) +
+             "', which holds a control character");
+        ok = false;
       }
     }
     if (ok && c_t >= 0 && !parse_finite(f[static_cast<std::size_t>(c_t)], r.t)) {
