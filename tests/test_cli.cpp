@@ -513,6 +513,19 @@ TEST_CASE("cli: dead-zone data that is not monotone is refused") {
   expect_refused(t, "identify --config " + q(a / "small.toml") + " --log bad.csv --out identified.json",
                  {"dead-zone data is not monotone", "channel 0", line, "u1 = 0.05) of bad.csv",
                   "a glitch of the output reading would explain it (fix or delete that row)"});
+  // At the lowest command of the log, where the rows below it are too few
+  // to bound it: named alone, not its good neighbours.
+  auto low = data_lines(read_text(a / "log.csv"));
+  std::size_t lowest = 1;
+  for (std::size_t i = 1; i < low.size(); ++i)
+    if (std::stod(split(low[i], ',')[2]) < std::stod(split(low[lowest], ',')[2])) lowest = i;
+  auto g = split(low[lowest], ',');
+  g[3] = "1.9";
+  low[lowest] = join(g, ',');
+  write_text(t / "low.csv", join_lines(low));
+  expect_refused(t, "identify --config " + q(a / "small.toml") + " --log low.csv --out identified.json",
+                 {"; line " + std::to_string(lowest + 1) + " (v1 = ", "u1 = 1.9) of low.csv is far",
+                  "fix or delete that row"});
   // A glitch far outside the output's range: the fit's complaint is of a
   // slope far from it, the row is named all the same.
   f[3] = "50";

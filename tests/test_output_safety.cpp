@@ -303,6 +303,24 @@ TEST_CASE("a file adp made and the user edited since is replaced only with force
   for (const char ch : original) crlf += ch == '\n' ? std::string("\r\n") : std::string(1, ch);
   write_text(s / "log.csv", crlf);
   CHECK_THAT(refused(s, collect), Contains("that was edited since"));
+  // CR line ends, a space after the tag, the tag damaged, the file cut after
+  // its first line: each an edit.
+  std::string cr = original;
+  for (char& ch : cr) ch = ch == '\n' ? '\r' : ch;
+  const std::string first = original.substr(0, original.find('\n'));
+  for (const std::string& text :
+       {cr, first + " \n" + original.substr(first.size() + 1),
+        first.substr(0, first.size() - 2) + "zz]\n" + original.substr(first.size() + 1), first, first + "\n"}) {
+    write_text(s / "log.csv", text);
+    CHECK_THAT(refused(s, collect), Contains("that was edited since"));
+    CHECK(read_text(s / "log.csv") == text);
+  }
+  // A JSON content hash of another type: an edit too.
+  json typed = json::parse(edited);
+  typed.at("provenance")["content"] = 5;
+  write_text(s / "identified.json", typed.dump());
+  CHECK_THAT(refused(s, identify), Contains("that was edited since"));
+  write_text(s / "identified.json", edited);
   // The export's header, edited: refused; --force replaces each.
   const std::vector<std::string> exporting{"export",
                                            "--config",

@@ -22,6 +22,7 @@
 #include "pipeline.hpp"
 #include "provenance.hpp"
 #include "support/adp_process.hpp"
+#include "support/refusal.hpp"
 
 namespace fs = std::filesystem;
 using adp::cli::Stage;
@@ -370,6 +371,41 @@ TEST_CASE("export refuses a training on another identification and force takes i
                             "p.bin",
                             {"trained.json was trained on another identification", "than other.json",
                              "train again on other.json"});
+}
+
+TEST_CASE("an identification's identity does not hang on how its log's path was typed", "[sil][needs:chain]") {
+  Sandbox s("typed");
+  const std::string config = (chain() / "small.toml").string();
+  write_text(s / "log.csv", read_text(chain() / "log.csv"));
+  REQUIRE(run_adp(s, {"identify", "--config", config, "--log", "./log.csv", "--out", "dot.json"}).code == 0);
+  const json dot = json::parse(read_text(s / "dot.json"));
+  const json chained = json::parse(read_text(chain() / "identified.json"));
+  CHECK(dot.at("data_log").at("path") != chained.at("data_log").at("path"));
+  CHECK(adp::cli::artifact_fingerprint(dot) == adp::cli::artifact_fingerprint(chained));
+  const Result e = run_adp(s, {"export", "--config", config, "--identified", "dot.json", "--trained",
+                               (chain() / "trained.json").string(), "--out", "p.bin"});
+  INFO("stderr: " << e.err);
+  CHECK(e.code == 0);
+  CHECK(e.err.empty());
+}
+
+TEST_CASE("a fingerprint field of another form is refused not taken as absent", "[sil][needs:chain]") {
+  Sandbox s("badfingerprint");
+  const std::string config = (chain() / "small.toml").string();
+  for (const json& bad : {json(12345), json(nullptr), json::object(), json(""), json("not hex digits!")}) {
+    json id = json::parse(read_text(chain() / "identified.json"));
+    id.at("data_log")["fingerprint"] = bad;
+    write_text(s / "identified.json", id.dump());
+    CHECK_THAT(refused(s, {"train", "--config", config, "--log", (chain() / "log.csv").string(), "--identified",
+                           "identified.json", "--out", "t.json"}),
+               Contains("data_log.fingerprint") && Contains("must be 16 hex digits"));
+    json tr = json::parse(read_text(chain() / "trained.json"));
+    tr.at("provenance")["identification"] = bad;
+    write_text(s / "trained.json", tr.dump());
+    CHECK_THAT(refused(s, {"export", "--config", config, "--identified", (chain() / "identified.json").string(),
+                           "--trained", "trained.json", "--out", "p.bin"}),
+               Contains("provenance.identification") && Contains("must be 16 hex digits"));
+  }
 }
 
 TEST_CASE("artifacts of an older adp that record no log or identification are taken as before", "[sil][needs:chain]") {

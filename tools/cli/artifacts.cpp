@@ -1,5 +1,6 @@
 #include "artifacts.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -188,6 +189,21 @@ json identified_to_json(const IdentifyResult& id) {
               {"data_log", id.data_log}};
 }
 
+namespace {
+
+// A fingerprint field an artifact holds: 16 lower-case hex digits (one of
+// another form would turn the check it serves off).
+void check_fingerprint(const JsonIn& f) {
+  const json& v = f.raw();
+  const std::string text = v.is_string() ? v.get<std::string>() : std::string();
+  const bool ok = text.size() == 16 && std::all_of(text.begin(), text.end(), [](char ch) {
+                    return (ch >= '0' && ch <= '9') || (ch >= 'a' && ch <= 'f');
+                  });
+  if (!ok) f.fail("must be 16 hex digits (a fingerprint adp wrote)");
+}
+
+}  // namespace
+
 IdentifyResult identified_from_json(const JsonIn& j, const Config& c) {
   const int n = c.n, m = c.m;
   const JsonIn dzs = j["dead_zone"];
@@ -271,6 +287,7 @@ IdentifyResult identified_from_json(const JsonIn& j, const Config& c) {
   if (j.has("data_log")) {
     if (!j["data_log"].raw().is_object()) j["data_log"].fail("must be an object");
     out.data_log = j["data_log"].raw();
+    if (j["data_log"].has("fingerprint")) check_fingerprint(j["data_log"]["fingerprint"]);
   }
   return out;
 }
@@ -345,10 +362,13 @@ hdp::Result read_trained(const std::string& path, const Config& c, bool force, s
   const json j = read_json_file(path, input_limits().artifact, "trained networks");
   check_provenance(j, path, c, Stage::Train, force);
   if (identification != nullptr) {
-    const json& p = j.contains("provenance") ? j["provenance"] : json();
-    *identification = p.is_object() && p.contains("identification") && p["identification"].is_string()
-                          ? p["identification"].get<std::string>()
-                          : "";
+    // (No provenance at all: let through by --force above.)
+    const JsonIn in(j, path);
+    *identification = "";
+    if (in.has("provenance") && in["provenance"].raw().is_object() && in["provenance"].has("identification")) {
+      check_fingerprint(in["provenance"]["identification"]);
+      *identification = in["provenance"]["identification"].string();
+    }
   }
   return hdp_from_json(JsonIn(j, path), c);
 }

@@ -1,5 +1,7 @@
 #include "collect.hpp"
 
+#include <algorithm>
+
 #include <cmath>
 #include <functional>
 #include <memory>
@@ -136,6 +138,10 @@ DataLog collect(const Config& c, int samples, std::uint64_t seed) {
   log.Xnext.resize(c.n, samples);
   log.run.assign(static_cast<std::size_t>(samples), 0);
   log.chained.assign(static_cast<std::size_t>(samples), 0);
+  // What the log would say of itself written as transition rows with an
+  // episode column (datalog_csv); no file, so no path.
+  log.info.run_columns = "episode";
+  log.info.rows = samples;
   Uniform rng(seed);
 
   if (k.mode == "states") {
@@ -201,6 +207,7 @@ DataLog collect(const Config& c, int samples, std::uint64_t seed) {
     ++episode;
   }
   log.info.runs = episode;
+  log.info.chained = std::count(log.chained.begin(), log.chained.end(), 1);
   return log;
 }
 

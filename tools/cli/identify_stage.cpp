@@ -33,12 +33,13 @@ json number_or_null(double x) { return std::isfinite(x) ? json(x) : json(nullptr
 std::string log_name(const DataLog& log) { return log.info.path.empty() ? std::string("data log") : log.info.path; }
 
 // Where a log's dead-zone data is not monotone because of a few glitches:
-// the rows of input j whose output lies farthest outside the range a
-// rising dead-zone gives it, from the median output of the 10 rows below it
-// in v to that of the 10 above (of those there are, at the ends), named
-// when they stand out: each more than 3 times the 10th largest distance, at
-// most 3 of them. Many rows off by as much (a dead-zone that really falls,
-// or command limits beyond its monotone range) name none: "" then.
+// the rows of input j whose output lies outside the range a rising
+// dead-zone gives it, from the median output of the 10 rows below it in v
+// to that of the 10 above (a side with fewer than 5 rows, at the ends of
+// the range, bounds nothing), by more than 3 times the distance at rank
+// max(10, N / 100) from the top. The 3 farthest are named, by line, and how
+// many more there are. Many rows off by as much (a dead-zone that really
+// falls, or command limits beyond its monotone range) name none: "" then.
 std::string glitch_hint(const DataLog& log, int j) {
   constexpr Eigen::Index kSide = 10;
   const Eigen::Index N = log.size();
@@ -59,23 +60,29 @@ std::string glitch_hint(const DataLog& log, int j) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   std::vector<std::pair<double, Eigen::Index>> off;  // (distance, transition)
   for (Eigen::Index i = 0; i < N; ++i) {
-    const double below = median(std::max<Eigen::Index>(0, i - kSide), i, -kInf);
-    const double above = median(i + 1, std::min(N, i + 1 + kSide), kInf);
+    const Eigen::Index from = std::max<Eigen::Index>(0, i - kSide), to = std::min(N, i + 1 + kSide);
+    const double below = i - from >= kSide / 2 ? median(from, i, -kInf) : -kInf;
+    const double above = to - (i + 1) >= kSide / 2 ? median(i + 1, to, kInf) : kInf;
     const Eigen::Index k = order[static_cast<std::size_t>(i)];
     const double u = log.U(j, k);
     off.emplace_back(std::max({0.0, below - u, u - above}), k);
   }
   std::sort(off.begin(), off.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
-  const double tenth = off[9].first;
+  const double limit = 3 * off[static_cast<std::size_t>(std::max<Eigen::Index>(10, N / 100) - 1)].first;
+  std::size_t standing = 0;
+  while (standing < off.size() && off[standing].first > limit && off[standing].first > 0) ++standing;
+  if (standing == 0) return "";
+  std::vector<Eigen::Index> named;
+  for (std::size_t q = 0; q < std::min<std::size_t>(3, standing); ++q) named.push_back(off[q].second);
+  std::sort(named.begin(), named.end());
   std::vector<std::string> rows;
-  for (std::size_t q = 0; q < 3 && off[q].first > 3 * tenth && off[q].first > 0; ++q) {
-    const Eigen::Index k = off[q].second;
+  rows.reserve(named.size());
+  for (const Eigen::Index k : named)
     rows.push_back(fmt::format("{} (v{} = {:.6g}, u{} = {:.6g})", log.line[static_cast<std::size_t>(k)], j + 1,
                                log.V(j, k), j + 1, log.U(j, k)));
-  }
-  if (rows.empty()) return "";
   std::string list;
   for (std::size_t q = 0; q < rows.size(); ++q) list += (q ? ", " : "") + rows[q];
+  if (standing > rows.size()) list += fmt::format(" and {} more", standing - rows.size());
   const bool one = rows.size() == 1;
   return fmt::format(
       "; {} {} of {} {} far from the outputs of the rows nearest in v: a glitch of the output reading would "
@@ -210,9 +217,11 @@ IdentifyResult identify_stage(const Config& c, const DataLog& full) {
   if (full.info.t_pairs > 0 && 2 * full.info.t_not_rising >= full.info.t_pairs)
     warn(
         fmt::format("{}: t does not rise from one row to the next in {} of {} pairs of rows, and each is a break "
-                    "between runs: those rows are taken as runs of their own, as if drawn independently (within a "
-                    "run, t must rise from row to row)",
-                    which, full.info.t_not_rising, full.info.t_pairs));
+                    "between runs: {} (within a run, t must rise from row to row)",
+                    which, full.info.t_not_rising, full.info.t_pairs,
+                    full.info.layout == "per_tick"
+                        ? "no transition is built across them, so those rows give none"
+                        : "those rows are taken as runs of their own, as if drawn independently"));
   for (std::size_t j = 0; j < identification.dead_zone.size(); ++j) {
     const trainer::DeadZoneIdentification& d = identification.dead_zone[j];
     if (d.exact) warn_edge_jumps(log, static_cast<int>(j), which);

@@ -2,6 +2,8 @@
 
 #include <fmt/core.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cstdio>
 #include <fstream>
 #include <stdexcept>
@@ -212,10 +214,30 @@ void check_blob_provenance(const std::vector<std::uint8_t>& blob, const std::str
   throw std::runtime_error(msg + ": " + hint);
 }
 
-std::string artifact_fingerprint(const json& artifact) {
+namespace {
+
+// The hash of a JSON artifact without its provenance: what edits change.
+std::string content_hash(const json& artifact) {
   if (!artifact.is_object() || !artifact.contains("provenance")) return files::hex64(files::fnv1a64(artifact.dump()));
   json content = artifact;
   content.erase("provenance");
+  return files::hex64(files::fnv1a64(content.dump()));
+}
+
+}  // namespace
+
+std::string artifact_fingerprint(const json& artifact) {
+  if (!artifact.is_object()) return files::hex64(files::fnv1a64(artifact.dump()));
+  json content = artifact;
+  content.erase("provenance");
+  // Of what identified.json says of its log, only the log's own fingerprint:
+  // not how its path was typed, nor what a log collected in memory leaves
+  // unsaid.
+  if (content.contains("data_log") && content["data_log"].is_object()) {
+    const json log = content["data_log"];
+    content["data_log"] = json::object();
+    if (log.contains("fingerprint")) content["data_log"]["fingerprint"] = log["fingerprint"];
+  }
   return files::hex64(files::fnv1a64(content.dump()));
 }
 
@@ -231,13 +253,21 @@ namespace {
 constexpr std::string_view kContentTag = " [content ";
 constexpr std::size_t kHexDigits = 16;
 
-// The content hash recorded at the end of the first line of text ("" if none).
+// What the first line of a CSV or header says of its content: nothing (no
+// "[content" in it, in any case: an older adp's), a hash (the tag as adp
+// writes it, at the very end), or a tag that was changed since ("!").
 std::string recorded_line_hash(std::string_view first_line) {
+  std::string lower(first_line);
+  for (char& ch : lower) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  if (lower.find("[content") == std::string::npos) return "";
   const std::size_t tail = kContentTag.size() + kHexDigits + 1;
-  if (first_line.size() < tail || first_line.back() != ']') return "";
-  const std::string_view tag = first_line.substr(first_line.size() - tail, kContentTag.size());
-  if (tag != kContentTag) return "";
-  return std::string(first_line.substr(first_line.size() - kHexDigits - 1, kHexDigits));
+  if (first_line.size() < tail || first_line.back() != ']' ||
+      first_line.substr(first_line.size() - tail, kContentTag.size()) != kContentTag)
+    return "!";
+  const std::string_view hex = first_line.substr(first_line.size() - kHexDigits - 1, kHexDigits);
+  const bool ok =
+      std::all_of(hex.begin(), hex.end(), [](char ch) { return (ch >= '0' && ch <= '9') || (ch >= 'a' && ch <= 'f'); });
+  return ok ? std::string(hex) : "!";
 }
 
 }  // namespace
@@ -246,7 +276,7 @@ std::string with_content_hash(std::string_view text, bool is_json) {
   if (is_json) {
     json j = json::parse(text.begin(), text.end(), nullptr, false);
     if (!j.is_object() || !j.contains("provenance") || !j["provenance"].is_object()) return std::string(text);
-    j["provenance"]["content"] = artifact_fingerprint(j);
+    j["provenance"]["content"] = content_hash(j);
     return json_text(j);
   }
   const std::size_t end = text.find('\n');
@@ -261,19 +291,23 @@ bool edited_since_made(const std::string& path, bool is_json) {
     if (is_json) {
       const json j = read_json_file(path, input_limits().artifact, "file");
       if (!j.is_object() || !j.contains("provenance") || !j["provenance"].is_object()) return false;
+      // A content of another type was changed since too.
       const json& p = j["provenance"];
-      if (!p.contains("content") || !p["content"].is_string()) return false;
-      return p["content"].get<std::string>() != artifact_fingerprint(j);
+      if (!p.contains("content")) return false;
+      return !p["content"].is_string() || p["content"].get<std::string>() != content_hash(j);
     }
-    // The first line, then a hash of the rest as it streams by (a data log
-    // may be large).
+    // The first line (up to a LF, a CR or the end), then a hash of the rest
+    // as it streams by (a data log may be large). Line ends turned to CRLF
+    // or CR since, or a file cut after its first line: the rest differs.
     std::ifstream in(path, std::ios::binary);
+    if (!in) return false;
     std::string first;
-    if (!in || !std::getline(in, first) || in.eof()) return false;
-    // (Line ends turned to CRLF since: the tag is found, the rest differs.)
-    if (!first.empty() && first.back() == '\r') first.pop_back();
+    char ch = 0;
+    while (first.size() < (1u << 16) && in.get(ch) && ch != '\n' && ch != '\r') first += ch;
     const std::string want = recorded_line_hash(first);
     if (want.empty()) return false;
+    if (want == "!") return true;
+    if (in && ch == '\r' && in.peek() == '\n') in.get(ch);
     std::uint64_t h = files::fnv1a64("");
     std::vector<char> buf(1 << 20);
     while (in) {

@@ -63,7 +63,9 @@ void check_blob_provenance(const std::vector<std::uint8_t>& blob, const std::str
 // refuses a pair that do not belong together, with msg and what to do
 // (hint); with force, a warning line instead. An artifact of an older adp
 // records none (recorded empty), and is not checked.
-std::string artifact_fingerprint(const json& artifact);  // of the JSON without its provenance
+// Of the JSON without its provenance, and of its data_log only the log's
+// fingerprint.
+std::string artifact_fingerprint(const json& artifact);
 void check_made_from(const std::string& recorded, const std::string& actual, const std::string& msg,
                      const std::string& hint, bool force);
 
@@ -77,7 +79,8 @@ bool adp_made_blob(const std::string& path);
 // What adp records of a single-file output's own content, so that a file
 // it made and the user edited since is not replaced without --force
 // (outputs.hpp): a JSON artifact with a provenance record gets
-// provenance.content (its artifact_fingerprint); a CSV or header whose
+// provenance.content (a hash of the JSON without its provenance); a CSV or
+// header whose
 // first line is adp's gets " [content H]" at the end of that line, H the
 // hash of every byte after it. Other text is returned as it is.
 std::string with_content_hash(std::string_view text, bool is_json);

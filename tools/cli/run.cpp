@@ -72,6 +72,7 @@ void run_all(const Config& c, const std::string& out_dir, const std::string& log
     // What identification sees is what the file holds (a per-tick file
     // drops each run's last transition).
     if (c.collect.layout == "per_tick") log = read_log(c, (dir / "log.csv").string());
+    log.info.path = "log.csv";  // the run folder's (not where it is staged)
     timings["collect"] = seconds_since(t);
   } else {
     log = read_log(c, log_path);
