@@ -144,6 +144,13 @@ void Outputs::declare(const std::string& option, const std::string& typed, Outpu
           throw std::runtime_error(option + " " + q(typed) + " is an output of " + theirs + " (" + kind_name(other) +
                                    "), not of this kind: choose another name, or pass --force to replace it");
       }
+    // A JSON file too large to read for its provenance: say that, not that adp did not make it.
+    if (by.empty() && kind == OutputKind::Json && static_cast<std::uint64_t>(st.st_size) > input_limits().artifact)
+      throw std::runtime_error(option + " " + q(typed) + " exists and is larger (" +
+                               files::size_text(static_cast<std::uint64_t>(st.st_size)) + ") than the " +
+                               files::size_text(input_limits().artifact) +
+                               " adp reads to see whether it made it: choose another name, raise --max-input-mb, or "
+                               "pass --force to replace it");
     if (by.empty())
       throw std::runtime_error(option + " " + q(typed) + " exists and adp did not make it (" + provenance_hint(kind) +
                                "): choose another name, or pass --force to replace it");
