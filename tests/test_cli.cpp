@@ -535,6 +535,40 @@ TEST_CASE("cli: dead-zone data that is not monotone is refused") {
                  {"dead-zone data is not monotone", line, "u1 = 50) of far.csv", "fix or delete that row"});
 }
 
+TEST_CASE("cli: a glitch of one input is not named for a refusal of another") {
+  TempDir t("twoinputs");
+  const std::string two = q(source_dir() / "configs" / "twoinput.toml");
+  REQUIRE(adp(t, "collect --config " + two + " --samples 1500 --out log.csv").code == 0);
+  auto lines = data_lines(read_text(t / "log.csv"));
+  const std::vector<std::string> header = split(lines[0], ',');
+  const auto column = [&](const std::string& name) {
+    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  const std::size_t v1 = column("v1"), u1 = column("u1"), u2 = column("u2");
+  REQUIRE(u2 < header.size());
+  // u1 really falls above v1 = 0.5 (the first input, refused first); one u2
+  // reading is off by 0.5.
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    auto f = split(lines[i], ',');
+    const double v = std::stod(f[v1]);
+    if (v > 0.5) f[u1] = std::to_string(0.4 - 0.5 * (v - 0.5));
+    if (i == 5) f[u2] = std::to_string(std::stod(f[u2]) + 0.5);
+    lines[i] = join(f, ',');
+  }
+  write_text(t / "bad.csv", join_lines(lines));
+  const Run r = adp(t, "identify --config " + two + " --log bad.csv --out identified.json");
+  check_refused(r, {"dead-zone data is not monotone", "dead-zone channel 0"});
+  CHECK_THAT(r.err, !Contains("(v2 = ") && !Contains("fix or delete"));
+  // The u2 glitch alone is named, on its own input.
+  auto glitch = data_lines(read_text(t / "log.csv"));
+  auto g = split(glitch[5], ',');
+  g[u2] = std::to_string(std::stod(g[u2]) + 0.5);
+  glitch[5] = join(g, ',');
+  write_text(t / "glitch.csv", join_lines(glitch));
+  const Run only = adp(t, "identify --config " + two + " --log glitch.csv --out identified.json");
+  check_refused(only, {"dead-zone channel 1", "; line 6 (v2 = ", "fix or delete that row"});
+}
+
 TEST_CASE("cli: a dead-zone that really falls is refused without naming a row") {
   const Artifacts& a = artifacts();
   REQUIRE(a.collect.code == 0);

@@ -308,8 +308,10 @@ TEST_CASE("a file adp made and the user edited since is replaced only with force
   std::string cr = original;
   for (char& ch : cr) ch = ch == '\n' ? '\r' : ch;
   const std::string first = original.substr(0, original.find('\n'));
+  std::string renamed = original;
+  renamed.replace(renamed.find(", seed "), 7, ", Seed ");  // the first line's own text, before its tag
   for (const std::string& text :
-       {cr, first + " \n" + original.substr(first.size() + 1),
+       {cr, renamed, first + " \n" + original.substr(first.size() + 1),
         first.substr(0, first.size() - 2) + "zz]\n" + original.substr(first.size() + 1), first, first + "\n"}) {
     write_text(s / "log.csv", text);
     CHECK_THAT(refused(s, collect), Contains("that was edited since"));

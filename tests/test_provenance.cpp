@@ -406,6 +406,14 @@ TEST_CASE("a fingerprint field of another form is refused not taken as absent", 
                            "--trained", "trained.json", "--out", "p.bin"}),
                Contains("provenance.identification") && Contains("must be 16 hex digits"));
   }
+  // With --force: a warning, and the file used without the field.
+  const Result f = run_adp(s, {"export", "--config", config, "--identified", (chain() / "identified.json").string(),
+                               "--trained", "trained.json", "--out", "p.bin", "--force"});
+  INFO("stderr: " << f.err);
+  CHECK(f.code == 0);
+  CHECK(line_count(f.err) == 1);
+  CHECK_THAT(f.err, StartsWith("adp: warning: trained.json: provenance.identification: must be 16 hex digits") &&
+                        Contains("used without it (--force)"));
 }
 
 TEST_CASE("artifacts of an older adp that record no log or identification are taken as before", "[sil][needs:chain]") {

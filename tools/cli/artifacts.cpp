@@ -191,15 +191,20 @@ json identified_to_json(const IdentifyResult& id) {
 
 namespace {
 
-// A fingerprint field an artifact holds: 16 lower-case hex digits (one of
-// another form would turn the check it serves off).
-void check_fingerprint(const JsonIn& f) {
+// A fingerprint field an artifact holds: 16 lower-case hex digits. One of
+// another form would turn the check it serves off, so it is refused; with
+// force, a warning, and taken as absent ("").
+std::string fingerprint_field(const JsonIn& f, bool force) {
   const json& v = f.raw();
-  const std::string text = v.is_string() ? v.get<std::string>() : std::string();
+  std::string text = v.is_string() ? v.get<std::string>() : std::string();
   const bool ok = text.size() == 16 && std::all_of(text.begin(), text.end(), [](char ch) {
                     return (ch >= '0' && ch <= '9') || (ch >= 'a' && ch <= 'f');
                   });
-  if (!ok) f.fail("must be 16 hex digits (a fingerprint adp wrote)");
+  if (ok) return text;
+  const std::string what = "must be 16 hex digits (a fingerprint adp wrote)";
+  if (!force) f.fail(what + "; pass --force to use the file without it");
+  warn(f.file() + ": " + f.where() + ": " + what + "; used without it (--force)");
+  return "";
 }
 
 }  // namespace
@@ -287,7 +292,6 @@ IdentifyResult identified_from_json(const JsonIn& j, const Config& c) {
   if (j.has("data_log")) {
     if (!j["data_log"].raw().is_object()) j["data_log"].fail("must be an object");
     out.data_log = j["data_log"].raw();
-    if (j["data_log"].has("fingerprint")) check_fingerprint(j["data_log"]["fingerprint"]);
   }
   return out;
 }
@@ -353,8 +357,13 @@ hdp::Result hdp_from_json(const JsonIn& j, const Config& c) {
 IdentifyResult read_identified(const std::string& path, const Config& c, bool force) {
   const json j = read_json_file(path, input_limits().artifact, "identification");
   check_provenance(j, path, c, Stage::Identify, force);
-  IdentifyResult id = identified_from_json(JsonIn(j, path), c);
+  const JsonIn in(j, path);
+  IdentifyResult id = identified_from_json(in, c);
   id.fingerprint = artifact_fingerprint(j);
+  if (id.data_log.contains("fingerprint")) {
+    const std::string log = fingerprint_field(in["data_log"]["fingerprint"], force);
+    if (log.empty()) id.data_log.erase("fingerprint");
+  }
   return id;
 }
 
@@ -365,10 +374,8 @@ hdp::Result read_trained(const std::string& path, const Config& c, bool force, s
     // (No provenance at all: let through by --force above.)
     const JsonIn in(j, path);
     *identification = "";
-    if (in.has("provenance") && in["provenance"].raw().is_object() && in["provenance"].has("identification")) {
-      check_fingerprint(in["provenance"]["identification"]);
-      *identification = in["provenance"]["identification"].string();
-    }
+    if (in.has("provenance") && in["provenance"].raw().is_object() && in["provenance"].has("identification"))
+      *identification = fingerprint_field(in["provenance"]["identification"], force);
   }
   return hdp_from_json(JsonIn(j, path), c);
 }

@@ -4,11 +4,13 @@
 #include <fmt/core.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <limits>
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "provenance.hpp"
@@ -187,12 +189,19 @@ IdentifyResult identify_stage(const Config& c, const DataLog& full) {
     } catch (const std::invalid_argument& e) {
       throw std::runtime_error(std::string("identify: ") + e.what());
     } catch (const std::runtime_error& e) {
-      // The trainer's "dead-zone data is not monotone: ... channel j ...":
-      // where a few rows cause it, name them.
+      // The trainer's "dead-zone data is not monotone: ... dead-zone channel
+      // j ...": where a few rows of that input cause it, name them (of no
+      // other input: a glitch there is not what was refused).
       const std::string what = e.what();
-      if (what.rfind("dead-zone data is not monotone", 0) != 0) throw;
-      std::string hint;
-      for (int j = 0; j < log.m && hint.empty(); ++j) hint = glitch_hint(log, j);
+      constexpr std::string_view kChannel = "dead-zone channel ";
+      const std::size_t at = what.find(kChannel);
+      if (what.rfind("dead-zone data is not monotone", 0) != 0 || at == std::string::npos) throw;
+      const std::size_t digits = at + kChannel.size();
+      std::size_t end = digits;
+      while (end < what.size() && end < digits + 6 && std::isdigit(static_cast<unsigned char>(what[end]))) ++end;
+      if (end == digits) throw;
+      const int j = std::stoi(what.substr(digits, end - digits));
+      const std::string hint = j < log.m ? glitch_hint(log, j) : std::string();
       if (hint.empty()) throw;
       throw std::runtime_error(what + hint);
     }

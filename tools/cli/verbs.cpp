@@ -238,9 +238,9 @@ void verb_train(const Args& a) {
     check_made_from(identified_log_fingerprint(id), fingerprint,
                     fmt::format("{} was identified from another data log ({}, fingerprint {}) than {} ({} "
                                 "transitions, fingerprint {})",
-                                a.identified, identified_log_text(id), identified_log_fingerprint(id), a.log,
-                                log.size(), fingerprint),
-                    "identify " + a.log + " again", a.force);
+                                printable(a.identified, 200), identified_log_text(id), identified_log_fingerprint(id),
+                                printable(a.log, 200), log.size(), fingerprint),
+                    "identify " + printable(a.log, 200) + " again", a.force);
   });
   json j = hdp_to_json(r);
   j["provenance"] = provenance(c, "train", Stage::Train);
@@ -267,9 +267,9 @@ void verb_export(const Args& a) {
   const auto bytes = export_blob(c, id, r);
   // (After export_blob, whose refusals say more of a damaged artifact.)
   check_made_from(trained_on, id.fingerprint,
-                  a.trained + " was trained on another identification (" + printable(trained_on, 20) + ") than " +
-                      a.identified + " (" + id.fingerprint + ")",
-                  "train again on " + a.identified, a.force);
+                  printable(a.trained, 200) + " was trained on another identification (" + trained_on + ") than " +
+                      printable(a.identified, 200) + " (" + id.fingerprint + ")",
+                  "train again on " + printable(a.identified, 200), a.force);
   out.write(a.out, bytes_view(bytes));
   out.write(header, export_header(c, bytes));
   out.commit();
