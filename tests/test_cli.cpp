@@ -567,6 +567,22 @@ TEST_CASE("cli: a glitch of one input is not named for a refusal of another") {
   write_text(t / "glitch.csv", join_lines(glitch));
   const Run only = adp(t, "identify --config " + two + " --log glitch.csv --out identified.json");
   check_refused(only, {"dead-zone channel 1", "; line 6 (v2 = ", "fix or delete that row"});
+  // u1 off by 1 at a command of 1 or more: the fit of the exact side cannot
+  // follow it and came out monotone all the same (exit 0, a useless
+  // dead-zone); it is refused, the row named.
+  // (The config's own 6000 samples: on this log the fit of u1's side stays
+  // monotone; its row 9 after the header has v1 = 1.2189.)
+  REQUIRE(adp(t, "collect --config " + two + " --out full.csv").code == 0);
+  auto far = data_lines(read_text(t / "full.csv"));
+  const std::size_t at = 8;
+  REQUIRE(std::stod(split(far[at], ',')[v1]) > 1.0);
+  auto h = split(far[at], ',');
+  h[u1] = std::to_string(std::stod(h[u1]) + 1.0);
+  far[at] = join(h, ',');
+  write_text(t / "far.csv", join_lines(far));
+  const Run missed = adp(t, "identify --config " + two + " --log far.csv --out identified.json");
+  check_refused(missed, {"dead-zone channel 0: its outputs look exact", "not the outputs of one smooth dead-zone",
+                         "; line " + std::to_string(at + 1) + " (v1 = 1.21886"});
 }
 
 TEST_CASE("cli: a dead-zone that really falls is refused without naming a row") {

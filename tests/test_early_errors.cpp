@@ -86,6 +86,12 @@ TEST_CASE("a value outside its range is shown as written", "[sil]") {
   CHECK_THAT(run_refused("[networks]\n", "[identify]\noutput_noise = -1\n\n[networks]\n"), Contains("(it is -1)"));
 }
 
+TEST_CASE("per-tick rows of independent states are refused before anything is collected", "[sil]") {
+  CHECK_THAT(run_refused("[collect]\n", "[collect]\nlayout = \"per_tick\"\n"),
+             Contains("'collect.layout' = \"per_tick\" needs runs of consecutive ticks") &&
+                 Contains("set mode = \"trajectory\" or \"closed_loop\""));
+}
+
 TEST_CASE("a coverage grid of one cell is refused naming the key", "[sil]") {
   CHECK_THAT(run_refused("[networks]\n", "[identify]\ncoverage_cells = 1\n\n[networks]\n"),
              Contains("'identify.coverage_cells' = 1 makes the whole envelope one cell") &&

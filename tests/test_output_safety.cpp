@@ -10,7 +10,9 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
@@ -283,8 +285,18 @@ TEST_CASE("a file adp made and the user edited since is replaced only with force
   copy_chain(s, {"identified.json", "log.csv"});
   const std::string cfg = (chain() / "small.toml").string(), log = (chain() / "log.csv").string();
   const std::vector<std::string> identify{"identify", "--config", cfg, "--log", log, "--out", "identified.json"};
-  // Reformatted only (the same JSON): replaced.
-  write_text(s / "identified.json", json::parse(read_text(s / "identified.json")).dump());
+  // Reformatted only (the same JSON, every whole number written without
+  // its ".0", as jq does): replaced.
+  json whole = json::parse(read_text(s / "identified.json"));
+  const std::function<void(json&)> integers = [&integers](json& v) {
+    if (v.is_number_float() && v.get<double>() == std::floor(v.get<double>()) && std::abs(v.get<double>()) < 1e15)
+      v = static_cast<long long>(v.get<double>());
+    if (v.is_structured())
+      for (json& e : v) integers(e);
+  };
+  integers(whole);
+  REQUIRE(whole.dump() != json::parse(read_text(s / "identified.json")).dump());
+  write_text(s / "identified.json", whole.dump());
   REQUIRE(run_adp(s, identify).code == 0);
   // A value changed: refused, and the file kept.
   json id = json::parse(read_text(s / "identified.json"));
@@ -308,10 +320,12 @@ TEST_CASE("a file adp made and the user edited since is replaced only with force
   std::string cr = original;
   for (char& ch : cr) ch = ch == '\n' ? '\r' : ch;
   const std::string first = original.substr(0, original.find('\n'));
+  std::string carriage = original;
+  carriage.insert(first.size(), "\r");  // a CR after the tag
   std::string renamed = original;
   renamed.replace(renamed.find(", seed "), 7, ", Seed ");  // the first line's own text, before its tag
   for (const std::string& text :
-       {cr, renamed, first + " \n" + original.substr(first.size() + 1),
+       {cr, carriage, renamed, first + " \n" + original.substr(first.size() + 1),
         first.substr(0, first.size() - 2) + "zz]\n" + original.substr(first.size() + 1), first, first + "\n"}) {
     write_text(s / "log.csv", text);
     CHECK_THAT(refused(s, collect), Contains("that was edited since"));

@@ -88,6 +88,13 @@ CollectSettings read_collect(Table& t, int n, int m, const std::string& file) {
   k.output_noise = get_noise_or_step(t, "output_noise", m);
   k.output_resolution = get_noise_or_step(t, "output_resolution", m);
   k.layout = t.get_string("layout", k.layout, {"transitions", "per_tick"});
+  // Per-tick rows build a transition from each pair of consecutive rows of
+  // a run; states mode makes every row a run of its own, so none.
+  if (k.layout == "per_tick" && k.mode == "states")
+    fail(file, t.find("layout"),
+         "'collect.layout' = \"per_tick\" needs runs of consecutive ticks, and collect.mode = \"states\" makes "
+         "every row a run of its own (no transition): set mode = \"trajectory\" or \"closed_loop\", or layout = "
+         "\"transitions\"");
   t.finish();
   if (k.mode == "closed_loop") {
     if (k.controller == "linear" && k.feedback.size() == 0)

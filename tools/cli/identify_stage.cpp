@@ -31,6 +31,11 @@ json vec(const VectorXd& v) {
 
 json number_or_null(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
 
+// On the exact path, the largest miss of the identified dead-zone over the
+// samples, as a share of the outputs' span, that a smooth dead-zone's own
+// fit stays under.
+constexpr double kExactMiss = 1e-3;
+
 // How messages name a log: its file, or "data log" for one collected in memory.
 std::string log_name(const DataLog& log) { return log.info.path.empty() ? std::string("data log") : log.info.path; }
 
@@ -95,9 +100,10 @@ std::string glitch_hint(const DataLog& log, int j) {
 // On the exact path: an output that jumps from 0 at a band edge, by more
 // than 3 times what the side's slope gives over the step from the last zero
 // to the first output (an output sensor that reads 0 below some level, and
-// so hides the true edge): a warning for each. The slope is that from the
-// side's first output to its 5th.
-void warn_edge_jumps(const DataLog& log, int j, const std::string& which) {
+// so hides the true edge): a warning's text for each. The slope is that
+// from the side's first output to its 5th.
+std::vector<std::string> edge_jumps(const DataLog& log, int j, const std::string& which) {
+  std::vector<std::string> out;
   for (const double sign : {-1.0, 1.0}) {
     // The side's outputs by distance from the band, and the last zero before them.
     std::vector<std::pair<double, double>> side;  // (sign v, sign u)
@@ -117,7 +123,7 @@ void warn_edge_jumps(const DataLog& log, int j, const std::string& which) {
     if (!std::isfinite(last_zero) || !(v5 > v1)) continue;
     const double slope = (u5 - u1) / (v5 - v1);
     if (!(slope > 0) || !(u1 > 3 * slope * (v1 - last_zero))) continue;
-    warn(fmt::format(
+    out.push_back(fmt::format(
         "{}: u{} jumps from 0 to {:.4g} at the {} edge of the band (v from {:.6g} to {:.6g}), {:.0f} times what the "
         "side's slope {:.3g} gives over that step: an output sensor that reads 0 below about {:.3g} hides the "
         "band's true edge, which then lies nearer the neutral command (about {:.4g} if the side goes on straight) "
@@ -125,6 +131,7 @@ void warn_edge_jumps(const DataLog& log, int j, const std::string& which) {
         which, j + 1, sign * u1, sign < 0 ? "left" : "right", sign * last_zero, sign * v1,
         u1 / (slope * (v1 - last_zero)), slope, u1, sign * (v1 - u1 / slope)));
   }
+  return out;
 }
 
 }  // namespace
@@ -206,6 +213,41 @@ IdentifyResult identify_stage(const Config& c, const DataLog& full) {
       throw std::runtime_error(what + hint);
     }
   }();
+  // Outputs taken as exact (exact zeros in the band) must be those of one
+  // smooth dead-zone: a glitch outside the band is no zero to break that
+  // test, and a fit that cannot follow it may still come out monotone. (An
+  // output that jumps at a band edge is warned about below, not refused,
+  // unless rows stand out as glitches too.)
+  std::vector<std::vector<std::string>> jumps(static_cast<std::size_t>(log.m));
+  for (int j = 0; j < log.m; ++j) {
+    const trainer::DeadZoneIdentification& d = identification.dead_zone[static_cast<std::size_t>(j)];
+    if (!d.exact) continue;
+    jumps[static_cast<std::size_t>(j)] = edge_jumps(log, j, log_name(full));
+    double worst = 0;
+    Eigen::Index at = 0;
+    for (Eigen::Index k = 0; k < log.size(); ++k) {
+      const double miss = std::abs(d.model.output(log.V(j, k)) - log.U(j, k));
+      if (miss > worst) {
+        worst = miss;
+        at = k;
+      }
+    }
+    const double span = log.U.row(j).maxCoeff() - log.U.row(j).minCoeff();
+    std::string where = worst <= kExactMiss * span ? std::string() : glitch_hint(log, j);
+    if (!(worst <= kExactMiss * span) && (!where.empty() || jumps[static_cast<std::size_t>(j)].empty())) {
+      // The rows that stand out, or else the one it misses most.
+      if (where.empty())
+        where = log.line.empty()
+                    ? fmt::format(" (transition {})", at)
+                    : fmt::format(" (most at line {}: v{} = {:.6g}, u{} = {:.6g})",
+                                  log.line[static_cast<std::size_t>(at)], j + 1, log.V(j, at), j + 1, log.U(j, at));
+      throw std::runtime_error(fmt::format(
+          "{}: dead-zone channel {}: its outputs look exact (exact zeros inside the band), but the identified "
+          "dead-zone misses them by up to {:.3g}, {:.2g}% of their span: they are not the outputs of one smooth "
+          "dead-zone{}",
+          log_name(log), j, worst, 100 * worst / span, where));
+    }
+  }
   // Logs that identify but should not be trusted as they are: a warning
   // each, the work goes on.
   const std::string which = log_name(full);
@@ -233,7 +275,7 @@ IdentifyResult identify_stage(const Config& c, const DataLog& full) {
                         : "those rows are taken as runs of their own, as if drawn independently"));
   for (std::size_t j = 0; j < identification.dead_zone.size(); ++j) {
     const trainer::DeadZoneIdentification& d = identification.dead_zone[j];
-    if (d.exact) warn_edge_jumps(log, static_cast<int>(j), which);
+    for (const std::string& text : jumps[j]) warn(text);
     if (d.band_mean_se > 0 && std::abs(d.band_mean) > 5 * d.band_mean_se)
       warn(
           fmt::format("{}: u{} averages {:.4g} inside the dead band, {:.0f} standard errors from 0: an offset of the "

@@ -157,8 +157,10 @@ void Outputs::declare(const std::string& option, const std::string& typed, Outpu
     if (by != maker_)
       throw std::runtime_error(option + " " + q(typed) + " is an output of " + by + ", which " + maker_ +
                                " would replace: choose another name, or pass --force to replace it");
-    if (!force_ && (kind == OutputKind::Json || kind == OutputKind::Csv || kind == OutputKind::Header) &&
-        edited_since_made(p.string(), kind == OutputKind::Json))
+    // Its own verb's output, edited since: refused too. (A blob records no
+    // hash of itself beyond its CRC, and one that fails it is of no use to
+    // anything, so a damaged blob is replaced.)
+    if (!force_ && kind != OutputKind::Blob && edited_since_made(p.string(), kind == OutputKind::Json))
       throw std::runtime_error(option + " " + q(typed) + " is an output of " + by +
                                " that was edited since (its content no longer has the hash adp recorded in it): "
                                "choose another name, or pass --force to replace it");

@@ -6,6 +6,7 @@
 #include <cctype>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <stdexcept>
 #include <string_view>
 #include <vector>
@@ -216,18 +217,31 @@ void check_blob_provenance(const std::vector<std::uint8_t>& blob, const std::str
 
 namespace {
 
+// A JSON value's text with every number written as a double, so that a
+// tool that writes 2.0 as 2 (jq) changes no hash.
+std::string canonical_text(json j) {
+  const std::function<void(json&)> walk = [&walk](json& v) {
+    if (v.is_number_integer() || v.is_number_unsigned()) v = v.get<double>();
+    if (v.is_structured())
+      for (json& e : v) walk(e);
+  };
+  walk(j);
+  return j.dump();
+}
+
 // The hash of a JSON artifact without its provenance: what edits change.
 std::string content_hash(const json& artifact) {
-  if (!artifact.is_object() || !artifact.contains("provenance")) return files::hex64(files::fnv1a64(artifact.dump()));
+  if (!artifact.is_object() || !artifact.contains("provenance"))
+    return files::hex64(files::fnv1a64(canonical_text(artifact)));
   json content = artifact;
   content.erase("provenance");
-  return files::hex64(files::fnv1a64(content.dump()));
+  return files::hex64(files::fnv1a64(canonical_text(std::move(content))));
 }
 
 }  // namespace
 
 std::string artifact_fingerprint(const json& artifact) {
-  if (!artifact.is_object()) return files::hex64(files::fnv1a64(artifact.dump()));
+  if (!artifact.is_object()) return files::hex64(files::fnv1a64(canonical_text(artifact)));
   json content = artifact;
   content.erase("provenance");
   // Of what identified.json says of its log, only the log's own fingerprint:
@@ -238,7 +252,7 @@ std::string artifact_fingerprint(const json& artifact) {
     content["data_log"] = json::object();
     if (log.contains("fingerprint")) content["data_log"]["fingerprint"] = log["fingerprint"];
   }
-  return files::hex64(files::fnv1a64(content.dump()));
+  return files::hex64(files::fnv1a64(canonical_text(std::move(content))));
 }
 
 void check_made_from(const std::string& recorded, const std::string& actual, const std::string& msg,
@@ -302,22 +316,22 @@ bool edited_since_made(const std::string& path, bool is_json) {
       if (!p.contains("content")) return false;
       return !p["content"].is_string() || p["content"].get<std::string>() != content_hash(j);
     }
-    // The first line (up to a LF, a CR or the end; adp's are short, and one
-    // over 64 KiB is read as carrying no tag), then a hash of it without its
-    // tag and of the rest as it streams by (a data log may be large). Line
-    // ends turned to CRLF or CR since, or a file cut after its first line:
-    // the rest differs. (A tag removed reads as an older adp's file, and an
+    // The first line (up to a LF or the end; adp's are short, and one over
+    // 64 KiB is read as carrying no tag), then a hash of it without its tag
+    // and of the rest as it streams by (a data log may be large). Line ends
+    // turned to CRLF since (a CR after the tag), CR alone (one long line
+    // whose tag is not at its end), or a file cut after its first line: an
+    // edit. (A tag removed reads as an older adp's file, and an
     // older adp's first line that happens to hold "[content" as edited.)
     std::ifstream in(path, std::ios::binary);
     if (!in) return false;
     std::string first;
     char ch = 0;
-    while (first.size() < (1u << 16) && in.get(ch) && ch != '\n' && ch != '\r') first += ch;
+    while (first.size() < (1u << 16) && in.get(ch) && ch != '\n') first += ch;
     const std::string want = recorded_line_hash(first);
     if (want.empty()) return false;
     if (want == "!") return true;
-    const bool cut = ch != '\n' && ch != '\r';  // no line end after it
-    if (in && ch == '\r' && in.peek() == '\n') in.get(ch);
+    const bool cut = ch != '\n';  // no line end after it
     const std::string_view before_tag(first.data(), first.size() - kContentTag.size() - kHexDigits - 1);
     std::uint64_t h = files::fnv1a64(before_tag);
     if (!cut) h = files::fnv1a64("\n", h);
