@@ -244,7 +244,7 @@ TEST_CASE("breakpoints: too few samples beyond a band edge names the side and th
   } catch (const std::invalid_argument& e) {
     const std::string what = e.what();
     INFO(what);
-    CHECK_THAT(what, Contains("dead-zone channel 0: only"));
+    CHECK_THAT(what, Contains("dead-zone channel 0 (v1, u1): only"));
     CHECK_THAT(what, Contains("samples with u < 0"));
     CHECK_THAT(what, Contains("need 50"));
   }

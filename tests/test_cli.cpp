@@ -566,7 +566,7 @@ TEST_CASE("cli: a glitch of one input is not named for a refusal of another") {
   glitch[5] = join(g, ',');
   write_text(t / "glitch.csv", join_lines(glitch));
   const Run only = adp(t, "identify --config " + two + " --log glitch.csv --out identified.json");
-  check_refused(only, {"dead-zone channel 1", "; line 6 (v2 = ", "fix or delete that row"});
+  check_refused(only, {"dead-zone channel 1 (v2, u2)", "; line 6 (v2 = ", "fix or delete that row"});
   // u1 off by 1 at a command of 1 or more: the fit of the exact side cannot
   // follow it and came out monotone all the same (exit 0, a useless
   // dead-zone); it is refused, the row named.
@@ -581,8 +581,9 @@ TEST_CASE("cli: a glitch of one input is not named for a refusal of another") {
   far[at] = join(h, ',');
   write_text(t / "far.csv", join_lines(far));
   const Run missed = adp(t, "identify --config " + two + " --log far.csv --out identified.json");
-  check_refused(missed, {"dead-zone channel 0: its outputs look exact", "not the outputs of one smooth dead-zone",
-                         "; line " + std::to_string(at + 1) + " (v1 = 1.21886"});
+  check_refused(missed,
+                {"dead-zone channel 0 (v1, u1): its outputs look exact", "not the outputs of one smooth dead-zone",
+                 "; line " + std::to_string(at + 1) + " (v1 = 1.21886"});
 }
 
 TEST_CASE("cli: a dead-zone that really falls is refused without naming a row") {
@@ -612,7 +613,7 @@ TEST_CASE("cli: swapped v and u columns, and an output of reversed sign, are ref
     TempDir t("swapped");
     write_text(t / "bad.csv", join_lines(lines));
     expect_refused(t, "identify --config " + q(a / "small.toml") + " --log bad.csv --out identified.json",
-                   {"channel 0", "commands v span only", "are the v and u columns swapped?"});
+                   {"channel 0 (v1, u1): its commands span only", "are the v and u columns swapped?"});
   }
   SECTION("u read with the wrong sign") {
     for (std::size_t i = 1; i < lines.size(); ++i)
