@@ -1,6 +1,5 @@
 #include "artifacts.hpp"
 
-#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -197,10 +196,7 @@ namespace {
 std::string fingerprint_field(const JsonIn& f, bool force) {
   const json& v = f.raw();
   std::string text = v.is_string() ? v.get<std::string>() : std::string();
-  const bool ok = text.size() == 16 && std::all_of(text.begin(), text.end(), [](char ch) {
-                    return (ch >= '0' && ch <= '9') || (ch >= 'a' && ch <= 'f');
-                  });
-  if (ok) return text;
+  if (is_fingerprint(text)) return text;
   const std::string what = "must be 16 hex digits (a fingerprint adp wrote)";
   if (!force) f.fail(what + "; pass --force to use the file without it");
   warn(f.file() + ": " + f.where() + ": " + what + "; used without it (--force)");

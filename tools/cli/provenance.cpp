@@ -241,18 +241,22 @@ std::string content_hash(const json& artifact) {
 }  // namespace
 
 std::string artifact_fingerprint(const json& artifact) {
-  if (!artifact.is_object()) return files::hex64(files::fnv1a64(canonical_text(artifact)));
-  json content = artifact;
-  content.erase("provenance");
   // Of what identified.json says of its log, only the log's own fingerprint:
   // not how its path was typed, nor what a log collected in memory leaves
   // unsaid.
-  if (content.contains("data_log") && content["data_log"].is_object()) {
-    const json log = content["data_log"];
-    content["data_log"] = json::object();
-    if (log.contains("fingerprint")) content["data_log"]["fingerprint"] = log["fingerprint"];
-  }
-  return files::hex64(files::fnv1a64(canonical_text(std::move(content))));
+  if (!artifact.is_object() || !artifact.contains("data_log") || !artifact["data_log"].is_object())
+    return content_hash(artifact);
+  json reduced = artifact;
+  reduced["data_log"] = json::object();
+  if (artifact["data_log"].contains("fingerprint"))
+    reduced["data_log"]["fingerprint"] = artifact["data_log"]["fingerprint"];
+  return content_hash(reduced);
+}
+
+bool is_fingerprint(std::string_view text) {
+  return text.size() == kFingerprintDigits && std::all_of(text.begin(), text.end(), [](char ch) {
+           return (ch >= '0' && ch <= '9') || (ch >= 'a' && ch <= 'f');
+         });
 }
 
 void check_made_from(const std::string& recorded, const std::string& actual, const std::string& msg,
@@ -265,7 +269,7 @@ void check_made_from(const std::string& recorded, const std::string& actual, con
 namespace {
 
 constexpr std::string_view kContentTag = " [content ";
-constexpr std::size_t kHexDigits = 16;
+constexpr std::size_t kHexDigits = kFingerprintDigits;
 
 // What the first line of a CSV or header says of its content: nothing (no
 // "[content" in it, in any case: an older adp's), a hash (the tag as adp
@@ -279,9 +283,7 @@ std::string recorded_line_hash(std::string_view first_line) {
       first_line.substr(first_line.size() - tail, kContentTag.size()) != kContentTag)
     return "!";
   const std::string_view hex = first_line.substr(first_line.size() - kHexDigits - 1, kHexDigits);
-  const bool ok =
-      std::all_of(hex.begin(), hex.end(), [](char ch) { return (ch >= '0' && ch <= '9') || (ch >= 'a' && ch <= 'f'); });
-  return ok ? std::string(hex) : "!";
+  return is_fingerprint(hex) ? std::string(hex) : "!";
 }
 
 }  // namespace

@@ -66,6 +66,10 @@ void check_blob_provenance(const std::vector<std::uint8_t>& blob, const std::str
 // Of the JSON without its provenance, and of its data_log only the log's
 // fingerprint.
 std::string artifact_fingerprint(const json& artifact);
+// Every fingerprint and content hash adp writes: 16 lower-case hex digits
+// (files::hex64).
+constexpr std::size_t kFingerprintDigits = 16;
+bool is_fingerprint(std::string_view text);
 void check_made_from(const std::string& recorded, const std::string& actual, const std::string& msg,
                      const std::string& hint, bool force);
 
