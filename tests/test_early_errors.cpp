@@ -133,7 +133,13 @@ TEST_CASE("adaptation settings a float cannot hold are refused naming the key", 
 }
 
 TEST_CASE("a command limit of 1e308 is refused", "[sil]") {
-  CHECK_THAT(run_refused("command_min = [-2.1]", "command_min = [-1e308]"), Contains("within +-1e6"));
+  CHECK_THAT(run_refused("command_min = [-2.1]", "command_min = [-1e308]"),
+             Contains("within +-1e6 on channel 0 (v1, u1)"));
+}
+
+TEST_CASE("command limits inside the dead band name the channel by its log columns", "[sil]") {
+  CHECK_THAT(run_refused("command_min = [-2.1]", "command_min = [-0.05]"),
+             Contains("command limits must lie outside the dead band of channel 0 (v1, u1)"));
 }
 
 TEST_CASE("a cost that overflows float32 is refused", "[sil]") {
@@ -153,7 +159,7 @@ TEST_CASE("command_min above command_max says so", "[sil]") {
   Sandbox s("order");
   write_text(s / "c.toml", t);
   CHECK_THAT(refused(s, {"collect", "--config", "c.toml", "--out", "l.csv"}),
-             Contains("command_min must be below command_max"));
+             Contains("command_min must be below command_max on channel 0 (v1, u1)"));
 }
 
 TEST_CASE("run.x0 outside the fault envelope is refused", "[sil]") {

@@ -8,6 +8,7 @@
 // on stderr, a non-zero exit, and no file changed.
 #include <catch2/catch.hpp>
 
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -278,6 +279,41 @@ TEST_CASE("a file adp made is replaced without force", "[sil]") {
   INFO("stderr: " << r.err);
   REQUIRE(r.code == 0);
   CHECK(line_count(read_text(s / "log.csv")) == 302);
+}
+
+TEST_CASE("a file adp made and then made read-only or given to another user is replaced only with force", "[sil]") {
+  Sandbox s("readonly");
+  small_config(s);
+  const std::vector<std::string> collect{"collect", "--config", "small.toml", "--out", "log.csv", "--samples", "200"};
+  REQUIRE(run_adp(s, collect).code == 0);
+  fs::permissions(s / "log.csv", fs::perms::owner_read | fs::perms::group_read | fs::perms::others_read);
+  CHECK_THAT(refused(s, collect), Contains("log.csv' is read-only: make it writable"));
+  std::vector<std::string> forced = collect;
+  forced.emplace_back("--force");
+  REQUIRE(run_adp(s, forced).code == 0);
+  if (::geteuid() == 0) {  // only root can give a file away
+    REQUIRE(::chown((s / "log.csv").c_str(), 4321, 4321) == 0);
+    CHECK_THAT(refused(s, collect), Contains("is a file of another user (uid 4321)"));
+    REQUIRE(run_adp(s, forced).code == 0);
+  }
+}
+
+TEST_CASE("run refuses a read-only folder or another user's and keeps it", "[sil]") {
+  Sandbox s("readonlydir");
+  small_config(s);
+  fs::create_directories(s / "res");
+  fs::permissions(s / "res", fs::perms::owner_read | fs::perms::owner_exec);
+  CHECK_THAT(refused(s, {"run", "--config", "small.toml", "--out", "res"}), Contains("is a read-only folder"));
+  CHECK((fs::status(s / "res").permissions() & fs::perms::owner_write) == fs::perms::none);
+  if (::geteuid() == 0) {
+    fs::permissions(s / "res", fs::perms::owner_all);
+    REQUIRE(::chown((s / "res").c_str(), 4321, 4321) == 0);
+    CHECK_THAT(refused(s, {"run", "--config", "small.toml", "--out", "res"}),
+               Contains("is a folder of another user (uid 4321)"));
+    struct stat st {};
+    REQUIRE(::lstat((s / "res").c_str(), &st) == 0);
+    CHECK(st.st_uid == 4321u);
+  }
 }
 
 TEST_CASE("a file adp made and the user edited since is replaced only with force", "[sil][needs:chain]") {

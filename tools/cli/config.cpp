@@ -271,9 +271,9 @@ Config load_config(const std::string& path, const ConfigUse& use, const std::str
     c.command_max = t.need_vector("command_max", m);
     for (int j = 0; j < m; ++j) {
       if (!(c.command_min(j) < c.command_max(j)))
-        fail(path, t.find("command_min"), "command_min must be below command_max (channel " + std::to_string(j) + ")");
+        fail(path, t.find("command_min"), "command_min must be below command_max on " + channel_columns(j));
       if (std::max(std::fabs(c.command_min(j)), std::fabs(c.command_max(j))) > kMaxMagnitude)
-        fail(path, t.find("command_min"), "command limits must lie within +-1e6 (channel " + std::to_string(j) + ")");
+        fail(path, t.find("command_min"), "command limits must lie within +-1e6 on " + channel_columns(j));
     }
     const toml::node* dz = c.has_simulator() ? t.need("dead_zone") : t.find("dead_zone");
     if (!c.has_simulator() && dz != nullptr)
@@ -290,10 +290,9 @@ Config load_config(const std::string& path, const ConfigUse& use, const std::str
       if (!c.has_simulator()) continue;
       const auto& z = c.dead_zone[static_cast<std::size_t>(j)];
       if (!(c.command_min(j) < z.b_l && z.b_r < c.command_max(j)))
-        fail(path, t.find("command_min"),
-             "command limits must lie outside the dead band of channel " + std::to_string(j));
+        fail(path, t.find("command_min"), "command limits must lie outside the dead band of " + channel_columns(j));
       if (!z.monotone_on(c.command_min(j), c.command_max(j)))
-        fail(path, dz, "dead-zone of channel " + std::to_string(j) + " is not monotone on the command limits");
+        fail(path, dz, "dead-zone of " + channel_columns(j) + " is not monotone on the command limits");
     }
   }
   {

@@ -133,6 +133,14 @@ void Outputs::declare(const std::string& option, const std::string& typed, Outpu
     if (S_ISDIR(st.st_mode)) throw std::runtime_error(option + " " + q(typed) + " is a folder; give a file name");
     if (!S_ISREG(st.st_mode))
       throw std::runtime_error(option + " " + q(typed) + " is not a regular file (a device, a FIFO or a socket)");
+    // A file made read-only, or another user's, is kept unless forced, as
+    // rm -f would take it.
+    if (!force_ && st.st_uid != ::geteuid())
+      throw std::runtime_error(option + " " + q(typed) + " is a file of another user (uid " +
+                               std::to_string(st.st_uid) + "): choose another name, or pass --force to replace it");
+    if (!force_ && (st.st_mode & S_IWUSR) == 0)
+      throw std::runtime_error(option + " " + q(typed) +
+                               " is read-only: make it writable, choose another name, or pass --force to replace it");
     // Read once, and only when it decides something.
     const std::string by = force_ ? maker_ : maker_of(kind, p);
     // Another kind of adp file (collect --out identified.json): say whose;
@@ -269,6 +277,16 @@ RunFolder::RunFolder(const std::string& typed, const std::vector<Input>& inputs)
   files::recover(final_);
   if (::lstat(final_.c_str(), &st) == 0) {
     if (!S_ISDIR(st.st_mode)) throw std::runtime_error("--out " + q(typed) + " is a file, not a folder");
+    // The folder is replaced whole at commit, which its owner's permissions
+    // would not allow adp to do inside it: another user's folder, or one
+    // made read-only, is kept as it is.
+    if (st.st_uid != ::geteuid())
+      throw std::runtime_error("--out " + q(typed) + " is a folder of another user (uid " + std::to_string(st.st_uid) +
+                               "), which adp run would replace with its own: give a folder of your own");
+    if ((st.st_mode & S_IWUSR) == 0)
+      throw std::runtime_error("--out " + q(typed) +
+                               " is a read-only folder, which adp run would replace: make it writable, or give "
+                               "another folder");
     if (!fs::is_empty(final_, ec)) check_earlier_result(typed, final_);
   }
   const fs::path parent = final_.parent_path();

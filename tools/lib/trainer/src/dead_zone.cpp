@@ -17,12 +17,8 @@ namespace {
 // band edges is an exact step on every sample.
 constexpr double kStepSaturation = 20;
 
-// "dead-zone channel 0 (v1, u1)": the index from 0, as in the config's
-// arrays, and the log's columns, numbered from 1.
-std::string channel_name(int channel) {
-  const std::string c = std::to_string(channel + 1);
-  return "dead-zone channel " + std::to_string(channel) + " (v" + c + ", u" + c + ")";
-}
+// "dead-zone channel 0 (v1, u1)".
+std::string channel_name(int channel) { return "dead-zone " + channel_columns(channel); }
 
 // Root of the least-squares quadratic through the (v, u) points nearest a
 // band edge, taken near the edge sample v_edge; falls back to the line's
