@@ -1,5 +1,6 @@
 # Cortex-M0+: Armv6-M, no FPU: float arithmetic in software (libgcc's
-# __aeabi_f* routines), soft-float ABI. Reference board: QEMU models no
+# __aeabi_f* routines, behind the fast path of hal/cortex-m/src/armv6m_float.S
+# that the images link with --wrap), soft-float ABI. Reference board: QEMU models no
 # Cortex-M0+ board whose SysTick steps on a whole number of instructions (the
 # micro:bit's Cortex-M0 SysTick runs at 16 MHz, 62.5 instructions a step
 # under -icount shift=0), so the image runs on the Arm MPS2 with the AN385

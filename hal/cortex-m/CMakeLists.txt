@@ -66,7 +66,9 @@ foreach(driver IN LISTS ADP_BOARD_DRIVERS)
   target_link_libraries(adp_board INTERFACE adp_hal_${driver})
 endforeach()
 
-add_library(adp_cortexm_startup OBJECT src/startup.S)
+# startup.S, and on Armv6-M the float fast path in front of libgcc's
+# (armv6m_float.S, empty elsewhere), which every image links with --wrap.
+add_library(adp_cortexm_startup OBJECT src/startup.S src/armv6m_float.S)
 target_compile_definitions(adp_cortexm_startup PRIVATE ADP_IRQ_COUNT=${ADP_BOARD_IRQ_COUNT})
 
 add_library(adp_cortexm_entry_minimal OBJECT src/entry_minimal.cpp)
@@ -86,6 +88,11 @@ set(ADP_CORTEXM_LINK_OPTIONS
   $<INSTALL_INTERFACE:-L$<INSTALL_PREFIX>/share/adp/ld>
   $<INSTALL_INTERFACE:-T$<INSTALL_PREFIX>/share/adp/board/${adp_board_script_name}>
 )
+if(ADP_TARGET STREQUAL "cortex-m0plus")
+  foreach(op fmul fadd fsub fdiv fcmpeq fcmplt fcmple fcmpgt fcmpge)
+    list(APPEND ADP_CORTEXM_LINK_OPTIONS -Wl,--wrap=__aeabi_${op})
+  endforeach()
+endif()
 set(ADP_CORTEXM_LINK_DEPENDS ${ADP_BOARD_LINKER_SCRIPT} ${CMAKE_CURRENT_SOURCE_DIR}/ld/adp_cortex_m_sections.ld)
 
 add_library(adp_image_minimal INTERFACE)

@@ -230,6 +230,13 @@ if(TARGET app_image AND ADP_QEMU AND ADP_PYTHON3)
     LABELS pil TIMEOUT 60)
 endif()
 
+# The Armv6-M float fast path against libgcc, bit for bit, and its counts.
+if(ADP_TARGET STREQUAL "cortex-m0plus")
+  adp_add_target_image(target_soft_float RUNTIME minimal SOURCES soft_float.cpp)
+  target_link_libraries(target_soft_float PRIVATE adp_firmware_strict)
+  adp_qemu_test(target_soft_float target_soft_float LABELS unit TIMEOUT 120)
+endif()
+
 # The QEMU facts the real-time application relies on (docs/qemu.md).
 adp_add_target_image(target_qemu_facts RUNTIME minimal SOURCES qemu_facts.cpp)
 target_link_libraries(target_qemu_facts PRIVATE adp_board adp_firmware_strict)

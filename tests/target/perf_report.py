@@ -316,10 +316,20 @@ def library_frames(objdump, image):
     code, out, err = run([objdump, "-d", image])
     if code != 0:
         raise RuntimeError(f"{objdump} -d {image}: {err.strip()}")
+    # objdump heads a line with every symbol at its address, absolute ones
+    # too (__adp_stack_size = 0x4000 lands inside whatever code is there):
+    # those start no function.
+    nm = objdump[:-len("objdump")] + "nm" if objdump.endswith("objdump") else "arm-none-eabi-nm"
+    code, syms, err = run([nm, image])
+    if code != 0:
+        raise RuntimeError(f"{nm} {image}: {err.strip()}")
+    absolute = {f[2] for f in (l.split() for l in syms.splitlines()) if len(f) == 3 and f[1] in "Aa"}
     own, callees, indirect = {}, {}, set()
     current, size = None, 0
     for line in out.splitlines() + [""]:
         m = re.match(r"^[0-9a-f]+ <([^>]+)>:$", line)
+        if m and m.group(1) in absolute:
+            continue
         if m or not line.strip():
             if current is not None:
                 own[current] = size
@@ -378,8 +388,11 @@ def worst_stack(root, frames, edges, su, leaves, names, unresolved):
         q = qualified(names.get(fn, fn))
         if q in su:
             return su[q]
-        if leaves.get(fn) is not None:
-            return leaves[fn]
+        # A call the image links with --wrap=fn (the Armv6-M float fast
+        # path, hal/cortex-m/src/armv6m_float.S) reaches __wrap_fn.
+        for name in ("__wrap_" + fn, fn):
+            if leaves.get(name) is not None:
+                return leaves[name]
         unresolved.add(fn)
         return 0
 
