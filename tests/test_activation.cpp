@@ -205,6 +205,47 @@ TEST_CASE("detail::clamp_nan_low and clamp_nan_through: NaN, bounds, infinities"
   CHECK(clamp_nan_through(at_run_time(0.5f), -1.0f, 1.0f) == 0.5f);
 }
 
+// The integer compares a core without an FPU uses (ADP_SOFT_COMPARE,
+// branchless.hpp) against the float compares: every pair of edge values
+// (zeros of both signs, subnormals, the extreme normals, infinities, NaNs
+// of both signs) and 4 x 10^6 random bit patterns, half of them near each
+// other.
+TEST_CASE("detail::soft compares give the float compares' results") {
+  namespace soft = adp::detail::soft;
+  const std::uint32_t edges[] = {0x00000000u, 0x80000000u, 0x00000001u, 0x80000001u, 0x007fffffu,
+                                 0x807fffffu, 0x00800000u, 0x80800000u, 0x3f800000u, 0xbf800000u,
+                                 0x7f7fffffu, 0xff7fffffu, 0x7f800000u, 0xff800000u, 0x7f800001u,
+                                 0xff800001u, 0x7fc00000u, 0xffc00000u, 0x7fffffffu, 0xffffffffu};
+  long mismatches = 0, pairs = 0;
+  const auto check_pair = [&](std::uint32_t x, std::uint32_t y) {
+    float a, b;
+    std::memcpy(&a, &x, sizeof a);
+    std::memcpy(&b, &y, sizeof b);
+    a = at_run_time(a);
+    b = at_run_time(b);
+    ++pairs;
+    mismatches += soft::greater(a, b) != (a > b);
+    mismatches += soft::greater_equal(a, b) != (a >= b);
+    mismatches += soft::is_finite(a) != std::isfinite(a);
+  };
+  for (std::uint32_t x : edges)
+    for (std::uint32_t y : edges) check_pair(x, y);
+  std::uint64_t state = 0x9e3779b97f4a7c15ull;
+  const auto next = [&state] {
+    state ^= state << 13;
+    state ^= state >> 7;
+    state ^= state << 17;
+    return static_cast<std::uint32_t>(state >> 16);
+  };
+  for (int i = 0; i < 2'000'000; ++i) {
+    const std::uint32_t x = next();
+    check_pair(x, next());
+    check_pair(x, (x + (next() & 0xffu)) ^ (next() & 0x80000000u));
+  }
+  INFO(pairs << " pairs");
+  CHECK(mismatches == 0);
+}
+
 #ifdef ADP_SIMD
 // The networks evaluate layers of a multiple of four units four lanes at a
 // time (mlp.hpp): each lane must be the scalar function, bit for bit.

@@ -8,9 +8,12 @@
 //   - random bit patterns (every class),
 //   - random normal operands of near exponents (cancellation, carries) and
 //     of products and quotients near the overflow and underflow thresholds.
-// It then prints the instructions of one call of each, fast path and
+// Every fast-path call goes through adp_call_checked, which fills r4-r11
+// with known values and checks them and sp after the call (AAPCS: the
+// callee keeps them); a function that clobbers r5 shows the check catches
+// one. It then prints the instructions of one call of each, fast path and
 // libgcc's, on typical operands (exact counts under QEMU -icount, the
-// harness of the timing images). Any difference exits 1.
+// harness of the timing images). Any difference or clobber exits 1.
 #include <cstdint>
 
 #include "adp/hal/cortex_m/console.hpp"
@@ -37,6 +40,88 @@ ADP_SOFT_FLOAT_PAIR(fcmpgt)
 ADP_SOFT_FLOAT_PAIR(fcmpge)
 #undef ADP_SOFT_FLOAT_PAIR
 }
+
+// adp_call_checked(a, b, fn): fn(a, b) with r4-r11 holding known values;
+// ORs into adp_clobbered the bits that differ in any of them, or in sp,
+// after the call. adp_clobbers_r5: a function that breaks the rule.
+extern "C" {
+std::uint32_t adp_call_checked(std::uint32_t, std::uint32_t, std::uint32_t (*)(std::uint32_t, std::uint32_t));
+std::uint32_t adp_clobbers_r5(std::uint32_t, std::uint32_t);
+volatile std::uint32_t adp_clobbered = 0, adp_saved_sp = 0;
+}
+asm(R"(
+  .syntax unified
+  .thumb
+@ r4 |= reg ^ value (r2 and r5 scratch)
+.macro ADP_KEPT reg, value
+  mov r5, \reg
+  ldr r2, =\value
+  eors r5, r2
+  orrs r4, r5
+.endm
+  .section .text.adp_call_checked,"ax",%progbits
+  .global adp_call_checked
+  .type adp_call_checked, %function
+  .thumb_func
+adp_call_checked:
+  push {r4, r5, r6, r7, lr}
+  mov r4, r8
+  mov r5, r9
+  mov r6, r10
+  mov r7, r11
+  push {r4, r5, r6, r7}
+  ldr r4, =0x44444444
+  ldr r5, =0x55555555
+  ldr r6, =0x66666666
+  ldr r7, =0x88888888
+  mov r8, r7
+  ldr r7, =0x99999999
+  mov r9, r7
+  ldr r7, =0xaaaaaaaa
+  mov r10, r7
+  ldr r7, =0xbbbbbbbb
+  mov r11, r7
+  ldr r7, =adp_saved_sp
+  mov r3, sp
+  str r3, [r7]
+  ldr r7, =0x77777777
+  blx r2
+  ldr r2, =0x44444444
+  eors r4, r2
+  ADP_KEPT r5, 0x55555555
+  ADP_KEPT r6, 0x66666666
+  ADP_KEPT r7, 0x77777777
+  ADP_KEPT r8, 0x88888888
+  ADP_KEPT r9, 0x99999999
+  ADP_KEPT r10, 0xaaaaaaaa
+  ADP_KEPT r11, 0xbbbbbbbb
+  ldr r2, =adp_saved_sp
+  ldr r2, [r2]
+  mov r5, sp
+  eors r5, r2
+  orrs r4, r5
+  ldr r2, =adp_clobbered
+  ldr r3, [r2]
+  orrs r3, r4
+  str r3, [r2]
+  pop {r4, r5, r6, r7}
+  mov r8, r4
+  mov r9, r5
+  mov r10, r6
+  mov r11, r7
+  pop {r4, r5, r6, r7, pc}
+  .ltorg
+  .size adp_call_checked, . - adp_call_checked
+
+  .section .text.adp_clobbers_r5,"ax",%progbits
+  .global adp_clobbers_r5
+  .type adp_clobbers_r5, %function
+  .thumb_func
+adp_clobbers_r5:
+  movs r5, #1
+  bx lr
+  .size adp_clobbers_r5, . - adp_clobbers_r5
+)");
 
 namespace {
 
@@ -75,7 +160,7 @@ struct Tally {
 Tally g_tally[kOpCount];
 
 void check(int op, std::uint32_t a, std::uint32_t b) {
-  const std::uint32_t f = kOps[op].fast(a, b), r = kOps[op].real(a, b);
+  const std::uint32_t f = adp_call_checked(a, b, kOps[op].fast), r = kOps[op].real(a, b);
   ++g_tally[op].checked;
   if (f == r) return;
   if (++g_tally[op].differ <= 5)
@@ -190,10 +275,13 @@ void counts() {
 
 int main() {
   adp::hal::cortex_m::SysTickClock::start();
+  adp_call_checked(1u, 2u, adp_clobbers_r5);
+  const bool catches = adp_clobbered != 0u;
+  adp_clobbered = 0u;
   edges();
-  random_bits(100000);
-  near_exponents(100000);
-  products_at_thresholds(100000);
+  random_bits(300000);
+  near_exponents(300000);
+  products_at_thresholds(300000);
   bool ok = true;
   for (int op = 0; op < kOpCount; ++op) {
     g_out.put("soft_float: ")
@@ -205,6 +293,12 @@ int main() {
         .put('\n');
     ok = ok && g_tally[op].differ == 0 && g_tally[op].checked > 0;
   }
+  g_out.put("soft_float: registers and sp kept=")
+      .put(adp_clobbered == 0u ? "yes" : "NO")
+      .put(" (a clobber of r5 ")
+      .put(catches ? "caught" : "NOT caught")
+      .put(")\n");
+  ok = ok && adp_clobbered == 0u && catches;
   if (!harness::calibrate(g_out)) {
     g_out.put("soft_float: the harness did not calibrate\n");
     return 1;

@@ -10,7 +10,10 @@
 // blocks that compare clobber "vfpcc", the FPSCR flags: without it GCC keeps
 // its own VCMP result there across the block and reads the block's flags
 // instead (seen as a finite state reported non-finite on the Cortex-M4
-// self-test). Elsewhere the ternaries are the definition.
+// self-test). On a core without an FPU (ADP_SOFT_COMPARE) a float compare
+// is a library call, so the primitives compare the bit patterns as integers
+// (detail::soft below, the same results; tests/test_activation.cpp holds
+// them to the float compares). Elsewhere the ternaries are the definition.
 #pragma once
 
 #include <cstdint>
@@ -37,6 +40,31 @@ inline std::uint32_t float_bits(float f) noexcept {
 #endif
   return u;
 }
+
+// Float compares on the bit patterns, for a core without an FPU: an
+// ordered float's magnitude bits, negated for a negative number, order as
+// the floats do (-0 and +0 both 0), and a NaN (magnitude above the
+// infinity's) compares false. Defined everywhere, so the host tests them.
+namespace soft {
+inline std::int32_t order(std::uint32_t bits) noexcept {
+  const auto magnitude = static_cast<std::int32_t>(bits & 0x7fffffffu);
+  const std::int32_t negative = -static_cast<std::int32_t>(bits >> 31);  // 0 or -1
+  return (magnitude ^ negative) - negative;
+}
+inline bool is_nan(std::uint32_t bits) noexcept { return (bits & 0x7fffffffu) > 0x7f800000u; }
+// a > b
+inline bool greater(float a, float b) noexcept {
+  const std::uint32_t x = float_bits(a), y = float_bits(b);
+  return !(is_nan(x) | is_nan(y)) & (order(x) > order(y));
+}
+// a >= b
+inline bool greater_equal(float a, float b) noexcept {
+  const std::uint32_t x = float_bits(a), y = float_bits(b);
+  return !(is_nan(x) | is_nan(y)) & (order(x) >= order(y));
+}
+// Neither NaN nor infinite: the exponent is not all ones.
+inline bool is_finite(float a) noexcept { return (float_bits(a) & 0x7f800000u) != 0x7f800000u; }
+}  // namespace soft
 
 // c ? a : b
 inline float select(bool c, float a, float b) noexcept {
@@ -65,6 +93,8 @@ inline float larger(float a, float b) noexcept {
       : "t"(a)
       : "cc", "vfpcc");
   return b;
+#elif defined(ADP_SOFT_COMPARE)
+  return soft::greater(a, b) ? a : b;
 #else
   return a > b ? a : b;
 #endif
@@ -81,6 +111,8 @@ inline float select_le(float x, float y, float a, float b) noexcept {
       : "t"(x), "t"(y), "t"(a)
       : "cc", "vfpcc");
   return b;
+#elif defined(ADP_SOFT_COMPARE)
+  return soft::greater_equal(y, x) ? a : b;
 #else
   return x <= y ? a : b;
 #endif
@@ -102,6 +134,9 @@ inline float clamp_nan_through(float x, float lo, float hi) noexcept {
       : "t"(lo), "t"(hi)
       : "cc", "vfpcc");
   return x;
+#elif defined(ADP_SOFT_COMPARE)
+  x = soft::greater(x, hi) ? hi : x;
+  return soft::greater(lo, x) ? lo : x;
 #else
   x = x > hi ? hi : x;
   return x < lo ? lo : x;
@@ -129,6 +164,9 @@ inline float clamp_nan_low(float x, float lo, float hi) noexcept {
   return x;
 #elif defined(__SSE2__)
   return _mm_cvtss_f32(_mm_min_ss(_mm_max_ss(_mm_set_ss(x), _mm_set_ss(lo)), _mm_set_ss(hi)));
+#elif defined(ADP_SOFT_COMPARE)
+  x = soft::greater(x, lo) ? x : lo;
+  return soft::greater(hi, x) ? x : hi;
 #else
   x = x > lo ? x : lo;
   return x < hi ? x : hi;
@@ -136,8 +174,14 @@ inline float clamp_nan_low(float x, float lo, float hi) noexcept {
 }
 
 // Finite (neither NaN nor infinite): x - x is 0 exactly for finite x and NaN
-// otherwise. No libm, no branch.
-inline bool is_finite(float x) noexcept { return (x - x) == 0.0f; }
+// otherwise. No libm, no branch. (Without an FPU, from the exponent bits.)
+inline bool is_finite(float x) noexcept {
+#ifdef ADP_SOFT_COMPARE
+  return soft::is_finite(x);
+#else
+  return (x - x) == 0.0f;
+#endif
+}
 
 }  // namespace detail
 

@@ -11,6 +11,10 @@
 //   ADP_ARM_FP_ASM  Thumb-2 core with a single-precision FPU (Cortex-M4F,
 //                   M7): the branch-free primitives are written as VCMP, VMRS
 //                   and IT blocks (branchless.hpp).
+//   ADP_SOFT_COMPARE  a core without an FPU (Armv6-M, soft float): the
+//                   branch-free primitives compare floats as integers
+//                   (detail::soft, branchless.hpp) instead of calling the
+//                   soft-float compares, with the same results.
 //   ADP_UNROLL      full unrolling of the fixed-size loops (GCC 8+, Clang);
 //                   empty elsewhere.
 //   ADP_BOOT        code that runs at init, a restart or a parameter
@@ -37,6 +41,10 @@
 
 #if defined(__arm__) && defined(__ARM_FP) && (__ARM_FP & 4) && defined(__thumb2__)
 #define ADP_ARM_FP_ASM 1
+#endif
+
+#if defined(__arm__) && !defined(__ARM_FP)
+#define ADP_SOFT_COMPARE 1
 #endif
 
 #if defined(__GNUC__)
