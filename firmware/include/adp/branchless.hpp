@@ -55,12 +55,14 @@ inline bool is_nan(std::uint32_t bits) noexcept { return (bits & 0x7fffffffu) > 
 // a > b
 inline bool greater(float a, float b) noexcept {
   const std::uint32_t x = float_bits(a), y = float_bits(b);
-  return !(is_nan(x) | is_nan(y)) & (order(x) > order(y));
+  const bool nan_x = is_nan(x), nan_y = is_nan(y), above = order(x) > order(y);
+  return !(nan_x | nan_y) & above;
 }
 // a >= b
 inline bool greater_equal(float a, float b) noexcept {
   const std::uint32_t x = float_bits(a), y = float_bits(b);
-  return !(is_nan(x) | is_nan(y)) & (order(x) >= order(y));
+  const bool nan_x = is_nan(x), nan_y = is_nan(y), at_least = order(x) >= order(y);
+  return !(nan_x | nan_y) & at_least;
 }
 // Neither NaN nor infinite: the exponent is not all ones.
 inline bool is_finite(float a) noexcept { return (float_bits(a) & 0x7f800000u) != 0x7f800000u; }
