@@ -306,23 +306,23 @@ def register_count(operands):
     return count
 
 
-def library_frames(objdump, image):
+def library_frames(tool, image):
     """Stack depths of C library routines in the image, which have no .su
     file: each function's frame from its prologues (push, vpush, sub sp),
     plus the deepest of the functions it calls (bl to a symbol) or
     tail-calls (b to another function's start), as on Armv6-M where the
     soft-float routines call __clzsi2 and each other. A function with an
-    indirect call, or in a cycle, is left out (None)."""
-    code, out, err = run([objdump, "-d", image])
+    indirect call, or in a cycle, is left out (None). tool: the toolchain's
+    prefix (arm-none-eabi-), for its objdump and nm."""
+    code, out, err = run([tool + "objdump", "-d", image])
     if code != 0:
-        raise RuntimeError(f"{objdump} -d {image}: {err.strip()}")
+        raise RuntimeError(f"{tool}objdump -d {image}: {err.strip()}")
     # objdump heads a line with every symbol at its address, absolute ones
     # too (__adp_stack_size = 0x4000 lands inside whatever code is there):
     # those start no function.
-    nm = objdump[:-len("objdump")] + "nm" if objdump.endswith("objdump") else "arm-none-eabi-nm"
-    code, syms, err = run([nm, image])
+    code, syms, err = run([tool + "nm", image])
     if code != 0:
-        raise RuntimeError(f"{nm} {image}: {err.strip()}")
+        raise RuntimeError(f"{tool}nm {image}: {err.strip()}")
     absolute = {f[2] for f in (l.split() for l in syms.splitlines()) if len(f) == 3 and f[1] in "Aa"}
     own, callees, indirect = {}, {}, set()
     current, size = None, 0
@@ -507,7 +507,7 @@ def cmd_footprint(args):
     unresolved = set()
     tool = args.nm[:-2] if args.nm.endswith("nm") else "arm-none-eabi-"
     names = demangle(tool + "c++filt", sorted(set(frames) | {c for cs in edges.values() for c in cs}))
-    leaves = library_frames(tool + "objdump", args.image)
+    leaves = library_frames(tool, args.image)
     stack, path = worst_stack(roots[0], frames, edges, read_su(args.su_dir), leaves, names, unresolved)
     if unresolved:
         raise Failure(f"no frame size for {sorted(unresolved)}: the stack bound would be incomplete")
@@ -611,7 +611,7 @@ def cmd_app_footprint(args):
     frames, edges, dynamic = read_call_graph(args.object_dir)
     tool = args.nm[:-2] if args.nm.endswith("nm") else "arm-none-eabi-"
     names = demangle(tool + "c++filt", sorted(set(frames) | {c for cs in edges.values() for c in cs}))
-    leaves = library_frames(tool + "objdump", args.image)
+    leaves = library_frames(tool, args.image)
     su = read_su(args.su_dir)
     depth = {}
     paths = {}

@@ -13,6 +13,7 @@
 #include <string_view>
 #include <vector>
 
+#include "adp/format.hpp"
 #include "provenance.hpp"
 #include "resources.hpp"
 
@@ -242,11 +243,9 @@ IdentifyResult identify_stage(const Config& c, const DataLog& full) {
                     : fmt::format(" (most at line {}: v{} = {:.6g}, u{} = {:.6g})",
                                   log.line[static_cast<std::size_t>(at)], j + 1, log.V(j, at), j + 1, log.U(j, at));
       throw std::runtime_error(fmt::format(
-          "{}: dead-zone channel {} (v{}, u{}): its outputs look exact (exact zeros inside the band), but the "
-          "identified "
-          "dead-zone misses them by up to {:.3g}, {:.2g}% of their span: they are not the outputs of one smooth "
-          "dead-zone{}",
-          log_name(log), j, j + 1, j + 1, worst, 100 * worst / span, where));
+          "{}: dead-zone {}: its outputs look exact (exact zeros inside the band), but the identified dead-zone "
+          "misses them by up to {:.3g}, {:.2g}% of their span: they are not the outputs of one smooth dead-zone{}",
+          log_name(log), channel_columns(j), worst, 100 * worst / span, where));
     }
   }
   // Logs that identify but should not be trusted as they are: a warning

@@ -347,14 +347,14 @@ Identification identify(const Eigen::MatrixXd& X, const Eigen::MatrixXd& V, cons
       // columns were most likely swapped.
       const double ulo = u.minCoeff(), uhi = u.maxCoeff(), uslack = 0.02 * (uhi - ulo);
       if (opt.command_min.size() && opt.command_max.size() && vmin >= ulo - uslack && vmax <= uhi + uslack)
-        throw std::invalid_argument("identification: channel " + std::to_string(j) + " (v" + std::to_string(j + 1) +
-                                    ", u" + std::to_string(j + 1) + "): its commands span only [" + number_text(lo) +
-                                    ", " + number_text(hi) + "] of the command limits [" + number_text(vmin) + ", " +
-                                    number_text(vmax) + "] while its outputs u span [" + number_text(ulo) + ", " +
-                                    number_text(uhi) + "]: are the v and u columns swapped?");
+        throw std::invalid_argument("identification: " + channel_columns(static_cast<int>(j)) +
+                                    ": its commands span only [" + number_text(lo) + ", " + number_text(hi) +
+                                    "] of the command limits [" + number_text(vmin) + ", " + number_text(vmax) +
+                                    "] while its outputs u span [" + number_text(ulo) + ", " + number_text(uhi) +
+                                    "]: are the v and u columns swapped?");
       throw std::invalid_argument("identification: command limits [" + number_text(vmin) + ", " + number_text(vmax) +
-                                  "] of channel " + std::to_string(j) + " (v" + std::to_string(j + 1) +
-                                  ") reach beyond the logged commands [" + number_text(lo) + ", " + number_text(hi) +
+                                  "] of " + channel_columns(static_cast<int>(j)) +
+                                  " reach beyond the logged commands [" + number_text(lo) + ", " + number_text(hi) +
                                   "] by more than 2% of their range (the inverse table would be extrapolated "
                                   "there): log commands out to the limits, or set the limits to what was logged");
     }
