@@ -246,6 +246,39 @@ TEST_CASE("detail::soft compares give the float compares' results") {
   CHECK(mismatches == 0);
 }
 
+// The gate a core without an FPU uses (soft::gate) against the multiply by
+// 0 or 1 of the others: x itself, bit for bit, when open; +0 when closed,
+// which equals the product 0 * x for every finite x (whose sign it drops).
+TEST_CASE("detail::soft::gate is x or +0: the multiply by 0 or 1 for a finite x") {
+  namespace soft = adp::detail::soft;
+  std::uint64_t state = 0x2545f4914f6cdd1dull;
+  long wrong = 0, finite = 0;
+  for (int i = 0; i < 1'000'000; ++i) {
+    state ^= state << 13;
+    state ^= state >> 7;
+    state ^= state << 17;
+    const auto bits = static_cast<std::uint32_t>(state >> 16);
+    float x;
+    std::memcpy(&x, &bits, sizeof x);
+    x = at_run_time(x);
+    const float open = soft::gate(true, x), closed = soft::gate(false, x);
+    std::uint32_t open_bits, closed_bits;
+    std::memcpy(&open_bits, &open, sizeof open_bits);
+    std::memcpy(&closed_bits, &closed, sizeof closed_bits);
+    wrong += open_bits != bits;
+    wrong += closed_bits != 0u;
+    if (!std::isfinite(x)) continue;
+    ++finite;
+    wrong += open != 1.0f * x;
+    wrong += closed != 0.0f * x;
+    wrong += adp::detail::gate(false, x) != 0.0f;
+    wrong += adp::detail::gate(true, x) != x;
+  }
+  INFO(finite << " finite of 10^6");
+  CHECK(finite > 900'000);
+  CHECK(wrong == 0);
+}
+
 #ifdef ADP_SIMD
 // The networks evaluate layers of a multiple of four units four lanes at a
 // time (mlp.hpp): each lane must be the scalar function, bit for bit.

@@ -270,11 +270,13 @@ struct DeadZoneAdaptation {
         (void)valid;
         // (J'J) e = J'r, with J'J made definite by a floor far below any
         // input's effect (an input without effect explains nothing).
+        // (The sums start from their first term: a float add of 0 is a
+        // library call on a part without an FPU.)
         float a[m * m], b[m];
         for (int j = 0; j < m; ++j) {
-          b[j] = 0.0f;
-          for (int k = 0; k < m; ++k) a[j * m + k] = j == k ? 1.0e-12f : 0.0f;
-          for (int i = 0; i < n; ++i) {
+          b[j] = gain[j] * r[0];
+          for (int k = 0; k < m; ++k) a[j * m + k] = (j == k ? 1.0e-12f : 0.0f) + gain[j] * gain[k];
+          for (int i = 1; i < n; ++i) {
             b[j] += gain[i * m + j] * r[i];
             for (int k = 0; k < m; ++k) a[j * m + k] += gain[i * m + j] * gain[i * m + k];
           }
@@ -310,8 +312,8 @@ struct DeadZoneAdaptation {
         }
       }
       for (int i = 0; i < n; ++i) {
-        float t = 0.0f;
-        for (int j = 0; j < m; ++j) t += gain[i * m + j] * taken[j];
+        float t = gain[i * m] * taken[0];
+        for (int j = 1; j < m; ++j) t += gain[i * m + j] * taken[j];
         r[i] -= t;
       }
     }
@@ -329,14 +331,13 @@ struct DeadZoneAdaptation {
       using detail::select;
       bool pushed = false;
       std::uint32_t adapting = 0u;
-      const auto on = static_cast<float>(ok);
       for (int j = 0; j < m; ++j) {
         const Step& o = Measured ? static_cast<const Step&>(now_.last[j]) : now_.prev[j];
         const std::uint32_t s = o.side;
         Side& q = ch_[j][s];
         const float* r = settings_.range(j);
         // psi~ of that command: zero when it teaches nothing or a fault holds.
-        const float psi_k = on * o.psi_k, psi_d = on * o.psi_d;
+        const float psi_k = detail::gate(ok, o.psi_k), psi_d = detail::gate(ok, o.psi_d);
         const float pk = q.p_kk * psi_k + q.p_kd * psi_d;
         const float pd = q.p_kd * psi_k + q.p_dd * psi_d;
         const float inv_den = 1.0f / (lambda_ + psi_k * pk + psi_d * pd);
@@ -396,7 +397,6 @@ struct DeadZoneAdaptation {
       // this command lie between the corners of the parameter box.
       const float mag_d = k * lk.du_dv;
       const bool learn = ok & enabled_;
-      const auto on = static_cast<float>(learn);
       const float* r = settings_.range(j);
       const float up_k = r[kGainMax + 2 * s] - k, down_k = k - r[kGainMin + 2 * s];
       const float up_d = r[kShiftMax + 2 * s] - d, down_d = d - r[kShiftMin + 2 * s];
@@ -404,10 +404,10 @@ struct DeadZoneAdaptation {
       const bool right = s != 0u;
       if constexpr (!Measured) now_.prev[j] = now_.last[j];
       Observation& o = now_.last[j];
-      o.psi_k = on * a * half_[j][s][0];
-      o.psi_d = -on * mag_d * half_[j][s][1];
-      o.lo = -on * (mag_a * select(right, down_k, up_k) + mag_d * up_d);
-      o.hi = on * (mag_a * select(right, up_k, down_k) + mag_d * down_d);
+      o.psi_k = detail::gate(learn, a * half_[j][s][0]);
+      o.psi_d = detail::gate(learn, -(mag_d * half_[j][s][1]));
+      o.lo = detail::gate(learn, -(mag_a * select(right, down_k, up_k) + mag_d * up_d));
+      o.hi = detail::gate(learn, mag_a * select(right, up_k, down_k) + mag_d * down_d);
       o.side = s;
       o.learn = static_cast<std::uint32_t>(learn);
       return Command{v, u_out, w};

@@ -1,6 +1,6 @@
 // Branch-free primitives of the tick: the bit pattern of a float, a float
-// select (and two that compare floats themselves), the two clamps (how each
-// treats a NaN) and the finiteness test.
+// select (and two that compare floats themselves), a gate to zero, the two
+// clamps (how each treats a NaN) and the finiteness test.
 // The controller, the inverse table and the fixed-point networks use them so
 // that the same instructions run whatever the operands.
 //
@@ -66,6 +66,13 @@ inline bool greater_equal(float a, float b) noexcept {
 }
 // Neither NaN nor infinite: the exponent is not all ones.
 inline bool is_finite(float a) noexcept { return (float_bits(a) & 0x7f800000u) != 0x7f800000u; }
+// c ? x : +0, by a mask of x's bits.
+inline float gate(bool c, float x) noexcept {
+  const std::uint32_t bits = float_bits(x) & (0u - static_cast<std::uint32_t>(c));
+  float out;
+  std::memcpy(&out, &bits, sizeof out);
+  return out;
+}
 }  // namespace soft
 
 // c ? a : b
@@ -80,6 +87,17 @@ inline float select(bool c, float a, float b) noexcept {
   return b;
 #else
   return c ? a : b;
+#endif
+}
+
+// c ? x : a zero, for a finite x: one multiply by 0 or 1 where there is a
+// float unit (the zero's sign is x's then); without one, soft::gate, a mask
+// of x's bits (+0), where the multiply would be a library call.
+inline float gate(bool c, float x) noexcept {
+#ifdef ADP_SOFT_COMPARE
+  return soft::gate(c, x);
+#else
+  return static_cast<float>(c) * x;
 #endif
 }
 
