@@ -96,3 +96,8 @@ add_test(NAME fit_tanh_shipped
   COMMAND ${ADP_HOST_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/python/fit_tanh.py --fit-only
     --check ${PROJECT_SOURCE_DIR}/firmware/include/adp/activation.hpp)
 set_tests_properties(fit_tanh_shipped PROPERTIES LABELS unit)
+# The Armv6-M fast divide's reciprocal steps (hal/cortex-m/src/armv6m_float.S)
+# in exact integers over every divisor significand: each word holds its value
+# and the estimate is the quotient or one below it.
+add_test(NAME fdiv_reciprocal_bounds COMMAND ${ADP_HOST_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/python/fdiv_reciprocal.py)
+set_tests_properties(fdiv_reciprocal_bounds PROPERTIES LABELS unit)

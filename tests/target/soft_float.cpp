@@ -7,7 +7,9 @@
 //     whose sums and products round on a tie),
 //   - random bit patterns (every class),
 //   - random normal operands of near exponents (cancellation, carries) and
-//     of products and quotients near the overflow and underflow thresholds.
+//     of products and quotients near the overflow and underflow thresholds,
+//   - divisors at the edges of the divide's reciprocal table bins, and
+//     exact quotients.
 // Every fast-path call goes through adp_call_checked, which fills r4-r11
 // with known values and checks them and sp after the call (AAPCS: the
 // callee keeps them); a function that clobbers r5 shows the check catches
@@ -237,6 +239,41 @@ void products_at_thresholds(std::uint32_t count) {
   }
 }
 
+// The divide's reciprocal (a table by the divisor's top 8 significand
+// bits, then a Newton step and two multiply digits, corrected by the
+// remainder): divisors at both ends of every table bin and next to them,
+// against dividends at the ends of the significand range and random ones;
+// and exact quotients (a remainder of 0, where the correction step decides
+// alone), u v / v for odd u, v whose product has at most 24 bits.
+std::uint32_t with_significand(std::uint32_t significand, std::uint32_t e) {
+  return (next() & 0x80000000u) | (e << 23) | (significand & 0x007fffffu);
+}
+
+void quotients(std::uint32_t count) {
+  for (std::uint32_t bin = 0; bin < 128u; ++bin) {
+    const std::uint32_t lo = (128u + bin) << 16, hi = lo + 0xffffu;
+    const std::uint32_t divisors[] = {lo, lo + 1u, lo + 2u, hi, hi - 1u, hi - 2u, lo + (next() & 0xffffu)};
+    for (std::uint32_t d : divisors) {
+      const std::uint32_t dividends[] = {d,           d - 1u,      d + 1u,      0x00800000u,
+                                         0x00800001u, 0x00ffffffu, 0x00fffffeu, 0x00800000u | (next() & 0x7fffffu)};
+      for (std::uint32_t a : dividends) {
+        const std::uint32_t e = 2u + next() % 250u;
+        check(3, with_significand(a, e), with_significand(d, 1u + next() % 254u));
+      }
+    }
+  }
+  for (std::uint32_t i = 0; i < count; ++i) {
+    std::uint32_t u = next() & 0xfffu, v = next() & 0xfffu;
+    u |= 1u;
+    v |= 1u;
+    if (u * v >= (1u << 24)) continue;
+    std::uint32_t a = u * v, b = v;
+    while (a < (1u << 23)) a <<= 1;
+    while (b < (1u << 23)) b <<= 1;
+    check(3, with_significand(a, 1u + next() % 254u), with_significand(b, 1u + next() % 254u));
+  }
+}
+
 // One call's instructions on fixed operands, through g_fn.
 std::uint32_t g_a, g_b;
 Op g_op;
@@ -282,6 +319,7 @@ int main() {
   random_bits(300000);
   near_exponents(300000);
   products_at_thresholds(300000);
+  quotients(200000);
   bool ok = true;
   for (int op = 0; op < kOpCount; ++op) {
     g_out.put("soft_float: ")

@@ -23,7 +23,9 @@
  * at bits 31..8, the smaller shifted right (a sticky bit for what leaves the
  * word), a difference normalised left by halves (many bits only when the
  * exponents differ by at most one, where no bit was shifted out). Divide:
- * 25 quotient bits by restoring division, the remainder as sticky. In all
+ * 25 quotient bits from a reciprocal (a 128-entry table, one Newton step,
+ * then two digits of 13 and 12 bits by multiplies), corrected by the exact
+ * remainder, which is also the sticky bit. In all
  * three the exponent is added in before rounding, so a rounding carry goes
  * into it. Compare: ordered operands as integers (the magnitude bits,
  * negated for a negative number), a NaN false.
@@ -76,14 +78,13 @@ __wrap___aeabi_fmul:
     lsrs r3, r3, #16
     adds r6, r7, r5             @ lo
     adcs r4, r3                 @ hi: the product P = hi 2^32 + lo, 2^46 <= P < 2^48
-    subs r2, #126               @ the biased exponent when bit 47 of P is set
+    subs r2, #127               @ E - 1, E the biased exponent when bit 47 of P is set
     lsls r3, r4, #17            @ C = bit 47 of P
     bcs 1f
     adds r6, r6, r6
     adcs r4, r4                 @ P <<= 1
     subs r2, #1
 1:
-    subs r2, r2, #1
     cmp r2, #253
     bhi .Lmul_slow              @ E outside [1, 254]: overflow or underflow
     lsls r2, r2, #23
@@ -345,27 +346,64 @@ __wrap___aeabi_fdiv:
     lsls r4, r4, #1             @ ma < mb: the quotient's first bit is one place lower
     subs r2, #1
 1:
-    subs r3, r2, #1
-    cmp r3, #253
+    subs r2, r2, #1
+    cmp r2, #253
     bhi .Ldiv_slow              @ E outside [1, 254]: overflow or underflow
-    @ 25 quotient bits by restoring division, ma < 2 mb throughout: bit =
-    @ (ma >= mb), then ma -= mb if it is set, q = 2 q + bit, ma <<= 1.
-    movs r5, #0
-    .rept 25
-    subs r7, r4, r6             @ C: ma >= mb
-    bcc 2f
-    movs r4, r7                 @ (MOVS register leaves C alone)
-2:
-    adcs r5, r5
-    lsls r4, r4, #1
-    .endr
-    @ r5: 24 quotient bits and the round bit; r4 != 0: bits beyond (sticky)
-    lsls r3, r3, #23            @ (E - 1) << 23
-    lsrs r7, r5, #1             @ m, 24 bits
-    adds r7, r7, r3             @ plus the exponent, whose bit 23 of m adds the 1
     eors r0, r1
     lsrs r0, r0, #31
-    lsls r0, r0, #31
+    lsls r0, r0, #31            @ the sign; r0 and r1 are not needed past here
+    @ Q = floor(A 2^24 / B), A = ma in [B, 2B), B = mb in [2^23, 2^24): 25
+    @ quotient bits (24 and the round bit) from a reciprocal. Every product
+    @ is a MULS (the low 32 bits); each bound below holds for every B and
+    @ every A (tools/python/fdiv_reciprocal.py checks them over all 2^23
+    @ divisors); the truncations all go down.
+    @ y0 ~ 2^38 / B to 8 bits from the table, by B's top 8 bits.
+    lsrs r5, r6, #16
+    lsls r5, r5, #1
+    ldr r7, =.Ldiv_table - 256
+    ldrh r5, [r7, r5]           @ y0 < 2^15
+    @ One Newton step: e = 2^38 - B y0, |e| <= 2^30, is the low word of
+    @ -B y0; y1 = 2^9 y0 + y0 (e >> 14) >> 15 ~ 2^47 / B, below it by at
+    @ most 2^-15 of it (|y0 (e >> 14)| < 2^31).
+    movs r7, r5
+    muls r7, r6, r7
+    negs r7, r7
+    asrs r7, r7, #14
+    muls r7, r5, r7
+    asrs r7, r7, #15
+    lsls r5, r5, #9
+    adds r5, r5, r7             @ y1 < 2^24
+    lsrs r5, r5, #8             @ y1 >> 8 < 2^16
+    @ The top 13 bits: q1 = (A >> 9) (y1 >> 8) >> 18 (a product < 2^32),
+    @ at most Q >> 12; its remainder r1 = 2^12 A - q1 B in [0, 2^25).
+    lsrs r7, r4, #9
+    muls r7, r5, r7
+    lsrs r7, r7, #18            @ q1
+    movs r1, r7
+    muls r1, r6, r1
+    lsls r3, r4, #12
+    subs r3, r3, r1             @ r1 (2^12 A wraps; r1 is exact)
+    @ The low 12: q2 = (r1 >> 8) (y1 >> 9) >> 18 (a product < 2^32); q =
+    @ 2^12 q1 + q2 is Q or Q - 1.
+    lsrs r3, r3, #8
+    lsrs r5, r5, #1
+    muls r3, r5, r3
+    lsrs r3, r3, #18            @ q2
+    lsls r5, r7, #12
+    adds r5, r5, r3             @ q
+    movs r1, r5
+    muls r1, r6, r1
+    lsls r4, r4, #24
+    subs r4, r4, r1             @ the remainder 2^24 A - q B, in [0, 2B)
+    cmp r4, r6
+    blo 2f
+    subs r4, r4, r6
+    adds r5, #1                 @ q was Q - 1
+2:
+    @ r5: 24 quotient bits and the round bit; r4 != 0: bits beyond (sticky)
+    lsls r2, r2, #23            @ (E - 1) << 23
+    lsrs r7, r5, #1             @ m, 24 bits
+    adds r7, r7, r2             @ plus the exponent, whose bit 23 of m adds the 1
     orrs r0, r7                 @ the sign
     lsrs r5, r5, #1             @ C: the round bit
     bcc 3f
@@ -376,6 +414,14 @@ __wrap___aeabi_fdiv:
     bics r0, r3                 @ exactly the half: to even
 3:
     pop {r3, r4, r5, r6, r7, pc}
+    .ltorg
+    .p2align 1
+.Ldiv_table:                    @ floor(2^22 / (i + 128.5)), i = B's bits 22..16
+    .set .Ldiv_i, 0
+    .rept 128
+    .hword 0x800000 / (257 + 2 * .Ldiv_i)
+    .set .Ldiv_i, .Ldiv_i + 1
+    .endr
     .size __wrap___aeabi_fdiv, . - __wrap___aeabi_fdiv
 
 @ The comparisons, whole (no case is left to libgcc): 1 if the relation
