@@ -15,10 +15,17 @@ Q = floor(A 2^24 / B) of two significands, B in [2^23, 2^24) and A in
 
 Each step is right only while its word holds the true value: e and the
 products y0 (e >> 14) as signed words, the two digit products and r1 and r
-as unsigned ones. This evaluates the steps in exact integers over every B
-(all 2^23) with dividends at the ends of their range and random ones,
-asserts every such bound, and that q is Q or Q - 1 with r in [0, 2B), so
-that the one correction gives Q and the exact remainder (the sticky bit).
+as unsigned ones. Two checks, both over every B (all 2^23):
+
+  - for every dividend, by bounds: e and y0 (e >> 14) depend on B alone;
+    y1 <= 2^47 / B, so no digit overshoots and r1, r >= 0; the first digit
+    product is largest at A = 2B - 1; and with A = 2^9 h + l (l < 2^9) the
+    floor in q1 gives 2^18 r1 < 2^30 l + h (2^39 - (y1 >> 8) B) + 2^18 B,
+    and the same for r from r1, which bounds r1, the second digit product
+    and r (r < 2B) for every A in [B, 2B);
+  - the steps themselves in exact integers, with dividends at the ends of
+    their range and random ones: q is Q or Q - 1 with r in [0, 2B), so the
+    one correction gives Q and the exact remainder (the sticky bit).
 
 Usage: tools/python/fdiv_reciprocal.py [--random N]   (exit 1 on a violation)
 """
@@ -49,6 +56,33 @@ def steps(a, b, t):
     return {"e": e, "t1": t1, "p1": p1, "r1": r1, "p2": p2, "r": r, "q": q}
 
 
+def every_dividend(b, t):
+    """The words' bounds for every A in [B, 2B), per B; the failures."""
+    y0 = t[(b >> 16) - 128]
+    e = (1 << 38) - b * y0
+    t1 = y0 * (e >> 14)
+    y1 = (y0 << 9) + (t1 >> 15)
+    c, d = y1 >> 8, y1 >> 9
+    failures = []
+    if np.abs(e).max() >= 1 << 31 or np.abs(t1).max() >= 1 << 31:
+        failures.append("e or y0 (e >> 14) beyond a signed word")
+    if not ((c * b <= 1 << 39).all() and (d * b <= 1 << 38).all()):
+        failures.append("y1 above 2^47 / B: a digit can overshoot")
+    h = (2 * b - 1) >> 9
+    if not (h * c < WORD).all():
+        failures.append("the first digit product beyond a word")
+    r1 = ((511 << 30) + h * ((1 << 39) - c * b) + (b << 18) - 1) >> 18  # r1 <= this
+    p2 = (r1 >> 8) * d
+    if not (p2 < WORD).all():
+        failures.append("the second digit product beyond a word")
+    r = ((255 << 30) + (r1 >> 8) * ((1 << 38) - d * b) + (b << 18)) >> 18  # r < this + 1
+    if not (r < 2 * b).all():
+        failures.append("the remainder can reach 2B")
+    print(f"fdiv_reciprocal: for every dividend: r1 < {int(r1.max()) + 1}, second digit product < "
+          f"{int(p2.max()) + 1}, r / 2B < {float((r / (2 * b)).max()):.3f}")
+    return failures
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--random", type=int, default=4, help="passes of random dividends over every B")
@@ -74,6 +108,10 @@ def main():
         bad += int(((s["q"] != quotient) & (s["q"] != quotient - 1)).sum())
         bad += int((s["r"] >= 2 * b).sum())
     cases = len(dividends) * b.size
+    failures = every_dividend(b, t)
+    for f in failures:
+        print(f"fdiv_reciprocal: {f}")
+    bad += len(failures)
     for k, limit in (("e", signed_max), ("t1", signed_max), ("p1", unsigned_max), ("r1", unsigned_max),
                      ("p2", unsigned_max), ("r", unsigned_max)):
         print(f"fdiv_reciprocal: largest |{k}| {worst[k]} (word limit {limit})")
