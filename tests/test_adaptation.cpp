@@ -194,20 +194,21 @@ TEST_CASE("Adaptation: both side gains 20% lower, learnt as gains", "[adapt][sil
   }
 }
 
-TEST_CASE("Adaptation: a breakpoint pushed past its range stays at the edge and raises AdaptationLimit",
-          "[adapt][sil]") {
+TEST_CASE("Adaptation: a breakpoint pushed past its range stays in it and is a fault", "[adapt][sil]") {
   adp::sim::DeadZone z = example1().dead_zone[0];
-  // +80%, the range allows 50%: measured, the right shift sits at its edge,
-  // AdaptationLimit is raised on 18 ticks (and holds the safe state for
-  // 204-222 warm-up ticks: Example 1 reports only the model residual), the
-  // recorded run raises a model fault on 6 ticks.
+  // +80%, the range allows 50%. The errors of the commands that cross the
+  // band's right edge lie beyond what the range explains, so they are
+  // neither explained nor learnt from: the right shift ends 93-96% of the
+  // way to its edge, and the recorded run raises a model fault on 11-13
+  // ticks (6 when the part inside the range was explained and learnt, and
+  // AdaptationLimit raised on 18 ticks with the shift at its edge).
   z.b_r *= 1.8;
   for (bool sensor : {false, true}) {
     const Outcome o = run(z, 2000, sensor);
     print(sensor ? "right breakpoint +80%, measured output" : "right breakpoint +80%, inferred output", o);
     const double edge = example1().adapt_breakpoint_range * blob_breakpoints().second;
-    CHECK(o.res.adaptation.back().shift[0][1] == Approx(edge).epsilon(1e-5));
-    CHECK(o.limit_ticks > 0);
+    CHECK(o.res.adaptation.back().shift[0][1] > 0.9 * edge);
+    CHECK(o.model_fault_ticks + o.limit_ticks > 0);
     CHECK(o.estimates_in_range);
     CHECK(o.commands_ok);
   }

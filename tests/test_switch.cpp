@@ -186,9 +186,21 @@ TEST_CASE("adopt of an adaptive controller restarts its estimates and refuses a 
   Adaptive c(hal);
   const auto blob = adaptive_blob(params(7));
   REQUIRE(c.init(blob.data(), blob.size()) == Status::Ok);
-  // The reading stays put while the model predicts a step: the estimator
-  // explains part of that residual by moving its estimates.
-  for (int k = 0; k < 50; ++k) c.tick();
+  // The plant is the blob's own model behind an actuator that gives 80% of
+  // the output asked for, a gain inside the range: the estimator explains
+  // the residual by moving its estimates.
+  const Params<PaperShape>& p = c.params();
+  for (int k = 0; k < 50; ++k) {
+    const float x[2] = {hal.state[0], hal.state[1]};
+    c.tick();
+    const float u = 0.8f * hal.last.u_pred[0];
+    const float z[3] = {(x[0] - p.model_in_offset[0]) * p.model_in_scale[0],
+                        (x[1] - p.model_in_offset[1]) * p.model_in_scale[1],
+                        (u - p.model_in_offset[2]) * p.model_in_scale[2]};
+    float dx[2];
+    p.model.forward(z, dx);
+    for (int i = 0; i < 2; ++i) hal.state[i] = x[i] + p.model_out_offset[i] + p.model_out_scale[i] * dx[i];
+  }
   REQUIRE(c.fault() == FaultCode::None);
   double moved = 0.0;
   for (int s = 0; s < 2; ++s)

@@ -47,14 +47,16 @@
 //   - What the estimator can explain. For the command it was given, the output
 //     error any dead-zone inside the ranges could produce lies in a box
 //     [e_lo, e_hi] (the corners of the parameter box, linearised as above).
-//     The model-residual monitor tests the
-//     residual left after the part of e inside that box has been taken out
-//     along J: a residual off the input direction, or beyond what the
-//     ranges allow, is tested as before.
+//     The model-residual monitor tests the residual left after e has been
+//     taken out along J when e lies in that box. A residual off the input
+//     direction is tested as before, and so is all of e when it lies beyond
+//     the box: no dead-zone inside the ranges explains it, so none of it is
+//     explained (taking out the part inside, as before, halved a dead
+//     actuator's residual when the gain's range reaches 0.5).
 //   - A sensor fault along the input direction looks, on its first tick,
 //     like a step of the actuator; a dead-zone change comes back on the next
 //     command, a wrong reading does not. So without a measured output the
-//     part of e inside the box is taken out at once but kept pending: on the
+//     error explained is taken out at once but kept pending: on the
 //     next tick only what the new error confirms (same sign, the smaller
 //     magnitude) counts as explained; the rest is put back into that tick's
 //     tested residual (a sensor fault along J is caught one tick later, not
@@ -287,10 +289,14 @@ struct DeadZoneAdaptation {
         solve(a, b);
         for (int j = 0; j < m; ++j) e[j] = b[j];
       }
-      float taken[m];
+      float taken[m] = {};  // every element written below (cppcheck cannot tell)
       for (int j = 0; j < m; ++j) {
         now_.error[j] = e[j];
-        const float inside = clamp_nan_low(e[j], now_.last[j].lo, now_.last[j].hi);
+        // Explained: all of e when it lies in the box, none of it beyond
+        // (no dead-zone inside the ranges gives that error, so the monitor
+        // tests it whole). The clamp returns e itself inside the box.
+        const float boxed = clamp_nan_low(e[j], now_.last[j].lo, now_.last[j].hi);
+        const float inside = detail::gate(detail::float_bits(boxed) == detail::float_bits(e[j]), boxed);
         if constexpr (Measured) {
           now_.confirmed[j] = inside;
           taken[j] = inside;
@@ -312,7 +318,7 @@ struct DeadZoneAdaptation {
         }
       }
       for (int i = 0; i < n; ++i) {
-        float t = gain[i * m] * taken[0];
+        float t = gain[i * m + 0] * taken[0];
         for (int j = 1; j < m; ++j) t += gain[i * m + j] * taken[j];
         r[i] -= t;
       }
