@@ -75,6 +75,7 @@ struct Outcome {
   adp::sim::SilResult<S::n, S::m> res;
   int model_fault_ticks = 0;  // recorded ticks raising the model residual or the range's edge
   int limit_ticks = 0;        // warm-up and recorded ticks raising AdaptationLimit
+  int residual_ticks = 0;     // recorded ticks raising the model residual
   bool estimates_in_range = true;
   bool commands_ok = true;  // finite and inside the command limits, every tick
 };
@@ -108,6 +109,7 @@ Outcome run(const adp::sim::DeadZone& zone, int warmup, bool output_sensor, cons
     o.limit_ticks += (t.raised & adp::fault_bit(adp::FaultCode::AdaptationLimit)) != 0;
   for (const auto& t : o.res.telemetry) {
     o.model_fault_ticks += (t.raised & kModelFaults) != 0;
+    o.residual_ticks += (t.raised & adp::fault_bit(adp::FaultCode::ModelResidual)) != 0;
     o.limit_ticks += (t.raised & adp::fault_bit(adp::FaultCode::AdaptationLimit)) != 0;
   }
   for (const auto& row : o.res.trajectory.rows)
@@ -207,8 +209,10 @@ TEST_CASE("Adaptation: a breakpoint pushed past its range stays in it and is a f
     const Outcome o = run(z, 2000, sensor);
     print(sensor ? "right breakpoint +80%, measured output" : "right breakpoint +80%, inferred output", o);
     const double edge = example1().adapt_breakpoint_range * blob_breakpoints().second;
-    CHECK(o.res.adaptation.back().shift[0][1] > 0.9 * edge);
-    CHECK(o.model_fault_ticks + o.limit_ticks > 0);
+    const double shift = o.res.adaptation.back().shift[0][1];
+    CHECK(shift > 0.9 * edge);
+    CHECK(shift < 0.99 * edge);
+    CHECK(o.residual_ticks > 0);
     CHECK(o.estimates_in_range);
     CHECK(o.commands_ok);
   }

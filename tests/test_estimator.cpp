@@ -217,6 +217,11 @@ TEST_CASE("Estimator on a linear plant: under sensor noise the estimates spread 
 TEST_CASE("Estimator on a linear plant: a breakpoint past its range stays at the edge and raises AdaptationLimit",
           "[unit]") {
   // The right breakpoint at 0.2: a shift of 0.1 against a range of 0.05.
+  // The commands here reach far past the band, and there the output error
+  // (-0.1) lies inside the box of what the ranges allow (the gain's range
+  // takes up what the shift's cannot), so it is learnt and the shift runs
+  // to its edge. In a closed loop that keeps its commands near the band the
+  // errors lie beyond the box, and are not learnt (test_adaptation.cpp).
   const adp::sim::DeadZone z = drifted(-0.1, 0.2, 1.0, 1.0);
   for (const Run& r : {run<true>(z, 4000, 0.0), run<false>(z, 4000, 0.0)}) {
     CHECK(r.in_range);

@@ -241,8 +241,8 @@ void products_at_thresholds(std::uint32_t count) {
 
 // The divide's reciprocal (a table by the divisor's top 8 significand
 // bits, then a Newton step and two multiply digits, corrected by the
-// remainder): divisors at both ends of every table bin and next to them,
-// against dividends at the ends of the significand range and random ones;
+// remainder): 7 divisors at both ends of every table bin and next to them,
+// against 8 dividends each, at the ends of the significand range and random;
 // and exact quotients (a remainder of 0, where the correction step decides
 // alone), u v / v for odd u, v whose product has at most 24 bits.
 std::uint32_t with_significand(std::uint32_t significand, std::uint32_t e) {
@@ -256,10 +256,10 @@ void quotients(std::uint32_t count) {
     for (std::uint32_t d : divisors) {
       const std::uint32_t dividends[] = {d,           d - 1u,      d + 1u,      0x00800000u,
                                          0x00800001u, 0x00ffffffu, 0x00fffffeu, 0x00800000u | (next() & 0x7fffffu)};
-      for (std::uint32_t a : dividends) {
-        const std::uint32_t e = 2u + next() % 250u;
-        check(3, with_significand(a, e), with_significand(d, 1u + next() % 254u));
-      }
+      // Exponents near the bias, so that every quotient is normal: the fast
+      // path's own cases, not libgcc's against itself.
+      for (std::uint32_t a : dividends)
+        check(3, with_significand(a, 64u + next() % 128u), with_significand(d, 64u + next() % 128u));
     }
   }
   for (std::uint32_t i = 0; i < count; ++i) {
@@ -270,7 +270,7 @@ void quotients(std::uint32_t count) {
     std::uint32_t a = u * v, b = v;
     while (a < (1u << 23)) a <<= 1;
     while (b < (1u << 23)) b <<= 1;
-    check(3, with_significand(a, 1u + next() % 254u), with_significand(b, 1u + next() % 254u));
+    check(3, with_significand(a, 64u + next() % 128u), with_significand(b, 64u + next() % 128u));
   }
 }
 

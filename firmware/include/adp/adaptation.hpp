@@ -284,8 +284,10 @@ struct DeadZoneAdaptation {
           }
         }
         // Finite: r is (checked by the controller), J is (a finite network's
-        // derivative) and J'J is at least the floor; a NaN would be clamped
-        // to the box's edge, and the box is finite.
+        // derivative) and J'J is at least the floor; a NaN or an infinity
+        // would clamp to an edge of the finite box whose bits differ from
+        // its own, so none of it would be explained (detail::gate below
+        // only ever sees the finite clamp).
         solve(a, b);
         for (int j = 0; j < m; ++j) e[j] = b[j];
       }
@@ -485,7 +487,7 @@ struct DeadZoneAdaptation {
     struct Pending {
       Observation last[m];       // the last command's
       Step prev[m];              // no output sensor: the one before, learnt from once confirmed
-      float candidate[m];        // no output sensor: last tick's error inside the box, unconfirmed
+      float candidate[m];        // no output sensor: last tick's error if inside the box (else 0), unconfirmed
       float confirmed[m];        // this tick's error, the part to learn from
       float error[m];            // this tick's output error (telemetry)
       std::uint32_t edge_score;  // updates in a row that pushed past an edge
