@@ -1,6 +1,6 @@
-// Branch-free primitives of the tick: the bit pattern of a float, a float
-// select (and two that compare floats themselves), a gate to zero, the two
-// clamps (how each treats a NaN) and the finiteness test.
+// Branch-free primitives of the tick: the bit pattern of a float and back,
+// a float select (and two that compare floats themselves), a gate to zero,
+// the two clamps (how each treats a NaN) and the finiteness test.
 // The controller, the inverse table and the fixed-point networks use them so
 // that the same instructions run whatever the operands.
 //
@@ -41,6 +41,13 @@ inline std::uint32_t float_bits(float f) noexcept {
   return u;
 }
 
+// The float whose bit pattern is u.
+inline float float_from_bits(std::uint32_t u) noexcept {
+  float f;
+  std::memcpy(&f, &u, sizeof f);
+  return f;
+}
+
 // Float compares on the bit patterns, for a core without an FPU: an
 // ordered float's magnitude bits, negated for a negative number, order as
 // the floats do (-0 and +0 both 0), and a NaN (magnitude above the
@@ -68,10 +75,7 @@ inline bool greater_equal(float a, float b) noexcept {
 inline bool is_finite(float a) noexcept { return (float_bits(a) & 0x7f800000u) != 0x7f800000u; }
 // c ? x : +0, by a mask of x's bits.
 inline float gate(bool c, float x) noexcept {
-  const std::uint32_t bits = float_bits(x) & (0u - static_cast<std::uint32_t>(c));
-  float out;
-  std::memcpy(&out, &bits, sizeof out);
-  return out;
+  return float_from_bits(float_bits(x) & (0u - static_cast<std::uint32_t>(c)));
 }
 }  // namespace soft
 

@@ -62,7 +62,6 @@
 #pragma once
 
 #include <cstdint>
-#include <cstring>
 
 #include "adp/branchless.hpp"
 #include "adp/mlp.hpp"
@@ -112,11 +111,7 @@ namespace detail {
 
 inline std::uint32_t bits_of(float f) noexcept { return adp::detail::float_bits(f); }
 
-inline float float_of(std::uint32_t u) noexcept {
-  float f;
-  std::memcpy(&f, &u, sizeof f);
-  return f;
-}
+inline float float_of(std::uint32_t u) noexcept { return adp::detail::float_from_bits(u); }
 
 // -1 if v < 0, else 0 (one arithmetic shift once compiled).
 inline std::int32_t sign_mask(std::int32_t v) noexcept {
