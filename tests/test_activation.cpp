@@ -14,6 +14,7 @@
 #include <limits>
 
 #include "adp/activation.hpp"
+#include "support/reference_params.hpp"
 
 namespace {
 
@@ -230,13 +231,8 @@ TEST_CASE("detail::soft compares give the float compares' results") {
   };
   for (std::uint32_t x : edges)
     for (std::uint32_t y : edges) check_pair(x, y);
-  std::uint64_t state = 0x9e3779b97f4a7c15ull;
-  const auto next = [&state] {
-    state ^= state << 13;
-    state ^= state >> 7;
-    state ^= state << 17;
-    return static_cast<std::uint32_t>(state >> 16);
-  };
+  adp::test::SplitMix64 rng(0x9e3779b97f4a7c15ull);
+  const auto next = [&rng] { return static_cast<std::uint32_t>(rng.next() >> 32); };
   for (int i = 0; i < 2'000'000; ++i) {
     const std::uint32_t x = next();
     check_pair(x, next());
@@ -251,13 +247,10 @@ TEST_CASE("detail::soft compares give the float compares' results") {
 // which equals the product 0 * x for every finite x (whose sign it drops).
 TEST_CASE("detail::soft::gate is x or +0: the multiply by 0 or 1 for a finite x") {
   namespace soft = adp::detail::soft;
-  std::uint64_t state = 0x2545f4914f6cdd1dull;
+  adp::test::SplitMix64 rng(0x2545f4914f6cdd1dull);
   long wrong = 0, finite = 0;
   for (int i = 0; i < 1'000'000; ++i) {
-    state ^= state << 13;
-    state ^= state >> 7;
-    state ^= state << 17;
-    const auto bits = static_cast<std::uint32_t>(state >> 16);
+    const auto bits = static_cast<std::uint32_t>(rng.next() >> 32);
     float x;
     std::memcpy(&x, &bits, sizeof x);
     x = at_run_time(x);
